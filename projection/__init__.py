@@ -1,0 +1,1 @@
+"""The pybullet projection (not built yet): world, robot, process modules, noise models."""

@@ -1,0 +1,248 @@
+"""Logic variables and unification over s-expression terms.
+
+The engine works on an internal form of terms: a non-empty list is a chain of cons pairs, plain
+2-tuples `(car, cdr)` ending in `NIL` or a dotted tail; a logic variable is an `LVar` bound in
+place and undone through a trail. Atoms are the reader's own (symbols, keywords, numbers,
+strings, and the reader's `Var`, which inside data such as recorded plan code is a constant).
+`from_sexp` and `to_sexp` convert at the boundary; `match` serves callers outside the engine.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+from rpl.sexp import NIL, List, Term, Var
+
+
+class LVar:
+    """A logic variable: unbound while `ref` is None, else bound to `ref`."""
+
+    __slots__ = ("ref",)
+
+    def __init__(self) -> None:
+        self.ref = None
+
+    def __repr__(self) -> str:
+        return f"<LVar {id(self):x}>" if self.ref is None else f"<LVar -> {self.ref!r}>"
+
+
+def deref(t):
+    """Follow bindings from `t` to an unbound variable or a non-variable."""
+    while type(t) is LVar:
+        r = t.ref
+        if r is None:
+            return t
+        t = r
+    return t
+
+
+def same_atom(a, b) -> bool:
+    """Atom equality as Prolog sees it: `1` and `1.0` differ, as do `1` and `True`."""
+    return a is b or (type(a) is type(b) and a == b)
+
+
+def unify(a, b, trail: list) -> bool:
+    """Unify internal terms `a` and `b`, binding in place and recording bindings on `trail`.
+
+    On failure some bindings may remain: the caller undoes to its trail mark (`undo`).
+    """
+    pending = []
+    while True:
+        a = deref(a)
+        b = deref(b)
+        if a is not b:
+            if type(a) is LVar:
+                a.ref = b
+                trail.append(a)
+            elif type(b) is LVar:
+                b.ref = a
+                trail.append(b)
+            elif type(a) is tuple:
+                if type(b) is not tuple:
+                    return False
+                pending.append((a[1], b[1]))
+                a, b = a[0], b[0]
+                continue
+            elif type(a) is not type(b) or a != b:
+                return False
+        if not pending:
+            return True
+        a, b = pending.pop()
+
+
+def occurs(v: LVar, t) -> bool:
+    """True if the unbound variable `v` occurs in term `t`."""
+    stack = [t]
+    while stack:
+        t = deref(stack.pop())
+        if t is v:
+            return True
+        if type(t) is tuple:
+            stack.append(t[0])
+            stack.append(t[1])
+    return False
+
+
+def unify_oc(a, b, trail: list) -> bool:
+    """`unify` with the occurs check: a variable never binds to a term that contains it."""
+    pending = []
+    while True:
+        a = deref(a)
+        b = deref(b)
+        if a is not b:
+            if type(a) is LVar:
+                if type(b) is tuple and occurs(a, b):
+                    return False
+                a.ref = b
+                trail.append(a)
+            elif type(b) is LVar:
+                if type(a) is tuple and occurs(b, a):
+                    return False
+                b.ref = a
+                trail.append(b)
+            elif type(a) is tuple:
+                if type(b) is not tuple:
+                    return False
+                pending.append((a[1], b[1]))
+                a, b = a[0], b[0]
+                continue
+            elif type(a) is not type(b) or a != b:
+                return False
+        if not pending:
+            return True
+        a, b = pending.pop()
+
+
+def undo(trail: list, mark: int) -> None:
+    """Unbind the variables bound since the trail had length `mark`."""
+    while len(trail) > mark:
+        trail.pop().ref = None
+
+
+def from_sexp(term: Term, env: dict | None = None):
+    """The internal form of a reader term.
+
+    With `env` (a dict from `Var` to `LVar`, filled as needed) source variables become logic
+    variables, `?_` a fresh one at each occurrence; without it they stay constants (data).
+    """
+    if isinstance(term, List):
+        if term is NIL:
+            return NIL
+        tail = from_sexp(term.tail, env) if term.tail is not NIL else NIL
+        for item in reversed(term):
+            tail = (from_sexp(item, env), tail)
+        return tail
+    if env is not None and type(term) is Var:
+        if term.is_anonymous:
+            return LVar()
+        v = env.get(term)
+        if v is None:
+            v = env[term] = LVar()
+        return v
+    return term
+
+
+def to_sexp(t, names: dict | None = None) -> Term:
+    """The reader term of internal term `t`, bindings followed.
+
+    An unbound variable becomes the `Var` that `names` gives it, or a new `?_gN` recorded there.
+    """
+    t = deref(t)
+    if type(t) is tuple:
+        items = []
+        while type(t) is tuple:
+            items.append(to_sexp(t[0], names))
+            t = deref(t[1])
+        tail = NIL if t is NIL else to_sexp(t, names)
+        return List(items, tail)
+    if type(t) is LVar:
+        if names is None:
+            names = {}
+        var = names.get(t)
+        if var is None:
+            var = names[t] = Var(f"_g{len(names) + 1}")
+        return var
+    return t
+
+
+def match(pattern: Term, value: Term) -> dict[Var, Term] | None:
+    """Bindings of `pattern`'s variables that make it equal to the data `value`, or None."""
+    env: dict = {}
+    trail: list = []
+    if not unify(from_sexp(pattern, env), from_sexp(value), trail):
+        return None
+    return {var: to_sexp(lvar) for var, lvar in env.items()}
+
+
+def substitute(term: Term, bindings: Mapping[Var, Term]) -> Term:
+    """`term` with each variable that `bindings` binds replaced by its value."""
+    if isinstance(term, List):
+        if term is NIL:
+            return NIL
+        items = [substitute(x, bindings) for x in term]
+        tail = substitute(term.tail, bindings)
+        return List(items, tail, term.span, term.spans)
+    if type(term) is Var:
+        return bindings.get(term, term)
+    return term
+
+
+def cons_list(items, tail=NIL):
+    """The internal list of `items` (a sequence of internal terms) ending in `tail`."""
+    for item in reversed(items):
+        tail = (item, tail)
+    return tail
+
+
+def list_items(t) -> tuple[list, object]:
+    """The dereferenced items of internal list `t` and what ends it (NIL, a variable, an atom)."""
+    items = []
+    t = deref(t)
+    while type(t) is tuple:
+        items.append(t[0])
+        t = deref(t[1])
+    return items, t
+
+
+def copy_term(t, fresh: dict | None = None):
+    """A copy of `t` with bindings followed and each unbound variable renamed consistently."""
+    if fresh is None:
+        fresh = {}
+    t = deref(t)
+    if type(t) is tuple:
+        items, tail = list_items(t)
+        return cons_list([copy_term(x, fresh) for x in items], copy_term(tail, fresh))
+    if type(t) is LVar:
+        v = fresh.get(t)
+        if v is None:
+            v = fresh[t] = LVar()
+        return v
+    return t
+
+
+def term_vars(t, found: dict | None = None) -> list[LVar]:
+    """The unbound variables of `t`, in depth-first left-to-right order, each once."""
+    if found is None:
+        found = {}
+    stack = [t]
+    while stack:
+        t = deref(stack.pop())
+        if type(t) is tuple:
+            stack.append(t[1])
+            stack.append(t[0])
+        elif type(t) is LVar and t not in found:
+            found[t] = None
+    return list(found)
+
+
+def is_ground(t) -> bool:
+    """True if `t` contains no unbound variable."""
+    stack = [t]
+    while stack:
+        t = deref(stack.pop())
+        if type(t) is tuple:
+            stack.append(t[1])
+            stack.append(t[0])
+        elif type(t) is LVar:
+            return False
+    return True

@@ -1,0 +1,5 @@
+"""`python -m rpl`: the `rpl` command."""
+
+from rpl.cli import entry
+
+entry()

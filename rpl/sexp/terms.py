@@ -1,0 +1,220 @@
+"""The atoms and lists that every file, query and plan is made of."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterable, Union
+
+
+@dataclass(frozen=True, slots=True)
+class Span:
+    """Where a node starts in its source: file, 1-based line and column."""
+
+    file: str
+    line: int
+    column: int
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+
+class _Interned:
+    """A name-only atom: one object per name, so identity is equality."""
+
+    __slots__ = ("name", "__weakref__")
+    _table: dict[str, "_Interned"]
+
+    def __init_subclass__(cls) -> None:
+        cls._table = {}
+
+    def __new__(cls, name: str):
+        try:
+            return cls._table[name]
+        except KeyError:
+            if not isinstance(name, str):
+                raise TypeError(f"{cls.__name__} name must be a str, not {type(name).__name__}")
+            cls._check(name)
+            atom = super().__new__(cls)
+            object.__setattr__(atom, "name", name)
+            return cls._table.setdefault(name, atom)
+
+    @classmethod
+    def _check(cls, name: str) -> None:
+        pass
+
+    def __setattr__(self, key, value):
+        raise AttributeError(f"{type(self).__name__} is immutable")
+
+    def __reduce__(self):
+        return (type(self), (self.name,))
+
+    def __copy__(self):
+        return self
+
+    def __deepcopy__(self, memo):
+        return self
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r})"
+
+    def __str__(self) -> str:
+        from rpl.sexp.printer import to_text
+
+        return to_text(self)
+
+
+class Symbol(_Interned):
+    """A symbol such as `achieve` or `cup-1`; the reader folds it to lower case."""
+
+    __slots__ = ()
+
+
+def _check_plain(kind: str, name: str) -> None:
+    from rpl.sexp.printer import is_plain_name
+
+    if not is_plain_name(name):
+        raise ValueError(f"{kind} name {name!r} must be non-empty lower-case symbol text")
+
+
+class Keyword(_Interned):
+    """A keyword such as `:type`: a self-evaluating name."""
+
+    __slots__ = ()
+
+    @classmethod
+    def _check(cls, name: str) -> None:
+        _check_plain("keyword", name)
+
+
+class Var(_Interned):
+    """A variable such as `?cup` as written in source; `?_` is the anonymous one."""
+
+    __slots__ = ()
+
+    @classmethod
+    def _check(cls, name: str) -> None:
+        _check_plain("variable", name)
+
+    @property
+    def is_anonymous(self) -> bool:
+        """True for `?_`, which stands for a fresh variable at each occurrence."""
+        return self.name == "_"
+
+
+Atom = Union[Symbol, Keyword, Var, int, float, str]
+Term = Union[Atom, "List"]
+
+
+class List(tuple):
+    """A list `(a b c)` or a dotted list `(a b . ?rest)`; the empty list is `NIL`.
+
+    A List is a tuple of its items with a `tail` (NIL unless dotted), the span of its opening
+    parenthesis and the spans of its items. Spans never take part in equality.
+    """
+
+    def __new__(
+        cls,
+        items: Iterable[Term] = (),
+        tail: Term | None = None,
+        span: Span | None = None,
+        spans: tuple[Span | None, ...] | None = None,
+    ) -> "List":
+        items = tuple(items)
+        if tail is None:
+            tail = NIL
+        elif isinstance(tail, List) and tail is not NIL:
+            if spans is not None or tail.spans is not None:
+                spans = (spans or (None,) * len(items)) + (tail.spans or (None,) * len(tail))
+            items, tail = items + tuple(tail), tail.tail
+        if not items:
+            if tail is not NIL:
+                raise ValueError("a dotted list needs at least one item before the dot")
+            return NIL
+        if spans is not None and len(spans) != len(items):
+            raise ValueError("spans must give one span per item")
+        lst = super().__new__(cls, items)
+        lst.tail = tail
+        lst.span = span
+        lst.spans = spans
+        return lst
+
+    @property
+    def is_proper(self) -> bool:
+        """True unless the list has a dotted tail."""
+        return self.tail is NIL
+
+    def span_at(self, index: int) -> Span | None:
+        """Where item `index` starts (the list's own span if unknown)."""
+        if self.spans is not None and 0 <= index < len(self.spans) and self.spans[index]:
+            return self.spans[index]
+        return self.span
+
+    def rest(self, start: int = 1) -> Term:
+        """What follows the first `start` items, as Lisp's `nthcdr`: a List, or a dotted tail."""
+        if start >= len(self):
+            return self.tail
+        spans = self.spans[start:] if self.spans is not None else None
+        return List(tuple.__getitem__(self, slice(start, None)), self.tail, self.span_at(start), spans)
+
+    def __eq__(self, other: object) -> bool:
+        if self is other:
+            return True
+        return (
+            isinstance(other, List)
+            and tuple.__eq__(self, other)
+            and (self.tail is other.tail or self.tail == other.tail)
+        )
+
+    def __ne__(self, other: object) -> bool:
+        return not self.__eq__(other)
+
+    def __hash__(self) -> int:
+        return hash((tuple.__hash__(self), hash(self.tail) if self.tail is not NIL else 0))
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            spans = self.spans[index] if self.spans is not None else None
+            return List(tuple.__getitem__(self, index), None, None, spans)
+        return tuple.__getitem__(self, index)
+
+    def __reduce__(self):
+        if self is NIL:
+            return "NIL"
+        return (List, (tuple(self), self.tail))
+
+    def __copy__(self):
+        return self
+
+    def __deepcopy__(self, memo):
+        return self
+
+    def __repr__(self) -> str:
+        from rpl.sexp.printer import to_text
+
+        return f"<List {to_text(self)}>"
+
+    def __str__(self) -> str:
+        from rpl.sexp.printer import to_text
+
+        return to_text(self)
+
+
+NIL: List = tuple.__new__(List, ())
+NIL.tail, NIL.span, NIL.spans = NIL, None, None
+
+
+def is_term(x: object) -> bool:
+    """True if `x` is a value the reader could produce (or the printer can print)."""
+    if isinstance(x, (Symbol, Keyword, Var, str, List)):
+        return True
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def sym(name: str) -> Symbol:
+    """The symbol named `name` (case as given)."""
+    return Symbol(name)
+
+
+def lst(*items: Term, tail: Term | None = None) -> List:
+    """A list of `items`, dotted with `tail` if given."""
+    return List(items, tail)

@@ -1,0 +1,127 @@
+"""The task tree: every achieve, perceive, at-location and perform the interpreter runs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Iterator, Protocol
+
+from rpl.sexp import List, Symbol, Term
+
+STATUSES = ("created", "running", "done", "failed")
+
+
+class Clock(Protocol):
+    """Where task times come from: wall time on a robot, simulated seconds in projection."""
+
+    def now(self) -> float:
+        """The current time in seconds."""
+
+
+class SimClock:
+    """A simulated clock that only moves when told to."""
+
+    def __init__(self, start: float = 0.0):
+        self.time = float(start)
+
+    def now(self) -> float:
+        """The current simulated time."""
+        return self.time
+
+    def advance(self, seconds: float) -> None:
+        """Let `seconds` of simulated time pass."""
+        if seconds < 0:
+            raise ValueError(f"time cannot go backwards ({seconds} s)")
+        self.time += seconds
+
+
+@dataclass(eq=False)
+class Task:
+    """One node of the task tree: what it runs, where it sits, and what became of it."""
+
+    id: int
+    kind: Symbol
+    goal: Term
+    code: Term
+    path: List
+    parent: "Task | None" = None
+    children: list["Task"] = field(default_factory=list)
+    statuses: list[tuple[str, float]] = field(default_factory=list)
+    result: Any = None
+    error: Term | None = None
+
+    @property
+    def status(self) -> str:
+        """The latest status."""
+        return self.statuses[-1][0]
+
+    def time_of(self, status: str) -> float | None:
+        """When the task last entered `status`, if it did."""
+        return next((t for s, t in reversed(self.statuses) if s == status), None)
+
+    def walk(self) -> Iterator["Task"]:
+        """This task and all its descendants, depth first in creation order."""
+        stack = [self]
+        while stack:
+            task = stack.pop()
+            yield task
+            stack.extend(reversed(task.children))
+
+
+class TaskListener(Protocol):
+    """Something that wants to hear about tasks as they happen (e.g. a trace recorder)."""
+
+    def task_created(self, task: Task) -> None:
+        """`task` was added to the tree."""
+
+    def task_status(self, task: Task, status: str, time: float) -> None:
+        """`task` entered `status` at `time`."""
+
+    def task_finished(self, task: Task) -> None:
+        """`task` is done or failed; its result or error is set."""
+
+
+class TaskTree:
+    """The tasks of one plan run, with stable paths and times from a clock."""
+
+    def __init__(self, clock: Clock, listeners: tuple[TaskListener, ...] = ()):
+        self.clock = clock
+        self.listeners = list(listeners)
+        self.roots: list[Task] = []
+        self._next_id = 1
+        self._counts: dict[tuple[int, Symbol, Term], int] = {}
+
+    def create(self, kind: str, goal: Term, code: Term, label: Term, parent: Task | None) -> Task:
+        """A new task under `parent`; `label` (how the code names it) makes its path part."""
+        kind_symbol = Symbol(kind)
+        key = (parent.id if parent else 0, kind_symbol, label)
+        count = self._counts[key] = self._counts.get(key, 0) + 1
+        part = List((kind_symbol, label, count))
+        path = List((part, *parent.path)) if parent else List((part,))
+        task = Task(self._next_id, kind_symbol, goal, code, path, parent)
+        self._next_id += 1
+        (parent.children if parent else self.roots).append(task)
+        for listener in self.listeners:
+            listener.task_created(task)
+        self.set_status(task, "created")
+        return task
+
+    def set_status(self, task: Task, status: str) -> None:
+        """Move `task` to `status` now."""
+        if status not in STATUSES:
+            raise ValueError(f"unknown task status {status!r}")
+        time = self.clock.now()
+        task.statuses.append((status, time))
+        for listener in self.listeners:
+            listener.task_status(task, status, time)
+
+    def finish(self, task: Task, result: Any = None, error: Term | None = None) -> None:
+        """Mark `task` done with `result`, or failed with `error`."""
+        task.result, task.error = result, error
+        self.set_status(task, "failed" if error is not None else "done")
+        for listener in self.listeners:
+            listener.task_finished(task)
+
+    def tasks(self) -> Iterator[Task]:
+        """Every task, depth first."""
+        for root in self.roots:
+            yield from root.walk()

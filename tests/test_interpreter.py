@@ -1,0 +1,232 @@
+"""The plan interpreter and its task tree, against the in-memory process modules."""
+
+from pathlib import Path
+
+import pytest
+
+from rpl.checker import SPECIAL_FORMS, check_forms
+from rpl.designators import Designator
+from rpl.failures import PlanError
+from rpl.interpreter import FORMS, Interpreter
+from rpl.locations import ExplicitPose, OffsetFromObjects, ResolverChain
+from rpl.process import InMemoryProcessModules
+from rpl.program import load_program, program_of
+from rpl.sexp import List, Symbol, read, read_all, to_text
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+CUPS = {"cup-1": {"type": "cup", "pose": (1.0, 0.2, 0.0)}, "cup-2": {"type": "cup", "pose": (1.0, -0.2, 0.0)}}
+
+
+def run_plan_a(**pm_options):
+    program = load_program([EXAMPLES / "two-cups.rpl"])
+    pm = InMemoryProcessModules(CUPS, **pm_options)
+    interpreter = Interpreter(program, pm, ResolverChain([ExplicitPose(), OffsetFromObjects()]))
+    return interpreter.run(), pm
+
+
+def run_text(text, objects=CUPS, **pm_options):
+    forms = read_all(text, "test.rpl")
+    errors = check_forms([forms])
+    assert not errors, errors
+    pm = InMemoryProcessModules(objects, **pm_options)
+    interpreter = Interpreter(program_of([forms]), pm, ResolverChain([ExplicitPose(), OffsetFromObjects()]))
+    return interpreter.run(), pm
+
+
+def kinds(task):
+    return [child.kind.name for child in task.children]
+
+
+def test_plan_a_task_tree():
+    result, pm = run_plan_a()
+    assert result.success and result.failure is None
+    [plan] = result.tree.roots
+    assert plan.kind is Symbol("plan") and to_text(plan.goal) == "(fetch-two-cups)"
+    assert kinds(plan) == ["achieve", "achieve"]
+    for achieve, (cup, arm) in zip(plan.children, [("cup-1", "left"), ("cup-2", "right")]):
+        assert to_text(achieve.goal) == f"(achieve (entity-picked-up (an object (type cup) (name {cup})) {arm}))"
+        assert kinds(achieve) == ["perceive", "at-location"]
+        at_location = achieve.children[1]
+        assert kinds(at_location) == ["achieve", "perform"]
+        navigate, pick_up = at_location.children
+        assert to_text(navigate.goal).startswith("(achieve (loc robot (pose ")
+        assert kinds(navigate) == ["perform"]
+        assert to_text(pick_up.goal) == (
+            f"(perform (an action (type pick-up) (an object (type cup) (name {cup})) (arm {arm})))")
+    assert [a[1] for a in pm.log] == ["perceive", "navigate", "pick-up"] * 2
+    assert pm.holding == {"left": "cup-1", "right": "cup-2"}
+
+
+def test_statuses_and_times():
+    result, _ = run_plan_a()
+    for task in result.tree.tasks():
+        assert [s for s, _ in task.statuses] == ["created", "running", "done"]
+        times = [t for _, t in task.statuses]
+        assert times == sorted(times)
+        if task.parent:
+            assert task.parent.time_of("running") <= times[0]
+            assert times[-1] <= task.parent.time_of("done")
+    assert result.tree.roots[0].time_of("done") == 2 * (1.0 + 10.0 + 4.0)
+
+
+def test_at_location_goal_has_the_papers_shape():
+    result, _ = run_plan_a()
+    at_location = result.tree.roots[0].children[0].children[1]
+    goal = at_location.goal
+    assert goal[0] is Symbol("at-location") and len(goal[1]) == 1
+    assert to_text(goal[1][0]) == "(a location (to pick-up) (an object (type cup) (name cup-1)) (arm left))"
+    assert to_text(goal.rest(2)) == "((perform (an action (type pick-up) (object ?obj) (arm ?arm))))"
+    assert at_location.code.span is not None and at_location.code.span.line == 15
+
+
+def test_paths_are_stable_across_runs():
+    first, _ = run_plan_a()
+    second, _ = run_plan_a()
+    paths = [to_text(t.path) for t in first.tree.tasks()]
+    assert paths == [to_text(t.path) for t in second.tree.tasks()]
+    assert len(set(paths)) == len(paths)
+    assert paths[0] == "((plan fetch-two-cups 1))"
+    assert paths[1] == "((achieve (entity-picked-up ?cup-1 left) 1) (plan fetch-two-cups 1))"
+
+
+def test_failing_perform_fails_its_ancestors():
+    result, pm = run_plan_a(outcomes={"pick-up": [None, "grasp-failed"]})
+    assert not result.success and result.failure.kind == "grasp-failed"
+    plan = result.tree.roots[0]
+    first, second = plan.children
+    assert first.status == "done"
+    pick_up = second.children[1].children[1]
+    chain = [pick_up, pick_up.parent, pick_up.parent.parent, plan]
+    assert [t.status for t in chain] == ["failed"] * 4
+    for task in chain:
+        assert task.error[0] is Symbol("grasp-failed") and "pick-up cup-2 right failed" in task.error[1]
+    assert [t.status for t in second.children] == ["done", "failed"]
+    assert pm.holding == {"left": "cup-1"}
+
+
+GOALS = """
+(def-goal (achieve (entity-picked-up ?obj ?arm))
+  (perceive ?obj)
+  (at-location ((a location (to pick-up) (the object ?obj) (arm ?arm)))
+    (perform (an action (type pick-up) (object ?obj) (arm ?arm)))))
+"""
+
+
+def test_retry_after_failure():
+    result, pm = run_text(GOALS + """
+(def-plan p ()
+  (with-designators ((?cup (an object (type cup))))
+    (with-failure-handling ((manipulation-failed ?e (retry 2)))
+      (achieve (entity-picked-up ?cup left)))))""", outcomes={"pick-up": ["grasp-failed", "grasp-failed"]})
+    assert result.success
+    achieves = result.tree.roots[0].children
+    assert [a.status for a in achieves] == ["failed", "failed", "done"]
+    assert len({to_text(a.path) for a in achieves}) == 3
+    assert [to_text(a.path[0]) for a in achieves][-1].endswith(" 3)")
+
+
+def test_retry_budget_exhausted():
+    result, _ = run_text(GOALS + """
+(def-plan p ()
+  (with-designators ((?cup (an object (type cup))))
+    (with-failure-handling ((grasp-failed ?e (retry 1)))
+      (achieve (entity-picked-up ?cup left)))))""", outcomes={"pick-up": ["grasp-failed"] * 3})
+    assert not result.success and result.failure.kind == "grasp-failed"
+    assert len(result.tree.roots[0].children) == 2
+
+
+def test_handler_return_and_unhandled_class():
+    result, _ = run_text("""
+(def-plan p ()
+  (let ((?v (with-failure-handling ((object-not-found ?e (return ?e)))
+              (perceive (an object (type bowl))))))
+    ?v))""")
+    assert result.success and result.value[0] is Symbol("object-not-found")
+    result, _ = run_text("""
+(def-plan p ()
+  (with-failure-handling ((grasp-failed ?e (return 1)))
+    (fail my-failure "nope")))""")
+    assert result.failure.kind == "my-failure" and result.failure.message == "nope"
+
+
+def test_first_matching_def_goal_in_file_order():
+    result, pm = run_text("""
+(def-goal (achieve (greeted ?who)) (fail wrong "not this one"))
+(def-goal (achieve (greeted world)) (seq 1))
+(def-plan p () (achieve (greeted world)))""")
+    assert result.failure.kind == "wrong"
+    result, _ = run_text("""
+(def-goal (achieve (greeted world)) (seq 1))
+(def-goal (achieve (greeted ?who)) (fail wrong "not this one"))
+(def-plan p () (achieve (greeted world)))""")
+    assert result.success and result.value == 1
+
+
+def test_no_matching_goal_at_run_time_is_a_plan_error():
+    forms = read_all("(def-plan p (?g) (achieve ?g))", "t.rpl")
+    interpreter = Interpreter(program_of([forms]), InMemoryProcessModules({}))
+    with pytest.raises(PlanError, match=r"t.rpl:1:27: no def-goal matches \(achieve \(fly\)\)"):
+        interpreter.run(args=[read("(fly)")])
+    assert interpreter.tree.roots[0].status == "failed"
+
+
+def test_at_location_skips_navigation_when_there():
+    result, pm = run_text("""
+(def-plan p ()
+  (with-designators ((?here (a location (pose 1.0 2.0 0.5))))
+    (at-location (?here) (seq 1))
+    (at-location (?here) (seq 2))))""")
+    assert result.success and result.value == 2
+    assert [a[1] for a in pm.log] == ["navigate"]
+    first, second = result.tree.roots[0].children
+    assert kinds(first) == ["achieve"] and kinds(second) == []
+    assert pm.robot_pose() == (1.0, 2.0, 0.5)
+
+
+def test_designators_nest_and_repeat_keys():
+    result, _ = run_text("""
+(def-plan p ()
+  (with-designators ((?c1 (an object (type cup) (name cup-1)))
+                     (?c2 (an object (type cup) (name cup-2))))
+    (a location (to pick-up) (the object ?c1) (the object ?c2) (the object (type cup)))))""")
+    loc = result.value
+    assert isinstance(loc, Designator) and loc.kind is Symbol("location")
+    objects = list(loc.get_all("object"))
+    assert [o.name for o in objects[:2]] == ["cup-1", "cup-2"] and objects[2].get("type") is Symbol("cup")
+    assert to_text(loc.description()) == (
+        "(a location (to pick-up) (an object (type cup) (name cup-1)) "
+        "(an object (type cup) (name cup-2)) (the object (type cup)))")
+
+
+def test_perceive_updates_the_designator_and_resolution_uses_it():
+    result, pm = run_text(GOALS + """
+(def-plan p ()
+  (with-designators ((?cup (an object (type cup) (name cup-2))))
+    (achieve (entity-picked-up ?cup right))
+    ?cup))""")
+    cup = result.value
+    assert cup.belief.name == "cup-2" and cup.belief.pose == (1.0, -0.2, 0.0)
+    navigate = [a for a in pm.log if a[1] == "navigate"][0]
+    assert navigate[2][0][:2] == pytest.approx((0.4, -0.2))
+
+
+def test_let_if_seq_par_and_plan_calls():
+    result, _ = run_text("""
+(def-plan p ()
+  (let ((?a 1) (?b (double ?a)))
+    (if () (fail never) (par (seq ?b)))))
+(def-plan double (?x) (let ((?r (list ?x ?x))) ?r))""")
+    assert result.success and to_text(result.value) == "(list 1 1)"
+    plan_tasks = [t for t in result.tree.tasks() if t.kind is Symbol("plan")]
+    assert [to_text(t.goal) for t in plan_tasks] == ["(p)", "(double 1)"]
+
+
+def test_interpreter_and_checker_agree_on_special_forms():
+    assert set(FORMS) == set(SPECIAL_FORMS)
+
+
+def test_task_results_are_values():
+    result, _ = run_plan_a()
+    perceive = result.tree.roots[0].children[0].children[0]
+    assert isinstance(perceive.result, Designator)
+    assert isinstance(result.tree.roots[0].goal, List)
