@@ -1,0 +1,112 @@
+"""Base locations relative to table edges: the paper's relative feature space and FIXED strategy.
+
+Edge frame (the paper's F_GSM, appendix C): origin where the normal from the object to its
+nearest table edge meets the edge; x axis along the inward normal (into the table), y axis along
+the edge (x rotated by +90°). In it:
+- the object is at (Δx_obj, 0): Δx_obj > 0 is its distance from the edge;
+- Δψ_obj is the handle direction relative to the outward normal (0: handle pointing at a robot
+  standing in front of the edge; positive: turned towards the robot's right);
+- the robot base is at (Δx_rob, Δy_rob), Δx_rob < 0 in front of the table, always facing it
+  (base yaw = the frame's yaw).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from projection.geometry import Pose2D, compose, relative, wrap_angle
+from projection.specs import ROBOT_RADIUS, TableSpec, WorldSpec
+from projection.specs import _closest_on_segment  # noqa: PLC2701 (shared geometry helper)
+
+FIXED_OFFSETS = {"right": (-0.45, 0.45), "left": (-0.45, -0.45)}
+"""FIXED strategy offsets (Δx_rob, Δy_rob) per arm, inside the measured success region at Δψ=0."""
+
+MIN_EDGE_CLEARANCE = ROBOT_RADIUS + 0.03
+"""FIXED never puts the base centre closer than this to a table (its radius plus a margin)."""
+
+
+@dataclass(frozen=True)
+class Edge:
+    """The nearest table edge to a point: the segment, the foot of the normal, the inward yaw."""
+
+    table: str
+    start: tuple[float, float]
+    end: tuple[float, float]
+    foot: tuple[float, float]
+    inward_yaw: float
+    distance: float
+
+    @property
+    def frame(self) -> Pose2D:
+        """The edge frame: origin at the foot point, x into the table."""
+        return (self.foot[0], self.foot[1], self.inward_yaw)
+
+
+def nearest_edge(table: TableSpec, x: float, y: float) -> Edge:
+    """The outer-boundary segment of `table` nearest to the world point (x, y)."""
+    px, py, _ = relative(table.pose, (x, y, 0.0))
+    best = None
+    for seg in table.boundary_segments():
+        qx, qy = _closest_on_segment(px, py, seg)
+        d = math.hypot(px - qx, py - qy)
+        if best is None or d < best[0] - 1e-12:
+            best = (d, seg, (qx, qy))
+    d, seg, (qx, qy) = best
+    # Segments run counter-clockwise, so the table is on their left: inward = direction + 90°.
+    inward = math.atan2(seg[3] - seg[1], seg[2] - seg[0]) + math.pi / 2
+    to_world = lambda u, v: compose(table.pose, (u, v, 0.0))[:2]  # noqa: E731
+    return Edge(table.name, to_world(seg[0], seg[1]), to_world(seg[2], seg[3]), to_world(qx, qy),
+                wrap_angle(inward + table.yaw), d)
+
+
+def object_edge(spec: WorldSpec, table: str, object_pose: Pose2D) -> Edge:
+    """The nearest edge of the named table to an object."""
+    return nearest_edge(spec.table(table), object_pose[0], object_pose[1])
+
+
+def object_features(edge: Edge, object_pose: Pose2D) -> tuple[float, float]:
+    """(Δx_obj, Δψ_obj) of an object pose in an edge frame."""
+    rel = relative(edge.frame, object_pose)
+    handle = rel[2] + math.pi / 2          # the mug's handle points along its +y
+    return (rel[0], wrap_angle(handle - math.pi))
+
+
+def object_pose_from_features(edge: Edge, dx_obj: float, dpsi_obj: float,
+                              along: float = 0.0) -> Pose2D:
+    """World pose of an object at (Δx_obj, Δψ_obj), `along` metres along the edge from the foot."""
+    yaw = math.pi + dpsi_obj - math.pi / 2
+    return compose(edge.frame, (dx_obj, along, yaw))
+
+
+def base_features(edge: Edge, base_pose: Pose2D) -> tuple[float, float]:
+    """(Δx_rob, Δy_rob) of a base pose in an edge frame."""
+    rel = relative(edge.frame, base_pose)
+    return (rel[0], rel[1])
+
+
+def base_pose_from_features(edge: Edge, dx_rob: float, dy_rob: float) -> Pose2D:
+    """The world base pose at (Δx_rob, Δy_rob), facing the edge."""
+    return compose(edge.frame, (dx_rob, dy_rob, 0.0))
+
+
+def fixed_base_pose(spec: WorldSpec, object_pose: Pose2D, arm: str, table: str | None = None,
+                    offset: tuple[float, float] | None = None) -> Pose2D:
+    """The FIXED strategy: a fixed offset from the (perceived) object, facing its nearest edge.
+
+    The base is pushed back along the normal until it keeps MIN_EDGE_CLEARANCE from every table.
+    """
+    if arm not in FIXED_OFFSETS:
+        raise ValueError(f"unknown arm {arm!r} (arms: {', '.join(FIXED_OFFSETS)})")
+    tables = spec.tables if table is None else (spec.table(table),)
+    edge = min((nearest_edge(t, object_pose[0], object_pose[1]) for t in tables),
+               key=lambda e: e.distance)
+    dx, dy = offset or FIXED_OFFSETS[arm]
+    dx = min(dx, -MIN_EDGE_CLEARANCE)
+    pose = base_pose_from_features(edge, dx, dy)
+    for _ in range(100):
+        if min(t.distance(pose[0], pose[1]) for t in spec.tables) >= MIN_EDGE_CLEARANCE:
+            return pose
+        dx -= 0.02
+        pose = base_pose_from_features(edge, dx, dy)
+    raise ValueError(f"no FIXED base pose clear of the tables for object at {object_pose[:2]}")

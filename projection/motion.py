@@ -1,0 +1,201 @@
+"""Executing arm motions in the physics, with collision monitoring and a protective stop.
+
+Joint targets are interpolated at a capped joint speed (jumping to a target overshoots and
+knocks objects over). Contacts of the robot with tables, the floor, objects or the other arm
+(contact points with negative distance beyond a small tolerance) are `collision` events; the
+motion then stops where it is, as a real arm's protective stop would.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pybullet as p
+
+from projection import scene
+from projection.geometry import transform
+
+if TYPE_CHECKING:
+    from projection.world import World
+
+COLLISION_TOLERANCE = 5e-4
+"""Penetration (m) below which a touching contact is not a collision."""
+
+TRANSIT_SPEED = 2.0     # rad/s, free-space motions (the real Panda allows 2.175)
+CARTESIAN_SPEED = 0.75  # rad/s, approach, lift and place
+CHECK_EVERY = 2         # physics steps between contact checks
+FINGER_LINKS = frozenset(scene.FINGER_JOINTS)
+
+
+@dataclass(frozen=True)
+class Allowance:
+    """Contacts that are not collisions: an object touched by one arm's fingers or whole hand."""
+
+    arm: str | None = None
+    obj: str | None = None
+    whole_arm: bool = False
+
+
+def robot_collisions(world: "World", allow: Allowance) -> list[tuple[str, str, float]]:
+    """Current robot contacts that are collisions, as (robot link, other, depth)."""
+    found = []
+    robot_bodies = [world.robot.base, *world.robot.arms.values()]
+    held = {h.name: arm for arm, h in world.held.items()}
+    for body in robot_bodies:
+        for cp in p.getContactPoints(bodyA=body, physicsClientId=world.client):
+            if cp[8] >= -COLLISION_TOLERANCE:
+                continue
+            other, link = cp[2], cp[3]
+            if world.is_robot_body(other):
+                if other == body:
+                    continue
+                name = next(a for a, b in world.robot.arms.items() if b == other) + "-arm"
+            else:
+                name = world.body_name(other)
+                if _allowed(world, body, link, name, allow, held):
+                    continue
+            found.append((world.robot.link_names.get((body, link), "robot"), name, -cp[8]))
+    return found
+
+
+def _allowed(world: "World", body: int, link: int, name: str, allow: Allowance,
+             held: dict[str, str]) -> bool:
+    if name in held and world.robot.arms[held[name]] == body:
+        return True
+    if allow.arm is None or name != allow.obj or world.robot.arms[allow.arm] != body:
+        return False
+    return allow.whole_arm or link in FINGER_LINKS
+
+
+def base_collisions(world: "World") -> list[tuple[str, str, float]]:
+    """Overlaps of the (kinematic) base with tables and objects, by closest-point query."""
+    found = []
+    for name, body in list(world.tables.items()) + list(world.objects.items()):
+        for cp in p.getClosestPoints(world.robot.base, body, 0.0, physicsClientId=world.client):
+            if cp[8] < -COLLISION_TOLERANCE:
+                found.append(("base", name, -cp[8]))
+                break
+    return found
+
+
+def kinematic_collisions(world: "World") -> list[tuple[str, str, float]]:
+    """Overlaps of any robot part (and held objects) with tables and non-held objects, by query.
+
+    Used for kinematic (teleported) motions, where the solver produces no contacts.
+    """
+    found = base_collisions(world)
+    held = {h.name for h in world.held.values()}
+    movers = [(world.robot.arms[a], f"{a}_arm") for a in scene.ARMS]
+    movers += [(world.objects[n], n) for n in held]
+    for body, label in movers:
+        for name, other in list(world.tables.items()) + list(world.objects.items()):
+            if name in held or other == body:
+                continue
+            for cp in p.getClosestPoints(body, other, 0.0, physicsClientId=world.client):
+                if cp[8] < -COLLISION_TOLERANCE:
+                    link = world.robot.link_names.get((body, cp[3]), label)
+                    found.append((link, name, -cp[8]))
+                    break
+    return found
+
+
+class CollisionLog:
+    """Records each (robot link, other) collision once per operation as a `collision` event."""
+
+    def __init__(self, world: "World") -> None:
+        self.world = world
+        self.seen: set[tuple[str, str]] = set()
+
+    def add(self, collisions: list[tuple[str, str, float]]) -> bool:
+        """Record new collisions; True if there were any collisions at all."""
+        for link, other, depth in collisions:
+            if (link, other) not in self.seen:
+                self.seen.add((link, other))
+                self.world.record("collision", a="robot", b=other, link=link, depth=round(depth, 5))
+        return bool(collisions)
+
+    @property
+    def any(self) -> bool:
+        """Whether a collision was recorded."""
+        return bool(self.seen)
+
+
+def move_arm(world: "World", arm: str, targets: list[np.ndarray], speed: float,
+             allow: Allowance, collisions: CollisionLog, stop_on_collision: bool = True) -> bool:
+    """Drive an arm through joint targets; False if a collision stopped it."""
+    q = world.commanded[arm].copy()
+    for target in targets:
+        target = np.asarray(target, dtype=float)
+        n = max(1, math.ceil(np.abs(target - q).max() / (speed * world_dt(world))))
+        for k in range(1, n + 1):
+            world.command_arm(arm, q + (target - q) * (k / n))
+            world.step()
+            if k % CHECK_EVERY == 0 and collisions.add(robot_collisions(world, allow)):
+                if stop_on_collision:
+                    world.command_arm(arm, scene.arm_config(world.client, world.robot.arms[arm]))
+                    return False
+        q = target
+    return settle(world, arm, allow, collisions, stop_on_collision)
+
+
+def settle(world: "World", arm: str, allow: Allowance, collisions: CollisionLog,
+           stop_on_collision: bool = True, max_steps: int = 24, tol: float = 0.01) -> bool:
+    """Step until the arm reaches its commanded configuration (or max_steps); False on collision."""
+    body = world.robot.arms[arm]
+    for k in range(max_steps):
+        if np.abs(scene.arm_config(world.client, body) - world.commanded[arm]).max() < tol:
+            break
+        world.step()
+        if collisions.add(robot_collisions(world, allow)) and stop_on_collision:
+            return False
+    return True
+
+
+def wait(world: "World", seconds: float, allow: Allowance, collisions: CollisionLog) -> bool:
+    """Step the physics for a while (gripper closing, holding); False on collision."""
+    steps = max(1, round(seconds / world_dt(world)))
+    ok = True
+    for k in range(1, steps + 1):
+        world.step()
+        if k % CHECK_EVERY == 0 and collisions.add(robot_collisions(world, allow)):
+            ok = False
+    return ok
+
+
+def world_dt(world: "World") -> float:
+    """The world's physics step."""
+    from projection.world import TIME_STEP
+
+    return TIME_STEP
+
+
+def fingers_touch(world: "World", arm: str, obj: str) -> bool:
+    """Whether both fingers of an arm touch an object."""
+    body, other = world.robot.arms[arm], world.objects[obj]
+    return all(p.getContactPoints(body, other, link, -1, physicsClientId=world.client)
+               for link in scene.FINGER_JOINTS)
+
+
+def finger_opening(world: "World", arm: str) -> float:
+    """Distance between the fingers (m)."""
+    states = p.getJointStates(world.robot.arms[arm], scene.FINGER_JOINTS, physicsClientId=world.client)
+    return states[0][0] + states[1][0]
+
+
+def tcp_transform(world: "World", arm: str) -> np.ndarray:
+    """True world transform (4x4) of an arm's TCP."""
+    state = p.getLinkState(world.robot.arms[arm], scene.TCP_LINK_INDEX,
+                           computeForwardKinematics=1, physicsClientId=world.client)
+    t = np.eye(4)
+    t[:3, :3] = np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+    t[:3, 3] = state[4]
+    return t
+
+
+def object_transform(world: "World", name: str) -> np.ndarray:
+    """True world transform (4x4) of an object's frame."""
+    pos, orn = scene.get_frame_pose(world.client, world.objects[name])
+    return transform(np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3), pos)

@@ -1,0 +1,173 @@
+"""The robot's planning scene: a kinematic copy of the world as the robot believes it to be.
+
+Motion planning must use the robot's beliefs, not the simulator's truth: the robot stands where
+it thinks it stands and the objects are where it perceived them. The planning scene is a second
+pybullet DIRECT client owned by the World (never stepped), holding the map's tables, the robot,
+and static copies of the objects at their believed poses, used only for collision queries.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from projection import scene
+from projection.geometry import Pose2D, quat_from_matrix
+from projection.specs import WorldSpec
+
+FAR_AWAY = (50.0, 50.0, -10.0)
+"""Where objects the robot has no belief about are parked in the planning scene."""
+
+
+@dataclass(frozen=True)
+class Held:
+    """An object in a hand: its name and its pose in the TCP frame (4x4)."""
+
+    name: str
+    tcp_to_object: np.ndarray
+
+
+class PlanningScene:
+    """Collision queries for arm configurations against the robot's belief of the world."""
+
+    def __init__(self, spec: WorldSpec, margin: float = 0.005) -> None:
+        self.margin = margin
+        self.client = p.connect(p.DIRECT)
+        self.tables = {t.name: scene.build_table(self.client, t, visual=False) for t in spec.tables}
+        self.objects = {o.name: scene.build_mug(self.client, o, FAR_AWAY[2], static=True)
+                        for o in spec.objects}
+        self.robot = scene.build_robot(self.client, spec.robot.pose, visual=False, base_height=0.49)
+        self.held: dict[str, Held] = {}
+        self._aabb_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self.checks = 0
+
+    def close(self) -> None:
+        """Disconnect the planning client."""
+        if self.client >= 0:
+            p.disconnect(self.client)
+            self.client = -1
+
+    def sync(self, base_belief: Pose2D, configs: dict[str, np.ndarray],
+             object_beliefs: dict[str, tuple[float, float, float, float] | None],
+             held: dict[str, Held]) -> None:
+        """Set the believed robot pose, the arm configurations and the believed object poses."""
+        scene.place_robot(self.client, self.robot, base_belief)
+        for arm, q in configs.items():
+            fingers = 0.0 if arm in held else scene.FINGER_OPEN
+            scene.set_arm_config(self.client, self.robot.arms[arm], q, fingers)
+        self.held = dict(held)
+        held_names = {h.name for h in held.values()}
+        for name, body in self.objects.items():
+            pose = object_beliefs.get(name)
+            if pose is None or name in held_names:
+                scene.set_frame_pose(self.client, body, FAR_AWAY, (0, 0, 0, 1))
+            else:
+                x, y, z, yaw = pose
+                scene.set_frame_pose(self.client, body, (x, y, z), (0, 0, np.sin(yaw / 2), np.cos(yaw / 2)))
+        self._aabb_cache.clear()
+        for arm in held:
+            self._move_held(arm)
+
+    def set_config(self, arm: str, q: np.ndarray) -> None:
+        """Put one arm (and what it holds) into configuration q."""
+        body = self.robot.arms[arm]
+        for j, v in zip(scene.ARM_JOINTS, q):
+            p.resetJointState(body, j, float(v), physicsClientId=self.client)
+        if arm in self.held:
+            self._move_held(arm)
+
+    def _move_held(self, arm: str) -> None:
+        held = self.held[arm]
+        tcp = self.tcp_transform(arm)
+        t = tcp @ held.tcp_to_object
+        scene.set_frame_pose(self.client, self.objects[held.name], tuple(t[:3, 3]),
+                             quat_from_matrix(t[:3, :3]))
+
+    def tcp_transform(self, arm: str) -> np.ndarray:
+        """World transform (4x4) of an arm's TCP in its current planning configuration."""
+        state = p.getLinkState(self.robot.arms[arm], scene.TCP_LINK_INDEX,
+                               computeForwardKinematics=1, physicsClientId=self.client)
+        t = np.eye(4)
+        t[:3, :3] = np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        t[:3, 3] = state[4]
+        return t
+
+    def _aabb(self, body: int) -> tuple[np.ndarray, np.ndarray]:
+        if body not in self._aabb_cache:
+            lo, hi = p.getAABB(body, -1, physicsClientId=self.client)
+            lo, hi = np.array(lo), np.array(hi)
+            for j in range(p.getNumJoints(body, physicsClientId=self.client)):
+                a, b = p.getAABB(body, j, physicsClientId=self.client)
+                lo, hi = np.minimum(lo, a), np.maximum(hi, b)
+            self._aabb_cache[body] = (lo, hi)
+        return self._aabb_cache[body]
+
+    def _arm_aabb(self, body: int) -> tuple[np.ndarray, np.ndarray]:
+        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+        for j in range(1, p.getNumJoints(body, physicsClientId=self.client)):
+            a, b = p.getAABB(body, j, physicsClientId=self.client)
+            lo, hi = np.minimum(lo, a), np.maximum(hi, b)
+        return lo, hi
+
+    def collides(self, arm: str, q: np.ndarray, ignore: frozenset[str] = frozenset()) -> bool:
+        """Whether arm at q comes within the margin of anything but the objects in `ignore`."""
+        self.set_config(arm, q)
+        self.checks += 1
+        body = self.robot.arms[arm]
+        lo, hi = self._arm_aabb(body)
+        movers = [body]
+        if arm in self.held:
+            held_body = self.objects[self.held[arm].name]
+            movers.append(held_body)
+            a, b = p.getAABB(held_body, -1, physicsClientId=self.client)
+            lo, hi = np.minimum(lo, a), np.maximum(hi, b)
+            ignore = ignore | {self.held[arm].name}
+        lo, hi = lo - self.margin, hi + self.margin
+        for other in self._obstacles(arm, ignore):
+            olo, ohi = self._aabb(other) if other not in self.robot.arms.values() else self._arm_aabb(other)
+            if np.any(olo > hi) or np.any(ohi < lo):
+                continue
+            for mover in movers:
+                if p.getClosestPoints(mover, other, self.margin, physicsClientId=self.client):
+                    return True
+        return False
+
+    def _obstacles(self, arm: str, ignore: frozenset[str]) -> list[int]:
+        others = list(self.tables.values())
+        others += [b for n, b in self.objects.items() if n not in ignore]
+        others += [b for a, b in self.robot.arms.items() if a != arm]
+        others.append(self.robot.base)
+        return others
+
+    def path_collides(self, arm: str, q0: np.ndarray, q1: np.ndarray, step: float = 0.04,
+                      ignore: frozenset[str] = frozenset()) -> bool:
+        """Whether the straight joint-space segment q0 → q1 collides, checked every `step` rad.
+
+        The end point q1 is checked; q0 is assumed checked already. Samples are visited in
+        bisection order so that a collision is usually found after few checks.
+        """
+        n = max(1, int(np.ceil(np.abs(q1 - q0).max() / step)))
+        for k in _bisection_order(n):
+            if self.collides(arm, q0 + (q1 - q0) * (k / n), ignore):
+                return True
+        return False
+
+
+def _bisection_order(n: int) -> list[int]:
+    """1..n with n first, then midpoints of ever finer halvings."""
+    order, seen = [n], {0, n}
+    intervals = [(0, n)]
+    while intervals:
+        nxt = []
+        for a, b in intervals:
+            if b - a < 2:
+                continue
+            m = (a + b) // 2
+            if m not in seen:
+                seen.add(m)
+                order.append(m)
+            nxt += [(a, m), (m, b)]
+        intervals = nxt
+    return order

@@ -1,0 +1,296 @@
+"""Plain descriptions of a kitchen world (tables, objects, robot, noise) and their validation.
+
+These dataclasses need no physics; `projection.world.World` builds a simulation from them and
+`projection.worldfile` (the lead's) fills them from s-expression world files.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from projection.geometry import Pose2D, compose, relative
+
+Rect = tuple[float, float, float, float]
+"""An axis-aligned rectangle (centre x, centre y, size x, size y) in a table's own frame."""
+
+ROBOT_RADIUS = 0.3
+"""Radius of the robot's round base (m)."""
+
+MUG_RADIUS = 0.041
+MUG_HANDLE_REACH = 0.081
+MUG_HEIGHT = 0.10
+
+OBJECT_TYPES = ("cup", "mug")
+"""Object types the world can build (both are the handled mug)."""
+
+
+@dataclass(frozen=True)
+class TableSpec:
+    """A table (a solid counter, floor to top): rectangular, or a union of rectangles (L-shaped)."""
+
+    name: str
+    x: float
+    y: float
+    yaw: float = 0.0
+    size: tuple[float, float] = (1.2, 0.8)
+    height: float = 0.75
+    extra_rects: tuple[Rect, ...] = ()
+
+    @classmethod
+    def l_shaped(cls, name: str, x: float, y: float, yaw: float = 0.0, length_x: float = 2.0,
+                 length_y: float = 1.6, depth: float = 0.7, height: float = 0.75) -> "TableSpec":
+        """An L of two arms of `depth` width; (x, y) is the outer corner, arms along +x and +y."""
+        arm_x = (length_x / 2.0, depth / 2.0, length_x, depth)
+        arm_y = (depth / 2.0, depth + (length_y - depth) / 2.0, depth, length_y - depth)
+        return cls(name, x, y, yaw, (arm_x[2], arm_x[3]), height, (arm_y,)).shifted(arm_x[:2])
+
+    def shifted(self, centre: tuple[float, float]) -> "TableSpec":
+        """The same table with its first rectangle centred at `centre` of the current frame."""
+        extra = tuple((r[0] - centre[0], r[1] - centre[1], r[2], r[3]) for r in self.extra_rects)
+        cx, cy, _ = compose((self.x, self.y, self.yaw), (centre[0], centre[1], 0.0))
+        return TableSpec(self.name, cx, cy, self.yaw, self.size, self.height, extra)
+
+    @property
+    def pose(self) -> Pose2D:
+        """Pose of the table frame in the world."""
+        return (self.x, self.y, self.yaw)
+
+    def rects(self) -> tuple[Rect, ...]:
+        """All rectangles of the table top in the table frame."""
+        return ((0.0, 0.0, self.size[0], self.size[1]),) + tuple(self.extra_rects)
+
+    def distance(self, x: float, y: float) -> float:
+        """Signed distance (m) from a world point to the table's footprint (negative inside)."""
+        px, py, _ = relative(self.pose, (x, y, 0.0))
+        best_out, best_in, inside = math.inf, 0.0, False
+        for cx, cy, sx, sy in self.rects():
+            dx, dy = abs(px - cx) - sx / 2.0, abs(py - cy) - sy / 2.0
+            if dx <= 0 and dy <= 0:
+                inside = True
+                best_in = min(best_in, max(dx, dy))
+            else:
+                best_out = min(best_out, math.hypot(max(dx, 0.0), max(dy, 0.0)))
+        if not inside:
+            return best_out
+        return self._inside_depth(px, py)
+
+    def _inside_depth(self, px: float, py: float) -> float:
+        return -min(math.hypot(px - qx, py - qy) for qx, qy in
+                    (_closest_on_segment(px, py, s) for s in self.boundary_segments()))
+
+    def boundary_segments(self) -> list[tuple[float, float, float, float]]:
+        """Outer boundary of the union of rectangles as segments (x0, y0, x1, y1), table frame.
+
+        Each segment runs so that the table lies on its left (counter-clockwise boundary).
+        """
+        segments = []
+        rects = self.rects()
+        for i, (cx, cy, sx, sy) in enumerate(rects):
+            x0, x1, y0, y1 = cx - sx / 2, cx + sx / 2, cy - sy / 2, cy + sy / 2
+            for seg in ((x0, y0, x1, y0), (x1, y0, x1, y1), (x1, y1, x0, y1), (x0, y1, x0, y0)):
+                others = [r for j, r in enumerate(rects) if j != i]
+                segments.extend(_exterior_parts(seg, others))
+        return segments
+
+    def contains(self, x: float, y: float, margin: float = 0.0) -> bool:
+        """Whether a world point lies on the table top at least `margin` inside its boundary."""
+        return self.distance(x, y) <= -margin
+
+
+def _closest_on_segment(px: float, py: float, seg: tuple[float, float, float, float]) -> tuple[float, float]:
+    x0, y0, x1, y1 = seg
+    dx, dy = x1 - x0, y1 - y0
+    t = max(0.0, min(1.0, ((px - x0) * dx + (py - y0) * dy) / (dx * dx + dy * dy)))
+    return x0 + t * dx, y0 + t * dy
+
+
+def _exterior_parts(seg: tuple[float, float, float, float], others: list[Rect],
+                    eps: float = 1e-9) -> list[tuple[float, float, float, float]]:
+    """Pieces of an axis-aligned segment not covered by (inside or on the edge of) other rects."""
+    x0, y0, x1, y1 = seg
+    horizontal = abs(y1 - y0) < eps
+    a, b = (x0, x1) if horizontal else (y0, y1)
+    lo, hi = min(a, b), max(a, b)
+    cuts = []
+    for cx, cy, sx, sy in others:
+        fixed, flo, fhi = (y0, cy - sy / 2, cy + sy / 2) if horizontal else (x0, cx - sx / 2, cx + sx / 2)
+        if flo - eps <= fixed <= fhi + eps:
+            clo, chi = (cx - sx / 2, cx + sx / 2) if horizontal else (cy - sy / 2, cy + sy / 2)
+            cuts.append((max(lo, clo), min(hi, chi)))
+    pieces, start = [], lo
+    for clo, chi in sorted(c for c in cuts if c[1] > c[0] + eps):
+        if clo > start + eps:
+            pieces.append((start, clo))
+        start = max(start, chi)
+    if hi > start + eps:
+        pieces.append((start, hi))
+    out = []
+    for plo, phi in pieces:
+        if b < a:
+            plo, phi = phi, plo
+        out.append((plo, y0, phi, y1) if horizontal else (x0, plo, x1, phi))
+    return out
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """An object standing upright on a named table; pose (x, y, yaw) in the world frame."""
+
+    name: str
+    table: str
+    x: float
+    y: float
+    yaw: float = 0.0
+    type: str = "cup"
+    mass: float = 0.25
+
+    @property
+    def pose(self) -> Pose2D:
+        """Planar pose of the object in the world."""
+        return (self.x, self.y, self.yaw)
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """The robot's start pose (x, y, yaw) in the world."""
+
+    x: float = 0.0
+    y: float = 0.0
+    yaw: float = 0.0
+
+    @property
+    def pose(self) -> Pose2D:
+        """Planar start pose."""
+        return (self.x, self.y, self.yaw)
+
+
+@dataclass(frozen=True)
+class NoiseSpec:
+    """Localization and perception noise (standard deviations; m and rad).
+
+    Localization: Σ_rob = diag(loc_std)² in the robot's frame (forward, left, yaw) at arrival.
+    Perception: position std = pos_std + pos_std_per_m · distance (each axis, sensor frame),
+    yaw std = yaw_std + yaw_std_per_m · distance; objects farther than max_range are not seen.
+    """
+
+    loc_std: tuple[float, float, float] = (0.01, 0.01, 0.01)
+    pos_std: float = 0.005
+    pos_std_per_m: float = 0.005
+    yaw_std: float = 0.03
+    yaw_std_per_m: float = 0.05
+    max_range: float = 3.0
+
+    @property
+    def localization_cov(self) -> np.ndarray:
+        """Σ_rob as a 3x3 covariance in the robot frame."""
+        return np.diag(np.square(self.loc_std))
+
+    @classmethod
+    def noiseless(cls) -> "NoiseSpec":
+        """No localization or perception error (for learning trials with exact poses)."""
+        return cls((0.0, 0.0, 0.0), 0.0, 0.0, 0.0, 0.0, 100.0)
+
+
+@dataclass(frozen=True)
+class WorldSpec:
+    """A complete world: tables, objects on them, the robot, and the noise model."""
+
+    name: str
+    tables: tuple[TableSpec, ...]
+    objects: tuple[ObjectSpec, ...] = ()
+    robot: RobotSpec = field(default_factory=RobotSpec)
+    noise: NoiseSpec = field(default_factory=NoiseSpec)
+
+    def table(self, name: str) -> TableSpec:
+        """The table called `name`."""
+        for t in self.tables:
+            if t.name == name:
+                return t
+        raise ValueError(f"world {self.name}: unknown table {name!r}")
+
+    def object(self, name: str) -> ObjectSpec:
+        """The object called `name`."""
+        for o in self.objects:
+            if o.name == name:
+                return o
+        raise ValueError(f"world {self.name}: unknown object {name!r}")
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first impossible part of the spec."""
+        names = [t.name for t in self.tables] + [o.name for o in self.objects]
+        dup = {n for n in names if names.count(n) > 1}
+        if dup:
+            raise ValueError(f"world {self.name}: duplicate names {sorted(dup)}")
+        if "robot" in names:
+            raise ValueError(f"world {self.name}: 'robot' is reserved for the robot")
+        if not self.tables:
+            raise ValueError(f"world {self.name}: no tables")
+        for t in self.tables:
+            _validate_table(self.name, t)
+        for o in self.objects:
+            _validate_object(self, o)
+        _validate_object_spacing(self)
+        _validate_robot(self)
+        _validate_noise(self.name, self.noise)
+
+
+def _validate_table(world: str, t: TableSpec) -> None:
+    for cx, cy, sx, sy in t.rects():
+        if not (sx > 0 and sy > 0):
+            raise ValueError(f"world {world}: table {t.name} has a non-positive size {sx} x {sy}")
+    if not 0.3 <= t.height <= 1.2:
+        raise ValueError(f"world {world}: table {t.name} height {t.height} m is outside 0.3-1.2 m")
+
+
+def _validate_object(spec: WorldSpec, o: ObjectSpec) -> None:
+    if o.type not in OBJECT_TYPES:
+        raise ValueError(f"world {spec.name}: object {o.name} has unknown type {o.type!r} "
+                         f"(known: {', '.join(OBJECT_TYPES)})")
+    if not 0.05 <= o.mass <= 2.0:
+        raise ValueError(f"world {spec.name}: object {o.name} mass {o.mass} kg is outside 0.05-2 kg")
+    names = [t.name for t in spec.tables]
+    if o.table not in names:
+        raise ValueError(f"world {spec.name}: object {o.name} is on unknown table {o.table!r} "
+                         f"(tables: {', '.join(names)})")
+    table = spec.table(o.table)
+    for px, py in footprint_points(o.pose):
+        if not table.contains(px, py):
+            raise ValueError(f"world {spec.name}: object {o.name} at ({o.x:.3f}, {o.y:.3f}) is not "
+                             f"fully on table {table.name}")
+
+
+def footprint_points(pose: Pose2D) -> list[tuple[float, float]]:
+    """Points on the outline of a mug (body circle and handle tip) at a planar pose."""
+    pts = [compose(pose, (MUG_RADIUS * math.cos(a), MUG_RADIUS * math.sin(a), 0.0))[:2]
+           for a in np.linspace(0.0, 2 * math.pi, 12, endpoint=False)]
+    pts.append(compose(pose, (0.0, MUG_HANDLE_REACH, 0.0))[:2])
+    return pts
+
+
+def _validate_object_spacing(spec: WorldSpec) -> None:
+    objs = spec.objects
+    for i, a in enumerate(objs):
+        for b in objs[i + 1:]:
+            if math.hypot(a.x - b.x, a.y - b.y) < 2 * MUG_RADIUS + 0.005:
+                raise ValueError(f"world {spec.name}: objects {a.name} and {b.name} overlap")
+
+
+def _validate_robot(spec: WorldSpec) -> None:
+    r = spec.robot
+    for t in spec.tables:
+        d = t.distance(r.x, r.y)
+        if d < ROBOT_RADIUS:
+            raise ValueError(f"world {spec.name}: robot at ({r.x:.3f}, {r.y:.3f}) is "
+                             f"{'inside' if d < 0 else 'too close to'} table {t.name} "
+                             f"(clearance {d:.3f} m < radius {ROBOT_RADIUS} m)")
+
+
+def _validate_noise(world: str, n: NoiseSpec) -> None:
+    values = list(n.loc_std) + [n.pos_std, n.pos_std_per_m, n.yaw_std, n.yaw_std_per_m]
+    if len(n.loc_std) != 3 or any(v < 0 for v in values):
+        raise ValueError(f"world {world}: noise standard deviations must be 3 + 4 non-negative numbers")
+    if n.max_range <= 0:
+        raise ValueError(f"world {world}: perception max_range must be positive")

@@ -1,0 +1,72 @@
+"""Learning trials: navigate-reach-grasp-lift from a given base pose, without reloading the scene.
+
+Between trials the world goes back to its saved initial state with pybullet's restoreState,
+after moving the movable bodies far away and running collision detection once, because
+restoreState keeps Bullet's cached contacts and outcomes then depend on the previous trial.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from projection import motion, navigation, scene
+from projection.geometry import Pose2D, quat_from_yaw
+from projection.manipulation import pick_up
+from projection.world import Belief, World
+
+_ZERO_COV = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
+
+@dataclass(frozen=True)
+class TrialOutcome:
+    """Result of one trial: success, the failure reason, simulated duration, what was hit."""
+
+    success: bool
+    reason: str
+    duration: float
+    collisions: tuple[tuple[str, str], ...]
+    object_height: float
+    object_pose: tuple[float, float, float, float]
+
+
+def reset_world(world: World) -> None:
+    """Bring a world back to its state right after construction (see World.reset)."""
+    world.reset()
+
+
+def place_object(world: World, name: str, pose: Pose2D) -> None:
+    """Stand an object upright at a true pose on whatever table is under it."""
+    table = world.table_under(pose[0], pose[1])
+    if table is None:
+        raise ValueError(f"object pose ({pose[0]:.3f}, {pose[1]:.3f}) is not on a table")
+    scene.set_frame_pose(world.client, world.objects[name], (pose[0], pose[1], table.height),
+                         quat_from_yaw(pose[2]))
+
+
+def run_trial(world: World, base_pose: Pose2D, object_pose: Pose2D, arm: str, grasp: str = "side",
+              *, object_name: str | None = None, believed_base_pose: Pose2D | None = None,
+              believed_object_pose: Pose2D | None = None) -> TrialOutcome:
+    """One navigate-reach-grasp-lift trial from a reset world; deterministic in its inputs.
+
+    The robot stands at `base_pose` (true) and believes `believed_base_pose` (default: the
+    truth); the object stands at `object_pose` and is believed at `believed_object_pose`.
+    """
+    name = object_name or world.spec.objects[0].name
+    start = time.perf_counter()
+    reset_world(world)
+    place_object(world, name, object_pose)
+    navigation.teleport(world, base_pose)
+    world.robot_belief = believed_base_pose or tuple(base_pose)
+    world.step(6)
+    world.time = 0.0
+    collisions = motion.CollisionLog(world)
+    collisions.add(motion.kinematic_collisions(world))
+    believed = believed_object_pose or tuple(object_pose)
+    world.beliefs[name] = Belief(tuple(believed), _ZERO_COV)
+    outcome = pick_up(world, name, arm, believed, grasp)
+    hits = tuple(sorted({(r.data["link"], r.data["b"]) for r in world.log if r.kind == "collision"}))
+    world.profile["trial_wall"] = world.profile.get("trial_wall", 0.0) + time.perf_counter() - start
+    world.profile["trials"] = world.profile.get("trials", 0.0) + 1
+    return TrialOutcome(outcome.success, outcome.reason, round(world.time, 6), hits,
+                        world.object_height_above_table(name), world.object_pose(name))

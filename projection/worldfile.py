@@ -1,0 +1,258 @@
+"""World files: `(def-world NAME CLAUSE...)` in s-expressions, read into a `WorldSpec`.
+
+    (def-world kitchen
+      (table table-1 :x 0.0 :y 0.0 :size (1.2 0.8) :height 0.75)
+      (table counter :shape l :x 3.0 :y -2.0 :length-x 2.0 :length-y 1.6 :depth 0.7)
+      (object cup-1 :type cup :on table-1 :x -0.45 :y 0.1 :yaw 0.0 :mass 0.25)
+      (robot :x -1.6 :y 0.0 :yaw 0.0)
+      (noise :loc-std (0.01 0.01 0.01) :pos-std 0.005 :yaw-std 0.03))
+
+Poses are in the world frame (metres, radians). A plan file names its default world with
+`(use-world "PATH")`, relative to the plan file. Overrides `NAME.KEY=VALUE` (e.g.
+`cup-2.y=0.35`, `robot.yaw=1.57`, `noise.pos-std=0`) change a clause before the world is built.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+from typing import Any, Callable, Sequence
+
+from rpl.sexp import NIL, InputError, Keyword, List, Span, Symbol, Term, read, read_file, to_text
+
+DEF_WORLD, USE_WORLD = Symbol("def-world"), Symbol("use-world")
+
+
+def _number(v: Term) -> float | None:
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
+
+
+def _numbers(n: int) -> Callable[[Term], tuple | None]:
+    def parse(v: Term):
+        if isinstance(v, List) and len(v) == n and v.is_proper and all(_number(x) is not None for x in v):
+            return tuple(float(x) for x in v)
+        return None
+    parse.__doc__ = f"a list of {n} numbers"
+    return parse
+
+
+def _rects(v: Term):
+    if not isinstance(v, List) or not v.is_proper:
+        return None
+    rects = [_numbers(4)(r) for r in v]
+    return None if any(r is None for r in rects) else tuple(rects)
+
+
+def _name(v: Term) -> str | None:
+    return v.name if isinstance(v, Symbol) else None
+
+
+_number.__doc__, _rects.__doc__, _name.__doc__ = "a number", "a list of (cx cy sx sy)", "a symbol"
+
+KEYS: dict[str, dict[str, Callable[[Term], Any]]] = {
+    "table": {"x": _number, "y": _number, "yaw": _number, "size": _numbers(2), "height": _number,
+              "shape": _name, "length-x": _number, "length-y": _number, "depth": _number,
+              "extra-rects": _rects},
+    "object": {"type": _name, "on": _name, "x": _number, "y": _number, "yaw": _number,
+               "mass": _number},
+    "robot": {"x": _number, "y": _number, "yaw": _number},
+    "noise": {"loc-std": _numbers(3), "pos-std": _number, "pos-std-per-m": _number,
+              "yaw-std": _number, "yaw-std-per-m": _number, "max-range": _number},
+}
+NAMED = ("table", "object")
+REQUIRED = {"table": ("x", "y"), "object": ("on", "x", "y")}
+
+
+@dataclass
+class Clause:
+    """One clause of a def-world: its kind, name, keyword values and where each was written."""
+
+    kind: str
+    name: str
+    values: dict[str, Any]
+    spans: dict[str, Span | None]
+    span: Span | None
+
+
+def parse_world(form: List) -> tuple[str, list[Clause]]:
+    """The name and clauses of a `(def-world NAME CLAUSE...)` form."""
+    if len(form) < 2 or not isinstance(form[1], Symbol):
+        raise InputError("def-world needs a name: (def-world NAME CLAUSE...)", form.span_at(1))
+    clauses = [parse_clause(form[i], form.span_at(i)) for i in range(2, len(form))]
+    seen: dict[str, Clause] = {}
+    for c in clauses:
+        if c.name in seen:
+            raise InputError(f"{c.name} is already defined at {seen[c.name].span}", c.span)
+        seen[c.name] = c
+    if not any(c.kind == "table" for c in clauses):
+        raise InputError(f"world {form[1].name} has no table", form.span)
+    return form[1].name, clauses
+
+
+def parse_clause(form: Term, span: Span | None) -> Clause:
+    """A `(table NAME :key value...)`, `(object ...)`, `(robot ...)` or `(noise ...)` clause."""
+    if not (isinstance(form, List) and form is not NIL and isinstance(form[0], Symbol)
+            and form[0].name in KEYS):
+        raise InputError(f"expected a world clause (table, object, robot or noise), found {to_text(form)}", span)
+    kind, start = form[0].name, 1
+    name = kind
+    if kind in NAMED:
+        if len(form) < 2 or not isinstance(form[1], Symbol):
+            raise InputError(f"{kind} needs a name: ({kind} NAME :key value...)", form.span)
+        name, start = form[1].name, 2
+    clause = Clause(kind, name, {}, {}, form.span)
+    items = list(range(start, len(form)))
+    if len(items) % 2:
+        raise InputError(f"{kind} {name}: every :key needs a value", form.span_at(items[-1]))
+    for i in items[::2]:
+        key = form[i]
+        if not isinstance(key, Keyword):
+            raise InputError(f"{kind} {name}: expected a :key, found {to_text(key)}", form.span_at(i))
+        set_value(clause, key.name, form[i + 1], form.span_at(i + 1), form.span_at(i))
+    return clause
+
+
+def set_value(clause: Clause, key: str, value: Term, span: Span | None,
+              key_span: Span | None = None) -> None:
+    """Set `key` of `clause` to `value`, checking that the key exists and the value fits it."""
+    parsers = KEYS[clause.kind]
+    if key not in parsers:
+        raise InputError(f"unknown key :{key} for {clause.kind} {clause.name} "
+                         f"(keys: {', '.join(':' + k for k in parsers)})", key_span or span)
+    parsed = parsers[key](value)
+    if parsed is None:
+        raise InputError(f"{clause.kind} {clause.name}: :{key} must be {parsers[key].__doc__}, "
+                         f"not {to_text(value)}", span)
+    clause.values[key], clause.spans[key] = parsed, span
+
+
+def apply_override(clauses: list[Clause], text: str) -> None:
+    """Apply one `NAME.KEY=VALUE` override to the clauses."""
+    m = re.fullmatch(r"\s*([^.=\s]+)\.([^=\s]+)\s*=(.*)", text, re.S)
+    if not m:
+        raise InputError(f"--set {text}: expected NAME.KEY=VALUE, such as cup-2.y=0.35")
+    name, key, value_text = m.group(1).lower(), m.group(2).lower(), m.group(3)
+    target = next((c for c in clauses if c.name == name), None)
+    if target is None and name in ("robot", "noise"):
+        target = Clause(name, name, {}, {}, None)
+        clauses.append(target)
+    if target is None:
+        known = ", ".join(c.name for c in clauses if c.kind in NAMED)
+        raise InputError(f"--set {text}: no table or object named {name} (known: {known}, robot, noise)")
+    try:
+        value = read(value_text, "--set")
+    except InputError as e:
+        raise InputError(f"--set {text}: bad value: {e.message}") from None
+    try:
+        set_value(target, key, value, None)
+    except InputError as e:
+        raise InputError(f"--set {text}: {e.message}") from None
+
+
+def build_spec(name: str, clauses: list[Clause], span: Span | None = None):
+    """The validated WorldSpec of parsed clauses; a failed check points at the clause."""
+    from projection.specs import NoiseSpec, ObjectSpec, RobotSpec, TableSpec, WorldSpec
+
+    tables, objects, robot, noise = [], [], RobotSpec(), NoiseSpec()
+    for c in clauses:
+        missing = [k for k in REQUIRED.get(c.kind, ()) if k not in c.values]
+        if missing:
+            raise InputError(f"{c.kind} {c.name} needs :{missing[0]}", c.span)
+        v = {k.replace("-", "_"): val for k, val in c.values.items()}
+        if c.kind == "table":
+            tables.append(_table(TableSpec, c, v))
+        elif c.kind == "object":
+            objects.append(ObjectSpec(c.name, v.pop("on"), **v))
+        elif c.kind == "robot":
+            robot = RobotSpec(**v)
+        else:
+            noise = NoiseSpec(**{**NoiseSpec().__dict__, **v})
+    spec = WorldSpec(name, tuple(tables), tuple(objects), robot, noise)
+    try:
+        spec.validate()
+    except ValueError as e:
+        raise InputError(str(e), _blame(str(e), clauses) or span) from None
+    return spec
+
+
+def _table(TableSpec, c: Clause, v: dict):
+    shape = v.pop("shape", "rect")
+    if shape == "l":
+        if "size" in v or "extra_rects" in v:
+            raise InputError(f"table {c.name}: an L-shaped table takes :length-x :length-y :depth, "
+                             "not :size or :extra-rects", c.span)
+        return TableSpec.l_shaped(c.name, **v)
+    if shape != "rect":
+        raise InputError(f"table {c.name}: :shape must be rect or l, not {shape}", c.spans.get("shape"))
+    stray = [k for k in ("length_x", "length_y", "depth") if k in v]
+    if stray:
+        raise InputError(f"table {c.name}: :{stray[0].replace('_', '-')} needs :shape l", c.span)
+    v["extra_rects"] = v.pop("extra_rects", ())
+    return TableSpec(c.name, **v)
+
+
+def _blame(message: str, clauses: list[Clause]) -> Span | None:
+    """The span of the clause the validation message names first."""
+    body = message.split(":", 1)[-1]
+    found = []
+    for c in clauses:
+        m = re.search(rf"(?<![\w-]){re.escape(c.name)}(?![\w-])", body)
+        if m:
+            found.append((m.start(), c.span))
+    return min(found, key=lambda f: f[0])[1] if found else None
+
+
+def world_forms(forms: List) -> list[int]:
+    """Indexes of the def-world forms among `forms`."""
+    return [i for i, f in enumerate(forms) if isinstance(f, List) and f is not NIL and f[0] is DEF_WORLD]
+
+
+def load_world(path: str | os.PathLike, overrides: Sequence[str] = ()):
+    """The WorldSpec of the one def-world in the file at `path`, with overrides applied."""
+    forms = read_file(path)
+    found = world_forms(forms)
+    if len(found) != 1:
+        raise InputError(f"{os.fspath(path)}: expected one def-world, found {len(found)}")
+    return world_from_form(forms[found[0]], overrides)
+
+
+def world_from_form(form: List, overrides: Sequence[str] = ()):
+    """The WorldSpec of one def-world form, with overrides applied."""
+    name, clauses = parse_world(form)
+    for text in overrides:
+        apply_override(clauses, text)
+    return build_spec(name, clauses, form.span)
+
+
+def used_world(forms: List) -> str | None:
+    """The path a plan file's `(use-world "PATH")` names, relative to that file, if any."""
+    for i, f in enumerate(forms):
+        if isinstance(f, List) and f is not NIL and f[0] is USE_WORLD:
+            check_use_world(f, forms.span_at(i))
+            base = os.path.dirname(f.span.file) if f.span else "."
+            return os.path.join(base, f[1])
+    return None
+
+
+def check_use_world(form: List, span: Span | None) -> None:
+    """Raise unless `form` is `(use-world "PATH")`."""
+    if len(form) != 2 or not isinstance(form[1], str):
+        raise InputError('use-world takes the path of a world file: (use-world "worlds/kitchen.rpl")', span)
+
+
+def check_forms(forms: List) -> list[InputError]:
+    """Errors in the def-world and use-world forms of `forms`, for `rpl check`."""
+    errors: list[InputError] = []
+    for i, form in enumerate(forms):
+        try:
+            if form[0] is DEF_WORLD:
+                world_from_form(form)
+            elif form[0] is USE_WORLD:
+                check_use_world(form, forms.span_at(i))
+                path = os.path.join(os.path.dirname(form.span.file) if form.span else ".", form[1])
+                if not os.path.exists(path):
+                    raise InputError(f"world file {form[1]} not found (looked for {path})", form.span_at(1))
+        except InputError as e:
+            errors.append(e if e.span else InputError(e.message, forms.span_at(i)))
+    return errors

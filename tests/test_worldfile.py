@@ -1,0 +1,79 @@
+"""World files: parsing, overrides and clear errors."""
+
+from pathlib import Path
+
+import pytest
+
+from projection.worldfile import check_forms, load_world, used_world
+from rpl.sexp import InputError, read_all, read_file
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+WORLD = EXAMPLES / "worlds" / "two-cups.rpl"
+
+
+def test_example_world_loads():
+    spec = load_world(WORLD)
+    assert spec.name == "two-cups"
+    assert [t.name for t in spec.tables] == ["table-1"]
+    assert [o.name for o in spec.objects] == ["cup-1", "cup-2"]
+    assert all(o.table == "table-1" and o.type == "cup" for o in spec.objects)
+
+
+def test_overrides_change_the_world():
+    spec = load_world(WORLD, ["cup-2.y=-0.1", "robot.yaw=0.5", "noise.pos-std=0", "table-1.height=0.8"])
+    assert spec.object("cup-2").y == -0.1 and spec.robot.yaw == 0.5
+    assert spec.noise.pos_std == 0.0 and spec.tables[0].height == 0.8
+
+
+@pytest.mark.parametrize("override, message", [
+    ("cup-9.y=1", "no table or object named cup-9 (known: table-1, cup-1, cup-2, robot, noise)"),
+    ("cup-2.colour=1", "unknown key :colour for object cup-2"),
+    ("cup-2.y=abc", ":y must be a number, not abc"),
+    ("cup-2", "expected NAME.KEY=VALUE"),
+    ("cup-2.y=(1", "bad value"),
+])
+def test_bad_overrides(override, message):
+    with pytest.raises(InputError, match="--set " + override.replace("(", r"\(") + ": ") as e:
+        load_world(WORLD, [override])
+    assert message in str(e.value)
+
+
+@pytest.mark.parametrize("override, line, message", [
+    ("cup-2.x=3", 7, "object cup-2 at (3.000, -0.200) is not fully on table table-1"),
+    ("robot.x=-0.5", 8, "robot at (-0.500, 0.000) is inside table table-1"),
+    ("cup-2.y=0.19", 6, "objects cup-1 and cup-2 overlap"),
+])
+def test_impossible_poses_point_at_their_clause(override, line, message):
+    with pytest.raises(InputError) as e:
+        load_world(WORLD, [override])
+    assert e.value.span.line == line and message in e.value.message
+
+
+@pytest.mark.parametrize("text, column, message", [
+    ("(def-world w (table t :x 0 :y 0) (lamp l))", 34, "expected a world clause"),
+    ("(def-world w (table t :x 0 :y 0 :size (1 2 3)))", 39, ":size must be a list of 2 numbers"),
+    ("(def-world w (table t :x 0 :y 0 :colour red))", 33, "unknown key :colour"),
+    ("(def-world w (table t :x 0 :y))", 28, "every :key needs a value"),
+    ("(def-world w (table t :y 0))", 14, "table t needs :x"),
+    ("(def-world w (robot :x 0 :y -2))", 1, "has no table"),
+    ("(def-world (w))", 12, "def-world needs a name"),
+    ("(def-world w (table t :x 0 :y 0) (object c :on u :x 0 :y 0))", 34, "unknown table 'u'"),
+    ("(def-world w (table t :x 0 :y 0) (table t :x 5 :y 0))", 34, "t is already defined"),
+    ("(def-world w (table t :shape l :x 0 :y 0 :size (1 1)))", 14, "L-shaped table takes"),
+    ('(use-world 42)', 1, "use-world takes the path"),
+    ('(use-world "nowhere.rpl")', 12, "world file nowhere.rpl not found"),
+])
+def test_world_errors(text, column, message):
+    [error] = check_forms(read_all(text, "w.rpl"))
+    assert (error.span.file, error.span.line, error.span.column) == ("w.rpl", 1, column)
+    assert message in error.message
+
+
+def test_l_shaped_table():
+    text = "(def-world w (table c :shape l :x 0 :y 0 :length-x 2 :length-y 1.6 :depth 0.7) (robot :x -1 :y -1))"
+    assert check_forms(read_all(text, "w.rpl")) == []
+
+
+def test_plan_names_its_world():
+    path = used_world(read_file(EXAMPLES / "two-cups.rpl"))
+    assert path is not None and Path(path).resolve() == WORLD.resolve()
