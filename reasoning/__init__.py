@@ -1,9 +1,27 @@
 """Prolog-style reasoning over s-expression terms and over execution traces.
 
-Built so far: `reasoning.unify` (logic variables, unification, conversion from and to reader
-terms). The engine, the clause database, the built-ins and the trace model come next.
+    from reasoning import Engine, Trace
+    e = Engine(step_limit=None, occurs_check=False)
+    e.consult("rules.rpl")                     # (<- ...), (def-fact-group ...), (dynamic p/2), ...
+    e.use_trace(Trace.load("run.jsonl"))
+    for solution in e.query("(task-goal ?t (achieve ?g))"):
+        print(solution["?t"], solution["?g"])
+
+Errors: `QueryError` (an `InputError` with a span) for malformed clauses and queries;
+`ReasoningError` and its subclasses for errors while a query runs (undefined predicate, step
+limit, an exception in a Python callable, a bad argument to a built-in). The query language is
+documented in docs/reasoning.md.
 """
 
+from reasoning.check import check_forms
+from reasoning.engine import Engine
+from reasoning.errors import (ArgumentError, CallError, InstantiationError, QueryError,
+                              ReasoningError, StepLimitExceeded, UndefinedPredicate)
+from reasoning.trace import Event, Interval, Task, Trace
 from reasoning.unify import LVar, deref, from_sexp, match, substitute, to_sexp, unify, undo
 
-__all__ = ["LVar", "deref", "from_sexp", "match", "substitute", "to_sexp", "unify", "undo"]
+__all__ = [
+    "ArgumentError", "CallError", "Engine", "Event", "InstantiationError", "Interval", "LVar",
+    "QueryError", "ReasoningError", "StepLimitExceeded", "Task", "Trace", "UndefinedPredicate",
+    "check_forms", "deref", "from_sexp", "match", "substitute", "to_sexp", "undo", "unify",
+]

@@ -69,15 +69,23 @@ def library_forms() -> List:
     return read_all(text, "<rpl library>/goals.rpl")
 
 
-def load_program(paths: Iterable[str | os.PathLike], ignore: frozenset[Symbol] = frozenset()) -> Program:
+def other_forms() -> frozenset[Symbol]:
+    """Heads of the top-level forms a plan file may hold for other readers (worlds, facts)."""
+    from projection.worldfile import DEF_WORLD, USE_WORLD
+    from reasoning.check import CLAUSE_FORMS
+
+    return frozenset(CLAUSE_FORMS | {DEF_WORLD, USE_WORLD})
+
+
+def load_program(paths: Iterable[str | os.PathLike], ignore: frozenset[Symbol] | None = None) -> Program:
     """The checked program of plan files `paths`; the first error found is raised.
 
-    Top-level forms whose head is in `ignore` (worlds, facts, rules) are left to their readers.
+    Top-level forms whose head is in `ignore` (default: `other_forms()`) are left to their readers.
     """
     from rpl.checker import check_forms
 
     files = [read_file(p) for p in paths]
-    errors = check_forms(files, ignore)
+    errors = check_forms(files, other_forms() if ignore is None else ignore)
     if errors:
         raise errors[0]
     return program_of(files)

@@ -20,21 +20,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def other_checkers() -> dict[str, Callable]:
-    """Checkers of the non-plan top-level forms, by head symbol name."""
-    checkers: dict[str, Callable] = {}
-    try:
-        from reasoning import check_forms as check_facts
-    except ImportError:  # TODO(lead): remove once reasoning.check_forms has landed
-        check_facts = None
-    if check_facts is not None:
-        for head in ("<-", "def-fact-group", "load-extension", "declare-dynamic"):
-            checkers[head] = check_facts
-    try:
-        from projection.worldfile import check_forms as check_worlds
-    except ImportError:  # pybullet-free installs still check plans and facts
-        check_worlds = None
-    if check_worlds is not None:
-        checkers["def-world"] = check_worlds
+    """Checkers of the non-plan top-level forms (facts, worlds), by head symbol name."""
+    from projection import worldfile
+    from reasoning import check_forms as check_facts
+    from reasoning.check import CLAUSE_FORMS
+
+    checkers: dict[str, Callable] = {head.name: check_facts for head in CLAUSE_FORMS}
+    for head in (worldfile.DEF_WORLD, worldfile.USE_WORLD):
+        checkers[head.name] = worldfile.check_forms
     return checkers
 
 
@@ -68,7 +61,8 @@ def check_files(paths: list[str]) -> tuple[list, list]:
 def summary(heads: Counter) -> str:
     """`1 plan, 2 goals` from the counts of top-level forms."""
     names = {"def-plan": "plan", "def-goal": "goal", "def-world": "world", "<-": "clause",
-             "def-fact-group": "fact group", "def-flaw": "flaw", "def-tr-rule": "rule"}
+             "def-fact-group": "fact group", "def-flaw": "flaw", "def-tr-rule": "rule",
+             "use-world": "world reference"}
     parts = [f"{n} {names.get(h, h)}{'s' if n != 1 else ''}" for h, n in heads.items()]
     return ", ".join(parts) or "no forms"
 

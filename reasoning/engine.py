@@ -1,0 +1,206 @@
+"""The engine: a clause database, registries of Python callables, and queries over them.
+
+    e = Engine()
+    e.consult("(<- (parent tom bob)) (<- (parent bob ann))")
+    for s in e.query("(parent ?x ?y)"):
+        print(s["?x"], s["?y"])
+
+Python predicates (`register_predicate`) follow this protocol: `fn(engine, args)` gets a tuple
+with one reader term per argument (an argument that is an unbound variable is None; a variable
+nested inside an argument shows as a `Var` named `_gN`) and returns an iterable of solutions,
+each a tuple of `arity` terms unified with the arguments in order (None leaves an argument
+alone), or True (one solution, no bindings) or False/None (no solution). Python lists and
+tuples in a solution become lists; True is the symbol `t`.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Callable, Iterator
+
+from rpl.sexp import NIL, List, Span, Symbol, Term, Var, read, read_all, read_file
+
+from reasoning import builtins, tracepreds
+from reasoning.check import (CLAUSE, DYNAMIC, FACT_GROUP, LOAD_EXTENSION, check_clause,
+                             check_fact_group, check_goal, dynamic_indicators, extension_path)
+from reasoning.compiler import Control, compile_clause
+from reasoning.database import Clause, Database, first_arg_key
+from reasoning.errors import QueryError, ReasoningError
+from reasoning.extensions import load_extension
+from reasoning.solver import Controls, Machine
+from reasoning.unify import LVar, deref, from_sexp, to_sexp, unify, unify_oc
+
+
+PRELUDE_GROUP = "group:%prelude"  # the fact group of member/append (builtins.PRELUDE)
+
+
+class Engine:
+    """A Prolog engine over s-expressions: clauses, built-ins, Python callables, a trace."""
+
+    def __init__(self, step_limit: int | None = None, occurs_check: bool = False):
+        self.step_limit = step_limit
+        self.occurs_check = occurs_check
+        self.unify = unify_oc if occurs_check else unify
+        self.db = Database()
+        self.ctl = Controls(self.db)
+        self.compiler = Control(self.db.lookup, self.ctl.body, self.ctl.cut, self.ctl.or_,
+                                self.ctl.ite, self.ctl.call)
+        self.functions: dict[str, Callable] = dict(builtins.ARITHMETIC)
+        self.trace = None
+        self.trace_view = None  # the trace's indexed query view, built on first use
+        builtins.install(self.db)
+        tracepreds.install(self)
+        self.consult_forms(read_all(builtins.PRELUDE, "<prelude>"), file="<prelude>")
+
+    # -- loading
+
+    def consult(self, path_or_text: str | os.PathLike, *, ignore: frozenset = frozenset()) -> None:
+        """Load clauses from a file path, or from text (a str containing '(' , ';' or a newline)."""
+        if isinstance(path_or_text, str) and any(c in path_or_text for c in "(;\n"):
+            self.consult_forms(read_all(path_or_text), file="<string>", ignore=ignore)
+        else:
+            path = os.fspath(path_or_text)
+            self.consult_forms(read_file(path), file=path, ignore=ignore)
+
+    def consult_forms(self, forms: List, file: str = "<string>", *,
+                      ignore: frozenset = frozenset()) -> None:
+        """Load already-read forms; a file's top-level clauses replace those of its last consult."""
+        group = None if file.startswith("<") else f"file:{file}"
+        if group is not None:
+            self.db.remove_group(group)
+        touched: set = set()
+        try:
+            for i, form in enumerate(forms):
+                self._consult_form(form, forms.span_at(i), group, ignore, touched)
+        finally:
+            for pred in touched:  # also after an error: clauses added so far stay usable
+                pred.reindex()
+
+    def _consult_form(self, form: Term, span: Span | None, group: str | None, ignore: frozenset,
+                      touched: set) -> None:
+        """Load one top-level form (see `consult_forms`)."""
+        head = form[0] if isinstance(form, List) and form is not NIL else None
+        if head is CLAUSE:
+            self._add_clause(form, span, group, False, frozenset(), touched)
+        elif head is FACT_GROUP:
+            self._add_fact_group(form, span, touched)
+        elif head is LOAD_EXTENSION:
+            load_extension(self, extension_path(form, span), form.span or span)
+        elif head is DYNAMIC:
+            for name, arity in dynamic_indicators(form, span):
+                self.declare_dynamic(name, arity)
+        elif not (type(head) is Symbol and (head in ignore or head.name in ignore)):
+            what = head.name if type(head) is Symbol else "this form"
+            raise QueryError(f"{what} is not a clause, def-fact-group, load-extension or "
+                             "dynamic form", span)
+
+    def _add_fact_group(self, form: List, span: Span | None, touched: set) -> None:
+        name, extendable = check_fact_group(form, span)
+        group = f"group:{name.name}"
+        self.db.remove_group(group)
+        for i in range(3, len(form)):
+            self._add_clause(form[i], form.span_at(i), group, True, extendable, touched)
+
+    def _add_clause(self, form: List, span, group, fact_group: bool, extendable, touched) -> None:
+        name, arity = check_clause(form, span, builtin_ok=group == PRELUDE_GROUP)
+        pred = self.db.lookup(name, arity)
+        self.db.check_owner(pred, group, extendable, form.span or span)
+        env: dict = {}
+        head = from_sexp(form[1] if isinstance(form[1], List) else List([form[1]]), env)
+        body = [from_sexp(g, env) for g in form[2:]]
+        fn = compile_clause(head, body, self.compiler, self.occurs_check)
+        self.db.add_clause(pred, Clause(fn, first_arg_key(head), group, form), group, fact_group,
+                           extendable)
+        touched.add(pred)
+
+    # -- registries
+
+    def register(self, name: str, fn: Callable) -> None:
+        """Make `fn` callable from `(lisp-fun NAME ...)` and `(lisp-pred NAME ...)`."""
+        self.functions[name.name if isinstance(name, Symbol) else name] = fn
+
+    def register_predicate(self, name: str, arity: int, fn: Callable) -> None:
+        """Define `name/arity` by Python function `fn(engine, args)` (protocol: module docstring)."""
+        self.db.add_builtin(name, arity, builtins.foreign_predicate(self, name, arity, fn))
+
+    def declare_dynamic(self, name: str | Symbol, arity: int) -> None:
+        """Let `name/arity` have no clauses: calling it then fails instead of raising."""
+        self.db.declare_dynamic(Symbol(name) if isinstance(name, str) else name, arity)
+
+    def use_trace(self, trace) -> None:
+        """Answer the trace predicates (task-goal, holds, occurs, ...) from `trace`."""
+        self.trace = trace
+        self.trace_view = None
+
+    # -- queries
+
+    def query(self, goal: str | Term, *, step_limit: int | None = None) -> Iterator[dict[str, Term]]:
+        """Solutions of `goal`, lazily: one dict per solution mapping "?var" to its value."""
+        term = read(goal, "<query>") if isinstance(goal, str) else goal
+        check_goal(term, term.span if isinstance(term, List) else None)
+        return self._solve(term, step_limit if step_limit is not None else self.step_limit)
+
+    def _solve(self, term: Term, step_limit: int | None) -> Iterator[dict[str, Term]]:
+        env: dict = {}
+        internal = from_sexp(term, env)
+        names = [v for v in source_vars(term) if v in env]
+        m = Machine(self, step_limit)
+        for _ in m.run(m.to_cont(internal, 0, None)):
+            yield answer(names, env)
+
+    def prove(self, goal: str | Term) -> bool:
+        """True if `goal` has a solution."""
+        return next(iter(self.query(goal)), None) is not None
+
+
+def source_vars(term: Term) -> list[Var]:
+    """The named variables of reader term `term`, in order of first appearance."""
+    out: dict = {}
+    stack = [term]
+    while stack:
+        t = stack.pop()
+        if isinstance(t, List):
+            if t.tail is not NIL:
+                stack.append(t.tail)
+            stack.extend(reversed(t))
+        elif type(t) is Var and not t.is_anonymous:
+            out[t] = None
+    return list(out)
+
+
+def answer(names: list[Var], env: dict) -> dict[str, Term]:
+    """One solution: each query variable's value; unbound ones named after a query variable."""
+    naming: dict = {}
+    for v in names:
+        value = deref(env[v])
+        if type(value) is LVar and value not in naming:
+            naming[value] = v
+    out = {}
+    for v in names:
+        try:
+            out["?" + v.name] = answer_term(env[v], naming)
+        except RecursionError:
+            raise ReasoningError(f"the value of ?{v.name} is a cyclic term or nested too deeply "
+                                 "(Engine(occurs_check=True) prevents cyclic terms)") from None
+    return out
+
+
+def answer_term(t, naming: dict) -> Term:
+    """The reader term of internal `t`, like `to_sexp`, but a cyclic list is a ReasoningError."""
+    t = deref(t)
+    if type(t) is LVar:
+        return to_sexp(t, naming)
+    if type(t) is not tuple:
+        return t
+    items: list = []
+    slow, steps, power = t, 0, 1  # Brent's cycle detection along the tail
+    while type(t) is tuple:
+        x = deref(t[0])
+        items.append(answer_term(x, naming) if type(x) is tuple or type(x) is LVar else x)
+        t = deref(t[1])
+        steps += 1
+        if t is slow:
+            raise RecursionError("cyclic list")
+        if steps == power:
+            slow, steps, power = t, 0, power * 2
+    return List(items, NIL if t is NIL else answer_term(t, naming))

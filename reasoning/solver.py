@@ -1,0 +1,381 @@
+"""The solver: one loop over an explicit continuation, a choice-point stack and a trail.
+
+A continuation is a linked chain `(goal, rest)` ending in None (success); a goal is a tuple
+`(pred, arg...)`. The loop takes the first goal, picks the clauses its first argument can match
+(`Pred` indexing), calls the one candidate directly, or pushes a choice point for the others.
+Built-ins are `pred.fn(machine, goal, rest)` returning the next continuation or False (fail).
+No Python recursion happens per inference, so recursion depth is bounded by memory only.
+
+Choice points are tuples `(kind, trail mark, ...)`; backtracking pops one, undoes the trail to
+its mark and resumes it. Cut is `del choices[cb:]`, with `cb` the stack height when the clause's
+predicate was called; `not`, `call`, `findall` and the condition of `->` start a new barrier.
+Compiled clauses trail a binding only while some choice point exists (nothing else undoes).
+"""
+
+from __future__ import annotations
+
+import gc
+from typing import Callable, Iterator
+
+from rpl.sexp import NIL, Symbol, to_text
+
+from reasoning.errors import ArgumentError, InstantiationError, StepLimitExceeded, UndefinedPredicate
+from reasoning.unify import LVar, cons_list, copy_term, deref, list_items, to_sexp
+
+CLAUSES, RESUME, ORELSE, LAZY, GEN, COLLECT, COUNT = range(7)
+CHECK_EVERY = 1 << 16  # steps between step-limit checks and trail trimming
+
+AND, OR, ARROW, CUT, TRUE = (Symbol(n) for n in ("and", "or", "->", "cut", "true"))
+
+
+def goal_text(goal: tuple) -> str:
+    """The s-expression text of goal tuple `goal`, for error messages."""
+    pred = goal[0]
+    args = goal[1:]
+    if pred.arity is not None:
+        args = args[:pred.arity]
+    elif args == (None,):
+        args = ()
+    try:
+        return to_text(to_sexp(cons_list((pred.name,) + tuple(args))))
+    except RecursionError:
+        return f"({pred.name.name} ...)"
+
+
+class Machine:
+    """The state of one running query: trail, choice points, step count and the engine's tables."""
+
+    def __init__(self, engine, step_limit: int | None):
+        self.engine = engine
+        self.db = engine.db
+        self.ctl = engine.ctl
+        self.unify = engine.unify
+        self.trail: list = []
+        self.choices: list = []
+        self.steps = 0
+        self.step_limit = step_limit
+        self.next_check = min(CHECK_EVERY, step_limit + 1) if step_limit is not None else CHECK_EVERY
+
+    # -- the loop
+
+    def run(self, cont) -> Iterator[None]:
+        """Run continuation `cont`, yielding at each solution (bindings live until the next)."""
+        gc_enabled = gc.isenabled()
+        gc.disable()  # the loop allocates many short-lived tuples; see Machine.check
+        try:
+            yield from self._loop(cont, gc_enabled)
+        finally:
+            if gc_enabled:
+                gc.enable()
+
+    def _loop(self, cont, gc_enabled: bool) -> Iterator[None]:
+        trail, choices = self.trail, self.choices
+        steps = self.steps
+        next_check = self.next_check
+        self.collect_garbage = gc_enabled
+        while True:
+            if cont is None:
+                self.steps = steps
+                if gc_enabled:
+                    gc.enable()
+                yield
+                gc.disable()
+                cont = False
+            else:
+                goal, rest = cont
+                pred = goal[0]
+                steps += 1
+                if steps >= next_check:
+                    next_check = self.check(steps, goal)
+                fn = pred.fn
+                if fn is not None:
+                    cont = fn(self, goal, rest)
+                    if cont is not False:
+                        continue
+                else:
+                    a0 = goal[1]  # goals of 0-argument predicates are padded with None
+                    while type(a0) is LVar:
+                        r = a0.ref
+                        if r is None:
+                            break
+                        a0 = r
+                    t = type(a0)
+                    if t is tuple:
+                        cands = pred.on_cons
+                    elif t is LVar:
+                        cands = pred.on_var
+                    else:
+                        cands = pred.index.get(a0, pred.on_other)
+                    if type(cands) is not list:
+                        cont = cands(goal, trail, rest, choices)
+                        if cont is not False:
+                            continue
+                    elif cands:
+                        cont = self.try_clauses(goal, rest, cands, 0, len(trail))
+                        if cont is not False:
+                            continue
+                    elif not pred.clauses and not pred.dynamic:
+                        raise UndefinedPredicate(f"undefined predicate {pred.indicator} called as "
+                                                 f"{goal_text(goal)}")
+            # backtrack
+            while True:
+                if not choices:
+                    self.steps = steps
+                    return
+                cp = choices.pop()
+                mark = cp[1]
+                if len(trail) > mark:
+                    for v in trail[mark:]:
+                        v.ref = None
+                    del trail[mark:]
+                if cp[0] == CLAUSES:
+                    cont = self.try_clauses(cp[2], cp[3], cp[4], cp[5], mark)
+                elif cp[0] == RESUME:
+                    cont = cp[2]
+                else:
+                    cont = self.resume(cp)
+                if cont is not False:
+                    break
+
+    def try_clauses(self, goal, rest, cands: list, i: int, mark: int):
+        """Try candidates `cands[i:]` in order; push a choice point if some remain after a match."""
+        trail, choices = self.trail, self.choices
+        n = len(cands)
+        while i < n:
+            if not choices and i + 1 < n:
+                # Clauses trail bindings only when a choice point exists; this one's
+                # alternatives are pushed after the call, so give it one that just fails.
+                choices.append((RESUME, mark, False))
+            res = cands[i](goal, trail, rest, choices)
+            i += 1
+            if res is not False:
+                if i < n:
+                    choices.append((CLAUSES, mark, goal, rest, cands, i))
+                return res
+            if len(trail) > mark:
+                for v in trail[mark:]:
+                    v.ref = None
+                del trail[mark:]
+        return False
+
+    def check(self, steps: int, goal) -> int:
+        """Every CHECK_EVERY steps: enforce the step limit, drop a trail nothing can undo."""
+        limit = self.step_limit
+        if limit is not None and steps > limit:
+            raise StepLimitExceeded(f"step limit of {limit} exceeded at {goal_text(goal)}")
+        if not self.choices:
+            self.trail.clear()
+        if self.collect_garbage:
+            gc.collect(0)
+        self.next_check = steps + CHECK_EVERY
+        if limit is not None:
+            self.next_check = min(self.next_check, limit + 1)
+        return self.next_check
+
+    def resume(self, cp: tuple):
+        """Resume a choice point of a kind other than CLAUSES and RESUME."""
+        kind = cp[0]
+        if kind == GEN:
+            return self.next_solution(cp[2], cp[3], cp[4], cp[1], cp[5])
+        if kind == COUNT:
+            _, mark, var, i, high, rest = cp
+            return self.count_from(var, i, high, rest)
+        if kind == ORELSE:
+            _, mark, branches, cb, rest = cp
+            first, more = deref(branches[0]), deref(branches[1])
+            if type(more) is tuple:
+                self.choices.append((ORELSE, mark, more, cb, rest))
+            return self.to_cont(first, cb, rest)
+        if kind == LAZY:
+            _, mark, term, cb, rest = cp
+            return self.to_cont(term, cb, rest)
+        if kind == COLLECT:
+            _, mark, results, finish, rest = cp
+            return finish(self, results, rest)
+        raise AssertionError(f"unknown choice point {cp!r}")
+
+    # -- services for built-ins
+
+    def next_solution(self, it: Iterator, args: tuple, rest, mark: int, goal):
+        """Unify `args` with the next tuple from `it` that fits; keep `it` as a choice point."""
+        unify, trail = self.unify, self.trail
+        for values in it:
+            ok = True
+            for a, v in zip(args, values):
+                if v is not None and not unify(a, v, trail):
+                    ok = False
+                    break
+            if ok:
+                self.choices.append((GEN, mark, it, args, rest, goal))
+                return rest
+            if len(trail) > mark:
+                for v in trail[mark:]:
+                    v.ref = None
+                del trail[mark:]
+        return False
+
+    def count_from(self, var: LVar, i: int, high: float, rest):
+        """Bind unbound `var` to integer `i`, leaving i+1...high as a choice point."""
+        if i < high:
+            self.choices.append((COUNT, len(self.trail), var, i + 1, high, rest))
+        var.ref = i
+        self.trail.append(var)
+        return rest
+
+    def alternatives(self, goal, it: Iterator, args: tuple, rest):
+        """Solutions from iterator `it` of value tuples, each unified with `args` in turn."""
+        return self.next_solution(it, args, rest, len(self.trail), goal)
+
+    def collect(self, goal_term, template, finish: Callable, rest):
+        """Run `goal_term` to exhaustion, collecting copies of `template`; then `finish(...)`."""
+        results: list = []
+        self.choices.append((COLLECT, len(self.trail), results, finish, rest))
+        tail = ((self.ctl.collect, template, results), None)
+        return self.to_cont(goal_term, len(self.choices), tail)
+
+    def to_cont(self, term, cb: int, rest):
+        """The continuation that runs goal `term` (with cut barrier `cb`) and then `rest`."""
+        term = deref(term)
+        if type(term) is tuple:
+            head = deref(term[0])
+            args, tail = list_items(term[1])
+            if tail is not NIL:
+                if type(tail) is LVar:
+                    raise InstantiationError(f"goal {self.show(term)} has an unbound tail")
+                raise ArgumentError(f"goal {self.show(term)} is not a proper list")
+            if type(head) is not Symbol:
+                if type(head) is LVar:
+                    raise InstantiationError(f"goal {self.show(term)} has an unbound predicate")
+                raise ArgumentError(f"goal {self.show(term)} does not start with a predicate name")
+            if head is AND:
+                for g in reversed(args):
+                    rest = self.to_cont(g, cb, rest)
+                return rest
+            if head is CUT and not args:
+                return ((self.ctl.cut, cb), rest)
+            if head is OR:
+                return ((self.ctl.or_, term[1], cb), rest)
+            if head is ARROW and len(args) in (2, 3):
+                return ((self.ctl.ite, args[0], args[1], args[2] if len(args) == 3 else None, cb),
+                        rest)
+            return ((self.db.lookup(head, len(args)),) + (tuple(args) if args else (None,)), rest)
+        if type(term) is Symbol:
+            if term is TRUE:
+                return rest
+            if term is CUT:
+                return ((self.ctl.cut, cb), rest)
+            return ((self.db.lookup(term, 0), None), rest)
+        if type(term) is LVar:
+            raise InstantiationError("a goal is an unbound variable")
+        raise ArgumentError(f"{self.show(term)} is not a goal")
+
+    @staticmethod
+    def show(term) -> str:
+        """Canonical text of internal `term`, for messages."""
+        try:
+            return to_text(to_sexp(term))
+        except RecursionError:
+            return "<deep term>"
+
+
+# -- control built-ins: each is fn(machine, goal, rest) -> continuation or False
+
+def cut(m: Machine, g, rest):
+    """`(cut)`: drop the choice points above the clause's barrier."""
+    del m.choices[g[1]:]
+    return rest
+
+
+def or_(m: Machine, g, rest):
+    """`(or G...)`: try the branches in order; cut inside a branch cuts the clause."""
+    branches, cb = deref(g[1]), g[2]
+    if type(branches) is not tuple:
+        return False
+    more = deref(branches[1])
+    if type(more) is tuple:
+        m.choices.append((ORELSE, len(m.trail), more, cb, rest))
+    return m.to_cont(branches[0], cb, rest)
+
+
+def ite(m: Machine, g, rest):
+    """`(-> C THEN [ELSE])`: the first solution of C, then THEN; ELSE if C has none."""
+    _, cond, then, else_, cb = g
+    h = len(m.choices)
+    if else_ is not None:
+        m.choices.append((LAZY, len(m.trail), else_, cb, rest))
+    return m.to_cont(cond, len(m.choices), ((m.ctl.commit, h, then, cb), rest))
+
+
+def commit(m: Machine, g, rest):
+    """After an if-then-else condition succeeds: drop its choice points and the else branch."""
+    _, h, then, cb = g
+    del m.choices[h:]
+    return m.to_cont(then, cb, rest)
+
+
+def not_(m: Machine, g, rest):
+    """`(not G)`: succeed, binding nothing, if G has no solution."""
+    h = len(m.choices)
+    m.choices.append((RESUME, len(m.trail), rest))
+    return m.to_cont(g[1], h + 1, ((m.ctl.not_fail, h), None))
+
+
+def not_fail(m: Machine, g, rest):
+    """The end of a `not` goal that succeeded: drop everything back to `not`'s entry, fail."""
+    del m.choices[g[1]:]
+    return False
+
+
+def call(m: Machine, g, rest):
+    """`(call G ARG...)`: G with ARG... appended to its arguments; cut inside is local."""
+    goal = deref(g[1])
+    if len(g) > 2:
+        extra = cons_list(g[2:])
+        if type(goal) is Symbol:
+            goal = (goal, extra)
+        elif type(goal) is tuple:
+            items, tail = list_items(goal)
+            goal = cons_list(items, extra) if tail is NIL else goal
+        # anything else: let to_cont report it
+    return m.to_cont(goal, len(m.choices), rest)
+
+
+def collect(m: Machine, g, rest):
+    """The end of a collected goal: record a copy of the template and fail for the next one."""
+    g[2].append(copy_term(g[1]))
+    return False
+
+
+def body(m: Machine, g, rest):
+    """Run a clause body given as a list of goal terms (clauses too big to compile)."""
+    return m.to_cont((AND, g[1]), g[2], rest)
+
+
+def true(m: Machine, g, rest):
+    """`true`: succeed."""
+    return rest
+
+
+def fail(m: Machine, g, rest):
+    """`fail`: fail."""
+    return False
+
+
+class Controls:
+    """The control predicates that compiled clauses and the solver refer to directly."""
+
+    def __init__(self, db) -> None:
+        add = db.add_builtin
+        self.cut = add("%cut", 1, cut)         # goal tuples (pred, cut barrier): written (cut)
+        self.or_ = add("%or", 2, or_)          # (pred, branches, cut barrier): written (or G...)
+        self.ite = add("%ite", 4, ite)         # (pred, C, THEN, ELSE, barrier): written (-> ...)
+        self.commit = add("%commit", 4, commit)
+        self.not_fail = add("%not-fail", 1, not_fail)
+        self.collect = add("%collect", 2, collect)
+        self.call = add("call", None, call)
+        self.body = add("%body", 2, body)
+        add("not", 1, not_)
+        add("thnot", 1, not_)
+        add("true", 0, true)
+        add("fail", 0, fail)
+        add("false", 0, fail)

@@ -1,0 +1,275 @@
+"""The execution-trace model: the task tree, fluent timelines and events of one plan run.
+
+The plan interpreter and the projection record into a `Trace`; the trace predicates
+(`reasoning.tracepreds`) query it; `save` and `load` keep it in a JSON Lines file.
+
+Read API:
+- `trace.tasks`: dict id -> `Task` (id, parent, path, goal, code, statuses [(status, time)],
+  result, error, children), in the order the tasks were added.
+- `trace.events`: list of `Event` (term, time), in the order recorded.
+- `trace.intervals()`: list of `Interval` (fluent, start, end): a valued fluent `key` with value
+  v is the fluent `(key... v)`, e.g. key `(loc robot)` and value `(pose 1 2 0)` give
+  `(loc robot (pose 1 2 0))`; `end` is None while it still holds.
+- `trace.end_time`: the time given to `end`, else None; `trace.last_time`: the latest time seen.
+- `trace.value_at(key, time)`, `trace.meta`.
+
+Time semantics (CRAM's): a fluent holds on [start, end); one still holding when the trace ends
+holds up to and including the end time (a trace not yet ended: forever).
+
+File format: line 1 is `{"format": "rpl-trace", "version": 1, "meta": {...}}`, then one JSON
+object per recorded call (`"op"`: task, status, result, error, value, assert, retract, event,
+end), terms as canonical s-expression text; loading replays the calls.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+
+from rpl.sexp import InputError, List, ReadError, Span, Term, read, to_text
+
+FORMAT, VERSION = "rpl-trace", 1
+STATUSES = ("created", "running", "done", "failed")
+
+
+@dataclass
+class Task:
+    """One task of the task tree, with its status history."""
+
+    id: int
+    parent: int | None
+    path: Term
+    goal: Term
+    code: Term
+    statuses: list[tuple[str, float]] = field(default_factory=list)
+    result: Term | None = None
+    error: Term | None = None
+    children: list[int] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happened at one time, e.g. `(collision robot table-1)`."""
+
+    term: Term
+    time: float
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A fluent holding from `start` until `end` (None: until the end of the trace)."""
+
+    fluent: Term
+    start: float
+    end: float | None
+
+
+def _as_list(term: Term) -> List:
+    if not isinstance(term, List) or not term or not term.is_proper:
+        raise ValueError(f"a fluent key is a non-empty proper list, not {to_text(term)}")
+    return term
+
+
+class Trace:
+    """Tasks, fluents and events of one execution, with times in simulated seconds."""
+
+    def __init__(self, meta: dict | None = None):
+        self.meta = dict(meta or {})
+        json.dumps(self.meta)  # must be JSON-serialisable
+        self.tasks: dict[int, Task] = {}
+        self.events: list[Event] = []
+        self.values: dict[Term, list[tuple[float, Term]]] = {}
+        self.asserted: dict[Term, list[list]] = {}
+        self.end_time: float | None = None
+        self.last_time: float = -math.inf
+        self.version = 0  # bumped by every change, so query-side caches know when to rebuild
+        self._log: list[dict] = []
+
+    # -- recording
+
+    def _record(self, op: str, time: float | None = None, **fields) -> None:
+        if time is not None:
+            if not isinstance(time, (int, float)) or isinstance(time, bool) or math.isnan(time):
+                raise ValueError(f"trace time must be a number, not {time!r}")
+            self.last_time = max(self.last_time, time)
+            fields["time"] = time
+        self.version += 1
+        self._log.append({"op": op, **fields})
+
+    def add_task(self, id: int, parent: int | None, path: Term, goal: Term, code: Term) -> None:
+        """Add task `id` under `parent` (None for the root) with its path, goal and code."""
+        if not isinstance(id, int) or id in self.tasks:
+            raise ValueError(f"task id {id!r} is not a new integer")
+        if parent is not None and parent not in self.tasks:
+            raise ValueError(f"parent task {parent!r} of task {id} is unknown")
+        self.tasks[id] = Task(id, parent, path, goal, code)
+        if parent is not None:
+            self.tasks[parent].children.append(id)
+        self._record("task", id=id, parent=parent, path=to_text(path), goal=to_text(goal),
+                     code=to_text(code))
+
+    def _task(self, id: int) -> Task:
+        task = self.tasks.get(id)
+        if task is None:
+            raise ValueError(f"unknown task {id!r}")
+        return task
+
+    def set_status(self, id: int, status: str, time: float) -> None:
+        """Append `status` (created, running, done, failed) at `time` to task `id`'s history."""
+        if status not in STATUSES:
+            raise ValueError(f"task status {status!r} is not one of {', '.join(STATUSES)}")
+        task = self._task(id)
+        self._record("status", time, id=id, status=status)
+        task.statuses.append((status, time))
+
+    def set_result(self, id: int, result: Term) -> None:
+        """Record the result of task `id`."""
+        self._task(id).result = result
+        self._record("result", id=id, result=to_text(result))
+
+    def set_error(self, id: int, error: Term) -> None:
+        """Record the error that made task `id` fail."""
+        self._task(id).error = error
+        self._record("error", id=id, error=to_text(error))
+
+    def set_value(self, key: Term, value: Term, time: float) -> None:
+        """From `time` on, the fluent `(key... value)` holds (until the next value of `key`)."""
+        _as_list(key)
+        self._record("value", time, key=to_text(key), value=to_text(value))
+        self.values.setdefault(key, []).append((time, value))
+
+    def assert_fluent(self, term: Term, time: float) -> None:
+        """`term` starts to hold at `time` (no change if it holds already)."""
+        _as_list(term)
+        self._record("assert", time, term=to_text(term))
+        spans = self.asserted.setdefault(term, [])
+        if not spans or spans[-1][1] is not None:
+            spans.append([time, None])
+
+    def retract_fluent(self, term: Term, time: float) -> None:
+        """`term` stops holding at `time` (no change if it does not hold)."""
+        self._record("retract", time, term=to_text(term))
+        spans = self.asserted.get(term)
+        if spans and spans[-1][1] is None:
+            spans[-1][1] = time
+
+    def add_event(self, term: Term, time: float) -> None:
+        """Event `term` occurs at `time`."""
+        self._record("event", time, term=to_text(term))
+        self.events.append(Event(term, time))
+
+    def end(self, time: float) -> None:
+        """The trace ends at `time`: fluents still holding hold until then."""
+        self._record("end", time)
+        self.end_time = time
+
+    # -- reading
+
+    def intervals(self) -> list[Interval]:
+        """Every fluent interval: valued fluents first (key order), then asserted ones."""
+        out: list[Interval] = []
+        for key, changes in self.values.items():
+            merged: list[list] = []
+            for time, value in changes:
+                if merged and merged[-1][0] == time:
+                    merged.pop()               # two values at one time: the later one counts
+                if merged and merged[-1][1] == value:
+                    continue                   # the same value again: the interval goes on
+                merged.append([time, value])
+            for i, (start, value) in enumerate(merged):
+                end = merged[i + 1][0] if i + 1 < len(merged) else None
+                out.append(Interval(List(tuple(key) + (value,)), start, end))
+        for term, spans in self.asserted.items():
+            out.extend(Interval(term, s, e) for s, e in spans if e is None or e > s)
+        return out
+
+    def value_at(self, key: Term, time: float) -> Term | None:
+        """The value of fluent `key` at `time`, or None if it has none then."""
+        found = None
+        for t, value in self.values.get(key, ()):
+            if t > time:
+                break
+            found = value
+        if found is not None and self.end_time is not None and time > self.end_time:
+            return None
+        return found
+
+    # -- files
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the trace to `path` as JSON Lines (header line, then one line per call)."""
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(json.dumps({"format": FORMAT, "version": VERSION, "meta": self.meta}) + "\n")
+            for record in self._log:
+                f.write(json.dumps(record) + "\n")
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "Trace":
+        """Read a trace saved by `save`; a bad, truncated or other-version file is an InputError."""
+        name = os.fspath(path)
+        try:
+            with open(name, encoding="utf-8") as f:
+                text = f.read()
+        except (OSError, UnicodeDecodeError) as e:
+            raise InputError(f"cannot read trace: {getattr(e, 'strerror', None) or e}",
+                             Span(name, 1, 1)) from None
+        lines = text.split("\n")
+        if not text:
+            raise InputError("empty file, not an rpl trace", Span(name, 1, 1))
+        if lines[-1] != "":
+            raise InputError("truncated trace: the last line is incomplete", Span(name, len(lines), 1))
+        header = _json_line(name, 1, lines[0])
+        if not isinstance(header, dict) or header.get("format") != FORMAT:
+            raise InputError("not an rpl trace (no rpl-trace header)", Span(name, 1, 1))
+        if header.get("version") != VERSION:
+            raise InputError(f"trace format version {header.get('version')!r} is not supported "
+                             f"(this is version {VERSION})", Span(name, 1, 1))
+        trace = cls(header.get("meta") or {})
+        for number, line in enumerate(lines[1:-1], start=2):
+            _replay(trace, _json_line(name, number, line), Span(name, number, 1))
+        return trace
+
+
+def _json_line(file: str, number: int, line: str):
+    try:
+        return json.loads(line)
+    except json.JSONDecodeError as e:
+        raise InputError(f"corrupt trace line: {e.msg}", Span(file, number, e.colno)) from None
+
+
+def _replay(trace: Trace, record, span: Span) -> None:
+    """Apply one saved call to `trace`."""
+    def term(key: str) -> Term:
+        try:
+            return read(record[key], span.file)
+        except ReadError as e:
+            raise InputError(f"bad term in field {key!r}: {e.message}", span) from None
+
+    try:
+        op = record["op"]
+        if op == "task":
+            trace.add_task(record["id"], record["parent"], term("path"), term("goal"), term("code"))
+        elif op == "status":
+            trace.set_status(record["id"], record["status"], record["time"])
+        elif op == "result":
+            trace.set_result(record["id"], term("result"))
+        elif op == "error":
+            trace.set_error(record["id"], term("error"))
+        elif op == "value":
+            trace.set_value(term("key"), term("value"), record["time"])
+        elif op == "assert":
+            trace.assert_fluent(term("term"), record["time"])
+        elif op == "retract":
+            trace.retract_fluent(term("term"), record["time"])
+        elif op == "event":
+            trace.add_event(term("term"), record["time"])
+        elif op == "end":
+            trace.end(record["time"])
+        else:
+            raise InputError(f"unknown trace record {op!r}", span)
+    except (KeyError, TypeError) as e:
+        raise InputError(f"malformed trace record (missing or bad field {e})", span) from None
+    except ValueError as e:
+        raise InputError(f"inconsistent trace record: {e}", span) from None

@@ -1,0 +1,279 @@
+"""The engine's API: consulting, fact groups, dynamic predicates, errors, limits, Python calls."""
+
+import pytest
+
+from reasoning import (ArgumentError, CallError, Engine, InstantiationError, QueryError,
+                       ReasoningError, StepLimitExceeded, UndefinedPredicate, check_forms)
+from rpl.sexp import InputError, List, Symbol, Var, read, read_all, to_text
+
+
+def solutions(engine, goal, var):
+    return [to_text(s[var]) for s in engine.query(goal)]
+
+
+def test_query_yields_every_named_variable_lazily():
+    e = Engine()
+    e.consult("(<- (nat 0)) (<- (nat ?n) (nat ?m) (lisp-fun + ?m 1 ?n))")
+    it = e.query("(and (nat ?x) (== ?y (?x . ?_)))")
+    got = [next(it) for _ in range(10)]
+    assert set(got[0]) == {"?x", "?y"}
+    assert got[9]["?x"] == 9
+    assert to_text(got[9]["?y"]).startswith("(9 . ?")
+
+
+def test_query_accepts_terms_and_keeps_source_variables_in_data():
+    e = Engine()
+    e.register_predicate("code", 1, lambda engine, args: [(read("(perceive ?obj)"),)])
+    [s] = e.query(read("(code ?c)"))
+    assert to_text(s["?c"]) == "(perceive ?obj)"  # a data variable survives as itself
+    [s] = e.query("(code (perceive ?o))")
+    assert s["?o"] == Var("obj")
+
+
+def test_unbound_answers_are_named_after_query_variables():
+    e = Engine()
+    [s] = e.query("(== ?x ?y)")
+    assert s == {"?x": Var("x"), "?y": Var("x")}
+
+
+def test_consult_file_replaces_its_clauses_on_reconsult(tmp_path):
+    path = tmp_path / "facts.rpl"
+    path.write_text("(<- (p 1)) (<- (p 2))")
+    e = Engine()
+    e.consult(path)
+    path.write_text("(<- (p 3))")
+    e.consult(str(path))
+    assert solutions(e, "(p ?x)", "?x") == ["3"]
+
+
+def test_text_consults_accumulate():
+    e = Engine()
+    e.consult("(<- (p 1))")
+    e.consult("(<- (p 2))")
+    assert solutions(e, "(p ?x)", "?x") == ["1", "2"]
+
+
+def test_fact_group_redefinition_replaces_the_group():
+    e = Engine()
+    e.consult("(def-fact-group colours () (<- (colour red)) (<- (colour green)))")
+    e.consult("(def-fact-group colours () (<- (colour blue)))")
+    assert solutions(e, "(colour ?c)", "?c") == ["blue"]
+
+
+def test_adding_to_another_groups_predicate_needs_extendable():
+    e = Engine()
+    e.consult("(def-fact-group a () (<- (p 1)))")
+    with pytest.raises(QueryError, match="defined by fact group group:a"):
+        e.consult("(def-fact-group b () (<- (p 2)))")
+    e.consult("(def-fact-group c (q) (<- (q 1)))")
+    e.consult("(def-fact-group d () (<- (q 2)))")
+    assert solutions(e, "(q ?x)", "?x") == ["1", "2"]
+    e.consult("(def-fact-group e (p) (<- (p 3)))")  # the new group declares it extendable
+    assert solutions(e, "(p ?x)", "?x") == ["1", "3"]
+
+
+def test_ignore_skips_forms_of_other_layers_and_rejects_the_rest():
+    e = Engine()
+    e.consult("(def-plan p () (achieve x)) (<- (r 1))", ignore=frozenset({"def-plan"}))
+    assert solutions(e, "(r ?x)", "?x") == ["1"]
+    with pytest.raises(QueryError, match="<string>:1:1: def-plan is not a clause"):
+        e.consult("(def-plan p ())")
+
+
+def test_bad_clauses_point_at_the_input():
+    e = Engine()
+    with pytest.raises(QueryError) as err:
+        e.consult_forms(read_all("(<- (p 1))\n  (<- (q ?x) 42)", "f.rpl"), file="f.rpl")
+    assert str(err.value).startswith("f.rpl:2:14: 42 is not a goal")
+    with pytest.raises(QueryError, match="clause head"):
+        e.consult("(<- 12)")
+    with pytest.raises(QueryError, match="built-in"):
+        e.consult("(<- (member a b))")
+    with pytest.raises(QueryError, match="findall takes 3"):
+        e.consult("(<- (p) (findall ?x (q ?x)))")
+
+
+def test_check_forms_collects_every_error_with_its_span():
+    forms = read_all('(<- 1)\n(def-fact-group g (p) (q))\n(load-extension "nope.hy")\n'
+                     '(dynamic p)\n(def-plan x ())\n(<- (ok) (-> a))', "rules.rpl")
+    errors = check_forms(forms)
+    assert [str(e).split(": ")[0] for e in errors] == [
+        "rules.rpl:1:5", "rules.rpl:2:23", "rules.rpl:3:1", "rules.rpl:4:10", "rules.rpl:6:10"]
+    assert all(isinstance(e, InputError) for e in errors)
+
+
+def test_undefined_predicates_are_errors_unless_dynamic():
+    e = Engine()
+    with pytest.raises(UndefinedPredicate, match=r"undefined predicate nope/1 called as \(nope 1\)"):
+        list(e.query("(nope 1)"))
+    e.consult("(dynamic nope/1)")
+    assert list(e.query("(nope 1)")) == []
+    e.declare_dynamic("other", 2)
+    assert list(e.query("(not (other 1 2))")) == [{}]
+
+
+def test_wrong_arity_of_a_defined_name_is_undefined():
+    e = Engine()
+    e.consult("(<- (p 1))")
+    with pytest.raises(UndefinedPredicate, match="p/2"):
+        list(e.query("(p 1 2)"))
+
+
+def test_step_limit_stops_a_runaway_query():
+    e = Engine(step_limit=10_000)
+    e.consult("(<- (loop) (loop))")
+    with pytest.raises(StepLimitExceeded, match="step limit of 10000 exceeded at \\(loop\\)"):
+        list(e.query("(loop)"))
+    with pytest.raises(StepLimitExceeded):
+        list(e.query("(and (between 1 inf ?x) (fail))"))
+    assert len(list(e.query("(between 1 100 ?x)", step_limit=1000))) == 100
+
+
+def test_deep_recursion_works_with_default_settings():
+    e = Engine()
+    e.consult("""
+    (<- (len () 0))
+    (<- (len (?_ . ?t) ?n) (len ?t ?m) (lisp-fun + ?m 1 ?n))
+    (<- (mk 0 ()))
+    (<- (mk ?n (?n . ?t)) (> ?n 0) (lisp-fun - ?n 1 ?m) (mk ?m ?t))
+    """)
+    [s] = e.query("(and (mk 100000 ?l) (len ?l ?n))")
+    assert s["?n"] == 100000 and len(s["?l"]) == 100000
+
+
+def test_occurs_check_option():
+    with pytest.raises(ReasoningError, match="cyclic"):
+        list(Engine().query("(== ?x (f ?x))"))
+    with pytest.raises(ReasoningError, match="cyclic"):
+        list(Engine().query("(== ?x (a . ?x))"))
+    assert list(Engine().query("(not (not (== ?x (f ?x))))")) == [{"?x": Var("x")}]
+    e = Engine(occurs_check=True)
+    assert list(e.query("(== ?x (f ?x))")) == []
+    e.consult("(<- (same ?x ?x)) (<- (wrap ?x (?x)))")
+    assert list(e.query("(same ?y (g ?y))")) == []
+    assert list(e.query("(wrap ?y ?y)")) == []
+    assert len(list(e.query("(wrap 1 ?z)"))) == 1
+
+
+def test_lisp_fun_and_lisp_pred_call_registered_python():
+    e = Engine()
+    e.register("pair", lambda a, b: [a, b])
+    e.register("evenp", lambda n: n % 2 == 0)
+    e.register("sym", lambda s: Symbol(s.upper().lower() + "!"))
+    assert solutions(e, "(lisp-fun pair 1 (a) ?r)", "?r") == ["(1 (a))"]
+    assert solutions(e, "(lisp-fun pair 1 2 (?m ?c))", "?c") == ["2"]  # destructuring
+    assert solutions(e, "(and (member ?x (1 2 3 4)) (lisp-pred evenp ?x))", "?x") == ["2", "4"]
+    assert solutions(e, "(lisp-fun sym \"ab\" ?s)", "?s") == ["ab!"]
+    assert solutions(e, "(lisp-fun / 7 2 ?r)", "?r") == ["3.5"]
+    assert solutions(e, "(lisp-fun max 1 5 3 ?r)", "?r") == ["5"]
+
+
+def test_exceptions_in_callables_are_errors_naming_the_call():
+    e = Engine()
+    with pytest.raises(CallError, match=r"\(lisp-fun sqrt -1 \?_g1\): ValueError: math domain"):
+        list(e.query("(lisp-fun sqrt -1 ?r)"))
+    with pytest.raises(CallError, match="ZeroDivisionError"):
+        list(e.query("(lisp-fun / 1 0 ?r)"))
+    with pytest.raises(ArgumentError, match="no function named frob"):
+        list(e.query("(lisp-fun frob 1 ?r)"))
+    e.register("bad", lambda: object())
+    with pytest.raises(CallError, match="not a term"):
+        list(e.query("(lisp-fun bad ?r)"))
+
+
+def test_builtin_argument_errors():
+    e = Engine()
+    with pytest.raises(InstantiationError):
+        list(e.query("(< ?x 1)"))
+    with pytest.raises(ArgumentError, match="not a number"):
+        list(e.query("(> a 1)"))
+    with pytest.raises(InstantiationError):
+        list(e.query("(call ?g)"))
+    with pytest.raises(ArgumentError, match="3 is not a goal"):
+        list(e.query("(and (== ?g 3) (call ?g))"))
+    with pytest.raises(QueryError, match="<query>:1:7: 3 is not a goal"):
+        e.query("(call 3)")
+
+
+def test_register_predicate_protocol():
+    e = Engine()
+    seen = []
+
+    def near(engine, args):
+        seen.append(args)
+        a, b = args
+        if a is not None and b is None:
+            yield (None, List([a, Symbol("near")]))
+            yield (None, [a, "far"])
+        elif a is not None:
+            yield (None, None)
+
+    e.register_predicate("near", 2, near)
+    assert solutions(e, "(near cup ?l)", "?l") == ["(cup near)", '(cup "far")']
+    assert seen[0] == (Symbol("cup"), None)
+    assert list(e.query("(near cup anything)")) == [{}]
+    e.register_predicate("yes", 1, lambda engine, args: args[0] == 1)
+    assert list(e.query("(yes 1)")) == [{}] and list(e.query("(yes 2)")) == []
+    e.register_predicate("boom", 1, lambda engine, args: 1 / 0)
+    with pytest.raises(CallError, match=r"\(boom 1\): ZeroDivisionError"):
+        list(e.query("(boom 1)"))
+
+
+def test_extensions_in_hy_and_python(tmp_path):
+    (tmp_path / "ext.hy").write_text('(defn register [engine]\n'
+                                     '  (.register engine "double" (fn [x] (* 2 x))))\n')
+    (tmp_path / "ext2.py").write_text("def register(engine):\n"
+                                      "    engine.register('triple', lambda x: 3 * x)\n")
+    rules = tmp_path / "rules.rpl"
+    rules.write_text('(load-extension "ext.hy")\n(load-extension "ext2.py")\n'
+                     '(<- (six ?x) (lisp-fun double 3 ?x))\n')
+    e = Engine()
+    e.consult(rules)
+    assert solutions(e, "(six ?x)", "?x") == ["6"]
+    assert solutions(e, "(lisp-fun triple 2 ?x)", "?x") == ["6"]
+    (tmp_path / "broken.py").write_text("x = = 1\n")
+    with pytest.raises(QueryError, match="broken.py failed to load: SyntaxError"):
+        e.consult('(load-extension "%s")' % (tmp_path / "broken.py"))
+    (tmp_path / "noreg.py").write_text("x = 1\n")
+    with pytest.raises(QueryError, match="no register"):
+        e.consult('(load-extension "%s")' % (tmp_path / "noreg.py"))
+
+
+def test_generic_clauses_for_deeply_nested_terms():
+    e = Engine()
+    nested = "x"
+    for _ in range(60):
+        nested = f"(f {nested} ?v)"
+    e.consult(f"(<- (deep {nested} ?v ?w) (== ?w (got ?v)) (cut))\n(<- (deep ?_ ?_ no))")
+    [s] = e.query(f"(deep {nested.replace('?v', '1')} ?a ?b)")
+    assert s["?a"] == 1 and to_text(s["?b"]) == "(got 1)"
+
+
+def test_cut_is_local_to_its_clause_and_opaque_in_meta_calls():
+    e = Engine()
+    e.consult("""
+    (<- (p 1)) (<- (p 2)) (<- (p 3))
+    (<- (a ?x) (p ?x) (cut))
+    (<- (b ?x) (a ?x))
+    (<- (b 9))
+    """)
+    assert solutions(e, "(b ?x)", "?x") == ["1", "9"]
+    assert solutions(e, "(and (p ?x) (not (not (and (p ?y) (cut)))))", "?x") == ["1", "2", "3"]
+    assert solutions(e, "(and (p ?x) (call (and (p ?y) (cut))))", "?x") == ["1", "2", "3"]
+
+
+def test_a_million_deep_recursion_does_not_crash():
+    e = Engine()
+    e.consult("""
+    (<- (sum 0 0))
+    (<- (sum ?n ?s) (> ?n 0) (lisp-fun - ?n 1 ?m) (sum ?m ?t) (lisp-fun + ?t ?n ?s))
+    """)
+    [s] = e.query("(sum 1000000 ?s)")
+    assert s["?s"] == 500000500000
+
+
+def test_clauses_before_a_bad_form_stay_usable():
+    e = Engine()
+    with pytest.raises(QueryError):
+        e.consult("(<- (p 1)) (<- (p 2)) (bad form)")
+    assert solutions(e, "(p ?x)", "?x") == ["1", "2"]
