@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pybullet as p
+from projection.bullet import pybullet as p
 
 from projection import scene
 from projection.geometry import transform

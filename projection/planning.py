@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
+from projection.bullet import connect_direct, pybullet as p
 
 from projection import scene
 from projection.geometry import Pose2D, quat_from_matrix
@@ -34,7 +34,7 @@ class PlanningScene:
 
     def __init__(self, spec: WorldSpec, margin: float = 0.005) -> None:
         self.margin = margin
-        self.client = p.connect(p.DIRECT)
+        self.client = connect_direct()
         self.tables = {t.name: scene.build_table(self.client, t, visual=False) for t in spec.tables}
         self.objects = {o.name: scene.build_mug(self.client, o, FAR_AWAY[2], static=True)
                         for o in spec.objects}

@@ -11,7 +11,7 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
+from projection.bullet import pybullet as p
 import pybullet_data
 
 from projection.geometry import Pose2D, compose, matrix_from_quat, quat_from_yaw, yaw_from_quat

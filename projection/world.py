@@ -62,7 +62,7 @@ class World:
 
     def __init__(self, spec: WorldSpec, seed: int = 0, *,
                  solver_iterations: int = SOLVER_ITERATIONS) -> None:
-        import pybullet as p
+        from projection.bullet import connect_direct, pybullet as p
 
         from projection import scene
 
@@ -70,7 +70,7 @@ class World:
         self.spec = spec
         self.seed = seed
         self._p = p
-        self.client = p.connect(p.DIRECT)
+        self.client = connect_direct()
         p.setGravity(0, 0, -9.81, physicsClientId=self.client)
         p.setTimeStep(TIME_STEP, physicsClientId=self.client)
         p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, numSolverIterations=solver_iterations,

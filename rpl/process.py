@@ -27,8 +27,8 @@ def pose_of(value: Any) -> Pose:
 
 
 def pose_term(pose: Pose) -> List:
-    """The term `(pose X Y YAW)`."""
-    return List((Symbol("pose"), *map(float, pose)))
+    """The term `(pose X Y YAW)`, to the micrometre (and without negative zeros)."""
+    return List((Symbol("pose"), *(round(float(v), 6) + 0.0 for v in pose)))
 
 
 def name_of(value: Any) -> str:

@@ -21,7 +21,7 @@ def check(tmp_path, text, capsys, name="plan.rpl", *extra):
     return code, out, err, str(f)
 
 
-@pytest.mark.parametrize("example", sorted(EXAMPLES.glob("*.rpl")), ids=lambda p: p.name)
+@pytest.mark.parametrize("example", sorted(EXAMPLES.rglob("*.rpl")), ids=lambda p: p.name)
 def test_examples_are_valid(example, capsys):
     assert main(["check", str(example)]) == 0
     out = capsys.readouterr().out.strip().splitlines()
@@ -111,7 +111,7 @@ def test_json_output(tmp_path, capsys):
     assert report["errors"] == [{"file": path, "line": 3, "column": 3, "message": "unknown form 'foo'"}]
     assert main(["check", "--json", str(EXAMPLES / "two-cups.rpl")]) == 0
     ok = json.loads(capsys.readouterr().out)
-    assert ok["ok"] is True and ok["files"][0]["forms"] == {"def-plan": 1, "def-goal": 1}
+    assert ok["ok"] is True and ok["files"][0]["forms"] == {"use-world": 1, "def-plan": 1, "def-goal": 1}
 
 
 def test_command_line_exit_code_and_no_traceback(tmp_path):

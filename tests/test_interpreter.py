@@ -76,7 +76,7 @@ def test_at_location_goal_has_the_papers_shape():
     assert goal[0] is Symbol("at-location") and len(goal[1]) == 1
     assert to_text(goal[1][0]) == "(a location (to pick-up) (an object (type cup) (name cup-1)) (arm left))"
     assert to_text(goal.rest(2)) == "((perform (an action (type pick-up) (object ?obj) (arm ?arm))))"
-    assert at_location.code.span is not None and at_location.code.span.line == 15
+    assert at_location.code.span is not None and at_location.code.span.line == 17
 
 
 def test_paths_are_stable_across_runs():

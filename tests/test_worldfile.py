@@ -14,7 +14,7 @@ WORLD = EXAMPLES / "worlds" / "two-cups.rpl"
 def test_example_world_loads():
     spec = load_world(WORLD)
     assert spec.name == "two-cups"
-    assert [t.name for t in spec.tables] == ["table-1"]
+    assert [t.name for t in spec.tables] == ["table-1", "table-2"]
     assert [o.name for o in spec.objects] == ["cup-1", "cup-2"]
     assert all(o.table == "table-1" and o.type == "cup" for o in spec.objects)
 
@@ -26,7 +26,7 @@ def test_overrides_change_the_world():
 
 
 @pytest.mark.parametrize("override, message", [
-    ("cup-9.y=1", "no table or object named cup-9 (known: table-1, cup-1, cup-2, robot, noise)"),
+    ("cup-9.y=1", "no table or object named cup-9 (known: table-1, table-2, cup-1, cup-2, robot, noise)"),
     ("cup-2.colour=1", "unknown key :colour for object cup-2"),
     ("cup-2.y=abc", ":y must be a number, not abc"),
     ("cup-2", "expected NAME.KEY=VALUE"),
@@ -39,9 +39,9 @@ def test_bad_overrides(override, message):
 
 
 @pytest.mark.parametrize("override, line, message", [
-    ("cup-2.x=3", 7, "object cup-2 at (3.000, -0.200) is not fully on table table-1"),
-    ("robot.x=-0.5", 8, "robot at (-0.500, 0.000) is inside table table-1"),
-    ("cup-2.y=0.19", 6, "objects cup-1 and cup-2 overlap"),
+    ("cup-2.x=3", 11, "object cup-2 at (3.000, -0.200) is not fully on table table-1"),
+    ("robot.x=1.0", 12, "robot at (1.000, -0.900) is inside table table-1"),
+    ("cup-2.y=0.19", 10, "objects cup-1 and cup-2 overlap"),
 ])
 def test_impossible_poses_point_at_their_clause(override, line, message):
     with pytest.raises(InputError) as e:

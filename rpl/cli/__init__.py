@@ -15,6 +15,8 @@ from rpl.sexp.errors import InputError
 
 COMMANDS = {
     "check": "check plan, world, fact and rule files without running them",
+    "project": "run a plan in the pybullet simulation and record its execution trace",
+    "query": "ask a Prolog-style query of clause files and an execution trace",
 }
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2

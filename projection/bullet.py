@@ -1,0 +1,48 @@
+"""pybullet, without the build banner it prints on standard error at import and connect.
+
+The banner would break the promise of one-line errors on the command line, so the package
+imports pybullet and opens its clients through here.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+from typing import Iterator
+
+
+@contextlib.contextmanager
+def _stderr_silenced() -> Iterator[None]:
+    """Send what C code writes to file descriptor 2 to /dev/null for the duration."""
+    try:
+        fd = sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):  # no real stderr (captured): nothing to hide
+        yield
+        return
+    import ctypes
+
+    libc = ctypes.CDLL(None)
+    sys.stderr.flush()
+    libc.fflush(None)
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "wb") as devnull:
+            os.dup2(devnull.fileno(), fd)
+            try:
+                yield
+            finally:
+                libc.fflush(None)
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+
+
+with _stderr_silenced():
+    import pybullet
+
+
+def connect_direct() -> int:
+    """A new headless (DIRECT) physics client."""
+    with _stderr_silenced():
+        return pybullet.connect(pybullet.DIRECT)

@@ -1,0 +1,49 @@
+"""Pictures of a world: the scene rendered with pybullet's TinyRenderer (no screen needed)."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from projection.world import World
+
+
+def render(world: "World", width: int = 640, height: int = 480):
+    """An RGB image (height x width x 3, uint8) of the scene seen from behind the robot's start."""
+    import numpy as np
+    from projection.bullet import pybullet as p
+
+    xs = [t.x for t in world.spec.tables] + [world.robot_pose()[0]]
+    ys = [t.y for t in world.spec.tables] + [world.robot_pose()[1]]
+    target = ((min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2, 0.5)
+    span = max(max(xs) - min(xs), max(ys) - min(ys), 2.0)
+    view = p.computeViewMatrixFromYawPitchRoll(target, 1.2 * span + 1.0, yaw=-60.0, pitch=-45.0,
+                                               roll=0.0, upAxisIndex=2, physicsClientId=world.client)
+    projection = p.computeProjectionMatrixFOV(60.0, width / height, 0.05, 30.0, physicsClientId=world.client)
+    _, _, rgba, _, _ = p.getCameraImage(width, height, view, projection, renderer=p.ER_TINY_RENDERER,
+                                        physicsClientId=world.client)
+    return np.reshape(np.asarray(rgba, dtype=np.uint8), (height, width, 4))[:, :, :3]
+
+
+def save_snapshot(world: "World", path: str | os.PathLike, width: int = 640, height: int = 480) -> None:
+    """Write a PNG picture of the scene to `path` (atomically: all or nothing)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.image
+
+    image = render(world, width, height)
+    directory = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(suffix=".png", dir=directory)
+    os.close(fd)
+    try:
+        matplotlib.image.imsave(tmp, image, format="png")
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
+__all__ = ["render", "save_snapshot"]

@@ -1,0 +1,107 @@
+"""`rpl project`: plans run in the pybullet world, deterministic per seed, with queryable traces."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from reasoning import Engine, Trace
+from rpl.cli import main
+from rpl.sexp import to_text
+
+ROOT = Path(__file__).resolve().parent.parent
+PLAN = str(ROOT / "examples" / "two-cups.rpl")
+WORLD = str(ROOT / "examples" / "worlds" / "two-cups.rpl")
+
+
+def project(capsys, *args):
+    code = main(["project", "--json", *args])
+    captured = capsys.readouterr()
+    return code, (json.loads(captured.out) if captured.out else None), captured.err
+
+
+def without_wall_time(report):
+    return {k: v for k, v in report.items() if k != "wall_time_s"}
+
+
+@pytest.fixture(scope="module")
+def plan_a(tmp_path_factory):
+    out = tmp_path_factory.mktemp("plan-a")
+    trace = out / "trace.jsonl"
+    assert main(["project", PLAN, "--seed", "0", "--trace-out", str(trace), "--snapshot", str(out / "s.png")]) == 0
+    return out, Trace.load(trace)
+
+
+def test_plan_a_projects_with_both_pick_ups_done(capsys):
+    code, report, _ = project(capsys, PLAN)
+    assert code == 0 and report["success"] is True and report["failure"] is None
+    picks = [t for t in report["tasks"] if t["goal"].startswith("(achieve (entity-picked-up")]
+    assert [t["status"] for t in picks] == ["done", "done"]
+    assert set(report) >= {"success", "duration_s", "tasks", "trace"}
+    assert set(report["tasks"][0]) >= {"id", "goal", "status", "started_at", "ended_at", "path"}
+    assert 20.0 < report["duration_s"] < 60.0
+
+
+def test_same_seed_same_json_other_seed_other_noise(capsys):
+    _, first, _ = project(capsys, PLAN, "--seed", "3")
+    _, again, _ = project(capsys, PLAN, "--seed", "3")
+    _, other, _ = project(capsys, PLAN, "--seed", "4")
+    assert without_wall_time(first) == without_wall_time(again)
+    assert first["duration_s"] != other["duration_s"]
+    assert [t["goal"] for t in first["tasks"]] != [t["goal"] for t in other["tasks"]]
+
+
+def test_trace_holds_fluents_and_events(plan_a):
+    out, trace = plan_a
+    engine = Engine()
+    engine.use_trace(trace)
+
+    def query(goal):
+        return [{k: to_text(v) for k, v in s.items()} for s in engine.query(goal)]
+    assert query("(holds (object-in-hand cup-1 left) (at 33.0))") == [{}]
+    assert [s["?arm"] for s in query("(holds (object-in-hand cup-2 ?arm) (at 33.0))")] == ["right"]
+    assert query("(holds (object-in-hand ?o ?a) (at 0.5))") == []
+    assert {s["?o"] for s in query("(occurs (object-perceived ?o ?pose ?cov) ?t)")} == {"cup-1", "cup-2"}
+    assert {s["?o"] for s in query("(occurs (object-lifted ?o ?arm) ?t)")} == {"cup-1", "cup-2"}
+    poses = query("(holds (loc robot ?pose) (at 0.0))")
+    assert len(poses) == 1 and poses[0]["?pose"].startswith("(pose -1.8 -0.9 ")
+    assert trace.meta["seed"] == 0 and trace.meta["world"] == "two-cups"
+    assert (out / "s.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_base_too_close_collides(tmp_path, capsys):
+    plan = tmp_path / "close.rpl"
+    plan.write_text(f"""(use-world "{WORLD}")
+(def-plan too-close ()
+  (with-designators ((?cup (an object (type cup) (name cup-1))))
+    (perceive ?cup)
+    (at-location ((a location (pose 0.35 0.2 0.0)))
+      (perform (an action (type pick-up) (object ?cup) (arm left))))))""")
+    code, report, _ = project(capsys, str(plan), "--trace-out", str(tmp_path / "t.jsonl"))
+    assert code == 1 and report["success"] is False
+    assert report["failure"]["class"] == "navigation-failed"
+    engine = Engine()
+    engine.use_trace(Trace.load(tmp_path / "t.jsonl"))
+    assert [to_text(s["?b"]) for s in engine.query("(occurs (collision robot ?b) ?t)")][:1] == ["table-1"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--set", "cup-9.y=0.3"], "no table or object named cup-9"),
+    (["--set", "cup-2.colour=red"], "unknown key :colour for object cup-2"),
+    (["--set", "cup-2.x=3.0"], "is not fully on table table-1"),
+    (["--set", "robot.x=1.0", "--set", "robot.y=0.0"], "is inside table table-1"),
+    (["--world", "/nonexistent/world.rpl"], "cannot read file"),
+    (["--plan", "no-such-plan"], "no plan named 'no-such-plan'"),
+    (["--trace-out", "/nonexistent/dir/t.jsonl"], "no such directory"),
+])
+def test_bad_input_is_one_line_and_exit_2(capsys, args, message):
+    code = main(["project", PLAN, *args])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and message in err
+
+
+def test_a_plan_without_world_is_an_error(tmp_path, capsys):
+    plan = tmp_path / "p.rpl"
+    plan.write_text("(def-plan p () (seq))")
+    assert main(["project", str(plan)]) == 2
+    assert "no world" in capsys.readouterr().err
