@@ -115,6 +115,46 @@ def plan_a(seed: int) -> tuple[float, float, list[tuple[str, bool, str]]]:
         return world.time, wall, steps
 
 
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PLAN_FILE = os.path.join(ROOT, "examples", "two-cups.rpl")
+
+
+def plan_a_interpreted(seed: int) -> tuple[float, float, float, bool]:
+    """examples/two-cups.rpl through the plan interpreter, as `rpl project` runs it.
+
+    Returns (simulated s, wall s of the run, wall s including building the world, success).
+    """
+    from projection.worldfile import load_world, used_world
+    from rpl.program import load_program
+    from rpl.projector import project
+    from rpl.sexp import read_file
+
+    program = load_program([PLAN_FILE])
+    spec = load_world(used_world(read_file(PLAN_FILE)))
+    start = time.perf_counter()
+    with World(spec, seed) as world:
+        world.planning  # noqa: B018 (built on first use; counted in the total, not in the run)
+        run = project(program, spec, seed, world=world)
+    return run.duration, run.wall_time, time.perf_counter() - start, run.result.success
+
+
+def reset_versus_reload(trials: int) -> tuple[float, float]:
+    """Wall seconds per trial with saveState/restoreState (ours) and with a fresh world (baseline)."""
+    spec = single_mug(0.15, 0.0)
+    base = (-0.6, 0.35, 0.0)
+    mug = spec.objects[0].pose
+    with World(spec, 0) as world:
+        start = time.perf_counter()
+        for _ in range(trials):
+            run_trial(world, base, mug, "right")
+        reset = (time.perf_counter() - start) / trials
+    start = time.perf_counter()
+    for _ in range(trials):
+        with World(spec, 0) as fresh:
+            run_trial(fresh, base, mug, "right")
+    return reset, (time.perf_counter() - start) / trials
+
+
 def two_cups_from_one_base(separation: float, turn: float, base: tuple[float, float, float]) -> str:
     """Pick cup-1 (left) then cup-2 (right) from one base pose, exact beliefs; 'OK' or the failure."""
     spec = two_cups(separation, turn)
@@ -181,6 +221,16 @@ def main() -> None:
         sim, wall, steps = plan_a(seed)
         done = ", ".join(f"{name} {'ok' if ok else reason}" for name, ok, reason in steps)
         print(f"Plan A seed {seed}: simulated {sim:.1f} s, wall {wall:.2f} s, ratio {sim / wall:.0f}x ({done})")
+
+    for seed in (0, 3):
+        sim, wall, total, ok = plan_a_interpreted(seed)
+        print(f"Plan A through the interpreter (examples/two-cups.rpl) seed {seed}: "
+              f"{'done' if ok else 'failed'}, simulated {sim:.1f} s, wall {wall:.2f} s, ratio {sim / wall:.0f}x; "
+              f"with building the world {total:.2f} s, ratio {sim / total:.0f}x")
+
+    reset, reload = reset_versus_reload(20)
+    print(f"trial with saveState/restoreState {reset * 1e3:.0f} ms, with a fresh world (baseline) "
+          f"{reload * 1e3:.0f} ms: {reload / reset:.1f}x faster")
 
     same, different = determinism(0, 1)
     print(f"determinism: same seed identical log {same}, different seeds differ {different}")
