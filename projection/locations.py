@@ -105,7 +105,7 @@ def fixed_base_pose(spec: WorldSpec, object_pose: Pose2D, arm: str, table: str |
     dx = min(dx, -MIN_EDGE_CLEARANCE)
     pose = base_pose_from_features(edge, dx, dy)
     for _ in range(100):
-        if min(t.distance(pose[0], pose[1]) for t in spec.tables) >= MIN_EDGE_CLEARANCE:
+        if min(t.distance(pose[0], pose[1]) for t in spec.obstacles()) >= MIN_EDGE_CLEARANCE:
             return pose
         dx -= 0.02
         pose = base_pose_from_features(edge, dx, dy)

@@ -71,9 +71,9 @@ def _allowed(world: "World", body: int, link: int, name: str, allow: Allowance,
 
 
 def base_collisions(world: "World") -> list[tuple[str, str, float]]:
-    """Overlaps of the (kinematic) base with tables and objects, by closest-point query."""
+    """Overlaps of the (kinematic) base with tables, walls and objects, by closest-point query."""
     found = []
-    for name, body in list(world.tables.items()) + list(world.objects.items()):
+    for name, body in list(world.static_bodies().items()) + list(world.objects.items()):
         for cp in p.getClosestPoints(world.robot.base, body, 0.0, physicsClientId=world.client):
             if cp[8] < -COLLISION_TOLERANCE:
                 found.append(("base", name, -cp[8]))
@@ -91,7 +91,7 @@ def kinematic_collisions(world: "World") -> list[tuple[str, str, float]]:
     movers = [(world.robot.arms[a], f"{a}_arm") for a in scene.ARMS]
     movers += [(world.objects[n], n) for n in held]
     for body, label in movers:
-        for name, other in list(world.tables.items()) + list(world.objects.items()):
+        for name, other in list(world.static_bodies().items()) + list(world.objects.items()):
             if name in held or other == body:
                 continue
             for cp in p.getClosestPoints(body, other, 0.0, physicsClientId=world.client):

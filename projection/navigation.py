@@ -52,7 +52,7 @@ class Path:
 
 
 class FloorGrid:
-    """Free space of the floor for the base centre: clearance to the tables on a grid."""
+    """Free space of the floor for the base centre: clearance to the tables and walls on a grid."""
 
     def __init__(self, tables: tuple[TableSpec, ...], extra_points: list[tuple[float, float]],
                  margin: float = 2.0) -> None:
@@ -172,7 +172,7 @@ def _grid(world: "World", goal: Pose2D) -> FloorGrid:
     points = [world.robot_belief[:2], goal[:2]]
     if grid is None or any(not (grid.x0 <= x <= grid.x0 + CELL * (grid.nx - 1) and
                                 grid.y0 <= y <= grid.y0 + CELL * (grid.ny - 1)) for x, y in points):
-        grid = FloorGrid(world.spec.tables, points)
+        grid = FloorGrid(world.spec.obstacles(), points)
         world.floor_grid = grid
     return grid
 

@@ -35,7 +35,7 @@ class PlanningScene:
     def __init__(self, spec: WorldSpec, margin: float = 0.005) -> None:
         self.margin = margin
         self.client = connect_direct()
-        self.tables = {t.name: scene.build_table(self.client, t, visual=False) for t in spec.tables}
+        self.static = {t.name: scene.build_table(self.client, t, visual=False) for t in spec.obstacles()}
         self.objects = {o.name: scene.build_mug(self.client, o, FAR_AWAY[2], static=True)
                         for o in spec.objects}
         self.robot = scene.build_robot(self.client, spec.robot.pose, visual=False, base_height=0.49)
@@ -135,7 +135,7 @@ class PlanningScene:
         return False
 
     def _obstacles(self, arm: str, ignore: frozenset[str]) -> list[int]:
-        others = list(self.tables.values())
+        others = list(self.static.values())
         others += [b for n, b in self.objects.items() if n not in ignore]
         others += [b for a, b in self.robot.arms.items() if a != arm]
         others.append(self.robot.base)

@@ -15,8 +15,8 @@ def render(world: "World", width: int = 640, height: int = 480):
     import numpy as np
     from projection.bullet import pybullet as p
 
-    xs = [t.x for t in world.spec.tables] + [world.robot_pose()[0]]
-    ys = [t.y for t in world.spec.tables] + [world.robot_pose()[1]]
+    xs = [t.x for t in world.spec.obstacles()] + [world.robot_pose()[0]]
+    ys = [t.y for t in world.spec.obstacles()] + [world.robot_pose()[1]]
     target = ((min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2, 0.5)
     span = max(max(xs) - min(xs), max(ys) - min(ys), 2.0)
     view = p.computeViewMatrixFromYawPitchRoll(target, 1.2 * span + 1.0, yaw=-60.0, pitch=-45.0,

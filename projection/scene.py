@@ -94,8 +94,13 @@ def build_floor(client: int) -> int:
     return body
 
 
-def build_table(client: int, spec: TableSpec, visual: bool = True) -> int:
-    """A static solid table (counter): one box per rectangle, from the floor to the top."""
+TABLE_COLOR = (0.7, 0.55, 0.35, 1.0)
+WALL_COLOR = (0.85, 0.85, 0.82, 1.0)
+
+
+def build_table(client: int, spec: TableSpec, visual: bool = True,
+                color: tuple[float, float, float, float] = TABLE_COLOR) -> int:
+    """A static solid table (counter) or wall box: one box per rectangle, floor to the top."""
     rects = spec.rects()
     half = [(r[2] / 2.0, r[3] / 2.0, spec.height / 2.0) for r in rects]
     centres = [(r[0], r[1], spec.height / 2.0) for r in rects]
@@ -105,7 +110,7 @@ def build_table(client: int, spec: TableSpec, visual: bool = True) -> int:
     if visual:
         vis = p.createVisualShapeArray([p.GEOM_BOX] * len(rects), halfExtents=half,
                                        visualFramePositions=centres,
-                                       rgbaColors=[(0.7, 0.55, 0.35, 1.0)] * len(rects),
+                                       rgbaColors=[color] * len(rects),
                                        physicsClientId=client)
     body = p.createMultiBody(0, col, vis, (spec.x, spec.y, 0.0), quat_from_yaw(spec.yaw),
                              physicsClientId=client)

@@ -136,6 +136,30 @@ def _exterior_parts(seg: tuple[float, float, float, float], others: list[Rect],
 
 
 @dataclass(frozen=True)
+class WallSpec:
+    """A wall: a solid straight slab from (x0, y0) to (x1, y1), `thickness` wide, floor to `height`."""
+
+    name: str
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+    thickness: float = 0.1
+    height: float = 2.0
+
+    @property
+    def length(self) -> float:
+        """Length of the wall's centre line (m)."""
+        return math.hypot(self.x1 - self.x0, self.y1 - self.y0)
+
+    def box(self) -> TableSpec:
+        """The wall's solid box, in the shape the physics and the floor map share with tables."""
+        yaw = math.atan2(self.y1 - self.y0, self.x1 - self.x0)
+        return TableSpec(self.name, (self.x0 + self.x1) / 2, (self.y0 + self.y1) / 2, yaw,
+                         (self.length, self.thickness), self.height)
+
+
+@dataclass(frozen=True)
 class ObjectSpec:
     """An object standing upright on a named table; pose (x, y, yaw) in the world frame."""
 
@@ -203,6 +227,11 @@ class WorldSpec:
     objects: tuple[ObjectSpec, ...] = ()
     robot: RobotSpec = field(default_factory=RobotSpec)
     noise: NoiseSpec = field(default_factory=NoiseSpec)
+    walls: tuple[WallSpec, ...] = ()
+
+    def obstacles(self) -> tuple[TableSpec, ...]:
+        """Every solid body on the floor, tables and walls (walls as their boxes)."""
+        return self.tables + tuple(w.box() for w in self.walls)
 
     def table(self, name: str) -> TableSpec:
         """The table called `name`."""
@@ -220,7 +249,8 @@ class WorldSpec:
 
     def validate(self) -> None:
         """Raise ValueError naming the first impossible part of the spec."""
-        names = [t.name for t in self.tables] + [o.name for o in self.objects]
+        names = ([t.name for t in self.tables] + [w.name for w in self.walls]
+                 + [o.name for o in self.objects])
         dup = {n for n in names if names.count(n) > 1}
         if dup:
             raise ValueError(f"world {self.name}: duplicate names {sorted(dup)}")
@@ -230,6 +260,8 @@ class WorldSpec:
             raise ValueError(f"world {self.name}: no tables")
         for t in self.tables:
             _validate_table(self.name, t)
+        for w in self.walls:
+            _validate_wall(self.name, w)
         for o in self.objects:
             _validate_object(self, o)
         _validate_object_spacing(self)
@@ -243,6 +275,11 @@ def _validate_table(world: str, t: TableSpec) -> None:
             raise ValueError(f"world {world}: table {t.name} has a non-positive size {sx} x {sy}")
     if not 0.3 <= t.height <= 1.2:
         raise ValueError(f"world {world}: table {t.name} height {t.height} m is outside 0.3-1.2 m")
+
+
+def _validate_wall(world: str, w: WallSpec) -> None:
+    if not (w.length > 0 and w.thickness > 0 and w.height > 0):
+        raise ValueError(f"world {world}: wall {w.name} needs a positive length, thickness and height")
 
 
 def _validate_object(spec: WorldSpec, o: ObjectSpec) -> None:
@@ -260,6 +297,10 @@ def _validate_object(spec: WorldSpec, o: ObjectSpec) -> None:
         if not table.contains(px, py):
             raise ValueError(f"world {spec.name}: object {o.name} at ({o.x:.3f}, {o.y:.3f}) is not "
                              f"fully on table {table.name}")
+    for w in spec.walls:
+        if any(w.box().contains(px, py) for px, py in footprint_points(o.pose)):
+            raise ValueError(f"world {spec.name}: object {o.name} at ({o.x:.3f}, {o.y:.3f}) is inside "
+                             f"wall {w.name}")
 
 
 def footprint_points(pose: Pose2D) -> list[tuple[float, float]]:
@@ -280,11 +321,13 @@ def _validate_object_spacing(spec: WorldSpec) -> None:
 
 def _validate_robot(spec: WorldSpec) -> None:
     r = spec.robot
-    for t in spec.tables:
+    walls = {w.name for w in spec.walls}
+    for t in spec.obstacles():
         d = t.distance(r.x, r.y)
         if d < ROBOT_RADIUS:
+            kind = "wall" if t.name in walls else "table"
             raise ValueError(f"world {spec.name}: robot at ({r.x:.3f}, {r.y:.3f}) is "
-                             f"{'inside' if d < 0 else 'too close to'} table {t.name} "
+                             f"{'inside' if d < 0 else 'too close to'} {kind} {t.name} "
                              f"(clearance {d:.3f} m < radius {ROBOT_RADIUS} m)")
 
 

@@ -77,6 +77,8 @@ class World:
                                     physicsClientId=self.client)
         self.floor = scene.build_floor(self.client)
         self.tables = {t.name: scene.build_table(self.client, t) for t in spec.tables}
+        self.walls = {w.name: scene.build_table(self.client, w.box(), color=scene.WALL_COLOR)
+                      for w in spec.walls}
         self.objects = {o.name: scene.build_mug(self.client, o, self.table_height(o.table))
                         for o in spec.objects}
         self.robot = scene.build_robot(self.client, spec.robot.pose)
@@ -85,7 +87,7 @@ class World:
         for arm in scene.ARMS:
             self.command_arm(arm, self.commanded[arm])
             self.command_gripper(arm, closed=False)
-        self._body_names = {**{b: n for n, b in self.tables.items()},
+        self._body_names = {**{b: n for n, b in self.static_bodies().items()},
                             **{b: n for n, b in self.objects.items()}, self.floor: "floor"}
         self.time = 0.0
         self.log: list[LogRecord] = []
@@ -172,6 +174,10 @@ class World:
     def noise(self) -> NoiseSpec:
         """The world's noise model."""
         return self.spec.noise
+
+    def static_bodies(self) -> dict[str, int]:
+        """The bodies that never move, tables and walls, by name."""
+        return {**self.tables, **self.walls}
 
     def table_height(self, table: str) -> float:
         """Height of a table's top (m)."""

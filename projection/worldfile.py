@@ -3,6 +3,7 @@
     (def-world kitchen
       (table table-1 :x 0.0 :y 0.0 :size (1.2 0.8) :height 0.75)
       (table counter :shape l :x 3.0 :y -2.0 :length-x 2.0 :length-y 1.6 :depth 0.7)
+      (wall north :from (-3.0 2.5) :to (4.0 2.5) :thickness 0.1 :height 2.0)
       (object cup-1 :type cup :on table-1 :x -0.45 :y 0.1 :yaw 0.0 :mass 0.25)
       (robot :x -1.6 :y 0.0 :yaw 0.0)
       (noise :loc-std (0.01 0.01 0.01) :pos-std 0.005 :yaw-std 0.03))
@@ -54,14 +55,15 @@ KEYS: dict[str, dict[str, Callable[[Term], Any]]] = {
     "table": {"x": _number, "y": _number, "yaw": _number, "size": _numbers(2), "height": _number,
               "shape": _name, "length-x": _number, "length-y": _number, "depth": _number,
               "extra-rects": _rects},
+    "wall": {"from": _numbers(2), "to": _numbers(2), "thickness": _number, "height": _number},
     "object": {"type": _name, "on": _name, "x": _number, "y": _number, "yaw": _number,
                "mass": _number},
     "robot": {"x": _number, "y": _number, "yaw": _number},
     "noise": {"loc-std": _numbers(3), "pos-std": _number, "pos-std-per-m": _number,
               "yaw-std": _number, "yaw-std-per-m": _number, "max-range": _number},
 }
-NAMED = ("table", "object")
-REQUIRED = {"table": ("x", "y"), "object": ("on", "x", "y")}
+NAMED = ("table", "wall", "object")
+REQUIRED = {"table": ("x", "y"), "wall": ("from", "to"), "object": ("on", "x", "y")}
 
 
 @dataclass
@@ -94,7 +96,8 @@ def parse_clause(form: Term, span: Span | None) -> Clause:
     """A `(table NAME :key value...)`, `(object ...)`, `(robot ...)` or `(noise ...)` clause."""
     if not (isinstance(form, List) and form is not NIL and isinstance(form[0], Symbol)
             and form[0].name in KEYS):
-        raise InputError(f"expected a world clause (table, object, robot or noise), found {to_text(form)}", span)
+        raise InputError("expected a world clause (table, wall, object, robot or noise), "
+                         f"found {to_text(form)}", span)
     kind, start = form[0].name, 1
     name = kind
     if kind in NAMED:
@@ -139,7 +142,7 @@ def apply_override(clauses: list[Clause], text: str) -> None:
         clauses.append(target)
     if target is None:
         known = ", ".join(c.name for c in clauses if c.kind in NAMED)
-        raise InputError(f"--set {text}: no table or object named {name} (known: {known}, robot, noise)")
+        raise InputError(f"--set {text}: no table, wall or object named {name} (known: {known}, robot, noise)")
     try:
         value = read(value_text, "--set")
     except InputError as e:
@@ -152,9 +155,9 @@ def apply_override(clauses: list[Clause], text: str) -> None:
 
 def build_spec(name: str, clauses: list[Clause], span: Span | None = None):
     """The validated WorldSpec of parsed clauses; a failed check points at the clause."""
-    from projection.specs import NoiseSpec, ObjectSpec, RobotSpec, TableSpec, WorldSpec
+    from projection.specs import NoiseSpec, ObjectSpec, RobotSpec, TableSpec, WallSpec, WorldSpec
 
-    tables, objects, robot, noise = [], [], RobotSpec(), NoiseSpec()
+    tables, walls, objects, robot, noise = [], [], [], RobotSpec(), NoiseSpec()
     for c in clauses:
         missing = [k for k in REQUIRED.get(c.kind, ()) if k not in c.values]
         if missing:
@@ -162,13 +165,16 @@ def build_spec(name: str, clauses: list[Clause], span: Span | None = None):
         v = {k.replace("-", "_"): val for k, val in c.values.items()}
         if c.kind == "table":
             tables.append(_table(TableSpec, c, v))
+        elif c.kind == "wall":
+            (x0, y0), (x1, y1) = v.pop("from"), v.pop("to")
+            walls.append(WallSpec(c.name, x0, y0, x1, y1, **v))
         elif c.kind == "object":
             objects.append(ObjectSpec(c.name, v.pop("on"), **v))
         elif c.kind == "robot":
             robot = RobotSpec(**v)
         else:
             noise = NoiseSpec(**{**NoiseSpec().__dict__, **v})
-    spec = WorldSpec(name, tuple(tables), tuple(objects), robot, noise)
+    spec = WorldSpec(name, tuple(tables), tuple(objects), robot, noise, tuple(walls))
     try:
         spec.validate()
     except ValueError as e:

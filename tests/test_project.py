@@ -86,7 +86,7 @@ def test_a_base_too_close_collides(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--set", "cup-9.y=0.3"], "no table or object named cup-9"),
+    (["--set", "cup-9.y=0.3"], "no table, wall or object named cup-9"),
     (["--set", "cup-2.colour=red"], "unknown key :colour for object cup-2"),
     (["--set", "cup-2.x=3.0"], "is not fully on table table-1"),
     (["--set", "robot.x=1.0", "--set", "robot.y=0.0"], "is inside table table-1"),
@@ -105,3 +105,18 @@ def test_a_plan_without_world_is_an_error(tmp_path, capsys):
     plan.write_text("(def-plan p () (seq))")
     assert main(["project", str(plan)]) == 2
     assert "no world" in capsys.readouterr().err
+
+
+def test_the_robot_drives_around_a_wall(tmp_path, capsys):
+    world = tmp_path / "walled.rpl"
+    world.write_text("""(def-world walled
+  (table table-1 :x 1.1 :y 0.0 :size (1.0 2.4) :height 0.75)
+  (wall middle :from (-0.5 -0.2) :to (-0.5 2.0) :thickness 0.15)
+  (object cup-1 :type cup :on table-1 :x 0.75 :y 0.2 :yaw 1.0708)
+  (object cup-2 :type cup :on table-1 :x 0.75 :y -0.2 :yaw 2.0708)
+  (robot :x -1.8 :y 1.0 :yaw 0.0))""")
+    code, report, _ = project(capsys, PLAN, "--world", str(world), "--trace-out", str(tmp_path / "t.jsonl"))
+    assert code == 0 and report["success"]
+    engine = Engine()
+    engine.use_trace(Trace.load(tmp_path / "t.jsonl"))
+    assert list(engine.query("(occurs (collision ?a ?b) ?t)")) == []

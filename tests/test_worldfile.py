@@ -26,7 +26,7 @@ def test_overrides_change_the_world():
 
 
 @pytest.mark.parametrize("override, message", [
-    ("cup-9.y=1", "no table or object named cup-9 (known: table-1, table-2, cup-1, cup-2, robot, noise)"),
+    ("cup-9.y=1", "no table, wall or object named cup-9 (known: table-1, table-2, cup-1, cup-2, robot, noise)"),
     ("cup-2.colour=1", "unknown key :colour for object cup-2"),
     ("cup-2.y=abc", ":y must be a number, not abc"),
     ("cup-2", "expected NAME.KEY=VALUE"),
@@ -77,3 +77,33 @@ def test_l_shaped_table():
 def test_plan_names_its_world():
     path = used_world(read_file(EXAMPLES / "two-cups.rpl"))
     assert path is not None and Path(path).resolve() == WORLD.resolve()
+
+
+WALLED = """(def-world walled
+  (table table-1 :x 1.1 :y 0.0 :size (1.0 2.4) :height 0.75)
+  (wall middle :from (-0.5 -0.2) :to (-0.5 2.0) :thickness 0.15)
+  (object cup-1 :type cup :on table-1 :x 0.75 :y 0.2 :yaw 1.0708)
+  (robot :x -1.8 :y 1.0 :yaw 0.0))"""
+
+
+def test_walls_are_obstacles():
+    forms = read_all(WALLED, "w.rpl")
+    assert check_forms(forms) == []
+    from projection.worldfile import world_from_form
+
+    spec = world_from_form(forms[0])
+    [wall] = spec.walls
+    assert (wall.x0, wall.y0, wall.x1, wall.y1, wall.thickness) == (-0.5, -0.2, -0.5, 2.0, 0.15)
+    assert [o.name for o in spec.obstacles()] == ["table-1", "middle"]
+    assert spec.obstacles()[1].distance(-0.5, 1.0) < 0
+
+
+def test_robot_inside_a_wall_is_an_error():
+    from projection.worldfile import world_from_form
+
+    with pytest.raises(InputError) as e:
+        world_from_form(read_all(WALLED, "w.rpl")[0], ["robot.x=-0.55"])
+    assert "robot at (-0.550, 1.000) is inside wall middle" in e.value.message
+    assert e.value.span.line == 5
+    [error] = check_forms(read_all("(def-world w (table t :x 0 :y 0) (wall v :from (1 1)))", "w.rpl"))
+    assert "wall v needs :to" in error.message
