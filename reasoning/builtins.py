@@ -89,6 +89,8 @@ def to_term(value) -> Term:
 
 def _callable(m: Machine, g):
     f = deref(g[1])
+    if f is None:  # a goal with no arguments is padded with None
+        raise ArgumentError(f"{goal_text(g)}: needs a function name")
     if type(f) is LVar:
         raise InstantiationError(f"{goal_text(g)}: the function name is unbound")
     name = f.name if type(f) is Symbol else f if type(f) is str else None

@@ -272,6 +272,8 @@ class Machine:
     @staticmethod
     def show(term) -> str:
         """Canonical text of internal `term`, for messages."""
+        if term is None:  # the padding of a goal with no arguments: the argument is missing
+            return "nothing"
         try:
             return to_text(to_sexp(term))
         except RecursionError:

@@ -147,6 +147,8 @@ def to_sexp(t, names: dict | None = None) -> Term:
 
     An unbound variable becomes the `Var` that `names` gives it, or a new `?_gN` recorded there.
     """
+    if names is None:
+        names = {}
     t = deref(t)
     if type(t) is tuple:
         items = []
@@ -156,8 +158,6 @@ def to_sexp(t, names: dict | None = None) -> Term:
         tail = NIL if t is NIL else to_sexp(t, names)
         return List(items, tail)
     if type(t) is LVar:
-        if names is None:
-            names = {}
         var = names.get(t)
         if var is None:
             var = names[t] = Var(f"_g{len(names) + 1}")

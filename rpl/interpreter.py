@@ -85,6 +85,10 @@ class Interpreter:
             result.value = self.call_plan(definition, list(args), definition.form, None)
         except PlanFailure as failure:
             result.failure = failure
+        except RecursionError:
+            depth = max(len(t.path) for t in self.tree.tasks())
+            raise PlanError(f"plan '{definition.name.name}' nests tasks too deeply ({depth} levels): "
+                            "does a plan or goal call itself without end?", definition.form.span) from None
         return result
 
     # -- tasks ---------------------------------------------------------------------------

@@ -230,3 +230,11 @@ def test_task_results_are_values():
     perceive = result.tree.roots[0].children[0].children[0]
     assert isinstance(perceive.result, Designator)
     assert isinstance(result.tree.roots[0].goal, List)
+
+
+def test_endless_recursion_is_a_plan_error_not_a_crash():
+    forms = read_all("(def-plan p () (p))", "r.rpl")
+    interpreter = Interpreter(program_of([forms]), InMemoryProcessModules({}))
+    with pytest.raises(PlanError, match="r.rpl:1:1: plan 'p' nests tasks too deeply"):
+        interpreter.run()
+    assert all(t.status == "failed" for t in interpreter.tree.tasks())

@@ -277,3 +277,12 @@ def test_clauses_before_a_bad_form_stay_usable():
     with pytest.raises(QueryError):
         e.consult("(<- (p 1)) (<- (p 2)) (bad form)")
     assert solutions(e, "(p ?x)", "?x") == ["1", "2"]
+
+
+def test_goals_missing_their_arguments_are_errors_not_crashes():
+    from reasoning import ReasoningError
+
+    engine = Engine()
+    for goal in ("lisp-pred", "lisp-fun", "call"):
+        with pytest.raises(ReasoningError):
+            list(engine.query(goal))
