@@ -15,6 +15,7 @@ Poses are in the world frame (metres, radians). A plan file names its default wo
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from dataclasses import dataclass
@@ -26,7 +27,9 @@ DEF_WORLD, USE_WORLD = Symbol("def-world"), Symbol("use-world")
 
 
 def _number(v: Term) -> float | None:
-    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
+    if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v):
+        return float(v)
+    return None
 
 
 def _numbers(n: int) -> Callable[[Term], tuple | None]:
@@ -34,7 +37,7 @@ def _numbers(n: int) -> Callable[[Term], tuple | None]:
         if isinstance(v, List) and len(v) == n and v.is_proper and all(_number(x) is not None for x in v):
             return tuple(float(x) for x in v)
         return None
-    parse.__doc__ = f"a list of {n} numbers"
+    parse.__doc__ = f"a list of {n} finite numbers"
     return parse
 
 
@@ -49,7 +52,7 @@ def _name(v: Term) -> str | None:
     return v.name if isinstance(v, Symbol) else None
 
 
-_number.__doc__, _rects.__doc__, _name.__doc__ = "a number", "a list of (cx cy sx sy)", "a symbol"
+_number.__doc__, _rects.__doc__, _name.__doc__ = "a finite number", "a list of (cx cy sx sy)", "a symbol"
 
 KEYS: dict[str, dict[str, Callable[[Term], Any]]] = {
     "table": {"x": _number, "y": _number, "yaw": _number, "size": _numbers(2), "height": _number,
@@ -75,6 +78,11 @@ class Clause:
     values: dict[str, Any]
     spans: dict[str, Span | None]
     span: Span | None
+
+    @property
+    def label(self) -> str:
+        """How messages name the clause: `object cup-1`, `robot`."""
+        return self.kind if self.name == self.kind else f"{self.kind} {self.name}"
 
 
 def parse_world(form: List) -> tuple[str, list[Clause]]:
@@ -107,11 +115,11 @@ def parse_clause(form: Term, span: Span | None) -> Clause:
     clause = Clause(kind, name, {}, {}, form.span)
     items = list(range(start, len(form)))
     if len(items) % 2:
-        raise InputError(f"{kind} {name}: every :key needs a value", form.span_at(items[-1]))
+        raise InputError(f"{clause.label}: every :key needs a value", form.span_at(items[-1]))
     for i in items[::2]:
         key = form[i]
         if not isinstance(key, Keyword):
-            raise InputError(f"{kind} {name}: expected a :key, found {to_text(key)}", form.span_at(i))
+            raise InputError(f"{clause.label}: expected a :key, found {to_text(key)}", form.span_at(i))
         set_value(clause, key.name, form[i + 1], form.span_at(i + 1), form.span_at(i))
     return clause
 
@@ -121,11 +129,11 @@ def set_value(clause: Clause, key: str, value: Term, span: Span | None,
     """Set `key` of `clause` to `value`, checking that the key exists and the value fits it."""
     parsers = KEYS[clause.kind]
     if key not in parsers:
-        raise InputError(f"unknown key :{key} for {clause.kind} {clause.name} "
+        raise InputError(f"unknown key :{key} for {clause.label} "
                          f"(keys: {', '.join(':' + k for k in parsers)})", key_span or span)
     parsed = parsers[key](value)
     if parsed is None:
-        raise InputError(f"{clause.kind} {clause.name}: :{key} must be {parsers[key].__doc__}, "
+        raise InputError(f"{clause.label}: :{key} must be {parsers[key].__doc__}, "
                          f"not {to_text(value)}", span)
     clause.values[key], clause.spans[key] = parsed, span
 
@@ -161,7 +169,7 @@ def build_spec(name: str, clauses: list[Clause], span: Span | None = None):
     for c in clauses:
         missing = [k for k in REQUIRED.get(c.kind, ()) if k not in c.values]
         if missing:
-            raise InputError(f"{c.kind} {c.name} needs :{missing[0]}", c.span)
+            raise InputError(f"{c.label} needs :{missing[0]}", c.span)
         v = {k.replace("-", "_"): val for k, val in c.values.items()}
         if c.kind == "table":
             tables.append(_table(TableSpec, c, v))

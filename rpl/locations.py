@@ -19,12 +19,12 @@ class LocationResolver(Protocol):
 
 
 class ExplicitPose:
-    """Resolves `(a location (pose X Y YAW))` to that pose."""
+    """Resolves `(a location (pose X Y YAW))` to that pose (a location with no purpose `to`)."""
 
     def resolve(self, location: Designator) -> Pose | None:
-        """The given pose, if the designator has one."""
+        """The given pose, if the designator has one and names no purpose."""
         pose = location.get("pose")
-        if pose is None:
+        if pose is None or location.get("to") is not None:
             return None
         return pose_of(tuple(pose) if isinstance(pose, List) and len(pose) == 3 else pose)
 
@@ -72,3 +72,8 @@ class ResolverChain:
 def is_pick_up_location(location: Designator) -> bool:
     """True for `(a location (to pick-up) ...)`."""
     return location.get("to") is Symbol("pick-up")
+
+
+def is_put_down_location(location: Designator) -> bool:
+    """True for `(a location (to put-down) ...)`."""
+    return location.get("to") is Symbol("put-down")

@@ -11,8 +11,8 @@ from reasoning.trace import Trace
 from rpl.designators import Belief, Designator
 from rpl.failures import PlanFailure
 from rpl.interpreter import Interpreter, RunResult
-from rpl.locations import ExplicitPose, ResolverChain, is_pick_up_location
-from rpl.process import Pose, ProcessModules, name_of
+from rpl.locations import ExplicitPose, ResolverChain, is_pick_up_location, is_put_down_location
+from rpl.process import Pose, ProcessModules, name_of, pose_of
 from rpl.program import Program
 from rpl.recorder import TraceRecorder
 from rpl.sexp import List, Symbol
@@ -23,14 +23,14 @@ FAILURES = {"navigate": "navigation-failed", "perceive": "object-not-found",
 
 
 class WorldClock:
-    """The simulated clock of a projection world."""
+    """The simulated clock of a projection world, to the microsecond as its log records are."""
 
     def __init__(self, world: Any):
         self.world = world
 
     def now(self) -> float:
         """The world's simulated time in seconds."""
-        return self.world.time
+        return round(self.world.time, 6)
 
 
 def _numbers(values: Sequence[float]) -> tuple[float, ...]:
@@ -148,34 +148,47 @@ class WorldProcessModules(ProcessModules):
         self._outcome("put-down", self.world.put_down(name, arm, pose), f"{name} from the {arm} arm")
 
 
-class FixedPickUpLocation:
-    """The paper's FIXED strategy for `(a location (to pick-up) (the object O) (arm A))`.
+class FixedLocation:
+    """The paper's FIXED strategy: stand at a fixed offset from where the hand must go.
 
-    A fixed offset from the perceived object, facing the nearest table edge, never closer to a
-    table than the robot's radius. Locations for several objects are left to other strategies.
+    `(a location (to pick-up) (the object O) (arm A))`: from the perceived object;
+    `(a location (to put-down) (a location (pose X Y YAW)) (arm A))`: from the place the object
+    is to be put. Facing the nearest table edge, never closer to a table than the robot's
+    radius. Locations for several objects are left to other strategies.
     """
 
     def __init__(self, spec: Any):
         self.spec = spec
 
     def resolve(self, location: Designator) -> Pose | None:
-        """The FIXED base pose for a one-object pick-up location."""
+        """The FIXED base pose for a one-object pick-up or put-down location."""
         from projection.locations import fixed_base_pose
 
-        if not is_pick_up_location(location):
+        target = self.target(location)
+        if target is None:
             return None
-        objects = [o for o in location.get_all("object") if isinstance(o, Designator)]
-        if len(objects) != 1:
-            return None
-        obj = objects[0]
-        if obj.belief is None:
-            raise PlanFailure("location-not-resolved", f"{obj} has not been perceived")
         arm = location.get("arm")
-        arm_name = arm.name if isinstance(arm, Symbol) else "right"
         try:
-            return tuple(fixed_base_pose(self.spec, obj.belief.pose, arm_name))  # type: ignore[return-value]
+            return tuple(fixed_base_pose(self.spec, target, arm.name if isinstance(arm, Symbol) else "right"))
         except ValueError as e:
             raise PlanFailure("location-not-resolved", str(e)) from None
+
+    @staticmethod
+    def target(location: Designator) -> Pose | None:
+        """Where the hand must go: the perceived object, or the place to put it."""
+        if is_pick_up_location(location):
+            objects = [o for o in location.get_all("object") if isinstance(o, Designator)]
+            if len(objects) != 1:
+                return None
+            if objects[0].belief is None:
+                raise PlanFailure("location-not-resolved", f"{objects[0]} has not been perceived")
+            return objects[0].belief.pose
+        if is_put_down_location(location):
+            places = [p for p in location.get_all("location") if isinstance(p, Designator)]
+            if len(places) != 1 or places[0].get("pose") is None:
+                return None
+            return pose_of(ExplicitPose().resolve(places[0]))
+        return None
 
 
 @dataclass
@@ -202,8 +215,8 @@ def project(program: Program, spec: Any, seed: int = 0, plan: str | None = None,
     world = world or World(spec, seed)
     trace = Trace({"seed": seed, "world": spec.name, **(meta or {})})
     pms = WorldProcessModules(world, trace)
-    resolver = ResolverChain([ExplicitPose(), FixedPickUpLocation(spec)])
+    resolver = ResolverChain([ExplicitPose(), FixedLocation(spec)])
     result = Interpreter(program, pms, resolver, [TraceRecorder(trace)]).run(plan)
     pms.copy_log()
-    trace.end(world.time)
+    trace.end(max(pms.clock.now(), trace.last_time))
     return Projection(result, trace, world, time.perf_counter() - started)

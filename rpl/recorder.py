@@ -6,10 +6,10 @@ from typing import Any
 
 from reasoning.trace import Trace
 from rpl.designators import to_term
-from rpl.sexp import NIL, Symbol, Term, is_term
+from rpl.sexp import NIL, List, Symbol, Term, is_term
 from rpl.tasks import Task
 
-ACHIEVE = Symbol("achieve")
+ACHIEVE, ACHIEVED = Symbol("achieve"), Symbol("achieved")
 
 
 def value_term(value: Any) -> Term:
@@ -23,8 +23,10 @@ def value_term(value: Any) -> Term:
 class TraceRecorder:
     """A task listener that writes every task, status, result and error into `trace`.
 
-    When an achieve task is done, its goal pattern is asserted as a fluent from that time on, so
-    `(holds (entity-picked-up ?o ?arm) (at ?t))` is true after the goal was achieved.
+    When an achieve task is done, its goal is asserted: the fluent `(achieved GOAL)` holds from
+    then on, so `(holds (achieved (entity-picked-up ?o ?arm)) (at ?t))` is true after the goal
+    was achieved. (Asserting GOAL itself would clash with the world's own fluents: the goal
+    `(loc robot P)` is not where the robot really stands.)
     """
 
     def __init__(self, trace: Trace):
@@ -46,4 +48,4 @@ class TraceRecorder:
             return
         self.trace.set_result(task.id, value_term(task.result))
         if task.kind is ACHIEVE:
-            self.trace.assert_fluent(task.goal[1], task.time_of("done"))
+            self.trace.assert_fluent(List((ACHIEVED, task.goal[1])), task.time_of("done"))

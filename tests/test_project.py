@@ -120,3 +120,28 @@ def test_the_robot_drives_around_a_wall(tmp_path, capsys):
     engine = Engine()
     engine.use_trace(Trace.load(tmp_path / "t.jsonl"))
     assert list(engine.query("(occurs (collision ?a ?b) ?t)")) == []
+
+
+def test_listing_2_sees_the_true_pose_at_the_end_of_each_navigation(plan_a):
+    _, trace = plan_a
+    engine = Engine()
+    engine.use_trace(trace)
+    found = [{k: to_text(v) for k, v in s.items()} for s in engine.query("""
+        (and (task-goal ?task (achieve (loc robot ?goal-loc)))
+             (task-status ?task done ?t)
+             (holds (loc robot ?robot-loc) (at ?t)))""")]
+    assert len(found) == 2
+    for s in found:
+        assert s["?robot-loc"] != s["?goal-loc"]  # localization error: the paper's flaw is there
+    assert len(list(engine.query("(and (task-ended-at 1 ?t) (holds (achieved (entity-picked-up ?o ?a)) (at ?t)))"))) == 2
+
+
+def test_pick_and_place_example(tmp_path, capsys):
+    code, report, _ = project(capsys, str(ROOT / "examples" / "pick-and-place.rpl"),
+                              "--trace-out", str(tmp_path / "t.jsonl"))
+    assert code == 0 and report["success"]
+    engine = Engine()
+    engine.use_trace(Trace.load(tmp_path / "t.jsonl"))
+    [s] = engine.query("(and (task-ended-at 1 ?t) (holds (loc cup-2 (pose ?x ?y ?z ?yaw)) (at ?t)))")
+    assert abs(s["?x"] - 0.8) < 0.03 and abs(s["?y"] + 0.6) < 0.03
+    assert list(engine.query("(holds (object-in-hand ?o ?a) (at 29.0))")) == []

@@ -86,7 +86,7 @@ def test_achieved_goals_hold_afterwards_and_failures_are_recorded():
     _, trace = recorded_plan_a(outcomes={"pick-up": [None, "grasp-failed"]})
     engine = Engine()
     engine.use_trace(trace)
-    held = solutions(engine, "(holds (entity-picked-up ?o ?arm) (at 29.0))")
+    held = solutions(engine, "(holds (achieved (entity-picked-up ?o ?arm)) (at 29.0))")
     assert [s["?arm"] for s in held] == ["left"]
     failed = solutions(engine, "(and (task-outcome ?t failed) (task-goal ?t (perform ?a)))")
     assert len(failed) == 1

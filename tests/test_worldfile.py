@@ -28,7 +28,8 @@ def test_overrides_change_the_world():
 @pytest.mark.parametrize("override, message", [
     ("cup-9.y=1", "no table, wall or object named cup-9 (known: table-1, table-2, cup-1, cup-2, robot, noise)"),
     ("cup-2.colour=1", "unknown key :colour for object cup-2"),
-    ("cup-2.y=abc", ":y must be a number, not abc"),
+    ("cup-2.y=abc", ":y must be a finite number, not abc"),
+    ("robot.x=1e999", ":x must be a finite number, not 1e999"),
     ("cup-2", "expected NAME.KEY=VALUE"),
     ("cup-2.y=(1", "bad value"),
 ])
@@ -51,7 +52,7 @@ def test_impossible_poses_point_at_their_clause(override, line, message):
 
 @pytest.mark.parametrize("text, column, message", [
     ("(def-world w (table t :x 0 :y 0) (lamp l))", 34, "expected a world clause"),
-    ("(def-world w (table t :x 0 :y 0 :size (1 2 3)))", 39, ":size must be a list of 2 numbers"),
+    ("(def-world w (table t :x 0 :y 0 :size (1 2 3)))", 39, ":size must be a list of 2 finite numbers"),
     ("(def-world w (table t :x 0 :y 0 :colour red))", 33, "unknown key :colour"),
     ("(def-world w (table t :x 0 :y))", 28, "every :key needs a value"),
     ("(def-world w (table t :y 0))", 14, "table t needs :x"),
