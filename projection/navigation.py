@@ -100,8 +100,8 @@ class FloorGrid:
     def astar(self, start: tuple[float, float], goal: tuple[float, float],
               radius: float) -> list[tuple[float, float]] | None:
         """Shortest 8-connected grid path between two free points, shortcut; None if none."""
-        s, g = self.cell(*start), self.cell(*goal)
-        if not (self.free(s, radius) and self.free(g, radius)):
+        s, g = self.free_cell_near(start, radius), self.free_cell_near(goal, radius)
+        if s is None or g is None:
             return None
         came, cost = {s: s}, {s: 0.0}
         frontier = [(0.0, s)]
@@ -125,6 +125,21 @@ class FloorGrid:
             cells.append(came[cells[-1]])
         points = [start] + [self.point(c) for c in reversed(cells[1:-1])] + [goal]
         return self._shortcut(points, radius)
+
+    def free_cell_near(self, point: tuple[float, float], radius: float) -> tuple[int, int] | None:
+        """The free cell nearest to a free point (its own cell's centre may lie closer to a table).
+
+        None if the point itself is not free or no free cell within two cells reaches it in a
+        straight free line.
+        """
+        if self.clearance_at(*point) < radius:
+            return None
+        i, j = self.cell(*point)
+        near = sorted(((i + di, j + dj) for di in range(-2, 3) for dj in range(-2, 3)
+                       if 0 <= i + di < self.nx and 0 <= j + dj < self.ny),
+                      key=lambda c: math.dist(self.point(c), point))
+        return next((c for c in near if self.free(c, radius) and self.line_free(point, self.point(c), radius)),
+                    None)
 
     def _shortcut(self, points: list[tuple[float, float]], radius: float) -> list[tuple[float, float]]:
         out, i = [points[0]], 0

@@ -46,8 +46,9 @@ class ProcessModules:
     """The world as the interpreter sees it; subclasses implement the primitive actions.
 
     `perform` dispatches an action designator on its `(type ...)`: navigate (goal), pick-up
-    (object, arm), put-down (object, arm, location). Every method raises `PlanFailure` on
-    failure and lets time pass on `clock`.
+    (object, arm), put-down (object, arm, location). An action without `(arm ...)` leaves the
+    choice to the process modules (`choose_arm`). Every method raises `PlanFailure` on failure
+    and lets time pass on `clock`.
     """
 
     clock: Clock
@@ -72,14 +73,32 @@ class ProcessModules:
         """Put the object held in `arm` down at `pose`."""
         raise NotImplementedError
 
+    def holding(self) -> dict[str, str]:
+        """Object names by the arm that holds them."""
+        raise NotImplementedError
+
+    def choose_arm(self, obj: Designator, picking: bool) -> str:
+        """The arm for an action that names none: the free one for a pick-up (right first),
+        the one holding `obj` for a put-down."""
+        held = self.holding()
+        if not picking:
+            arm = next((a for a, name in held.items() if name == name_of(obj)), None)
+            if arm is None:
+                raise PlanFailure("put-down-failed", f"no arm holds {name_of(obj)}")
+            return arm
+        arm = next((a for a in ("right", "left") if a not in held), None)
+        if arm is None:
+            raise PlanFailure("grasp-failed", "both arms are full")
+        return arm
+
     def perform(self, action: Designator) -> Any:
         """Run the primitive that action designator `action` describes."""
         kind = action.get("type")
         handler: Callable[[Designator], Any] | None = {
             Symbol("navigate"): lambda a: self.navigate(pose_of(a.get("goal"))),
-            Symbol("pick-up"): lambda a: self.pick_up(self._object(a), self._arm(a)),
+            Symbol("pick-up"): lambda a: self.pick_up(self._object(a), self._arm(a, True)),
             Symbol("put-down"): lambda a: self.put_down(
-                self._object(a), self._arm(a), pose_of(a.get("location"))
+                self._object(a), self._arm(a, False), pose_of(a.get("location"))
             ),
         }.get(kind)
         if handler is None:
@@ -93,11 +112,12 @@ class ProcessModules:
             raise PlanFailure("object-not-found", f"action {action} names no object designator")
         return obj
 
-    @staticmethod
-    def _arm(action: Designator) -> str:
+    def _arm(self, action: Designator, picking: bool) -> str:
         arm = action.get("arm")
+        if arm is None:
+            return self.choose_arm(self._object(action), picking)
         if arm not in (Symbol("left"), Symbol("right")):
-            raise PlanFailure("manipulation-failed", f"action {action} names no arm (left or right)")
+            raise PlanFailure("manipulation-failed", f"action {action}: the arm is left or right, not {arm}")
         return arm.name
 
 
@@ -124,7 +144,7 @@ class InMemoryProcessModules(ProcessModules):
         self.durations = {**self.DURATIONS, **(durations or {})}
         self.outcomes = {k: list(v) for k, v in (outcomes or {}).items()}
         self.clock = clock or SimClock()
-        self.holding: dict[str, str] = {}
+        self.holding_arms: dict[str, str] = {}
         self.log: list[tuple[float, str, tuple]] = []
 
     def _act(self, action: str, *args: Any) -> None:
@@ -138,6 +158,10 @@ class InMemoryProcessModules(ProcessModules):
     def robot_pose(self) -> Pose:
         """Where the robot is (the in-memory robot knows exactly)."""
         return self.pose
+
+    def holding(self) -> dict[str, str]:
+        """Object names by the arm that holds them."""
+        return dict(self.holding_arms)
 
     def perceive(self, designator: Designator) -> Belief:
         """The first object whose properties match the designator's name and type."""
@@ -158,18 +182,18 @@ class InMemoryProcessModules(ProcessModules):
     def pick_up(self, obj: Designator, arm: str) -> None:
         """Take the object into `arm`."""
         name = name_of(obj)
-        if arm in self.holding:
-            raise PlanFailure("grasp-failed", f"the {arm} arm already holds {self.holding[arm]}")
+        if arm in self.holding_arms:
+            raise PlanFailure("grasp-failed", f"the {arm} arm already holds {self.holding_arms[arm]}")
         self._act("pick-up", name, arm)
-        self.holding[arm] = name
+        self.holding_arms[arm] = name
 
     def put_down(self, obj: Designator, arm: str, pose: Pose) -> None:
         """Put the object in `arm` down at `pose`."""
         name = name_of(obj)
-        if self.holding.get(arm) != name:
+        if self.holding_arms.get(arm) != name:
             raise PlanFailure("put-down-failed", f"the {arm} arm does not hold {name}")
         self._act("put-down", name, arm, pose)
-        del self.holding[arm]
+        del self.holding_arms[arm]
         self.objects[name]["pose"] = pose
 
 

@@ -107,6 +107,10 @@ class WorldProcessModules(ProcessModules):
         """Where the robot believes it is."""
         return tuple(self.world.robot_belief)  # type: ignore[return-value]
 
+    def holding(self) -> dict[str, str]:
+        """Object names by the arm that holds them."""
+        return {arm: held.name for arm, held in self.world.held.items()}
+
     def object_for(self, designator: Designator) -> str:
         """The world object a designator describes: by name, else the nearest free one of its type."""
         objects = self.world.spec.objects

@@ -54,7 +54,7 @@ def test_plan_a_task_tree():
         assert to_text(pick_up.goal) == (
             f"(perform (an action (type pick-up) (an object (type cup) (name {cup})) (arm {arm})))")
     assert [a[1] for a in pm.log] == ["perceive", "navigate", "pick-up"] * 2
-    assert pm.holding == {"left": "cup-1", "right": "cup-2"}
+    assert pm.holding() == {"left": "cup-1", "right": "cup-2"}
 
 
 def test_statuses_and_times():
@@ -101,7 +101,7 @@ def test_failing_perform_fails_its_ancestors():
     for task in chain:
         assert task.error[0] is Symbol("grasp-failed") and "pick-up cup-2 right failed" in task.error[1]
     assert [t.status for t in second.children] == ["done", "failed"]
-    assert pm.holding == {"left": "cup-1"}
+    assert pm.holding() == {"left": "cup-1"}
 
 
 GOALS = """
@@ -238,3 +238,18 @@ def test_endless_recursion_is_a_plan_error_not_a_crash():
     with pytest.raises(PlanError, match="r.rpl:1:1: plan 'p' nests tasks too deeply"):
         interpreter.run()
     assert all(t.status == "failed" for t in interpreter.tree.tasks())
+
+
+def test_an_action_without_an_arm_takes_a_free_one():
+    result, pm = run_text("""
+(def-plan p ()
+  (with-designators ((?c1 (an object (name cup-1))) (?c2 (an object (name cup-2))))
+    (perceive ?c1) (perceive ?c2)
+    (perform (an action (type pick-up) (object ?c1)))
+    (perform (an action (type pick-up) (object ?c2)))
+    (perform (an action (type put-down) (object ?c1) (location (a location (pose 1 1 0)))))
+    (perform (an action (type pick-up) (object ?c1)))
+    (perform (an action (type pick-up) (object ?c2)))))""")
+    assert result.failure.kind == "grasp-failed" and "both arms are full" in result.failure.message
+    assert [a[2] for a in pm.log if a[1] in ("pick-up", "put-down")] == [
+        ("cup-1", "right"), ("cup-2", "left"), ("cup-1", "right", (1.0, 1.0, 0.0)), ("cup-1", "right")]
