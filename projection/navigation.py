@@ -35,6 +35,7 @@ CELL = 0.05              # grid resolution (m)
 PATH_CHECK_SPACING = 0.1
 GOAL_TOLERANCE = 0.01
 PLANNING_TIME = 0.5      # simulated seconds charged for a failed path search
+MAP_REACH = 10.0         # goals farther than this from every table and wall are off the map (m)
 
 
 @dataclass(frozen=True)
@@ -228,16 +229,36 @@ def localization_error(world: "World") -> Pose2D:
     return (float(e[0]), float(e[1]), float(e[2]))
 
 
+def goal_problem(world: "World", goal: Pose2D) -> str:
+    """Why `goal` cannot be driven to at all ("" if it can be tried): inside a table or wall,
+    off the map, or not a finite pose."""
+    if not all(math.isfinite(v) for v in goal):
+        return "not-a-pose"
+    clearance = min(t.distance(goal[0], goal[1]) for t in world.spec.obstacles())
+    if clearance < 0:
+        return "goal-in-obstacle"
+    if clearance > MAP_REACH:
+        return "off-map"
+    return ""
+
+
 def navigate(world: "World", goal: Pose2D) -> Outcome:
-    """Drive to `goal` (x, y, yaw); the belief becomes the goal, the truth carries Σ_rob error."""
-    goal = (float(goal[0]), float(goal[1]), wrap_angle(float(goal[2])))
+    """Drive to `goal` (x, y, yaw); the belief becomes the goal, the truth carries Σ_rob error.
+
+    A goal inside a table or wall, or off the map, fails at once; one that leaves the base
+    overlapping a table is driven to, and the collision is what fails.
+    """
+    goal = (float(goal[0]), float(goal[1]), float(goal[2]))
     start_time = world.time
+    problem = goal_problem(world, goal)
+    goal = (goal[0], goal[1], wrap_angle(goal[2])) if not problem else goal
     world.record("operation", name="navigate", status="started", reason="", args=goal)
-    path = plan_path(_grid(world, goal), world.robot_belief, goal)
+    path = None if problem else plan_path(_grid(world, goal), world.robot_belief, goal)
     if path is None:
         world.advance(PLANNING_TIME)
-        world.record("operation", name="navigate", status="failed", reason="no-path", args=goal)
-        return Outcome(False, "no-path", world.time - start_time)
+        reason = problem or "no-path"
+        world.record("operation", name="navigate", status="failed", reason=reason, args=goal)
+        return Outcome(False, reason, world.time - start_time)
     collisions = motion.CollisionLog(world)
     stow_arms(world, collisions)
     offset = _belief_to_truth(world)

@@ -40,6 +40,9 @@ def save_snapshot(world: "World", path: str | os.PathLike, width: int = 640, hei
     os.close(fd)
     try:
         matplotlib.image.imsave(tmp, image, format="png")
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; a picture is not
         os.replace(tmp, path)
     except BaseException:
         os.unlink(tmp)

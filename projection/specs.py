@@ -1,7 +1,7 @@
 """Plain descriptions of a kitchen world (tables, objects, robot, noise) and their validation.
 
 These dataclasses need no physics; `projection.world.World` builds a simulation from them and
-`projection.worldfile` (the lead's) fills them from s-expression world files.
+`projection.worldfile` fills them from s-expression world files.
 """
 
 from __future__ import annotations

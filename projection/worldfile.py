@@ -244,9 +244,13 @@ def used_world(forms: List) -> str | None:
     for i, f in enumerate(forms):
         if isinstance(f, List) and f is not NIL and f[0] is USE_WORLD:
             check_use_world(f, forms.span_at(i))
-            base = os.path.dirname(f.span.file) if f.span else "."
-            return os.path.join(base, f[1])
+            return world_file_path(f)
     return None
+
+
+def world_file_path(form: List) -> str:
+    """The file a checked `(use-world "PATH")` names, relative to the file the form is in."""
+    return os.path.join(os.path.dirname(form.span.file) if form.span else ".", form[1])
 
 
 def check_use_world(form: List, span: Span | None) -> None:
@@ -264,7 +268,7 @@ def check_forms(forms: List) -> list[InputError]:
                 world_from_form(form)
             elif form[0] is USE_WORLD:
                 check_use_world(form, forms.span_at(i))
-                path = os.path.join(os.path.dirname(form.span.file) if form.span else ".", form[1])
+                path = world_file_path(form)
                 if not os.path.exists(path):
                     raise InputError(f"world file {form[1]} not found (looked for {path})", form.span_at(1))
         except InputError as e:

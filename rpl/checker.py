@@ -21,9 +21,11 @@ class Scope:
     in_handler: bool = False
 
     def bind(self, *variables: Var) -> "Scope":
+        """This scope with `variables` bound too."""
         return Scope(self.bound | {v for v in variables if not v.is_anonymous}, self.in_handler)
 
     def handler(self, variable: Var) -> "Scope":
+        """The scope of a failure handler that sees the failure as `variable`."""
         return Scope(self.bind(variable).bound, True)
 
 
@@ -37,6 +39,7 @@ class Checker:
     errors: list[InputError] = field(default_factory=list)
 
     def error(self, message: str, span: Span | None) -> None:
+        """Record one error."""
         self.errors.append(InputError(message, span))
 
     # -- top level -----------------------------------------------------------------------
@@ -47,6 +50,8 @@ class Checker:
             span = forms.span_at(i)
             if not isinstance(form, List) or form is NIL:
                 self.error(f"expected a top-level form such as (def-plan ...), found {to_text(form)}", span)
+            elif not form.is_proper and form[0] in TOP_LEVEL:
+                self.error(f"a {form[0].name} form cannot have a dotted tail", span)
             elif not isinstance(form[0], Symbol):
                 self.error(f"a top-level form starts with a symbol, not {to_text(form[0])}", span)
             elif form[0] is S("def-plan"):
@@ -57,6 +62,7 @@ class Checker:
                 self.error(f"unknown top-level form '{form[0].name}'", span)
 
     def collect_plan(self, form: List) -> None:
+        """Note a def-plan's name and arity, or its shape errors."""
         usage = "(def-plan NAME (?PARAM...) BODY...)"
         if len(form) < 3:
             return self.error(f"def-plan needs a name and a parameter list: {usage}", form.span)
@@ -81,6 +87,7 @@ class Checker:
         self.plans[name] = (len(params), form.span)
 
     def collect_goal(self, form: List) -> None:
+        """Note a def-goal's pattern, or its shape errors."""
         head = form[1] if len(form) > 1 else None
         if not (isinstance(head, List) and len(head) == 2 and head[0] is S("achieve") and head.is_proper):
             return self.error("def-goal needs (achieve PATTERN) first: (def-goal (achieve PATTERN) BODY...)",
@@ -94,7 +101,8 @@ class Checker:
     def check(self, forms: List) -> None:
         """Second pass: the bodies of the well-formed plans and goals of `forms`."""
         for form in forms:
-            if not isinstance(form, List) or form is NIL or not isinstance(form[0], Symbol):
+            if not isinstance(form, List) or form is NIL or not isinstance(form[0], Symbol) \
+                    or not form.is_proper:
                 continue
             if form[0] is S("def-plan") and len(form) >= 3 and form[1] in self.plans \
                     and self.plans[form[1]][1] is form.span:
@@ -106,10 +114,12 @@ class Checker:
     # -- statements ----------------------------------------------------------------------
 
     def body(self, form: List, start: int, scope: Scope) -> None:
+        """The statements of `form` from item `start` on."""
         for i in range(start, len(form)):
             self.statement(form[i], form.span_at(i), scope)
 
     def statement(self, form: Term, span: Span | None, scope: Scope) -> None:
+        """A form run for its effect (its value may be used too)."""
         if not isinstance(form, List) or form is NIL:
             return self.value(form, span, scope)
         head = form[0]
@@ -127,6 +137,7 @@ class Checker:
         self.error(f"unknown form '{head.name}'", form.span)
 
     def plan_call(self, form: List, scope: Scope) -> None:
+        """`(PLAN ARG...)` with as many arguments as the plan has parameters."""
         arity = self.plans[form[0]][0]
         if len(form) - 1 != arity:
             self.error(f"plan '{form[0].name}' takes {arity} argument(s), given {len(form) - 1}", form.span)
@@ -168,6 +179,8 @@ class Checker:
         if form[1] not in KINDS:
             return self.error(f"unknown designator kind '{to_text(form[1])}' "
                               "(object, location or action)", form.span_at(1))
+        if not form.is_proper:
+            return self.error("a designator cannot have a dotted tail", form.span)
         if kind is not None and form[1].name != kind:
             return self.error(f"expected {article(kind)} {kind} designator, "
                               f"found {article(form[1].name)} {form[1].name} designator", form.span)
@@ -218,6 +231,7 @@ def variables(term: Term) -> list[Var]:
 
 
 def article(word: str) -> str:
+    """`a` or `an` before `word`."""
     return "an" if word[0] in "aeiou" else "a"
 
 
@@ -355,7 +369,7 @@ def _return(self: Checker, form: List, scope: Scope) -> None:
         self.value(form[1], form.span_at(1), scope)
 
 
-@arity("fail", 1, 2, "(fail FAILURE-CLASS [MESSAGE])")
+@arity("fail", 1, 2, "(fail FAILURE-CLASS [MESSAGE]) or (fail ?e) in a handler")
 def _fail(self: Checker, form: List, scope: Scope) -> None:
     if not isinstance(form[1], (Symbol, Var)) or form[1] is NIL:
         return self.error(f"fail needs a failure class symbol, not {to_text(form[1])}", form.span_at(1))
@@ -376,7 +390,11 @@ def check_forms(files: Iterable[List], ignore: frozenset[Symbol] = frozenset()) 
         checker.collect(forms)
     checker.collect(library_forms())
     for forms in files:
-        checker.check(forms)
+        for i, form in enumerate(forms):
+            try:
+                checker.check(List((form,), None, forms.span, (forms.span_at(i),)))
+            except RecursionError:
+                checker.error("forms nested too deeply to check", forms.span_at(i))
     return sorted(checker.errors, key=error_order(files))
 
 

@@ -19,14 +19,6 @@ class Belief:
     pose: tuple[float, float, float]
     covariance: tuple[tuple[float, ...], ...]
 
-    def pose_term(self) -> List:
-        """The pose as the term `(pose X Y YAW)`."""
-        return List((Symbol("pose"), *map(float, self.pose)))
-
-    def covariance_term(self) -> List:
-        """The covariance as a list of rows."""
-        return List(List(map(float, row)) for row in self.covariance)
-
 
 @dataclass(eq=False)
 class Designator:

@@ -44,11 +44,19 @@ class RunResult:
 
 
 class _Retry(Exception):
+    """`(retry N)`: run the handled body again, at most N times."""
+
+    form = "retry"
+
     def __init__(self, limit: int):
         self.limit = limit
 
 
 class _Return(Exception):
+    """`(return VALUE)`: the handled body's value is VALUE."""
+
+    form = "return"
+
     def __init__(self, value: Any):
         self.value = value
 
@@ -75,14 +83,18 @@ class Interpreter:
         self.tolerance = tolerance
 
     def run(self, plan: str | None = None, args: Sequence[Any] = ()) -> RunResult:
-        """Run plan `plan` (default: the program's first) with `args`; failures end up in the result."""
+        """Run plan `plan` (default: the program's first) with `args`; failures end up in the result.
+
+        Arguments are evaluated as plan code would be: `(an object (type cup))` is a designator.
+        """
         definition = self.program.plan(plan) if plan else self.program.main_plan()
         if len(args) != len(definition.params):
             raise PlanError(f"plan '{definition.name.name}' takes {len(definition.params)} "
                             f"argument(s), given {len(args)}", definition.form.span)
         result = RunResult(self.tree)
         try:
-            result.value = self.call_plan(definition, list(args), definition.form, None)
+            values = [self.evaluate(arg, {}, None) for arg in args]
+            result.value = self.call_plan(definition, values, definition.form, None)
         except PlanFailure as failure:
             result.failure = failure
         except RecursionError:
@@ -105,6 +117,9 @@ class Interpreter:
             raise
         except PlanError as error:
             self.tree.finish(task, error=List((Symbol("plan-error"), str(error))))
+            raise
+        except (_Retry, _Return) as leave:
+            self.tree.finish(task, error=List((Symbol("left-by"), Symbol(leave.form))))
             raise
         except BaseException as interruption:
             self.tree.finish(task, error=List((Symbol("interrupted"), type(interruption).__name__)))
@@ -166,6 +181,7 @@ class Interpreter:
 
     @staticmethod
     def lookup(var: Var, env: Env, span) -> Any:
+        """The value of `var` in `env`; an unbound variable is a plan error."""
         try:
             return env[var]
         except KeyError:
@@ -316,7 +332,11 @@ class Interpreter:
     @special_form("fail")
     def _fail(self, form: List, env: Env, task: Task | None) -> Any:
         kind = self.evaluate(form[1], env, task)
-        if not isinstance(kind, Symbol):
-            raise PlanError(f"fail needs a failure class symbol, not {to_text(to_term(kind))}", form.span_at(1))
+        if isinstance(kind, List) and len(kind) >= 2 and isinstance(kind[0], Symbol) \
+                and isinstance(kind[1], str) and len(form) == 2:
+            raise PlanFailure(kind[0].name, kind[1], kind[2] if len(kind) > 2 else None)  # (fail ?e)
+        if not isinstance(kind, Symbol) or kind is NIL:
+            raise PlanError(f"fail needs a failure class symbol or a failure, not {to_text(to_term(kind))}",
+                            form.span_at(1))
         message = self.evaluate(form[2], env, task) if len(form) > 2 else ""
         raise PlanFailure(kind.name, message if isinstance(message, str) else to_text(to_term(message)))

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
-from rpl.designators import Belief, Designator
+from rpl.designators import Belief, Designator, to_term
 from rpl.failures import PlanFailure
-from rpl.sexp import List, Symbol
+from rpl.sexp import List, Symbol, to_text
 from rpl.tasks import Clock, SimClock
 
 Pose = tuple[float, float, float]
@@ -20,15 +20,20 @@ def pose_of(value: Any) -> Pose:
     if isinstance(value, List) and len(value) == 4 and value[0] is Symbol("pose"):
         value = tuple(value[1:])
     if isinstance(value, tuple) and len(value) == 3 and all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+        isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value
     ):
         return (float(value[0]), float(value[1]), float(value[2]))
-    raise PlanFailure("location-not-resolved", f"not a pose: {value}")
+    raise PlanFailure("location-not-resolved", f"not a pose (x y yaw, finite numbers): {to_text(to_term(value))}")
 
 
-def pose_term(pose: Pose) -> List:
-    """The term `(pose X Y YAW)`, to the micrometre (and without negative zeros)."""
-    return List((Symbol("pose"), *(round(float(v), 6) + 0.0 for v in pose)))
+def numbers(values: Sequence[float]) -> tuple[float, ...]:
+    """Floats to the micrometre (or microradian), without negative zeros, for terms."""
+    return tuple(round(float(v), 6) + 0.0 for v in values)
+
+
+def pose_term(pose: Sequence[float]) -> List:
+    """The term `(pose X Y YAW)` (or `(pose X Y Z YAW)`)."""
+    return List((Symbol("pose"), *numbers(pose)))
 
 
 def name_of(value: Any) -> str:

@@ -82,9 +82,13 @@ def load_program(paths: Iterable[str | os.PathLike], ignore: frozenset[Symbol] |
 
     Top-level forms whose head is in `ignore` (default: `other_forms()`) are left to their readers.
     """
+    return program_from_forms(*(read_file(p) for p in paths), ignore=ignore)
+
+
+def program_from_forms(*files: List, ignore: frozenset[Symbol] | None = None) -> Program:
+    """The checked program of the already-read forms of some files; the first error is raised."""
     from rpl.checker import check_forms
 
-    files = [read_file(p) for p in paths]
     errors = check_forms(files, other_forms() if ignore is None else ignore)
     if errors:
         raise errors[0]

@@ -12,7 +12,7 @@ from rpl.designators import Belief, Designator
 from rpl.failures import PlanFailure
 from rpl.interpreter import Interpreter, RunResult
 from rpl.locations import ExplicitPose, ResolverChain, is_pick_up_location, is_put_down_location
-from rpl.process import Pose, ProcessModules, name_of, pose_of
+from rpl.process import Pose, ProcessModules, name_of, numbers, pose_of, pose_term
 from rpl.program import Program
 from rpl.recorder import TraceRecorder
 from rpl.sexp import List, Symbol
@@ -33,16 +33,8 @@ class WorldClock:
         return round(self.world.time, 6)
 
 
-def _numbers(values: Sequence[float]) -> tuple[float, ...]:
-    return tuple(round(float(v), 6) for v in values)
-
-
-def _pose(values: Sequence[float]) -> List:
-    return List((S("pose"), *_numbers(values)))
-
-
 def _matrix(rows: Sequence[Sequence[float]]) -> List:
-    return List(List(_numbers(row)) for row in rows)
+    return List(List(numbers(row)) for row in rows)
 
 
 def record_log(trace: Trace, record: Any) -> None:
@@ -55,10 +47,10 @@ def record_log(trace: Trace, record: Any) -> None:
     """
     d, t = record.data, record.time
     if record.kind == "robot-pose":
-        trace.set_value(List((S("loc"), S("robot"))), _pose(d["pose"]), t)
-        trace.set_value(List((S("believed-loc"), S("robot"))), _pose(d["belief"]), t)
+        trace.set_value(List((S("loc"), S("robot"))), pose_term(d["pose"]), t)
+        trace.set_value(List((S("believed-loc"), S("robot"))), pose_term(d["belief"]), t)
     elif record.kind == "object-pose":
-        trace.set_value(List((S("loc"), S(d["object"]))), _pose(d["pose"]), t)
+        trace.set_value(List((S("loc"), S(d["object"]))), pose_term(d["pose"]), t)
     elif record.kind == "object-in-hand":
         trace.assert_fluent(List((S("object-in-hand"), S(d["object"]), S(d["arm"]))), t)
     elif record.kind == "object-released":
@@ -66,8 +58,8 @@ def record_log(trace: Trace, record: Any) -> None:
     elif record.kind == "collision":
         trace.add_event(List((S("collision"), S(d["a"]), S(d["b"]))), t)
     elif record.kind == "object-perceived":
-        trace.set_value(List((S("believed-loc"), S(d["object"]))), _pose(d["mean"]), t)
-        trace.add_event(List((S("object-perceived"), S(d["object"]), _pose(d["mean"]), _matrix(d["cov"]))), t)
+        trace.set_value(List((S("believed-loc"), S(d["object"]))), pose_term(d["mean"]), t)
+        trace.add_event(List((S("object-perceived"), S(d["object"]), pose_term(d["mean"]), _matrix(d["cov"]))), t)
     elif record.kind in ("object-lifted", "object-dropped"):
         trace.add_event(List((S(record.kind), S(d["object"]), S(d["arm"]))), t)
 
@@ -125,6 +117,7 @@ class WorldProcessModules(ProcessModules):
                       and o.name not in held]
         if not candidates:
             raise PlanFailure("object-not-found", f"no object matches {designator}")
+        # the camera measures distances from where the robot truly is, whatever it believes
         x, y, _ = self.world.robot_pose()
         return min(candidates, key=lambda o: math.hypot(o.x - x, o.y - y)).name
 
@@ -158,11 +151,14 @@ class FixedLocation:
     `(a location (to pick-up) (the object O) (arm A))`: from the perceived object;
     `(a location (to put-down) (a location (pose X Y YAW)) (arm A))`: from the place the object
     is to be put. Facing the nearest table edge, never closer to a table than the robot's
-    radius. Locations for several objects are left to other strategies.
+    radius. Locations for several objects are left to other strategies. Without `(arm A)` the
+    arm is the one the process modules will choose, so that the base stands where that arm
+    reaches.
     """
 
-    def __init__(self, spec: Any):
+    def __init__(self, spec: Any, process_modules: ProcessModules):
         self.spec = spec
+        self.pm = process_modules
 
     def resolve(self, location: Designator) -> Pose | None:
         """The FIXED base pose for a one-object pick-up or put-down location."""
@@ -171,11 +167,20 @@ class FixedLocation:
         target = self.target(location)
         if target is None:
             return None
-        arm = location.get("arm")
         try:
-            return tuple(fixed_base_pose(self.spec, target, arm.name if isinstance(arm, Symbol) else "right"))
+            return tuple(fixed_base_pose(self.spec, target, self.arm(location)))  # type: ignore[return-value]
         except ValueError as e:
             raise PlanFailure("location-not-resolved", str(e)) from None
+
+    def arm(self, location: Designator) -> str:
+        """The location's `(arm A)`, else the arm the process modules would use."""
+        arm = location.get("arm")
+        if isinstance(arm, Symbol) and arm.name in ("left", "right"):
+            return arm.name
+        if is_pick_up_location(location):
+            return self.pm.choose_arm(next(location.get_all("object")), picking=True)
+        holding = list(self.pm.holding())
+        return holding[0] if len(holding) == 1 else "right"
 
     @staticmethod
     def target(location: Designator) -> Pose | None:
@@ -211,16 +216,17 @@ class Projection:
 
 
 def project(program: Program, spec: Any, seed: int = 0, plan: str | None = None,
-            meta: dict | None = None, world: Any = None) -> Projection:
-    """Run `plan` of `program` in a new pybullet world of `spec` (or in `world`), recording a trace."""
+            meta: dict | None = None, world: Any = None, args: Sequence[Any] = ()) -> Projection:
+    """Run `plan` of `program` with `args` in a new pybullet world of `spec` (or in `world`),
+    recording a trace."""
     from projection.world import World
 
     started = time.perf_counter()
     world = world or World(spec, seed)
     trace = Trace({"seed": seed, "world": spec.name, **(meta or {})})
     pms = WorldProcessModules(world, trace)
-    resolver = ResolverChain([ExplicitPose(), FixedLocation(spec)])
-    result = Interpreter(program, pms, resolver, [TraceRecorder(trace)]).run(plan)
+    resolver = ResolverChain([ExplicitPose(), FixedLocation(spec, pms)])
+    result = Interpreter(program, pms, resolver, [TraceRecorder(trace)]).run(plan, args)
     pms.copy_log()
     trace.end(max(pms.clock.now(), trace.last_time))
     return Projection(result, trace, world, time.perf_counter() - started)

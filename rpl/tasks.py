@@ -5,9 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Iterator, Protocol
 
+from reasoning.trace import STATUSES
 from rpl.sexp import List, Symbol, Term
-
-STATUSES = ("created", "running", "done", "failed")
 
 
 class Clock(Protocol):

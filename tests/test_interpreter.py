@@ -253,3 +253,34 @@ def test_an_action_without_an_arm_takes_a_free_one():
     assert result.failure.kind == "grasp-failed" and "both arms are full" in result.failure.message
     assert [a[2] for a in pm.log if a[1] in ("pick-up", "put-down")] == [
         ("cup-1", "right"), ("cup-2", "left"), ("cup-1", "right", (1.0, 1.0, 0.0)), ("cup-1", "right")]
+
+
+def test_fail_with_a_caught_failure_raises_it_again():
+    result, _ = run_text("""
+(def-plan p ()
+  (with-failure-handling ((plan-failure ?e (fail ?e)))
+    (fail grasp-failed "slipped")))""")
+    assert result.failure.kind == "grasp-failed" and result.failure.message == "slipped"
+
+
+def test_return_from_inside_a_task_leaves_the_task_cleanly():
+    result, _ = run_text("""
+(def-plan p ()
+  (with-failure-handling ((plan-failure ?e (at-location ((a location (pose 0.0 0.0 0.0))) (return 5))))
+    (fail grasp-failed)))""")
+    assert result.success and result.value == 5
+    [at_location] = result.tree.roots[0].children
+    assert at_location.status == "failed" and to_text(at_location.error) == "(left-by return)"
+
+
+def test_plan_arguments_are_evaluated_like_code():
+    forms = read_all("(def-plan p (?cup) (perceive ?cup))", "a.rpl")
+    interpreter = Interpreter(program_of([forms]), InMemoryProcessModules(CUPS))
+    result = interpreter.run(args=[read("(an object (name cup-2))")])
+    assert result.success and result.value.belief.name == "cup-2"
+
+
+def test_dotted_forms_are_check_errors():
+    for text, column in [("(def-plan p () . x)", 1), ("(def-plan p () (perceive (an object . ?x)))", 26)]:
+        [error] = check_forms([read_all(text, "d.rpl")])
+        assert error.span.column == column and "dotted tail" in error.message

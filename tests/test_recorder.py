@@ -74,12 +74,19 @@ def test_listing_3_input_schema_matches_the_at_location_tasks():
     assert found[0]["?location-1"].startswith("(a location (to pick-up) (an object (type cup) (name cup-1))")
 
 
-def test_listing_2_finds_no_flaw_when_the_robot_arrives():
+def test_listing_2_finds_no_flaw_when_the_robot_arrives_exactly():
     _, trace = recorded_plan_a()
     engine = Engine()
     engine.use_trace(trace)
     navigations = solutions(engine, "(and (task-goal ?task (achieve (loc robot ?goal-loc))) (task-status ?task done ?t))")
     assert len(navigations) == 2
+    # the in-memory process modules record no robot fluent, so Listing 2 has nothing to compare
+    # with and finds no flaw; the projection test checks it against real localization error
+    assert solutions(engine, """
+        (and (task-goal ?task (achieve (loc robot ?goal-loc)))
+             (task-status ?task done ?t)
+             (holds (loc robot ?robot-loc) (at ?t))
+             (not (== ?goal-loc ?robot-loc)))""") == []
 
 
 def test_achieved_goals_hold_afterwards_and_failures_are_recorded():

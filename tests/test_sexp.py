@@ -94,6 +94,8 @@ def test_printer_floats():
     for x in [0.1, -2.5, 1e-5, 1e16, 3.0, 123456789.125]:
         assert read(to_text(x)) == x
     assert read(to_text(math.inf)) == math.inf and read(to_text(-math.inf)) == -math.inf
+    with pytest.raises(ValueError):
+        to_text(math.nan)
 
 
 def test_printer_rejects_non_terms():

@@ -26,9 +26,16 @@ class RunFailed(Exception):
     """A run that could not complete for a reason other than bad input (exit code 1)."""
 
 
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (and a pointer to --help), exit code 2."""
+
+    def error(self, message: str):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of `rpl` with every subcommand."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="rpl",
         description="Plan, project, query and transform robot plans written in RPL.",
     )
@@ -58,7 +65,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def report_error(args: argparse.Namespace, message: str, code: int) -> int:
-    """Print `message` as one line on stderr (and as JSON on stdout with --json)."""
+    """Print `message` as one line on stderr (and as JSON on stdout with --json).
+
+    A message that starts with its place (`file:line:col: ...`) is printed as it is.
+    """
     message = " ".join(message.split())
     print(f"rpl {args.command}: error: {message}" if ":" not in message.split(" ")[0] else message,
           file=sys.stderr)

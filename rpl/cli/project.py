@@ -19,12 +19,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of `rpl project`."""
     parser.add_argument("plan_file", metavar="PLAN", help="plan file (.rpl)")
     parser.add_argument("--plan", metavar="NAME", help="plan to run (default: the file's first def-plan)")
+    parser.add_argument("--arg", action="append", default=[], metavar="TERM", dest="args",
+                        help="an argument of the plan, as an s-expression, e.g. "
+                             "'(an object (name cup-1))' (repeatable, in order)")
     parser.add_argument("--world", metavar="W", help="world file (default: the plan's use-world)")
     parser.add_argument("--seed", type=int, default=0, metavar="S", help="seed of all noise (default 0)")
     parser.add_argument("--set", action="append", default=[], metavar="K=V", dest="overrides",
                         help="override a world value, e.g. cup-2.y=0.35 (repeatable)")
     parser.add_argument("--trace-out", metavar="T.jsonl", help="write the execution trace here")
     parser.add_argument("--snapshot", metavar="P.png", help="write a picture of the final scene here")
+
+
+def output_path(path: str | None) -> None:
+    """Raise unless a file can be written at `path` (checked before the run, so nothing is half done)."""
+    if path is None:
+        return
+    if os.path.isdir(path):
+        raise InputError(f"cannot write {path}: it is a directory")
+    if not os.path.isdir(os.path.dirname(os.path.abspath(path))):
+        raise InputError(f"cannot write {path}: no such directory")
 
 
 def world_path(args: argparse.Namespace, forms) -> str:
@@ -41,20 +54,23 @@ def world_path(args: argparse.Namespace, forms) -> str:
 def run(args: argparse.Namespace) -> int:
     """Project the plan and print what happened."""
     from projection.worldfile import load_world
-    from rpl.program import load_program
+    from rpl.program import program_from_forms
     from rpl.projector import project
-    from rpl.sexp import read_file
+    from rpl.sexp import read, read_file
 
-    program = load_program([args.plan_file])
-    path = world_path(args, read_file(args.plan_file))
+    forms = read_file(args.plan_file)
+    program = program_from_forms(forms)
+    path = world_path(args, forms)
     spec = load_world(path, args.overrides)
-    if args.plan:
-        program.plan(args.plan)
-    for out in (args.trace_out, args.snapshot):
-        if out and not os.path.isdir(os.path.dirname(os.path.abspath(out))):
-            raise InputError(f"cannot write {out}: no such directory")
+    plan = program.plan(args.plan) if args.plan else program.main_plan()
+    plan_args = [read(text, f"--arg {i + 1}") for i, text in enumerate(args.args)]
+    if len(plan_args) != len(plan.params):
+        raise InputError(f"plan '{plan.name.name}' takes {len(plan.params)} argument(s) "
+                         f"(give each with --arg), given {len(plan_args)}")
+    output_path(args.trace_out)
+    output_path(args.snapshot)
     projection = project(program, spec, args.seed, args.plan,
-                         {"plan_file": args.plan_file, "world_file": path})
+                         {"plan_file": args.plan_file, "world_file": path}, args=plan_args)
     try:
         if args.trace_out:
             projection.trace.save(args.trace_out)
@@ -96,7 +112,9 @@ def summary(projection, args: argparse.Namespace) -> dict:
 
 def human(report: dict) -> str:
     """The report as a task table for people."""
-    head = "done" if report["success"] else f"FAILED ({report['failure']['class']}: {report['failure']['message']})"
+    failure = report["failure"]
+    head = "done" if report["success"] else \
+        f"FAILED ({failure['class']}{': ' + failure['message'] if failure['message'] else ''})"
     lines = [f"{head}: {report['duration_s']:.1f} s simulated, {report['wall_time_s']:.1f} s wall, "
              f"seed {report['seed']}, world {report['world']}"]
     depth: dict[int | None, int] = {None: -1}

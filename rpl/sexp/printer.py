@@ -39,6 +39,8 @@ def _symbol_text(name: str) -> str:
 def _float_text(x: float) -> str:
     if math.isinf(x):
         return "1e999" if x > 0 else "-1e999"
+    if math.isnan(x):
+        raise ValueError("NaN is not a term (it has no s-expression that reads back)")
     return float.__repr__(x)
 
 

@@ -52,18 +52,23 @@ class _Builder:
         self.file = file
 
     def span(self, token) -> Span:
+        """Where `token` starts."""
         return Span(self.file, token.line, token.column)
 
     def fail(self, cause: str, span: Span):
+        """Raise a ReadError at `span`."""
         raise ReadError(cause, span.file, span.line, span.column)
 
     def start(self, children):
+        """The whole text: its forms as one list."""
         return self.make_list(children, Span(self.file, 1, 1), top=True)
 
     def list(self, children):
+        """`( ... )`, with its span."""
         return self.make_list(children[1:-1], self.span(children[0])), self.span(children[0])
 
     def quoted(self, children):
+        """`'x` as `(quote x)`."""
         (item, span) = children[1]
         if item is _DOT:
             self.fail("stray '.'", span)
@@ -71,10 +76,12 @@ class _Builder:
         return List((_QUOTE, item), None, quote_span, (quote_span, span)), quote_span
 
     def atom(self, children):
+        """A string, a |symbol| or a token, with its span."""
         token = children[0]
         return self.atom_value(token), self.span(token)
 
     def make_list(self, children, span: Span, top: bool = False) -> List:
+        """A List of (term, span) pairs; a `.` before the last item makes a dotted tail."""
         items = [item for item, _ in children]
         spans = [s for _, s in children]
         tail = NIL
@@ -89,6 +96,7 @@ class _Builder:
         return List(items, tail, span, tuple(spans))
 
     def atom_value(self, token) -> Term:
+        """The atom a token reads as: number, symbol (folded), variable, keyword, string."""
         text = str(token)
         if token.type == "STRING":
             return self.unescape(text[1:-1], token, "string")
@@ -107,6 +115,7 @@ class _Builder:
         return NIL if folded == "nil" else Symbol(folded)
 
     def unescape(self, body: str, token, what: str) -> str:
+        """`body` with its backslash escapes replaced; an unknown escape is a ReadError."""
         if "\\" not in body:
             return body
         out, i = [], 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from typing import Iterable, Union
 
@@ -22,7 +23,7 @@ class _Interned:
     """A name-only atom: one object per name, so identity is equality."""
 
     __slots__ = ("name", "__weakref__")
-    _table: dict[str, "_Interned"]
+    _table: "dict[str, _Interned] | weakref.WeakValueDictionary[str, _Interned]"
 
     def __init_subclass__(cls) -> None:
         cls._table = {}
@@ -87,9 +88,16 @@ class Keyword(_Interned):
 
 
 class Var(_Interned):
-    """A variable such as `?cup` as written in source; `?_` is the anonymous one."""
+    """A variable such as `?cup` as written in source; `?_` is the anonymous one.
+
+    Variables are held weakly: the engine names every unbound variable of an answer
+    (`?_g1`, `?_g2`, ...), and a long session should not keep them all.
+    """
 
     __slots__ = ()
+
+    def __init_subclass__(cls) -> None:
+        raise TypeError("Var cannot be subclassed")
 
     @classmethod
     def _check(cls, name: str) -> None:
@@ -198,6 +206,8 @@ class List(tuple):
 
         return to_text(self)
 
+
+Var._table = weakref.WeakValueDictionary()
 
 NIL: List = tuple.__new__(List, ())
 NIL.tail, NIL.span, NIL.spans = NIL, None, None
