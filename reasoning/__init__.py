@@ -9,19 +9,21 @@
 
 Errors: `QueryError` (an `InputError` with a span) for malformed clauses and queries;
 `ReasoningError` and its subclasses for errors while a query runs (undefined predicate, step
-limit, an exception in a Python callable, a bad argument to a built-in). The query language is
-documented in docs/reasoning.md.
+limit, an exception in a Python callable, a bad argument to a built-in, an unregistered
+`lisp-fun` name, a cyclic term). The query language is documented in docs/reasoning.md.
 """
 
 from reasoning.check import check_forms
 from reasoning.engine import Engine
-from reasoning.errors import (ArgumentError, CallError, InstantiationError, QueryError,
-                              ReasoningError, StepLimitExceeded, UndefinedPredicate)
+from reasoning.errors import (ArgumentError, CallError, CyclicTermError, InstantiationError,
+                              QueryError, ReasoningError, StepLimitExceeded, UndefinedFunction,
+                              UndefinedPredicate)
 from reasoning.trace import Event, Interval, Task, Trace
 from reasoning.unify import LVar, deref, from_sexp, match, substitute, to_sexp, unify, undo
 
 __all__ = [
-    "ArgumentError", "CallError", "Engine", "Event", "InstantiationError", "Interval", "LVar",
-    "QueryError", "ReasoningError", "StepLimitExceeded", "Task", "Trace", "UndefinedPredicate",
-    "check_forms", "deref", "from_sexp", "match", "substitute", "to_sexp", "undo", "unify",
+    "ArgumentError", "CallError", "CyclicTermError", "Engine", "Event", "InstantiationError",
+    "Interval", "LVar", "QueryError", "ReasoningError", "StepLimitExceeded", "Task", "Trace",
+    "UndefinedFunction", "UndefinedPredicate", "check_forms", "deref", "from_sexp", "match",
+    "substitute", "to_sexp", "undo", "unify",
 ]

@@ -9,13 +9,17 @@ Each is `fn(machine, goal, rest) -> continuation | False`, where `goal` is the t
 from __future__ import annotations
 
 import math
+import operator
 from typing import Callable, Iterable
 
 from rpl.sexp import NIL, Keyword, List, Symbol, Term, Var
 
-from reasoning.errors import ArgumentError, CallError, InstantiationError, ReasoningError
-from reasoning.order import compare, sort_key
-from reasoning.solver import Machine, goal_text
+from reasoning.check import strip_carets
+from reasoning.errors import (ArgumentError, CallError, CyclicTermError, InstantiationError,
+                              ReasoningError, UndefinedFunction)
+from reasoning.order import compare, sort_key_by_age
+from reasoning.solver import Machine
+from reasoning.symbols import AND, ARROW, NOT, TRUE
 from reasoning.unify import (LVar, cons_list, deref, from_sexp, is_ground, list_items, term_vars,
                              to_sexp)
 
@@ -27,7 +31,6 @@ PRELUDE = """(def-fact-group %prelude ()
 (<- (append (?h . ?t) ?l (?h . ?r)) (append ?t ?l ?r)))
 """
 
-CARET, AND, NOT, TRUE = Symbol("^"), Symbol("and"), Symbol("not"), Symbol("true")
 T = Symbol("t")
 
 
@@ -55,19 +58,25 @@ def _number(m: Machine, g, i: int):
     if type(x) is int or type(x) is float:
         return x
     if type(x) is LVar:
-        raise InstantiationError(f"{goal_text(g)}: argument {i} is unbound")
-    raise ArgumentError(f"{goal_text(g)}: argument {i} is not a number")
+        raise InstantiationError(f"{m.goal_text(g)}: argument {i} is unbound")
+    raise ArgumentError(f"{m.goal_text(g)}: argument {i} is not a number")
 
 
-def comparison(op: Callable[[float, float], bool]):
-    """A built-in comparing two numbers with `op`."""
+def comparison(name: str, op: Callable[[float, float], bool], meaning: str):
+    """The built-in `(NAME A B)`: A and B are numbers and `op(A, B)` holds."""
     def compare_numbers(m: Machine, g, rest):
         return rest if op(_number(m, g, 1), _number(m, g, 2)) else False
-    compare_numbers.__doc__ = f"Numeric comparison `{op.__name__}`."
+    compare_numbers.__name__ = compare_numbers.__qualname__ = f"compare_{op.__name__}"
+    compare_numbers.__doc__ = (f"`({name} A B)`: A is {meaning} B; both must be numbers "
+                               "(no expression evaluation).")
     return compare_numbers
 
 
 # -- Python values and calls
+
+class NotATerm(TypeError):
+    """A callable returned a value that has no term (an object, NaN, ...)."""
+
 
 def to_term(value) -> Term:
     """The reader term of a Python value a callable returned (lists and tuples become lists)."""
@@ -77,45 +86,69 @@ def to_term(value) -> Term:
         return NIL
     if isinstance(value, (Symbol, Keyword, Var, str, List)):
         return value
-    if isinstance(value, (int, float)):
-        return int(value) if isinstance(value, int) else float(value)
+    if isinstance(value, int):
+        return int(value)
+    if isinstance(value, float):
+        x = float(value)
+        if x != x:
+            raise NotATerm("returned NaN, which is not a term")
+        return x
     if isinstance(value, (list, tuple)):
         return List([to_term(v) for v in value])
     item = getattr(value, "item", None)  # numpy scalars
     if callable(item):
         return to_term(item())
-    raise TypeError(f"returned {type(value).__name__} {value!r}, which is not a term")
+    raise NotATerm(f"returned {type(value).__name__} {value!r}, which is not a term")
+
+
+def python_error(m: Machine, g, e: BaseException) -> CallError:
+    """The CallError naming goal `g` for exception `e` raised by (or for) a Python callable."""
+    if isinstance(e, NotATerm):
+        why = str(e)
+    elif isinstance(e, RecursionError):
+        why = "an argument or the result is nested too deeply"
+    elif isinstance(e, CyclicTermError):
+        why = "an argument is a cyclic term"
+    elif isinstance(e, SystemExit):
+        why = f"it called sys.exit({e.code!r})"
+    else:
+        why = f"{type(e).__name__}: {e}"
+    return CallError(f"{m.goal_text(g)}: {why}")
 
 
 def _callable(m: Machine, g):
     f = deref(g[1])
     if f is None:  # a goal with no arguments is padded with None
-        raise ArgumentError(f"{goal_text(g)}: needs a function name")
+        raise ArgumentError(f"{m.goal_text(g)}: needs a function name")
     if type(f) is LVar:
-        raise InstantiationError(f"{goal_text(g)}: the function name is unbound")
+        raise InstantiationError(f"{m.goal_text(g)}: the function name is unbound")
     name = f.name if type(f) is Symbol else f if type(f) is str else None
     fn = m.engine.functions.get(name) if name is not None else None
     if fn is None:
-        raise ArgumentError(f"{goal_text(g)}: no function named {name or m.show(f)} is registered")
+        raise UndefinedFunction(f"{m.goal_text(g)}: no function named {name or m.show(f)} is "
+                                "registered")
     return fn
 
 
 def call_python(m: Machine, g, fn: Callable, args) -> Term:
     """Call `fn` on the reader terms of `args`; any exception becomes a CallError naming `g`."""
     try:
-        return to_term(fn(*[to_sexp(a) for a in args]))
+        names: dict = {}  # one variable is one Var in every argument
+        xs = [to_sexp(a, names) for a in args]
+    except CyclicTermError as e:
+        raise python_error(m, g, e) from None
+    try:
+        return to_term(fn(*xs))
     except ReasoningError:
         raise
-    except RecursionError:
-        raise CallError(f"{goal_text(g)}: an argument or the result is nested too deeply") from None
-    except Exception as e:
-        raise CallError(f"{goal_text(g)}: {type(e).__name__}: {e}") from e
+    except (Exception, SystemExit) as e:
+        raise python_error(m, g, e) from (None if isinstance(e, (NotATerm, RecursionError)) else e)
 
 
 def lisp_fun(m: Machine, g, rest):
     """`(lisp-fun F ARG... RESULT)`: call F on the ARGs, unify its value with RESULT."""
     if len(g) < 3:
-        raise ArgumentError(f"{goal_text(g)}: lisp-fun needs a function name and a result")
+        raise ArgumentError(f"{m.goal_text(g)}: lisp-fun needs a function name and a result")
     value = call_python(m, g, _callable(m, g), g[2:-1])
     return rest if m.unify(from_sexp(value), g[-1], m.trail) else False
 
@@ -123,7 +156,7 @@ def lisp_fun(m: Machine, g, rest):
 def lisp_pred(m: Machine, g, rest):
     """`(lisp-pred F ARG...)`: succeed if F returns anything but nil/False/None."""
     if len(g) < 2:
-        raise ArgumentError(f"{goal_text(g)}: lisp-pred needs a function name")
+        raise ArgumentError(f"{m.goal_text(g)}: lisp-pred needs a function name")
     return rest if call_python(m, g, _callable(m, g), g[2:]) is not NIL else False
 
 
@@ -159,14 +192,16 @@ def length(m: Machine, g, rest):
     items, tail = list_items(g[1])
     n = deref(g[2])
     if type(n) is not LVar and type(n) is not int:
-        raise ArgumentError(f"{goal_text(g)}: the length is not an integer")
+        raise ArgumentError(f"{m.goal_text(g)}: the length is not an integer")
     if type(tail) is not LVar:
         if tail is not NIL:
-            raise ArgumentError(f"{goal_text(g)}: not a list")
+            raise ArgumentError(f"{m.goal_text(g)}: not a list")
         return rest if m.unify(n, len(items), m.trail) else False
+    if n is tail:
+        return False  # (length ?l ?l): no list is its own length (SWI-Prolog fails too)
     if type(n) is int:
         if n < 0:
-            raise ArgumentError(f"{goal_text(g)}: the length is negative")
+            raise ArgumentError(f"{m.goal_text(g)}: the length is negative")
         if n < len(items):
             return False
         extra = cons_list([LVar() for _ in range(n - len(items))])
@@ -185,13 +220,13 @@ def between(m: Machine, g, rest):
     low, high, x = deref(g[1]), deref(g[2]), deref(g[3])
     if type(low) is not int or not (type(high) is int or high is Symbol("inf")):
         if type(low) is LVar or type(high) is LVar:
-            raise InstantiationError(f"{goal_text(g)}: the bounds must be bound")
-        raise ArgumentError(f"{goal_text(g)}: the bounds must be integers")
+            raise InstantiationError(f"{m.goal_text(g)}: the bounds must be bound")
+        raise ArgumentError(f"{m.goal_text(g)}: the bounds must be integers")
     top = math.inf if type(high) is not int else high
     if type(x) is int:
         return rest if low <= x <= top else False
     if type(x) is not LVar:
-        raise ArgumentError(f"{goal_text(g)}: X must be an integer")
+        raise ArgumentError(f"{m.goal_text(g)}: X must be an integer")
     return m.count_from(x, low, top, rest) if low <= top else False
 
 
@@ -214,30 +249,17 @@ def forall(m: Machine, g, rest):
 
 def once(m: Machine, g, rest):
     """`(once G)`: the first solution of G only."""
-    return m.to_cont((Symbol("->"), (g[1], (TRUE, NIL))), len(m.choices), rest)
+    return m.to_cont((ARROW, (g[1], (TRUE, NIL))), len(m.choices), rest)
 
 
 def ignore(m: Machine, g, rest):
     """`(ignore G)`: the first solution of G, or success if it has none."""
-    return m.to_cont((Symbol("->"), (g[1], (TRUE, (TRUE, NIL)))), len(m.choices), rest)
+    return m.to_cont((ARROW, (g[1], (TRUE, (TRUE, NIL)))), len(m.choices), rest)
 
 
 def caret(m: Machine, g, rest):
     """`(^ V G)` outside bagof/setof: just G."""
     return m.to_cont(g[2], len(m.choices), rest)
-
-
-def _strip_carets(goal):
-    """The goal inside `(^ V (^ W G))` and the variables V, W... bound there."""
-    bound: list = []
-    goal = deref(goal)
-    while type(goal) is tuple and deref(goal[0]) is CARET:
-        args, _ = list_items(goal[1])
-        if len(args) != 2:
-            break
-        bound.append(args[0])
-        goal = deref(args[1])
-    return goal, bound
 
 
 def _variant(a, b) -> bool:
@@ -259,20 +281,51 @@ def _variant(a, b) -> bool:
     return True
 
 
-def _dedup_sorted(items: list) -> list:
-    items = sorted(items, key=sort_key)
+def _bind_witness_vars(results: list, trail: list) -> list[LVar]:
+    """Bind the variables of each solution's witness, in order, to one shared list of variables.
+
+    SWI-Prolog's `bind_bagof_keys`: witnesses that are variants become identical (so their
+    solutions fall into one group and share variables with the group's witness), and sorting
+    by witness no longer depends on each solution's fresh variables. Returns the shared list.
+    """
+    found = [term_vars(w) for w, _ in results]
+    shared = [LVar() for _ in range(max(map(len, found), default=0))]
+    for vs in found:
+        for v, s in zip(vs, shared):
+            v.ref = s
+            trail.append(v)
+    return shared
+
+
+def _ages(terms, first=()) -> dict:
+    """Ages for `compare` of the variables of collected solutions: `first`, then the variables
+    of `terms` in order of appearance (SWI-Prolog's order: older variables first)."""
+    found = dict.fromkeys(first)
+    for t in terms:
+        term_vars(t, found)
+    return {v: i for i, v in enumerate(found)}
+
+
+def _dedup_sorted(items: list, ages: dict) -> list:
+    items = sorted(items, key=sort_key_by_age(ages))
     out: list = []
     for x in items:
-        if not out or compare(out[-1], x) != 0:
+        if not out or compare(out[-1], x, ages) != 0:
             out.append(x)
     return out
 
 
 def all_solutions(sort: bool):
-    """`bagof` (sort False) or `setof` (sort True): solutions grouped by the free variables."""
+    """`bagof` (sort False) or `setof` (sort True): solutions grouped by the free variables.
+
+    As in SWI-Prolog: the solutions are collected with the witness (the free variables);
+    solutions whose witnesses are variants form one group, their witnesses unified with the
+    group's before the group's list is built (and, for setof, sorted and deduplicated); the
+    groups come in the standard order of their witnesses.
+    """
     def bag(m: Machine, g, rest):
         template, result = g[1], g[3]
-        goal, quantified = _strip_carets(g[2])
+        goal, quantified = strip_carets(g[2])
         skip = dict.fromkeys(term_vars(template))
         for v in quantified:
             skip.update(dict.fromkeys(term_vars(v)))
@@ -283,19 +336,23 @@ def all_solutions(sort: bool):
                 return False
             if witness is NIL:
                 items = [r[1] for r in results]
-                items = _dedup_sorted(items) if sort else items
+                items = _dedup_sorted(items, _ages(items)) if sort else items
                 return rest if m.unify(cons_list(items), result, m.trail) else False
-            results = sorted(results, key=lambda r: sort_key(r[0]))
+            shared = _bind_witness_vars(results, m.trail)
+            ages = _ages((t for _, t in results), shared)
+            results = sorted(results, key=lambda r, key=sort_key_by_age(ages): key(r[0]))
             groups: list = []
             for w, t in results:
-                if groups and _variant(groups[-1][0], w):
+                if groups and (compare(groups[-1][0], w, ages) == 0 or (
+                        _variant(groups[-1][0], w) and m.unify(groups[-1][0], w, m.trail))):
                     groups[-1][1].append(t)
                 else:
                     groups.append((w, [t]))
-            solutions = ((w, cons_list(_dedup_sorted(ts) if sort else ts)) for w, ts in groups)
+            solutions = ((w, cons_list(_dedup_sorted(ts, ages) if sort else ts)) for w, ts in groups)
             return m.alternatives(g, solutions, (witness, result), rest)
         return m.collect(goal, (witness, template), finish, rest)
-    bag.__doc__ = "`(setof T G L)`: sorted, no duplicates." if sort else "`(bagof T G L)`."
+    bag.__doc__ = ("`(setof T G L)`: bagof, each group sorted, duplicates removed." if sort else
+                   "`(bagof T G L)`: the solutions of G grouped by its free variables.")
     return bag
 
 
@@ -305,13 +362,17 @@ def foreign_predicate(engine, name: str, arity: int, fn: Callable) -> Callable:
     """The built-in for `engine.register_predicate(name, arity, fn)` (protocol in engine.py)."""
     def run(m: Machine, g, rest):
         args = g[1:1 + arity]
-        shown = tuple(None if type(deref(a)) is LVar else to_sexp(a) for a in args)
-        return m.alternatives(g, _solutions(engine, g, fn, shown, arity), args, rest)
+        try:
+            names: dict = {}
+            shown = tuple(None if type(deref(a)) is LVar else to_sexp(a, names) for a in args)
+        except CyclicTermError as e:
+            raise python_error(m, g, e) from None
+        return m.alternatives(g, _solutions(m, engine, g, fn, shown, arity), args, rest)
     run.__doc__ = f"The Python predicate {name}/{arity}."
     return run
 
 
-def _solutions(engine, g, fn: Callable, shown: tuple, arity: int) -> Iterable[tuple]:
+def _solutions(m: Machine, engine, g, fn: Callable, shown: tuple, arity: int) -> Iterable[tuple]:
     try:
         result = fn(engine, shown)
         if result is True:
@@ -324,8 +385,8 @@ def _solutions(engine, g, fn: Callable, shown: tuple, arity: int) -> Iterable[tu
             yield tuple(None if v is None else from_sexp(to_term(v)) for v in solution)
     except ReasoningError:
         raise
-    except Exception as e:
-        raise CallError(f"{goal_text(g)}: {type(e).__name__}: {e}") from e
+    except (Exception, SystemExit) as e:
+        raise python_error(m, g, e) from (None if isinstance(e, (NotATerm, RecursionError)) else e)
 
 
 def install(db) -> None:
@@ -334,10 +395,10 @@ def install(db) -> None:
     add("==", 2, unify_)
     add("bound", 1, bound)
     add("ground", 1, ground)
-    add("<", 2, comparison(lambda a, b: a < b))
-    add(">", 2, comparison(lambda a, b: a > b))
-    add("<=", 2, comparison(lambda a, b: a <= b))
-    add(">=", 2, comparison(lambda a, b: a >= b))
+    add("<", 2, comparison("<", operator.lt, "less than"))
+    add(">", 2, comparison(">", operator.gt, "greater than"))
+    add("<=", 2, comparison("<=", operator.le, "less than or equal to"))
+    add(">=", 2, comparison(">=", operator.ge, "greater than or equal to"))
     add("lisp-fun", None, lisp_fun)
     add("lisp-pred", None, lisp_pred)
     add("length", 2, length)

@@ -12,6 +12,8 @@ import os
 from rpl.sexp import NIL, InputError, List, Span, Symbol, Term, Var, to_text
 
 from reasoning.errors import QueryError
+from reasoning.symbols import CARET
+from reasoning.unify import deref, list_items
 
 CLAUSE, FACT_GROUP, LOAD_EXTENSION, DYNAMIC = (
     Symbol(n) for n in ("<-", "def-fact-group", "load-extension", "dynamic"))
@@ -35,10 +37,19 @@ def _span(term: Term, default: Span | None) -> Span | None:
 
 
 def check_goal(goal: Term, span: Span | None) -> None:
-    """Raise QueryError unless `goal` (a reader term) is a callable goal, checked recursively."""
-    span = _span(goal, span)
+    """Raise QueryError unless `goal` (a reader term) is a callable goal, checked recursively
+    (with an explicit stack: control constructs may nest as deep as memory allows)."""
+    stack = [(goal, span)]
+    while stack:
+        goal, span = stack.pop()
+        subgoals = _check_one_goal(goal, _span(goal, span))
+        stack.extend(reversed(subgoals))
+
+
+def _check_one_goal(goal: Term, span: Span | None) -> list:
+    """Check `goal` itself; return its subgoals to check, each with its span."""
     if type(goal) is Var or type(goal) is Symbol:
-        return
+        return []
     if not isinstance(goal, List) or goal is NIL:
         raise QueryError(f"{to_text(goal)} is not a goal: a goal is a list (PREDICATE ARG...)", span)
     head = goal[0]
@@ -61,17 +72,37 @@ def check_goal(goal: Term, span: Span | None) -> None:
         which = None  # (call (member ?x) ?l): the first argument is a partial goal
     subgoals = (goal[1:] if which == "all" else goal[1:2] if which == "first"
                 else goal[2:3] if which == "second" else ())
+    out = []
     for i, sub in enumerate(subgoals):
         index = 1 + i if which != "second" else 2
         if name in ("bagof", "setof"):
-            sub = _strip_carets(sub)
-        check_goal(sub, goal.span_at(index))
+            sub, _ = strip_carets(sub)
+        out.append((sub, goal.span_at(index)))
+    return out
 
 
-def _strip_carets(goal: Term) -> Term:
-    while isinstance(goal, List) and len(goal) == 3 and goal[0] is Symbol("^"):
-        goal = goal[2]
-    return goal
+def strip_carets(goal) -> tuple[object, list]:
+    """The goal inside `(^ V (^ W G))` and the terms V, W... quantified there.
+
+    Works on a reader term (for `check_goal`) and on an internal term (for bagof and setof
+    at run time, bindings followed).
+    """
+    quantified: list = []
+    while True:
+        if isinstance(goal, List):
+            if len(goal) != 3 or goal.tail is not NIL or goal[0] is not CARET:
+                break
+            v, goal = goal[1], goal[2]
+        else:
+            goal = deref(goal)
+            if type(goal) is not tuple or deref(goal[0]) is not CARET:
+                break
+            args, tail = list_items(goal[1])
+            if len(args) != 2 or tail is not NIL:
+                break
+            v, goal = args
+        quantified.append(v)
+    return deref(goal), quantified
 
 
 def check_clause(form: List, span: Span | None, builtin_ok: bool = False) -> tuple[Symbol, int]:
@@ -127,13 +158,18 @@ def extension_path(form: List, span: Span | None, must_exist: bool = True) -> st
     if len(form) != 2 or not isinstance(form[1], str) or form.tail is not NIL:
         raise QueryError('load-extension takes one file name: (load-extension "file.hy")', span)
     path = form[1]
-    if not path.endswith((".hy", ".py")):
-        raise QueryError(f"extension {path!r} is neither a .hy nor a .py file", span)
     if span is not None and not os.path.isabs(path) and not span.file.startswith("<"):
         path = os.path.join(os.path.dirname(span.file), path)
+    check_extension_file(path, span, must_exist)
+    return path
+
+
+def check_extension_file(path: str, span: Span | None, must_exist: bool = True) -> None:
+    """Raise QueryError unless `path` names a .hy or .py file (that exists, if `must_exist`)."""
+    if not path.endswith((".hy", ".py")):
+        raise QueryError(f"extension {path!r} is neither a .hy nor a .py file", span)
     if must_exist and not os.path.isfile(path):
         raise QueryError(f"extension file {path} does not exist", span)
-    return path
 
 
 def dynamic_indicators(form: List, span: Span | None) -> list[tuple[Symbol, int]]:

@@ -34,7 +34,9 @@ from typing import Callable
 
 from rpl.sexp import NIL, Keyword, Symbol, Var
 
-from reasoning.unify import LVar, cons_list, copy_term, deref, list_items, unify, unify_oc
+from reasoning.symbols import AND, ARROW, CUT, OR, TRUE
+from reasoning.unify import (LVar, cons_list, copy_term, deref, is_ground, list_items, occurs,
+                             unify, unify_oc)
 
 MAX_DEPTH = 24  # nesting beyond this compiles to `generic_clause`
 
@@ -48,9 +50,6 @@ class Control:
         self.lookup = lookup            # (name, arity) -> Pred
         self.body = body                # (pred, goals, cut barrier): run a body at run time
         self.cut, self.or_, self.ite, self.call = cut, or_, ite, call
-
-
-AND, OR, ARROW, CUT, TRUE = (Symbol(n) for n in ("and", "or", "->", "cut", "true"))
 
 
 def body_goals(body) -> list:
@@ -93,18 +92,6 @@ def _count_vars(t, counts: dict) -> None:
             stack.append(t[1])
         elif type(t) is LVar:
             counts[t] = counts.get(t, 0) + 1
-
-
-def _ground(t) -> bool:
-    stack = [t]
-    while stack:
-        t = stack.pop()
-        if type(t) is tuple:
-            stack.append(t[0])
-            stack.append(t[1])
-        elif type(t) is LVar:
-            return False
-    return True
 
 
 class _Gen:
@@ -164,7 +151,7 @@ class _Gen:
         self.emit(ind + 1, f"r = {x}.ref")
         self.emit(ind + 1, "if r is None: break")
         self.emit(ind + 1, f"{x} = r")
-        if type(pat) is tuple and not _ground(pat):
+        if type(pat) is tuple and not is_ground(pat):
             self.head_compound(pat, x, ind)
         elif type(pat) is tuple:
             k = self.const(pat)
@@ -183,7 +170,13 @@ class _Gen:
         """Code for a non-ground list pattern: read mode on a pair, write mode on a variable."""
         before = set(self.seen)
         self.emit(ind, f"if type({x}) is tuple:")
-        car, cdr = self.unpack_name(pat[0], x, "h"), self.unpack_name(pat[1], x, "t")
+        car = self.unpack_name(pat[0], x, "h")
+        # The cdr may unpack into its variable only if the car does not bind it first: in
+        # `(?x . ?x)` or `((?x) . ?x)` the cdr is unified with ?x (by `head` below) instead.
+        if type(pat[1]) is LVar and occurs(pat[1], pat[0]):
+            cdr = f"{x}t"
+        else:
+            cdr = self.unpack_name(pat[1], x, "t")
         self.emit(ind + 1, f"{car}, {cdr} = {x}")
         self.head(pat[0], car, ind + 1)
         self.head(pat[1], cdr, ind + 1)
@@ -214,7 +207,7 @@ class _Gen:
             self.seen.add(t)
             self.emit(ind, f"{self.var(t)} = LVar()")
             return self.var(t)
-        if type(t) is tuple and not _ground(t):
+        if type(t) is tuple and not is_ground(t):
             return f"({self.build(t[0], ind)}, {self.build(t[1], ind)})"
         if t is NIL:
             return "NIL"

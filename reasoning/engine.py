@@ -25,7 +25,7 @@ from reasoning.check import (CLAUSE, DYNAMIC, FACT_GROUP, LOAD_EXTENSION, check_
                              check_fact_group, check_goal, dynamic_indicators, extension_path)
 from reasoning.compiler import Control, compile_clause
 from reasoning.database import Clause, Database, first_arg_key
-from reasoning.errors import QueryError, ReasoningError
+from reasoning.errors import CyclicTermError, QueryError, ReasoningError
 from reasoning.extensions import load_extension
 from reasoning.solver import Controls, Machine
 from reasoning.unify import LVar, deref, from_sexp, to_sexp, unify, unify_oc
@@ -105,10 +105,13 @@ class Engine:
         name, arity = check_clause(form, span, builtin_ok=group == PRELUDE_GROUP)
         pred = self.db.lookup(name, arity)
         self.db.check_owner(pred, group, extendable, form.span or span)
-        env: dict = {}
-        head = from_sexp(form[1] if isinstance(form[1], List) else List([form[1]]), env)
-        body = [from_sexp(g, env) for g in form[2:]]
-        fn = compile_clause(head, body, self.compiler, self.occurs_check)
+        try:  # conversion and compilation are iterative or depth-bounded; this is a safety net
+            env: dict = {}
+            head = from_sexp(form[1] if isinstance(form[1], List) else List([form[1]]), env)
+            body = [from_sexp(g, env) for g in form[2:]]
+            fn = compile_clause(head, body, self.compiler, self.occurs_check)
+        except RecursionError:
+            raise QueryError("this clause is nested too deeply", form.span or span) from None
         self.db.add_clause(pred, Clause(fn, first_arg_key(head), group, form), group, fact_group,
                            extendable)
         touched.add(pred)
@@ -137,14 +140,21 @@ class Engine:
     def query(self, goal: str | Term, *, step_limit: int | None = None) -> Iterator[dict[str, Term]]:
         """Solutions of `goal`, lazily: one dict per solution mapping "?var" to its value."""
         term = read(goal, "<query>") if isinstance(goal, str) else goal
-        check_goal(term, term.span if isinstance(term, List) else None)
-        return self._solve(term, step_limit if step_limit is not None else self.step_limit)
-
-    def _solve(self, term: Term, step_limit: int | None) -> Iterator[dict[str, Term]]:
-        env: dict = {}
-        internal = from_sexp(term, env)
+        span = term.span if isinstance(term, List) else None
+        try:  # checking and conversion are iterative; this is a safety net
+            check_goal(term, span)
+            env: dict = {}
+            internal = from_sexp(term, env)
+        except RecursionError:
+            raise QueryError("the query is nested too deeply", span) from None
         names = [v for v in source_vars(term) if v in env]
+        return self._solve(internal, names, env,
+                           step_limit if step_limit is not None else self.step_limit)
+
+    def _solve(self, internal, names: list[Var], env: dict,
+               step_limit: int | None) -> Iterator[dict[str, Term]]:
         m = Machine(self, step_limit)
+        m.names = query_naming(names, env)
         for _ in m.run(m.to_cont(internal, 0, None)):
             yield answer(names, env)
 
@@ -170,37 +180,23 @@ def source_vars(term: Term) -> list[Var]:
 
 def answer(names: list[Var], env: dict) -> dict[str, Term]:
     """One solution: each query variable's value; unbound ones named after a query variable."""
+    naming = query_naming(names, env)
+    out = {}
+    for v in names:
+        try:
+            out["?" + v.name] = to_sexp(env[v], naming)
+        except CyclicTermError:
+            raise CyclicTermError(f"the value of ?{v.name} is a cyclic term "
+                                  "(Engine(occurs_check=True) prevents cyclic terms)") from None
+    return out
+
+
+def query_naming(names: list[Var], env: dict) -> dict:
+    """For `to_sexp`: each unbound variable that is the value of a query variable, named after
+    the first such query variable."""
     naming: dict = {}
     for v in names:
         value = deref(env[v])
         if type(value) is LVar and value not in naming:
             naming[value] = v
-    out = {}
-    for v in names:
-        try:
-            out["?" + v.name] = answer_term(env[v], naming)
-        except RecursionError:
-            raise ReasoningError(f"the value of ?{v.name} is a cyclic term or nested too deeply "
-                                 "(Engine(occurs_check=True) prevents cyclic terms)") from None
-    return out
-
-
-def answer_term(t, naming: dict) -> Term:
-    """The reader term of internal `t`, like `to_sexp`, but a cyclic list is a ReasoningError."""
-    t = deref(t)
-    if type(t) is LVar:
-        return to_sexp(t, naming)
-    if type(t) is not tuple:
-        return t
-    items: list = []
-    slow, steps, power = t, 0, 1  # Brent's cycle detection along the tail
-    while type(t) is tuple:
-        x = deref(t[0])
-        items.append(answer_term(x, naming) if type(x) is tuple or type(x) is LVar else x)
-        t = deref(t[1])
-        steps += 1
-        if t is slow:
-            raise RecursionError("cyclic list")
-        if steps == power:
-            slow, steps, power = t, 0, power * 2
-    return List(items, NIL if t is NIL else answer_term(t, naming))
+    return naming

@@ -16,6 +16,11 @@ class ReasoningError(Exception):
         super().__init__(" ".join(str(message).split()))
 
 
+class CyclicTermError(ReasoningError):
+    """A term had to be converted or copied that contains itself (possible without the occurs
+    check: `(== ?x (f ?x))`)."""
+
+
 class UndefinedPredicate(ReasoningError):
     """A goal called a predicate that has no clauses and is not declared dynamic."""
 
@@ -30,6 +35,10 @@ class InstantiationError(ReasoningError):
 
 class ArgumentError(ReasoningError):
     """A built-in got an argument of the wrong kind (a symbol where a number belongs, ...)."""
+
+
+class UndefinedFunction(ArgumentError):
+    """`lisp-fun` or `lisp-pred` named a function that is not registered."""
 
 
 class CallError(ReasoningError):

@@ -17,15 +17,17 @@ import sys
 
 from rpl.sexp import Span
 
+from reasoning.check import check_extension_file
 from reasoning.errors import QueryError
 
 
 def load_extension(engine, path: str, span: Span | None = None) -> None:
-    """Import the Hy or Python file at `path` and call its `register(engine)`."""
-    if not path.endswith((".hy", ".py")):
-        raise QueryError(f"extension {path!r} is neither a .hy nor a .py file", span)
-    if not os.path.isfile(path):
-        raise QueryError(f"extension file {path} does not exist", span)
+    """Import the Hy or Python file at `path` and call its `register(engine)`.
+
+    Any failure, including `sys.exit()` while importing or registering, is a QueryError at
+    `span` (Ctrl-C is not: KeyboardInterrupt passes through).
+    """
+    check_extension_file(path, span)
     if path.endswith(".hy"):
         import hy  # noqa: F401  (makes .hy files importable)
     digest = hashlib.sha1(os.path.abspath(path).encode()).hexdigest()[:12]
@@ -35,14 +37,20 @@ def load_extension(engine, path: str, span: Span | None = None) -> None:
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module
         spec.loader.exec_module(module)
-    except Exception as e:
+    except (Exception, SystemExit) as e:
         sys.modules.pop(name, None)
-        raise QueryError(f"extension {path} failed to load: {type(e).__name__}: {e}", span) from e
+        raise QueryError(f"extension {path} failed to load: {_describe(e)}", span) from e
     register = getattr(module, "register", None)
     if not callable(register):
         raise QueryError(f"extension {path} defines no register(engine) function", span)
     try:
         register(engine)
-    except Exception as e:
-        raise QueryError(f"extension {path}: register(engine) failed: {type(e).__name__}: {e}",
-                         span) from e
+    except (Exception, SystemExit) as e:
+        raise QueryError(f"extension {path}: register(engine) failed: {_describe(e)}", span) from e
+
+
+def _describe(e: BaseException) -> str:
+    """An exception as a message: `Type: text`, or what `sys.exit(code)` was called with."""
+    if isinstance(e, SystemExit):
+        return f"it called sys.exit({e.code!r})"
+    return f"{type(e).__name__}: {e}"

@@ -35,8 +35,12 @@ def _cmp(x, y) -> int:
     return (x > y) - (x < y)
 
 
-def _compare_atoms(a, b, rank: int) -> int:
+def _compare_atoms(a, b, rank: int, ages: dict | None = None) -> int:
     if rank == 0:
+        if ages is not None:
+            x, y = ages.get(a), ages.get(b)
+            if x is not None and y is not None:
+                return _cmp(x, y)
         return _cmp(id(a), id(b))
     if rank == 1:
         c = _cmp(a, b)
@@ -46,8 +50,12 @@ def _compare_atoms(a, b, rank: int) -> int:
     return _cmp(a, b) if rank == 2 else 0
 
 
-def compare(a, b) -> int:
-    """-1, 0 or 1 as internal term `a` is before, equal to or after `b` in the standard order."""
+def compare(a, b, ages: dict | None = None) -> int:
+    """-1, 0 or 1 as internal term `a` is before, equal to or after `b` in the standard order.
+
+    Variables compare by `ages` (variable -> number, older first) where it gives both, else by
+    identity, which is stable within one run but arbitrary.
+    """
     pending = [(a, b)]
     while pending:
         a, b = pending.pop()
@@ -61,7 +69,7 @@ def compare(a, b) -> int:
             pending.append((a[1], b[1]))
             pending.append((a[0], b[0]))
             continue
-        c = _compare_atoms(a, b, ra)
+        c = _compare_atoms(a, b, ra, ages)
         if c:
             return c
     return 0
@@ -69,3 +77,8 @@ def compare(a, b) -> int:
 
 sort_key = cmp_to_key(compare)
 """A `key=` for `sorted` that orders internal terms in the standard order."""
+
+
+def sort_key_by_age(ages: dict):
+    """`sort_key`, with variables ordered by `ages` (see `compare`)."""
+    return cmp_to_key(lambda a, b: compare(a, b, ages))

@@ -19,17 +19,20 @@ from typing import Callable, Iterator
 
 from rpl.sexp import NIL, Symbol, to_text
 
-from reasoning.errors import ArgumentError, InstantiationError, StepLimitExceeded, UndefinedPredicate
+from reasoning.database import Pred
+from reasoning.errors import ArgumentError, CyclicTermError, InstantiationError, StepLimitExceeded, UndefinedPredicate
+from reasoning.symbols import AND, ARROW, CUT, OR, TRUE
 from reasoning.unify import LVar, cons_list, copy_term, deref, list_items, to_sexp
 
 CLAUSES, RESUME, ORELSE, LAZY, GEN, COLLECT, COUNT = range(7)
 CHECK_EVERY = 1 << 16  # steps between step-limit checks and trail trimming
 
-AND, OR, ARROW, CUT, TRUE = (Symbol(n) for n in ("and", "or", "->", "cut", "true"))
+def goal_text(goal: tuple, names: dict | None = None) -> str:
+    """The s-expression text of goal tuple `goal`, for error messages.
 
-
-def goal_text(goal: tuple) -> str:
-    """The s-expression text of goal tuple `goal`, for error messages."""
+    `names` (LVar -> Var) names the variables that are still the query's own (`Machine.names`);
+    any other unbound variable shows as `?_gN`.
+    """
     pred = goal[0]
     args = goal[1:]
     if pred.arity is not None:
@@ -37,8 +40,8 @@ def goal_text(goal: tuple) -> str:
     elif args == (None,):
         args = ()
     try:
-        return to_text(to_sexp(cons_list((pred.name,) + tuple(args))))
-    except RecursionError:
+        return to_text(to_sexp(cons_list((pred.name,) + tuple(args)), dict(names or ())))
+    except (CyclicTermError, RecursionError):
         return f"({pred.name.name} ...)"
 
 
@@ -54,6 +57,7 @@ class Machine:
         self.choices: list = []
         self.steps = 0
         self.step_limit = step_limit
+        self.names: dict = {}  # LVar -> Var of the query's variables, for messages (Engine sets it)
         self.next_check = min(CHECK_EVERY, step_limit + 1) if step_limit is not None else CHECK_EVERY
 
     # -- the loop
@@ -69,30 +73,40 @@ class Machine:
                 gc.enable()
 
     def _loop(self, cont, gc_enabled: bool) -> Iterator[None]:
+        # One function, kept long on purpose: every helper call here costs LIPS. Its sections:
+        #   1. solution:   `cont` is None: yield (the gc runs while the caller has control),
+        #                  then fail into backtracking for the next solution.
+        #   2. step:       take the first goal, count it, every CHECK_EVERY steps `check`.
+        #   3. built-in:   `pred.fn` computes the next continuation (False: fail).
+        #   4. clauses:    dereference the first argument, pick the candidates by it (see
+        #                  database.Pred), call a single one directly or `try_clauses`;
+        #                  no candidates and no clauses at all: UndefinedPredicate.
+        #   5. backtrack:  pop choice points, undo the trail to each one's mark, resume it
+        #                  (CLAUSES, RESUME inline, the others in `resume`); none left: done.
         trail, choices = self.trail, self.choices
         steps = self.steps
         next_check = self.next_check
         self.collect_garbage = gc_enabled
         while True:
-            if cont is None:
+            if cont is None:  # 1. solution
                 self.steps = steps
                 if gc_enabled:
                     gc.enable()
                 yield
                 gc.disable()
                 cont = False
-            else:
+            else:  # 2. step
                 goal, rest = cont
                 pred = goal[0]
                 steps += 1
                 if steps >= next_check:
                     next_check = self.check(steps, goal)
                 fn = pred.fn
-                if fn is not None:
+                if fn is not None:  # 3. built-in
                     cont = fn(self, goal, rest)
                     if cont is not False:
                         continue
-                else:
+                else:  # 4. clauses
                     a0 = goal[1]  # goals of 0-argument predicates are padded with None
                     while type(a0) is LVar:
                         r = a0.ref
@@ -116,8 +130,8 @@ class Machine:
                             continue
                     elif not pred.clauses and not pred.dynamic:
                         raise UndefinedPredicate(f"undefined predicate {pred.indicator} called as "
-                                                 f"{goal_text(goal)}")
-            # backtrack
+                                                 f"{goal_text(goal, self.names)}")
+            # 5. backtrack
             while True:
                 if not choices:
                     self.steps = steps
@@ -162,7 +176,7 @@ class Machine:
         """Every CHECK_EVERY steps: enforce the step limit, drop a trail nothing can undo."""
         limit = self.step_limit
         if limit is not None and steps > limit:
-            raise StepLimitExceeded(f"step limit of {limit} exceeded at {goal_text(goal)}")
+            raise StepLimitExceeded(f"step limit of {limit} exceeded at {goal_text(goal, self.names)}")
         if not self.choices:
             self.trail.clear()
         if self.collect_garbage:
@@ -234,50 +248,60 @@ class Machine:
         return self.to_cont(goal_term, len(self.choices), tail)
 
     def to_cont(self, term, cb: int, rest):
-        """The continuation that runs goal `term` (with cut barrier `cb`) and then `rest`."""
-        term = deref(term)
-        if type(term) is tuple:
-            head = deref(term[0])
-            args, tail = list_items(term[1])
-            if tail is not NIL:
-                if type(tail) is LVar:
-                    raise InstantiationError(f"goal {self.show(term)} has an unbound tail")
-                raise ArgumentError(f"goal {self.show(term)} is not a proper list")
-            if type(head) is not Symbol:
-                if type(head) is LVar:
-                    raise InstantiationError(f"goal {self.show(term)} has an unbound predicate")
-                raise ArgumentError(f"goal {self.show(term)} does not start with a predicate name")
-            if head is AND:
-                for g in reversed(args):
-                    rest = self.to_cont(g, cb, rest)
-                return rest
-            if head is CUT and not args:
-                return ((self.ctl.cut, cb), rest)
-            if head is OR:
-                return ((self.ctl.or_, term[1], cb), rest)
-            if head is ARROW and len(args) in (2, 3):
-                return ((self.ctl.ite, args[0], args[1], args[2] if len(args) == 3 else None, cb),
-                        rest)
-            return ((self.db.lookup(head, len(args)),) + (tuple(args) if args else (None,)), rest)
-        if type(term) is Symbol:
-            if term is TRUE:
-                return rest
-            if term is CUT:
-                return ((self.ctl.cut, cb), rest)
-            return ((self.db.lookup(term, 0), None), rest)
-        if type(term) is LVar:
-            raise InstantiationError("a goal is an unbound variable")
-        raise ArgumentError(f"{self.show(term)} is not a goal")
+        """The continuation that runs goal `term` (with cut barrier `cb`) and then `rest`.
 
-    @staticmethod
-    def show(term) -> str:
-        """Canonical text of internal `term`, for messages."""
+        Nested `and`s are flattened with an explicit stack (the last goal is linked first).
+        """
+        pending = [term]
+        while pending:
+            term = deref(pending.pop())
+            if type(term) is tuple:
+                head = deref(term[0])
+                args, tail = list_items(term[1])
+                if tail is not NIL:
+                    if type(tail) is LVar:
+                        raise InstantiationError(f"goal {self.show(term)} has an unbound tail")
+                    raise ArgumentError(f"goal {self.show(term)} is not a proper list")
+                if type(head) is not Symbol:
+                    if type(head) is LVar:
+                        raise InstantiationError(f"goal {self.show(term)} has an unbound predicate")
+                    raise ArgumentError(f"goal {self.show(term)} does not start with a predicate "
+                                        "name")
+                if head is AND:
+                    pending.extend(args)
+                elif head is CUT and not args:
+                    rest = ((self.ctl.cut, cb), rest)
+                elif head is OR:
+                    rest = ((self.ctl.or_, term[1], cb), rest)
+                elif head is ARROW and len(args) in (2, 3):
+                    rest = ((self.ctl.ite, args[0], args[1], args[2] if len(args) == 3 else None,
+                             cb), rest)
+                else:
+                    rest = ((self.db.lookup(head, len(args)),) + (tuple(args) if args else (None,)),
+                            rest)
+            elif type(term) is Symbol:
+                if term is CUT:
+                    rest = ((self.ctl.cut, cb), rest)
+                elif term is not TRUE:
+                    rest = ((self.db.lookup(term, 0), None), rest)
+            elif type(term) is LVar:
+                raise InstantiationError("a goal is an unbound variable")
+            else:
+                raise ArgumentError(f"{self.show(term)} is not a goal")
+        return rest
+
+    def goal_text(self, goal: tuple) -> str:
+        """The text of goal tuple `goal` for a message, query variables by their names."""
+        return goal_text(goal, self.names)
+
+    def show(self, term) -> str:
+        """Canonical text of internal `term`, for messages (query variables by their names)."""
         if term is None:  # the padding of a goal with no arguments: the argument is missing
             return "nothing"
         try:
-            return to_text(to_sexp(term))
-        except RecursionError:
-            return "<deep term>"
+            return to_text(to_sexp(term, dict(self.names)))
+        except (CyclicTermError, RecursionError):
+            return "<cyclic term>"
 
 
 # -- control built-ins: each is fn(machine, goal, rest) -> continuation or False
@@ -344,7 +368,11 @@ def call(m: Machine, g, rest):
 
 def collect(m: Machine, g, rest):
     """The end of a collected goal: record a copy of the template and fail for the next one."""
-    g[2].append(copy_term(g[1]))
+    try:
+        g[2].append(copy_term(g[1]))
+    except CyclicTermError:
+        raise CyclicTermError("a solution collected by findall, bagof or setof is a cyclic term "
+                              "(Engine(occurs_check=True) prevents cyclic terms)") from None
     return False
 
 
@@ -364,18 +392,26 @@ def fail(m: Machine, g, rest):
 
 
 class Controls:
-    """The control predicates that compiled clauses and the solver refer to directly."""
+    """The control predicates that compiled clauses and the solver refer to directly.
+
+    The internal ones (`%cut`, `%or`, ...) take arguments no user goal can supply (a cut
+    barrier, a result list), so they are not in the database: a goal naming them is an
+    undefined predicate, never a call of the built-in.
+    """
 
     def __init__(self, db) -> None:
         add = db.add_builtin
-        self.cut = add("%cut", 1, cut)         # goal tuples (pred, cut barrier): written (cut)
-        self.or_ = add("%or", 2, or_)          # (pred, branches, cut barrier): written (or G...)
-        self.ite = add("%ite", 4, ite)         # (pred, C, THEN, ELSE, barrier): written (-> ...)
-        self.commit = add("%commit", 4, commit)
-        self.not_fail = add("%not-fail", 1, not_fail)
-        self.collect = add("%collect", 2, collect)
+
+        def internal(name: str, arity: int, fn) -> Pred:
+            return Pred(Symbol(name), arity, fn)
+        self.cut = internal("%cut", 1, cut)       # (pred, cut barrier): written (cut)
+        self.or_ = internal("%or", 2, or_)        # (pred, branches, cut barrier): (or G...)
+        self.ite = internal("%ite", 4, ite)       # (pred, C, THEN, ELSE, barrier): (-> ...)
+        self.commit = internal("%commit", 3, commit)    # (pred, choice height, THEN, barrier)
+        self.not_fail = internal("%not-fail", 1, not_fail)  # (pred, choice height)
+        self.collect = internal("%collect", 2, collect)     # (pred, template, results)
+        self.body = internal("%body", 2, body)    # (pred, goals, cut barrier)
         self.call = add("call", None, call)
-        self.body = add("%body", 2, body)
         add("not", 1, not_)
         add("thnot", 1, not_)
         add("true", 0, true)

@@ -26,6 +26,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
 from dataclasses import dataclass, field
 
 from rpl.sexp import InputError, List, ReadError, Span, Term, read, to_text
@@ -72,37 +73,67 @@ def _as_list(term: Term) -> List:
     return term
 
 
+_UNTIMED = object()  # `_record`'s time for calls that take none
+
+
+def _is_id(x) -> bool:
+    """True if `x` can be a task id: an integer, not a boolean."""
+    return isinstance(x, int) and not isinstance(x, bool)
+
+
+def _check_time(time) -> None:
+    """Raise ValueError unless `time` is a finite int or float (not a boolean)."""
+    if not isinstance(time, (int, float)) or isinstance(time, bool):
+        raise ValueError(f"a trace time is a number, not {time!r}")
+    if not math.isfinite(time):
+        raise ValueError(f"a trace time is a finite number, not {time!r}")
+
+
 class Trace:
     """Tasks, fluents and events of one execution, with times in simulated seconds."""
 
     def __init__(self, meta: dict | None = None):
+        if meta is not None and not isinstance(meta, dict):
+            raise TypeError(f"trace meta must be a dict, not {type(meta).__name__}")
         self.meta = dict(meta or {})
-        json.dumps(self.meta)  # must be JSON-serialisable
+        try:
+            json.dumps(self.meta, allow_nan=False)  # saved as JSON: no NaN or Infinity either
+        except (TypeError, ValueError) as e:
+            raise type(e)(f"trace meta is not JSON-serialisable: {e}") from None
         self.tasks: dict[int, Task] = {}
         self.events: list[Event] = []
         self.values: dict[Term, list[tuple[float, Term]]] = {}
         self.asserted: dict[Term, list[list]] = {}
         self.end_time: float | None = None
         self.last_time: float = -math.inf
+        self._fluent_times: dict[tuple[str, Term], float] = {}  # last change of each fluent
         self.version = 0  # bumped by every change, so query-side caches know when to rebuild
         self._log: list[dict] = []
 
     # -- recording
 
-    def _record(self, op: str, time: float | None = None, **fields) -> None:
-        if time is not None:
-            if not isinstance(time, (int, float)) or isinstance(time, bool) or math.isnan(time):
-                raise ValueError(f"trace time must be a number, not {time!r}")
+    def _record(self, op: str, time: float | None = _UNTIMED, **fields) -> None:
+        if time is not _UNTIMED:
+            _check_time(time)
             self.last_time = max(self.last_time, time)
             fields["time"] = time
         self.version += 1
         self._log.append({"op": op, **fields})
 
+    def _fluent_change(self, kind: str, key: Term, time: float) -> None:
+        """Check that fluent `key` changes no earlier than its last change; remember `time`."""
+        _check_time(time)
+        last = self._fluent_times.get((kind, key))
+        if last is not None and time < last:
+            raise ValueError(f"time {time!r} of fluent {to_text(key)} is before its last change "
+                             f"at {last!r}")
+        self._fluent_times[(kind, key)] = time
+
     def add_task(self, id: int, parent: int | None, path: Term, goal: Term, code: Term) -> None:
         """Add task `id` under `parent` (None for the root) with its path, goal and code."""
-        if not isinstance(id, int) or id in self.tasks:
+        if not _is_id(id) or id in self.tasks:
             raise ValueError(f"task id {id!r} is not a new integer")
-        if parent is not None and parent not in self.tasks:
+        if parent is not None and (not _is_id(parent) or parent not in self.tasks):
             raise ValueError(f"parent task {parent!r} of task {id} is unknown")
         self.tasks[id] = Task(id, parent, path, goal, code)
         if parent is not None:
@@ -111,7 +142,7 @@ class Trace:
                      code=to_text(code))
 
     def _task(self, id: int) -> Task:
-        task = self.tasks.get(id)
+        task = self.tasks.get(id) if _is_id(id) else None
         if task is None:
             raise ValueError(f"unknown task {id!r}")
         return task
@@ -137,12 +168,14 @@ class Trace:
     def set_value(self, key: Term, value: Term, time: float) -> None:
         """From `time` on, the fluent `(key... value)` holds (until the next value of `key`)."""
         _as_list(key)
+        self._fluent_change("value", key, time)
         self._record("value", time, key=to_text(key), value=to_text(value))
         self.values.setdefault(key, []).append((time, value))
 
     def assert_fluent(self, term: Term, time: float) -> None:
         """`term` starts to hold at `time` (no change if it holds already)."""
         _as_list(term)
+        self._fluent_change("asserted", term, time)
         self._record("assert", time, term=to_text(term))
         spans = self.asserted.setdefault(term, [])
         if not spans or spans[-1][1] is not None:
@@ -150,6 +183,7 @@ class Trace:
 
     def retract_fluent(self, term: Term, time: float) -> None:
         """`term` stops holding at `time` (no change if it does not hold)."""
+        self._fluent_change("asserted", term, time)
         self._record("retract", time, term=to_text(term))
         spans = self.asserted.get(term)
         if spans and spans[-1][1] is None:
@@ -199,11 +233,43 @@ class Trace:
     # -- files
 
     def save(self, path: str | os.PathLike) -> None:
-        """Write the trace to `path` as JSON Lines (header line, then one line per call)."""
-        with open(path, "w", encoding="utf-8") as f:
-            f.write(json.dumps({"format": FORMAT, "version": VERSION, "meta": self.meta}) + "\n")
-            for record in self._log:
-                f.write(json.dumps(record) + "\n")
+        """Write the trace to `path` as JSON Lines (header line, then one line per call).
+
+        Atomic: the lines go to a new file in the same directory, which then replaces `path`,
+        so a reader never sees half a trace. A new file gets the mode the umask allows, an
+        existing one keeps its mode. A path that cannot be written is an InputError.
+        """
+        name = os.fspath(path)
+        span = Span(name, 1, 1)
+        if os.path.isdir(name):
+            raise InputError("cannot write trace: it is a directory", span)
+        folder = os.path.dirname(os.path.abspath(name))
+        try:
+            mode = stat.S_IMODE(os.stat(name).st_mode)
+        except OSError:
+            mode = None
+        tmp = None
+        try:
+            fd, tmp = _create_beside(folder, os.path.basename(name))
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                f.write(json.dumps({"format": FORMAT, "version": VERSION, "meta": self.meta},
+                                   allow_nan=False) + "\n")
+                for record in self._log:
+                    f.write(json.dumps(record, allow_nan=False) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+            if mode is not None:
+                os.chmod(tmp, mode)
+            os.replace(tmp, name)
+            tmp = None
+        except OSError as e:
+            raise InputError(f"cannot write trace: {e.strerror or e}", span) from None
+        finally:
+            if tmp is not None:
+                try:
+                    os.unlink(tmp)
+                except OSError:
+                    pass
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Trace":
@@ -223,53 +289,130 @@ class Trace:
         header = _json_line(name, 1, lines[0])
         if not isinstance(header, dict) or header.get("format") != FORMAT:
             raise InputError("not an rpl trace (no rpl-trace header)", Span(name, 1, 1))
-        if header.get("version") != VERSION:
+        if header.get("version") != VERSION or type(header.get("version")) is not int:
             raise InputError(f"trace format version {header.get('version')!r} is not supported "
                              f"(this is version {VERSION})", Span(name, 1, 1))
-        trace = cls(header.get("meta") or {})
+        meta = header.get("meta", {})
+        if not isinstance(meta, dict):
+            raise InputError(f"the header's meta is a JSON {_json_kind(meta)}, not an object",
+                             Span(name, 1, 1))
+        trace = cls(meta)
         for number, line in enumerate(lines[1:-1], start=2):
             _replay(trace, _json_line(name, number, line), Span(name, number, 1))
         return trace
 
 
+def _create_beside(folder: str, base: str) -> tuple[int, str]:
+    """A new file `.BASE.tmpN` in `folder`, opened for writing with mode 0666 less the umask."""
+    for n in range(1000):
+        tmp = os.path.join(folder, f".{base}.tmp{os.getpid()}-{n}")
+        try:
+            return os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), tmp
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"no free temporary file name for {base} in {folder}")
+
+
+def _reject_constant(name: str):
+    raise ValueError(f"{name} is not a JSON number")
+
+
 def _json_line(file: str, number: int, line: str):
     try:
-        return json.loads(line)
+        return json.loads(line, parse_constant=_reject_constant)
     except json.JSONDecodeError as e:
         raise InputError(f"corrupt trace line: {e.msg}", Span(file, number, e.colno)) from None
+    except (ValueError, RecursionError) as e:
+        message = str(e) if isinstance(e, ValueError) else "nested too deeply"
+        raise InputError(f"corrupt trace line: {message}", Span(file, number, 1)) from None
+
+
+def _json_kind(value) -> str:
+    """The JSON name of the kind of a decoded value, for messages."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "boolean"
+    if isinstance(value, (int, float)):
+        return "number"
+    return {str: "string", list: "array", dict: "object"}.get(type(value), type(value).__name__)
+
+
+# The fields of each record kind, with the JSON kinds each allows.
+RECORDS: dict[str, dict[str, str]] = {
+    "task": {"id": "id", "parent": "parent", "path": "term", "goal": "term", "code": "term"},
+    "status": {"id": "id", "status": "status", "time": "time"},
+    "result": {"id": "id", "result": "term"},
+    "error": {"id": "id", "error": "term"},
+    "value": {"key": "term", "value": "term", "time": "time"},
+    "assert": {"term": "term", "time": "time"},
+    "retract": {"term": "term", "time": "time"},
+    "event": {"term": "term", "time": "time"},
+    "end": {"time": "time"},
+}
+
+
+def _field(record: dict, key: str, kind: str, span: Span):
+    """Field `key` of `record`, checked to be of `kind` (term text is read)."""
+    if key not in record:
+        raise InputError(f"malformed trace record: the {record['op']} record has no {key!r} field",
+                         span)
+    value = record[key]
+    if kind == "term":
+        if not isinstance(value, str):
+            raise InputError(f"malformed trace record: field {key!r} is a JSON "
+                             f"{_json_kind(value)}, not a string of s-expression text", span)
+        try:
+            return read(value, span.file)
+        except ReadError as e:
+            raise InputError(f"bad term in field {key!r}: {e.message}", span) from None
+    if kind == "id" or (kind == "parent" and value is not None):
+        if not _is_id(value):
+            raise InputError(f"malformed trace record: field {key!r} is a JSON "
+                             f"{_json_kind(value)} {json.dumps(value)[:40]}, not an integer "
+                             "task id", span)
+    elif kind == "time":
+        if type(value) is not int and type(value) is not float:
+            raise InputError(f"malformed trace record: field {key!r} is a JSON "
+                             f"{_json_kind(value)}, not a number", span)
+        if not math.isfinite(value):
+            raise InputError(f"malformed trace record: field {key!r} is not a finite number",
+                             span)
+    elif kind == "status" and not isinstance(value, str):
+        raise InputError(f"malformed trace record: field {key!r} is a JSON {_json_kind(value)}, "
+                         "not a string", span)
+    return value
 
 
 def _replay(trace: Trace, record, span: Span) -> None:
     """Apply one saved call to `trace`."""
-    def term(key: str) -> Term:
-        try:
-            return read(record[key], span.file)
-        except ReadError as e:
-            raise InputError(f"bad term in field {key!r}: {e.message}", span) from None
-
+    if not isinstance(record, dict):
+        raise InputError(f"malformed trace record: a JSON {_json_kind(record)}, not an object",
+                         span)
+    op = record.get("op")
+    fields = RECORDS.get(op) if isinstance(op, str) else None
+    if fields is None:
+        what = "no 'op' field" if "op" not in record else f"unknown op {json.dumps(op)[:40]}"
+        raise InputError(f"malformed trace record: {what} (one of {', '.join(RECORDS)})", span)
+    f = {key: _field(record, key, kind, span) for key, kind in fields.items()}
     try:
-        op = record["op"]
         if op == "task":
-            trace.add_task(record["id"], record["parent"], term("path"), term("goal"), term("code"))
+            trace.add_task(f["id"], f["parent"], f["path"], f["goal"], f["code"])
         elif op == "status":
-            trace.set_status(record["id"], record["status"], record["time"])
+            trace.set_status(f["id"], f["status"], f["time"])
         elif op == "result":
-            trace.set_result(record["id"], term("result"))
+            trace.set_result(f["id"], f["result"])
         elif op == "error":
-            trace.set_error(record["id"], term("error"))
+            trace.set_error(f["id"], f["error"])
         elif op == "value":
-            trace.set_value(term("key"), term("value"), record["time"])
+            trace.set_value(f["key"], f["value"], f["time"])
         elif op == "assert":
-            trace.assert_fluent(term("term"), record["time"])
+            trace.assert_fluent(f["term"], f["time"])
         elif op == "retract":
-            trace.retract_fluent(term("term"), record["time"])
+            trace.retract_fluent(f["term"], f["time"])
         elif op == "event":
-            trace.add_event(term("term"), record["time"])
-        elif op == "end":
-            trace.end(record["time"])
+            trace.add_event(f["term"], f["time"])
         else:
-            raise InputError(f"unknown trace record {op!r}", span)
-    except (KeyError, TypeError) as e:
-        raise InputError(f"malformed trace record (missing or bad field {e})", span) from None
+            trace.end(f["time"])
     except ValueError as e:
         raise InputError(f"inconsistent trace record: {e}", span) from None

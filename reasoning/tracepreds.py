@@ -19,7 +19,7 @@ import math
 from rpl.sexp import Symbol
 
 from reasoning.errors import ArgumentError, ReasoningError
-from reasoning.solver import Machine, goal_text
+from reasoning.solver import Machine
 from reasoning.unify import LVar, deref, from_sexp, list_items
 
 AT, THROUGHOUT, DURING = Symbol("at"), Symbol("throughout"), Symbol("during")
@@ -39,14 +39,24 @@ class TaskView:
         self.error = None if task.error is None else from_sexp(task.error)
 
 
+def _atom(t):
+    """`t` as an index key: itself if it is an atom, else None (a list or a variable).
+
+    Only atoms can be keys: a list with variables inside unifies with lists it is not equal to.
+    """
+    return None if type(t) is tuple or type(t) is LVar else t
+
+
 def _head_key(t):
-    """Index key of a term: its first item and, if that item is a list, the list's first item."""
+    """Index keys of a term: its first item and the first item of its second item (for
+    `(achieve (loc ...))`), each None unless it is an atom."""
     t = deref(t)
     if type(t) is not tuple:
         return None, None
-    first = deref(t[0])
+    first = _atom(deref(t[0]))
     rest = deref(t[1])
-    second = deref(deref(rest[0])[0]) if type(rest) is tuple and type(deref(rest[0])) is tuple else None
+    second = deref(rest[0]) if type(rest) is tuple else None
+    second = _atom(deref(second[0])) if type(second) is tuple else None
     return first, second
 
 
@@ -57,29 +67,29 @@ class TraceView:
         self.version = trace.version
         self.tasks = {i: TaskView(t) for i, t in trace.tasks.items()}
         self.by_goal: dict = {}
-        for tv in self.tasks.values():
+        for tv in self.tasks.values():  # (h1, None): every task with head h1
             h1, h2 = _head_key(tv.goal)
             self.by_goal.setdefault((h1, None), []).append(tv)
-            if h2 is not None:
+            if h1 is not None and h2 is not None:
                 self.by_goal.setdefault((h1, h2), []).append(tv)
         end = trace.end_time if trace.end_time is not None else math.inf
         self.end = end
         intervals = sorted(trace.intervals(), key=lambda iv: iv.start)
         self.intervals = [(from_sexp(iv.fluent), iv.start, end if iv.end is None else iv.end,
                            iv.end is None) for iv in intervals]
-        self.by_fluent: dict = {}
+        self.by_fluent: dict = {}  # atom head -> its intervals; other heads only in `intervals`
         for item in self.intervals:
-            self.by_fluent.setdefault(_head_key(item[0])[0], []).append(item)
+            head = _head_key(item[0])[0]
+            if head is not None:
+                self.by_fluent.setdefault(head, []).append(item)
         self.events = [(from_sexp(e.term), e.time) for e in trace.events]
 
     def candidates(self, goal):
         """The tasks whose goal can unify with `goal`, in task order."""
         h1, h2 = _head_key(goal)
-        if h1 is None or type(h1) is LVar:
+        if h1 is None:
             return list(self.tasks.values())
-        if h2 is not None and type(h2) is not LVar:
-            return self.by_goal.get((h1, h2), [])
-        return self.by_goal.get((h1, None), [])
+        return self.by_goal.get((h1, h2), [])
 
 
 def view(m: Machine, g) -> TraceView:
@@ -87,7 +97,7 @@ def view(m: Machine, g) -> TraceView:
     engine = m.engine
     trace = engine.trace
     if trace is None:
-        raise ReasoningError(f"{goal_text(g)}: no execution trace is loaded (engine.use_trace, "
+        raise ReasoningError(f"{m.goal_text(g)}: no execution trace is loaded (engine.use_trace, "
                              "rpl query --trace)")
     tv = engine.trace_view
     if tv is None or tv.version != trace.version:
@@ -199,7 +209,7 @@ def _time(m: Machine, g, x):
     x = deref(x)
     if type(x) is LVar or type(x) is int or type(x) is float:
         return x
-    raise ArgumentError(f"{goal_text(g)}: a time is a number, not {m.show(x)}")
+    raise ArgumentError(f"{m.goal_text(g)}: a time is a number, not {m.show(x)}")
 
 
 def holds(m: Machine, g, rest):
@@ -209,9 +219,9 @@ def holds(m: Machine, g, rest):
     items, _ = list_items(spec) if type(spec) is tuple else ([], None)
     kind = deref(items[0]) if items else None
     if kind not in (AT, THROUGHOUT, DURING) or len(items) != (2 if kind is AT else 3):
-        raise ArgumentError(f"{goal_text(g)}: the time is (at T), (throughout A B) or (during A B)")
+        raise ArgumentError(f"{m.goal_text(g)}: the time is (at T), (throughout A B) or (during A B)")
     head = _head_key(g[1])[0]
-    pool = tv.intervals if head is None or type(head) is LVar else tv.by_fluent.get(head, [])
+    pool = tv.intervals if head is None else tv.by_fluent.get(head, [])
     if kind is AT:
         t = _time(m, g, items[1])
         if type(t) is LVar:

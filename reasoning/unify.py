@@ -9,9 +9,11 @@ strings, and the reader's `Var`, which inside data such as recorded plan code is
 
 from __future__ import annotations
 
-from typing import Mapping
+from typing import Callable, Mapping
 
 from rpl.sexp import NIL, List, Term, Var
+
+from reasoning.errors import CyclicTermError
 
 
 class LVar:
@@ -124,14 +126,31 @@ def from_sexp(term: Term, env: dict | None = None):
 
     With `env` (a dict from `Var` to `LVar`, filled as needed) source variables become logic
     variables, `?_` a fresh one at each occurrence; without it they stay constants (data).
+    Iterative: nesting depth is bounded by memory only.
     """
-    if isinstance(term, List):
-        if term is NIL:
-            return NIL
-        tail = from_sexp(term.tail, env) if term.tail is not NIL else NIL
-        for item in reversed(term):
-            tail = (from_sexp(item, env), tail)
-        return tail
+    if not isinstance(term, List) or term is NIL:
+        return _leaf(term, env)
+    # Each frame: a list being converted, an iterator over its items, the items converted.
+    stack = [(term, iter(term), [])]
+    while True:
+        t, items, done = stack[-1]
+        for x in items:
+            if isinstance(x, List) and x is not NIL:
+                stack.append((x, iter(x), []))
+                break
+            done.append(_leaf(x, env))
+        else:
+            stack.pop()
+            value = NIL if t.tail is NIL else _leaf(t.tail, env)
+            for x in reversed(done):
+                value = (x, value)
+            if not stack:
+                return value
+            stack[-1][2].append(value)
+
+
+def _leaf(term, env: dict | None):
+    """The internal form of an atom or a source variable (see `from_sexp`)."""
     if env is not None and type(term) is Var:
         if term.is_anonymous:
             return LVar()
@@ -142,27 +161,77 @@ def from_sexp(term: Term, env: dict | None = None):
     return term
 
 
+def rebuild(t, leaf: Callable, make: Callable):
+    """Internal term `t` (bindings followed) rebuilt bottom-up, iteratively: each atom or
+    unbound variable through `leaf(x)`, each list through `make(items, tail)` from its
+    rebuilt items and tail. A cyclic term raises CyclicTermError instead of looping.
+    """
+    t = deref(t)
+    if type(t) is not tuple:
+        return leaf(t)
+    # Each frame: [head, rest, items done, slow, steps, power]; slow/steps/power are Brent's
+    # cycle detection along the list's tails, `heads` catches a list inside itself.
+    stack = [[t, t, [], t, 0, 1]]
+    heads = {id(t)}
+    while True:
+        frame = stack[-1]
+        head, rest, done, slow, steps, power = frame
+        while type(rest) is tuple:
+            x = rest[0]
+            if type(x) is LVar:
+                x = deref(x)
+            rest = rest[1]
+            if type(rest) is LVar:
+                rest = deref(rest)
+            steps += 1
+            if rest is slow:
+                raise CyclicTermError("a cyclic term (a list that is its own tail)")
+            if steps == power:
+                slow, steps, power = rest, 0, power * 2
+            if type(x) is tuple:
+                if id(x) in heads:
+                    raise CyclicTermError("a cyclic term (a list that contains itself)")
+                frame[1:] = rest, done, slow, steps, power
+                heads.add(id(x))
+                stack.append([x, x, [], x, 0, 1])
+                break
+            done.append(leaf(x))
+        else:
+            stack.pop()
+            heads.discard(id(head))
+            value = make(done, leaf(rest))
+            if not stack:
+                return value
+            stack[-1][2].append(value)
+
+
 def to_sexp(t, names: dict | None = None) -> Term:
     """The reader term of internal term `t`, bindings followed.
 
     An unbound variable becomes the `Var` that `names` gives it, or a new `?_gN` recorded there.
+    Iterative; a cyclic term is a CyclicTermError.
     """
-    if names is None:
-        names = {}
     t = deref(t)
-    if type(t) is tuple:
-        items = []
-        while type(t) is tuple:
-            items.append(to_sexp(t[0], names))
-            t = deref(t[1])
-        tail = NIL if t is NIL else to_sexp(t, names)
-        return List(items, tail)
-    if type(t) is LVar:
+    if type(t) is not tuple:  # the common case, without a closure
+        if type(t) is not LVar:
+            return t
+        if names is None:
+            names = {}
         var = names.get(t)
         if var is None:
             var = names[t] = Var(f"_g{len(names) + 1}")
         return var
-    return t
+    if names is None:
+        names = {}
+
+    def leaf(x):
+        if type(x) is LVar:
+            var = names.get(x)
+            if var is None:
+                var = names[x] = Var(f"_g{len(names) + 1}")
+            return var
+        return x
+    return rebuild(t, leaf, List)
 
 
 def match(pattern: Term, value: Term) -> dict[Var, Term] | None:
@@ -175,16 +244,24 @@ def match(pattern: Term, value: Term) -> dict[Var, Term] | None:
 
 
 def substitute(term: Term, bindings: Mapping[Var, Term]) -> Term:
-    """`term` with each variable that `bindings` binds replaced by its value."""
-    if isinstance(term, List):
-        if term is NIL:
-            return NIL
-        items = [substitute(x, bindings) for x in term]
-        tail = substitute(term.tail, bindings)
-        return List(items, tail, term.span, term.spans)
-    if type(term) is Var:
-        return bindings.get(term, term)
-    return term
+    """`term` with each variable that `bindings` binds replaced by its value (iteratively)."""
+    if not isinstance(term, List) or term is NIL:
+        return bindings.get(term, term) if type(term) is Var else term
+    stack = [(term, iter(term), [])]
+    while True:
+        t, items, done = stack[-1]
+        for x in items:
+            if isinstance(x, List) and x is not NIL:
+                stack.append((x, iter(x), []))
+                break
+            done.append(bindings.get(x, x) if type(x) is Var else x)
+        else:
+            stack.pop()
+            tail = bindings.get(t.tail, t.tail) if type(t.tail) is Var else t.tail
+            value = List(done, tail, t.span, t.spans)
+            if not stack:
+                return value
+            stack[-1][2].append(value)
 
 
 def cons_list(items, tail=NIL):
@@ -209,15 +286,22 @@ def copy_term(t, fresh: dict | None = None):
     if fresh is None:
         fresh = {}
     t = deref(t)
-    if type(t) is tuple:
-        items, tail = list_items(t)
-        return cons_list([copy_term(x, fresh) for x in items], copy_term(tail, fresh))
-    if type(t) is LVar:
+    if type(t) is not tuple:
+        if type(t) is not LVar:
+            return t
         v = fresh.get(t)
         if v is None:
             v = fresh[t] = LVar()
         return v
-    return t
+
+    def leaf(x):
+        if type(x) is LVar:
+            v = fresh.get(x)
+            if v is None:
+                v = fresh[x] = LVar()
+            return v
+        return x
+    return rebuild(t, leaf, cons_list)
 
 
 def term_vars(t, found: dict | None = None) -> list[LVar]:

@@ -228,5 +228,5 @@ def test_arbitrary_text_raises_only_read_error(text):
 def test_arbitrary_bytes_raise_only_read_error(data):
     try:
         read_all(decode(data, "f"))
-    except ReadError:
-        pass
+    except ReadError as e:
+        assert 1 <= e.line <= data.count(b"\n") + 1 and e.column >= 1 and "\n" not in str(e)

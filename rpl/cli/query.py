@@ -3,6 +3,7 @@
 Prints solutions like a Prolog toplevel (`?x = (1 2)` per binding, `;` between solutions,
 `true.` for a solution without variables, `no.` when there is none); with --json, one JSON
 array of objects mapping each variable of the goal to its value as s-expression text.
+An error while looking for the next solution is printed after the solutions found before it.
 """
 
 from __future__ import annotations
@@ -20,8 +21,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trace", metavar="T.jsonl", help="query this execution trace")
     parser.add_argument("--extension", action="append", default=[], metavar="E",
                         help="load a Hy or Python extension module (repeatable)")
-    parser.add_argument("--limit", type=_count, metavar="N",
-                        help="print at most N solutions")
+    parser.add_argument("--limit", type=_positive, metavar="N",
+                        help="print at most N solutions (N >= 1)")
     parser.add_argument("--step-limit", type=_count, metavar="N",
                         help="stop the query after N inference steps")
     parser.add_argument("--ignore", action="append", metavar="FORM",
@@ -40,12 +41,19 @@ def _count(text: str) -> int:
     return n
 
 
+def _positive(text: str) -> int:
+    n = _count(text)
+    if n == 0:
+        raise argparse.ArgumentTypeError("0 is not a positive number of solutions")
+    return n
+
+
 def run(args: argparse.Namespace) -> int:
     """Consult, load the trace and extensions, run the goal, print the solutions."""
     from rpl.cli import RunFailed
     from rpl.sexp import InputError, to_text
 
-    from reasoning import Engine, ReasoningError, Trace, UndefinedPredicate
+    from reasoning import Engine, ReasoningError, Trace, UndefinedFunction, UndefinedPredicate
     from reasoning.extensions import load_extension
 
     engine = Engine(step_limit=args.step_limit)
@@ -63,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
             out.write(json.dumps(found) + "\n")
         else:
             _print_toplevel(out, solutions, args.limit, to_text)
-    except UndefinedPredicate as e:
+    except (UndefinedPredicate, UndefinedFunction) as e:  # a mistake in the query or the rules
         raise InputError(str(e)) from None
     except ReasoningError as e:
         raise RunFailed(str(e)) from None
@@ -90,9 +98,14 @@ def _print_toplevel(out, solutions, limit: int | None, to_text) -> None:
         out.write("no.\n")
         return
     while current is not None:
-        following = next(it, None)
         lines = [f"{k} = {to_text(v)}" for k, v in current.items() if to_text(v) != k]
         text = ",\n".join(lines) if lines else "true"
+        try:
+            following = next(it, None)
+        except BaseException:
+            out.write(text + " ;\n")  # the solution found; the caller reports what ended the search
+            out.flush()
+            raise
         out.write(text + (" ;\n" if following is not None else ".\n"))
         out.flush()
         current = following

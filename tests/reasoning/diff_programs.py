@@ -223,11 +223,26 @@ PROGRAMS = [
     ("strings-numbers", "(<- (name-of 1 \"one\")) (<- (name-of 2 \"two\")) (<- (val 2.5)) (<- (val -3))", [
         "(name-of ?n ?s)", "(name-of ?n \"two\")", "(val ?x)", "(and (val ?x) (< ?x 0))",
         "(== \"a\" \"a\")", "(== \"a\" a)"]),
-    ("length-errors", "", ["(length a ?n)", "(length ?l -1)", "(length (a b) x)"]),
+    ("length-errors", "", ["(length a ?n)", "(length ?l -1)", "(length (a b) x)", "(length ?l ?l)",
+                           "(length (a . ?t) ?t)", "(length (?n . ?t) ?n)"]),
     ("nested-control", """
 (<- (p 1)) (<- (p 2)) (<- (p 3))
 (<- (odd-ish ?x) (p ?x) (-> (== ?x 2) fail true))
 (<- (classify ?x ?c) (p ?x) (or (and (== ?x 1) (== ?c one) (cut)) (== ?c many)))
 """, ["(odd-ish ?x)", "(classify ?x ?c)", "(and (p ?x) (not (and (p ?y) (> ?y ?x))))",
       "(findall (?x ?y) (and (p ?x) (-> (> ?x 1) (p ?y) (== ?y none))) ?l)"]),
+    ("bagof-setof-free-variables", """
+(<- (q 1 ?a ?a)) (<- (q 2 ?b ?c)) (<- (q 3 x ?d)) (<- (q 4 ?e ?e)) (<- (q 5 x y))
+(<- (r 1 a)) (<- (r 2 ?v)) (<- (r 3 ?v)) (<- (r 4 b))
+""", [
+        "(setof ?k (member ?k (?a ?b ?a)) ?l)", "(bagof ?k (member ?k (?a ?b ?a)) ?l)",
+        "(bagof ?x (member (?x . ?y) ((1 . ?p) (2 . ?q) (3 . ?p))) ?l)",
+        "(setof (?x . ?z) (member (?x . ?y) ((1 . ?p) (2 . ?q) (3 . ?p) (0 . a))) ?l)",
+        "(bagof ?x (member (?x ?y ?z) ((1 ?p ?p) (2 ?q ?r) (3 ?s ?s) (4 a ?t))) ?l)",
+        "(bagof ?n (q ?n ?u ?w) ?l)", "(setof ?n (q ?n ?u ?w) ?l)", "(bagof ?n (^ ?u (q ?n ?u ?w)) ?l)",
+        "(setof ?n (^ ?u (^ ?w (q ?n ?u ?w))) ?l)", "(bagof (?n ?u) (q ?n ?u ?w) ?l)",
+        "(setof ?w (^ ?n (q ?n ?u ?w)) ?l)", "(bagof ?n (r ?n ?v) ?l)", "(setof ?v (r ?n ?v) ?l)",
+        "(setof ?v (^ ?n (r ?n ?v)) ?l)", "(bagof ?k (member ?k (?a b ?a c)) ?l)",
+        "(and (== ?a 1) (bagof ?k (member ?k (?a ?b ?a)) ?l))",
+        "(bagof ?k (^ (?a ?b) (member ?k (?a ?b ?a))) ?l)"]),
 ]

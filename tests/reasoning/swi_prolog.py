@@ -3,7 +3,8 @@
 The translation maps our surface syntax onto ISO Prolog: `(<- H G...)` to `H :- G, ...`,
 lists to Prolog lists (dotted tails included), `==` to `=`, `lisp-fun` arithmetic to `is`,
 `bound` to `nonvar`, `(^ V G)` to `V^G`; goals only known at run time go through `'$g'/1`,
-which translates a list goal in Prolog before calling it. Solutions print as s-expressions.
+which translates a list goal in Prolog before calling it. Solutions print as s-expressions,
+variables as `?_123` (`normalize` renames them by first appearance).
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ RUNTIME = r"""
 '$tr'([once, G], once('$g'(G))) :- !.
 '$tr'([call, G|As], P) :- !, G =.. [F|Args0], append(Args0, As, Args), G2 =.. [F|Args], '$tr'(G2, P).
 '$tr'([F|Args], P) :- P =.. [F|Args].
-sx(T) :- var(T), !, write('?_').
+sx(T) :- var(T), !, write('?'), write(T).
 sx([]) :- !, write('()').
 sx([H|T]) :- !, write('('), sx(H), sxt(T).
 sx(T) :- string(T), !, writeq(T).
@@ -222,14 +223,21 @@ def run_swipl(clauses: str, queries: list[str], limit: int, path: str) -> list[l
 
 
 def normalize(t):
-    """`t` with every variable written `?_`, as text (variable names differ between systems)."""
+    """`t` with its variables renamed `?_1`, `?_2`... in order of first appearance, as text.
+
+    Variable names differ between the systems, but which values share a variable must not.
+    """
     from rpl.sexp import to_text
-    return to_text(_anon(t))
+    return to_text(_anon(t, {}))
 
 
-def _anon(t):
+def _anon(t, names: dict):
     if type(t) is Var:
-        return Var("_")
+        name = names.get(t)
+        if name is None:
+            name = names[t] = Var(f"_{len(names) + 1}")
+        return name
     if isinstance(t, List) and t is not NIL:
-        return List([_anon(x) for x in t], _anon(t.tail))
+        items = [_anon(x, names) for x in t]
+        return List(items, _anon(t.tail, names))
     return t

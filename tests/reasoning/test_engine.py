@@ -170,7 +170,7 @@ def test_lisp_fun_and_lisp_pred_call_registered_python():
 
 def test_exceptions_in_callables_are_errors_naming_the_call():
     e = Engine()
-    with pytest.raises(CallError, match=r"\(lisp-fun sqrt -1 \?_g1\): ValueError: math domain"):
+    with pytest.raises(CallError, match=r"\(lisp-fun sqrt -1 \?r\): ValueError: math domain"):
         list(e.query("(lisp-fun sqrt -1 ?r)"))
     with pytest.raises(CallError, match="ZeroDivisionError"):
         list(e.query("(lisp-fun / 1 0 ?r)"))
