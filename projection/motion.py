@@ -187,12 +187,7 @@ def finger_opening(world: "World", arm: str) -> float:
 
 def tcp_transform(world: "World", arm: str) -> np.ndarray:
     """True world transform (4x4) of an arm's TCP."""
-    state = p.getLinkState(world.robot.arms[arm], scene.TCP_LINK_INDEX,
-                           computeForwardKinematics=1, physicsClientId=world.client)
-    t = np.eye(4)
-    t[:3, :3] = np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
-    t[:3, 3] = state[4]
-    return t
+    return scene.tcp_transform(world.client, world.robot, arm)
 
 
 def object_transform(world: "World", name: str) -> np.ndarray:

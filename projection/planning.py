@@ -87,12 +87,7 @@ class PlanningScene:
 
     def tcp_transform(self, arm: str) -> np.ndarray:
         """World transform (4x4) of an arm's TCP in its current planning configuration."""
-        state = p.getLinkState(self.robot.arms[arm], scene.TCP_LINK_INDEX,
-                               computeForwardKinematics=1, physicsClientId=self.client)
-        t = np.eye(4)
-        t[:3, :3] = np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
-        t[:3, 3] = state[4]
-        return t
+        return scene.tcp_transform(self.client, self.robot, arm)
 
     def _aabb(self, body: int) -> tuple[np.ndarray, np.ndarray]:
         if body not in self._aabb_cache:

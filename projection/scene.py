@@ -66,6 +66,16 @@ def set_frame_pose(client: int, body: int, position: tuple[float, float, float],
     p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=client)
 
 
+def tcp_transform(client: int, bodies: RobotBodies, arm: str) -> np.ndarray:
+    """World transform (4x4) of an arm's TCP as the arm stands in `client`."""
+    state = p.getLinkState(bodies.arms[arm], TCP_LINK_INDEX, computeForwardKinematics=1,
+                           physicsClientId=client)
+    t = np.eye(4)
+    t[:3, :3] = np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+    t[:3, 3] = state[4]
+    return t
+
+
 def get_frame_pose(client: int, body: int) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
     """Position and quaternion of a body's base link frame."""
     com_pos, com_orn = p.getBasePositionAndOrientation(body, physicsClientId=client)

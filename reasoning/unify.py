@@ -121,16 +121,13 @@ def undo(trail: list, mark: int) -> None:
         trail.pop().ref = None
 
 
-def from_sexp(term: Term, env: dict | None = None):
-    """The internal form of a reader term.
-
-    With `env` (a dict from `Var` to `LVar`, filled as needed) source variables become logic
-    variables, `?_` a fresh one at each occurrence; without it they stay constants (data).
-    Iterative: nesting depth is bounded by memory only.
-    """
+def fold_sexp(term: Term, leaf: Callable, make: Callable):
+    """Reader term `term` rebuilt bottom-up, iteratively (nesting is bounded by memory only):
+    each atom and tail through `leaf(x)`, each non-empty list `t` through `make(t, items, tail)`
+    from its rebuilt items and tail."""
     if not isinstance(term, List) or term is NIL:
-        return _leaf(term, env)
-    # Each frame: a list being converted, an iterator over its items, the items converted.
+        return leaf(term)
+    # Each frame: a list being rebuilt, an iterator over its items, the items rebuilt so far.
     stack = [(term, iter(term), [])]
     while True:
         t, items, done = stack[-1]
@@ -138,15 +135,22 @@ def from_sexp(term: Term, env: dict | None = None):
             if isinstance(x, List) and x is not NIL:
                 stack.append((x, iter(x), []))
                 break
-            done.append(_leaf(x, env))
+            done.append(leaf(x))
         else:
             stack.pop()
-            value = NIL if t.tail is NIL else _leaf(t.tail, env)
-            for x in reversed(done):
-                value = (x, value)
+            value = make(t, done, leaf(t.tail))
             if not stack:
                 return value
             stack[-1][2].append(value)
+
+
+def from_sexp(term: Term, env: dict | None = None):
+    """The internal form of a reader term.
+
+    With `env` (a dict from `Var` to `LVar`, filled as needed) source variables become logic
+    variables, `?_` a fresh one at each occurrence; without it they stay constants (data).
+    """
+    return fold_sexp(term, lambda x: _leaf(x, env), lambda t, items, tail: cons_list(items, tail))
 
 
 def _leaf(term, env: dict | None):
@@ -244,24 +248,9 @@ def match(pattern: Term, value: Term) -> dict[Var, Term] | None:
 
 
 def substitute(term: Term, bindings: Mapping[Var, Term]) -> Term:
-    """`term` with each variable that `bindings` binds replaced by its value (iteratively)."""
-    if not isinstance(term, List) or term is NIL:
-        return bindings.get(term, term) if type(term) is Var else term
-    stack = [(term, iter(term), [])]
-    while True:
-        t, items, done = stack[-1]
-        for x in items:
-            if isinstance(x, List) and x is not NIL:
-                stack.append((x, iter(x), []))
-                break
-            done.append(bindings.get(x, x) if type(x) is Var else x)
-        else:
-            stack.pop()
-            tail = bindings.get(t.tail, t.tail) if type(t.tail) is Var else t.tail
-            value = List(done, tail, t.span, t.spans)
-            if not stack:
-                return value
-            stack[-1][2].append(value)
+    """`term` with each variable that `bindings` binds replaced by its value."""
+    return fold_sexp(term, lambda x: bindings.get(x, x) if type(x) is Var else x,
+                     lambda t, items, tail: List(items, tail, t.span, t.spans))
 
 
 def cons_list(items, tail=NIL):
