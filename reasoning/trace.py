@@ -352,6 +352,12 @@ RECORDS: dict[str, dict[str, str]] = {
 }
 
 
+REPLAY = {"task": "add_task", "status": "set_status", "result": "set_result", "error": "set_error",
+          "value": "set_value", "assert": "assert_fluent", "retract": "retract_fluent",
+          "event": "add_event", "end": "end"}
+"""The Trace method each record replays; its arguments are the record's fields in RECORDS order."""
+
+
 def _field(record: dict, key: str, kind: str, span: Span):
     """Field `key` of `record`, checked to be of `kind` (term text is read)."""
     if key not in record:
@@ -396,23 +402,6 @@ def _replay(trace: Trace, record, span: Span) -> None:
         raise InputError(f"malformed trace record: {what} (one of {', '.join(RECORDS)})", span)
     f = {key: _field(record, key, kind, span) for key, kind in fields.items()}
     try:
-        if op == "task":
-            trace.add_task(f["id"], f["parent"], f["path"], f["goal"], f["code"])
-        elif op == "status":
-            trace.set_status(f["id"], f["status"], f["time"])
-        elif op == "result":
-            trace.set_result(f["id"], f["result"])
-        elif op == "error":
-            trace.set_error(f["id"], f["error"])
-        elif op == "value":
-            trace.set_value(f["key"], f["value"], f["time"])
-        elif op == "assert":
-            trace.assert_fluent(f["term"], f["time"])
-        elif op == "retract":
-            trace.retract_fluent(f["term"], f["time"])
-        elif op == "event":
-            trace.add_event(f["term"], f["time"])
-        else:
-            trace.end(f["time"])
+        getattr(trace, REPLAY[op])(*f.values())
     except ValueError as e:
         raise InputError(f"inconsistent trace record: {e}", span) from None
