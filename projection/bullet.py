@@ -41,6 +41,9 @@ def _stderr_silenced() -> Iterator[None]:
 with _stderr_silenced():
     import pybullet
 
+TIME_STEP = 1.0 / 240.0
+"""Physics step (s) of every simulation client."""
+
 
 def connect_direct() -> int:
     """A new headless (DIRECT) physics client."""

@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from projection.geometry import matrix_from_quat
 
 TCP_LINK = "panda_grasptarget"
 """The tool centre point: between the fingertips, 10.5 cm in front of the hand flange."""
@@ -177,15 +176,6 @@ def unique_configs(q: np.ndarray, tol: float = 0.05) -> np.ndarray:
         if all(np.abs(row - k).max() >= tol for k in kept):
             kept.append(row)
     return np.array(kept).reshape(-1, 7)
-
-
-def target_matrix(position: tuple[float, float, float] | np.ndarray,
-                  quaternion: tuple[float, float, float, float]) -> np.ndarray:
-    """4x4 transform from a position and quaternion (x, y, z, w)."""
-    t = np.eye(4)
-    t[:3, :3] = matrix_from_quat(quaternion)
-    t[:3, 3] = position
-    return t
 
 
 WRIST_OFFSET = 0.212   # joint-7 origin lies this far behind the TCP along the TCP's z axis

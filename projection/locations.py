@@ -60,11 +60,6 @@ def nearest_edge(table: TableSpec, x: float, y: float) -> Edge:
                 wrap_angle(inward + table.yaw), d)
 
 
-def object_edge(spec: WorldSpec, table: str, object_pose: Pose2D) -> Edge:
-    """The nearest edge of the named table to an object."""
-    return nearest_edge(spec.table(table), object_pose[0], object_pose[1])
-
-
 def object_features(edge: Edge, object_pose: Pose2D) -> tuple[float, float]:
     """(Δx_obj, Δψ_obj) of an object pose in an edge frame."""
     rel = relative(edge.frame, object_pose)

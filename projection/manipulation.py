@@ -16,13 +16,13 @@ from projection import grasping, kinematics as kin, motion, scene
 from projection.geometry import Pose2D, invert, planar_transform
 from projection.motion import object_transform, tcp_transform
 from projection.planning import Held
-from projection.world import Outcome
+from projection.outcome import Outcome
 
 if TYPE_CHECKING:
     from projection.world import World
 
 LIFTED_HEIGHT = 0.10     # success: object bottom this far above the table top
-PLANNING_TIME = 0.5      # simulated seconds charged for motion planning
+ARM_PLANNING_TIME = 0.5  # simulated seconds charged for planning an arm motion
 REPOSITION_TIME = 5.0    # simulated seconds charged after a failed grasp (the paper's cost)
 CLOSE_TIME = 0.25
 HOLD_TIME = 0.25
@@ -88,7 +88,7 @@ def pick_up(world: "World", name: str, arm: str, believed_pose: Pose2D | None = 
     plan = grasping.plan_pick(world.planning, arm, scene.mount_transform(world.robot_belief, arm),
                               world.commanded[arm], name, believed_pose,
                               _believed_table_height(world, name, believed_pose))
-    world.advance(PLANNING_TIME)
+    world.advance(ARM_PLANNING_TIME)
     if not plan.ok:
         world.advance(REPOSITION_TIME)
         return _finish(world, op, start, False, plan.reason)
@@ -156,7 +156,7 @@ def put_down(world: "World", name: str, arm: str, target: Pose2D) -> Outcome:
         return _finish(world, op, start, False, "not-on-table")
     _sync_planning(world, {})
     plan = _plan_place(world, arm, held, target, table.height)
-    world.advance(PLANNING_TIME)
+    world.advance(ARM_PLANNING_TIME)
     if not plan.ok:
         return _finish(world, op, start, False, plan.reason)
     return _execute_place(world, op, name, arm, plan, target, table.height, start)

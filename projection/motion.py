@@ -13,7 +13,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from projection.bullet import pybullet as p
+
+from projection.bullet import TIME_STEP, pybullet as p
 
 from projection import scene
 from projection.geometry import transform
@@ -129,7 +130,7 @@ def move_arm(world: "World", arm: str, targets: list[np.ndarray], speed: float,
     q = world.commanded[arm].copy()
     for target in targets:
         target = np.asarray(target, dtype=float)
-        n = max(1, math.ceil(np.abs(target - q).max() / (speed * world_dt(world))))
+        n = max(1, math.ceil(np.abs(target - q).max() / (speed * TIME_STEP)))
         for k in range(1, n + 1):
             world.command_arm(arm, q + (target - q) * (k / n))
             world.step()
@@ -156,7 +157,7 @@ def settle(world: "World", arm: str, allow: Allowance, collisions: CollisionLog,
 
 def wait(world: "World", seconds: float, allow: Allowance, collisions: CollisionLog) -> bool:
     """Step the physics for a while (gripper closing, holding); False on collision."""
-    steps = max(1, round(seconds / world_dt(world)))
+    steps = max(1, round(seconds / TIME_STEP))
     ok = True
     for k in range(1, steps + 1):
         world.step()
@@ -165,24 +166,11 @@ def wait(world: "World", seconds: float, allow: Allowance, collisions: Collision
     return ok
 
 
-def world_dt(world: "World") -> float:
-    """The world's physics step."""
-    from projection.world import TIME_STEP
-
-    return TIME_STEP
-
-
 def fingers_touch(world: "World", arm: str, obj: str) -> bool:
     """Whether both fingers of an arm touch an object."""
     body, other = world.robot.arms[arm], world.objects[obj]
     return all(p.getContactPoints(body, other, link, -1, physicsClientId=world.client)
                for link in scene.FINGER_JOINTS)
-
-
-def finger_opening(world: "World", arm: str) -> float:
-    """Distance between the fingers (m)."""
-    states = p.getJointStates(world.robot.arms[arm], scene.FINGER_JOINTS, physicsClientId=world.client)
-    return states[0][0] + states[1][0]
 
 
 def tcp_transform(world: "World", arm: str) -> np.ndarray:

@@ -17,11 +17,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from projection import motion, scene
+from projection.bullet import TIME_STEP
 from projection.geometry import Pose2D, compose, quat_from_matrix, relative, wrap_angle
 from projection.manipulation import stow_arms
 from projection.motion import object_transform, tcp_transform
 from projection.specs import ROBOT_RADIUS, TableSpec
-from projection.world import Outcome
+from projection.outcome import Outcome
 
 if TYPE_CHECKING:
     from projection.world import World
@@ -34,7 +35,7 @@ CLEARANCE = 0.15         # extra free space kept around the base while driving
 CELL = 0.05              # grid resolution (m)
 PATH_CHECK_SPACING = 0.1
 GOAL_TOLERANCE = 0.01
-PLANNING_TIME = 0.5      # simulated seconds charged for a failed path search
+FAILED_SEARCH_TIME = 0.5  # simulated seconds charged for a path search that found nothing
 MAP_REACH = 10.0         # goals farther than this from every table and wall are off the map (m)
 
 
@@ -255,7 +256,7 @@ def navigate(world: "World", goal: Pose2D) -> Outcome:
     world.record("operation", name="navigate", status="started", reason="", args=goal)
     path = None if problem else plan_path(_grid(world, goal), world.robot_belief, goal)
     if path is None:
-        world.advance(PLANNING_TIME)
+        world.advance(FAILED_SEARCH_TIME)
         reason = problem or "no-path"
         world.record("operation", name="navigate", status="failed", reason=reason, args=goal)
         return Outcome(False, reason, world.time - start_time)
@@ -293,7 +294,7 @@ def _belief_to_truth(world: "World") -> Pose2D:
 
 
 def _settle(world: "World", collisions: motion.CollisionLog) -> None:
-    steps = round(SETTLE_STEPPED / motion.world_dt(world))
+    steps = round(SETTLE_STEPPED / TIME_STEP)
     for k in range(steps):
         world.step()
         if k % motion.CHECK_EVERY == 0:

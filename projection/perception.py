@@ -19,7 +19,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from projection.geometry import Pose2D, compose, compose_jacobians, relative, wrap_angle
-from projection.world import Belief, Outcome
+from projection.belief import Belief
+from projection.outcome import Outcome
 
 if TYPE_CHECKING:
     from projection.world import World
@@ -46,7 +47,7 @@ def _estimate(world: "World", name: str, distance: float, rel: Pose2D) -> Belief
     rot[:2, :2] = [[math.cos(belief[2]), -math.sin(belief[2])], [math.sin(belief[2]), math.cos(belief[2])]]
     cov_rob = rot @ world.noise.localization_cov @ rot.T
     cov = ja @ cov_rob @ ja.T + jb @ np.diag(std ** 2) @ jb.T
-    return Belief(mean, _as_tuple(cov))
+    return Belief(name, mean, _as_tuple(cov))
 
 
 def _as_tuple(cov: np.ndarray) -> tuple[tuple[float, float, float], ...]:
@@ -67,7 +68,7 @@ def fuse(prior: Belief, new: Belief) -> Belief:
     mean = np.array(prior.mean) + k @ e
     cov = (np.eye(3) - k) @ p1
     cov = (cov + cov.T) / 2
-    return Belief((float(mean[0]), float(mean[1]), wrap_angle(float(mean[2]))), _as_tuple(cov))
+    return Belief(new.name, (float(mean[0]), float(mean[1]), wrap_angle(float(mean[2]))), _as_tuple(cov))
 
 
 def perceive(world: "World", name: str) -> Outcome:

@@ -27,6 +27,15 @@ OBJECT_TYPES = ("cup", "mug")
 """Object types the world can build (both are the handled mug)."""
 
 
+class SpecError(ValueError):
+    """An impossible world: the message, and the name of the part it is about (its subject:
+    a table, wall or object name, `robot` or `noise`; None for the world as a whole)."""
+
+    def __init__(self, message: str, subject: str | None = None):
+        super().__init__(message)
+        self.subject = subject
+
+
 @dataclass(frozen=True)
 class TableSpec:
     """A table (a solid counter, floor to top): rectangular, or a union of rectangles (L-shaped)."""
@@ -253,11 +262,11 @@ class WorldSpec:
                  + [o.name for o in self.objects])
         dup = {n for n in names if names.count(n) > 1}
         if dup:
-            raise ValueError(f"world {self.name}: duplicate names {sorted(dup)}")
+            raise SpecError(f"world {self.name}: duplicate names {sorted(dup)}", sorted(dup)[0])
         if "robot" in names:
-            raise ValueError(f"world {self.name}: 'robot' is reserved for the robot")
+            raise SpecError(f"world {self.name}: 'robot' is reserved for the robot", "robot")
         if not self.tables:
-            raise ValueError(f"world {self.name}: no tables")
+            raise SpecError(f"world {self.name}: no tables")
         for t in self.tables:
             _validate_table(self.name, t)
         for w in self.walls:
@@ -272,35 +281,35 @@ class WorldSpec:
 def _validate_table(world: str, t: TableSpec) -> None:
     for cx, cy, sx, sy in t.rects():
         if not (sx > 0 and sy > 0):
-            raise ValueError(f"world {world}: table {t.name} has a non-positive size {sx} x {sy}")
+            raise SpecError(f"world {world}: table {t.name} has a non-positive size {sx} x {sy}", t.name)
     if not 0.3 <= t.height <= 1.2:
-        raise ValueError(f"world {world}: table {t.name} height {t.height} m is outside 0.3-1.2 m")
+        raise SpecError(f"world {world}: table {t.name} height {t.height} m is outside 0.3-1.2 m", t.name)
 
 
 def _validate_wall(world: str, w: WallSpec) -> None:
     if not (w.length > 0 and w.thickness > 0 and w.height > 0):
-        raise ValueError(f"world {world}: wall {w.name} needs a positive length, thickness and height")
+        raise SpecError(f"world {world}: wall {w.name} needs a positive length, thickness and height", w.name)
 
 
 def _validate_object(spec: WorldSpec, o: ObjectSpec) -> None:
     if o.type not in OBJECT_TYPES:
-        raise ValueError(f"world {spec.name}: object {o.name} has unknown type {o.type!r} "
-                         f"(known: {', '.join(OBJECT_TYPES)})")
+        raise SpecError(f"world {spec.name}: object {o.name} has unknown type {o.type!r} "
+                        f"(known: {', '.join(OBJECT_TYPES)})", o.name)
     if not 0.05 <= o.mass <= 2.0:
-        raise ValueError(f"world {spec.name}: object {o.name} mass {o.mass} kg is outside 0.05-2 kg")
+        raise SpecError(f"world {spec.name}: object {o.name} mass {o.mass} kg is outside 0.05-2 kg", o.name)
     names = [t.name for t in spec.tables]
     if o.table not in names:
-        raise ValueError(f"world {spec.name}: object {o.name} is on unknown table {o.table!r} "
-                         f"(tables: {', '.join(names)})")
+        raise SpecError(f"world {spec.name}: object {o.name} is on unknown table {o.table!r} "
+                        f"(tables: {', '.join(names)})", o.name)
     table = spec.table(o.table)
     for px, py in footprint_points(o.pose):
         if not table.contains(px, py):
-            raise ValueError(f"world {spec.name}: object {o.name} at ({o.x:.3f}, {o.y:.3f}) is not "
-                             f"fully on table {table.name}")
+            raise SpecError(f"world {spec.name}: object {o.name} at ({o.x:.3f}, {o.y:.3f}) is not "
+                            f"fully on table {table.name}", o.name)
     for w in spec.walls:
         if any(w.box().contains(px, py) for px, py in footprint_points(o.pose)):
-            raise ValueError(f"world {spec.name}: object {o.name} at ({o.x:.3f}, {o.y:.3f}) is inside "
-                             f"wall {w.name}")
+            raise SpecError(f"world {spec.name}: object {o.name} at ({o.x:.3f}, {o.y:.3f}) is inside "
+                            f"wall {w.name}", o.name)
 
 
 def footprint_points(pose: Pose2D) -> list[tuple[float, float]]:
@@ -316,7 +325,7 @@ def _validate_object_spacing(spec: WorldSpec) -> None:
     for i, a in enumerate(objs):
         for b in objs[i + 1:]:
             if math.hypot(a.x - b.x, a.y - b.y) < 2 * MUG_RADIUS + 0.005:
-                raise ValueError(f"world {spec.name}: objects {a.name} and {b.name} overlap")
+                raise SpecError(f"world {spec.name}: objects {a.name} and {b.name} overlap", a.name)
 
 
 def _validate_robot(spec: WorldSpec) -> None:
@@ -326,14 +335,14 @@ def _validate_robot(spec: WorldSpec) -> None:
         d = t.distance(r.x, r.y)
         if d < ROBOT_RADIUS:
             kind = "wall" if t.name in walls else "table"
-            raise ValueError(f"world {spec.name}: robot at ({r.x:.3f}, {r.y:.3f}) is "
-                             f"{'inside' if d < 0 else 'too close to'} {kind} {t.name} "
-                             f"(clearance {d:.3f} m < radius {ROBOT_RADIUS} m)")
+            raise SpecError(f"world {spec.name}: robot at ({r.x:.3f}, {r.y:.3f}) is "
+                            f"{'inside' if d < 0 else 'too close to'} {kind} {t.name} "
+                            f"(clearance {d:.3f} m < radius {ROBOT_RADIUS} m)", "robot")
 
 
 def _validate_noise(world: str, n: NoiseSpec) -> None:
     values = list(n.loc_std) + [n.pos_std, n.pos_std_per_m, n.yaw_std, n.yaw_std_per_m]
     if len(n.loc_std) != 3 or any(v < 0 for v in values):
-        raise ValueError(f"world {world}: noise standard deviations must be 3 + 4 non-negative numbers")
+        raise SpecError(f"world {world}: noise standard deviations must be 3 + 4 non-negative numbers", "noise")
     if n.max_range <= 0:
-        raise ValueError(f"world {world}: perception max_range must be positive")
+        raise SpecError(f"world {world}: perception max_range must be positive", "noise")

@@ -13,9 +13,8 @@ from dataclasses import dataclass
 from projection import motion, navigation, scene
 from projection.geometry import Pose2D, quat_from_yaw
 from projection.manipulation import pick_up
-from projection.world import Belief, World
-
-_ZERO_COV = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+from projection.belief import Belief
+from projection.world import World
 
 
 @dataclass(frozen=True)
@@ -63,7 +62,7 @@ def run_trial(world: World, base_pose: Pose2D, object_pose: Pose2D, arm: str, gr
     collisions = motion.CollisionLog(world)
     collisions.add(motion.kinematic_collisions(world))
     believed = believed_object_pose or tuple(object_pose)
-    world.beliefs[name] = Belief(tuple(believed), _ZERO_COV)
+    world.beliefs[name] = Belief(name, tuple(believed))
     outcome = pick_up(world, name, arm, believed, grasp)
     hits = tuple(sorted({(r.data["link"], r.data["b"]) for r in world.log if r.kind == "collision"}))
     world.profile["trial_wall"] = world.profile.get("trial_wall", 0.0) + time.perf_counter() - start

@@ -7,21 +7,16 @@ beliefs (its believed base pose, perceived object poses); outcomes come from the
 
 from __future__ import annotations
 
-import logging
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
+from projection.belief import Belief
+from projection.bullet import TIME_STEP
 from projection.geometry import Pose2D
 from projection.log import LogRecord, plain
-from projection.specs import (NoiseSpec, ObjectSpec, RobotSpec, TableSpec,  # noqa: F401 (re-export)
-                              WorldSpec)
-
-log = logging.getLogger(__name__)
-
-TIME_STEP = 1.0 / 240.0
-"""Physics step (s)."""
+from projection.outcome import Outcome
+from projection.specs import NoiseSpec, TableSpec, WorldSpec
 
 SOLVER_ITERATIONS = 50
 """Constraint solver iterations per step (Bullet's default). 20 steps 1.5x faster and gave the
@@ -31,30 +26,6 @@ for fast learning sweeps."""
 
 SETTLE_STEPS = 48
 """Steps run after building a world so that the mugs come to rest (not on the clock)."""
-
-
-@dataclass(frozen=True)
-class Belief:
-    """A perceived planar pose: mean (x, y, yaw) and its 3x3 covariance, world frame."""
-
-    mean: Pose2D
-    cov: tuple[tuple[float, float, float], ...]
-
-    @property
-    def cov_matrix(self) -> np.ndarray:
-        """The covariance as a numpy array."""
-        return np.array(self.cov)
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """Result of a process-module operation (plain data)."""
-
-    success: bool
-    reason: str = ""
-    duration: float = 0.0
-    belief: Belief | None = None
-    details: dict[str, object] = field(default_factory=dict)
 
 
 class World:
@@ -162,11 +133,6 @@ class World:
     def perception_rng(self) -> np.random.Generator:
         """The seeded stream for perception errors."""
         return self._rngs[1]
-
-    def reseed(self, seed: int) -> None:
-        """Restart both noise streams from `seed`."""
-        self.seed = seed
-        self._rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)]
 
     # -- state -------------------------------------------------------------------------------
 

@@ -24,6 +24,8 @@ from typing import Any, Callable, Sequence
 from rpl.sexp import NIL, InputError, Keyword, List, Span, Symbol, Term, read, read_file, to_text
 
 DEF_WORLD, USE_WORLD = Symbol("def-world"), Symbol("use-world")
+TOP_LEVEL_FORMS = {"def-world": "world", "use-world": "world reference"}
+"""The top-level forms world files (and plan files naming their world) hold."""
 
 
 def _number(v: Term) -> float | None:
@@ -163,7 +165,7 @@ def apply_override(clauses: list[Clause], text: str) -> None:
 
 def build_spec(name: str, clauses: list[Clause], span: Span | None = None):
     """The validated WorldSpec of parsed clauses; a failed check points at the clause."""
-    from projection.specs import NoiseSpec, ObjectSpec, RobotSpec, TableSpec, WallSpec, WorldSpec
+    from projection.specs import NoiseSpec, ObjectSpec, RobotSpec, SpecError, TableSpec, WallSpec, WorldSpec
 
     tables, walls, objects, robot, noise = [], [], [], RobotSpec(), NoiseSpec()
     for c in clauses:
@@ -185,8 +187,9 @@ def build_spec(name: str, clauses: list[Clause], span: Span | None = None):
     spec = WorldSpec(name, tuple(tables), tuple(objects), robot, noise, tuple(walls))
     try:
         spec.validate()
-    except ValueError as e:
-        raise InputError(str(e), _blame(str(e), clauses) or span) from None
+    except SpecError as e:
+        subject = next((c.span for c in clauses if c.name == e.subject), None)
+        raise InputError(str(e), subject or span) from None
     return spec
 
 
@@ -204,17 +207,6 @@ def _table(TableSpec, c: Clause, v: dict):
         raise InputError(f"table {c.name}: :{stray[0].replace('_', '-')} needs :shape l", c.span)
     v["extra_rects"] = v.pop("extra_rects", ())
     return TableSpec(c.name, **v)
-
-
-def _blame(message: str, clauses: list[Clause]) -> Span | None:
-    """The span of the clause the validation message names first."""
-    body = message.split(":", 1)[-1]
-    found = []
-    for c in clauses:
-        m = re.search(rf"(?<![\w-]){re.escape(c.name)}(?![\w-])", body)
-        if m:
-            found.append((m.start(), c.span))
-    return min(found, key=lambda f: f[0])[1] if found else None
 
 
 def world_forms(forms: List) -> list[int]:
@@ -259,18 +251,22 @@ def check_use_world(form: List, span: Span | None) -> None:
         raise InputError('use-world takes the path of a world file: (use-world "worlds/kitchen.rpl")', span)
 
 
-def check_forms(forms: List) -> list[InputError]:
-    """Errors in the def-world and use-world forms of `forms`, for `rpl check`."""
+def check_files(files: Sequence[List]) -> list[InputError]:
+    """Errors in the def-world and use-world forms of `files` (each the forms of one file)."""
     errors: list[InputError] = []
-    for i, form in enumerate(forms):
-        try:
-            if form[0] is DEF_WORLD:
-                world_from_form(form)
-            elif form[0] is USE_WORLD:
-                check_use_world(form, forms.span_at(i))
-                path = world_file_path(form)
-                if not os.path.exists(path):
-                    raise InputError(f"world file {form[1]} not found (looked for {path})", form.span_at(1))
-        except InputError as e:
-            errors.append(e if e.span else InputError(e.message, forms.span_at(i)))
+    for forms in files:
+        for i, form in enumerate(forms):
+            if not isinstance(form, List) or form is NIL or form[0] not in (DEF_WORLD, USE_WORLD):
+                continue
+            try:
+                if form[0] is DEF_WORLD:
+                    world_from_form(form)
+                else:
+                    check_use_world(form, forms.span_at(i))
+                    path = world_file_path(form)
+                    if not os.path.exists(path):
+                        raise InputError(f"world file {form[1]} not found (looked for {path})",
+                                         form.span_at(1))
+            except InputError as e:
+                errors.append(e if e.span else InputError(e.message, forms.span_at(i)))
     return errors

@@ -13,17 +13,17 @@ limit, an exception in a Python callable, a bad argument to a built-in, an unreg
 `lisp-fun` name, a cyclic term). The query language is documented in docs/reasoning.md.
 """
 
-from reasoning.check import check_forms
+from reasoning.check import check_files
 from reasoning.engine import Engine
 from reasoning.errors import (ArgumentError, CallError, CyclicTermError, InstantiationError,
                               QueryError, ReasoningError, StepLimitExceeded, UndefinedFunction,
                               UndefinedPredicate)
-from reasoning.trace import Event, Interval, Task, Trace
+from reasoning.trace import Event, Interval, TaskRecord, Trace
 from reasoning.unify import LVar, deref, from_sexp, match, substitute, to_sexp, unify, undo
 
 __all__ = [
     "ArgumentError", "CallError", "CyclicTermError", "Engine", "Event", "InstantiationError",
-    "Interval", "LVar", "QueryError", "ReasoningError", "StepLimitExceeded", "Task", "Trace",
-    "UndefinedFunction", "UndefinedPredicate", "check_forms", "deref", "from_sexp", "match",
+    "Interval", "LVar", "QueryError", "ReasoningError", "StepLimitExceeded", "TaskRecord", "Trace",
+    "UndefinedFunction", "UndefinedPredicate", "check_files", "deref", "from_sexp", "match",
     "substitute", "to_sexp", "undo", "unify",
 ]

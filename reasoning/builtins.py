@@ -12,7 +12,7 @@ import math
 import operator
 from typing import Callable, Iterable
 
-from rpl.sexp import NIL, Keyword, List, Symbol, Term, Var
+from rpl.sexp import NIL, Symbol, Term
 
 from reasoning.check import strip_carets
 from reasoning.errors import (ArgumentError, CallError, CyclicTermError, InstantiationError,
@@ -20,6 +20,7 @@ from reasoning.errors import (ArgumentError, CallError, CyclicTermError, Instant
 from reasoning.order import compare, sort_key_by_age
 from reasoning.solver import Machine
 from reasoning.symbols import AND, ARROW, NOT, TRUE
+from reasoning.values import NotATerm, to_term
 from reasoning.unify import (LVar, cons_list, deref, from_sexp, is_ground, list_items, term_vars,
                              to_sexp)
 
@@ -31,7 +32,6 @@ PRELUDE = """(def-fact-group %prelude ()
 (<- (append (?h . ?t) ?l (?h . ?r)) (append ?t ?l ?r)))
 """
 
-T = Symbol("t")
 
 
 # -- unification and type tests
@@ -74,37 +74,10 @@ def comparison(name: str, op: Callable[[float, float], bool], meaning: str):
 
 # -- Python values and calls
 
-class NotATerm(TypeError):
-    """A callable returned a value that has no term (an object, NaN, ...)."""
-
-
-def to_term(value) -> Term:
-    """The reader term of a Python value a callable returned (lists and tuples become lists)."""
-    if value is True:
-        return T
-    if value is None or value is False:
-        return NIL
-    if isinstance(value, (Symbol, Keyword, Var, str, List)):
-        return value
-    if isinstance(value, int):
-        return int(value)
-    if isinstance(value, float):
-        x = float(value)
-        if x != x:
-            raise NotATerm("returned NaN, which is not a term")
-        return x
-    if isinstance(value, (list, tuple)):
-        return List([to_term(v) for v in value])
-    item = getattr(value, "item", None)  # numpy scalars
-    if callable(item):
-        return to_term(item())
-    raise NotATerm(f"returned {type(value).__name__} {value!r}, which is not a term")
-
-
 def python_error(m: Machine, g, e: BaseException) -> CallError:
     """The CallError naming goal `g` for exception `e` raised by (or for) a Python callable."""
     if isinstance(e, NotATerm):
-        why = str(e)
+        why = f"returned {e}"
     elif isinstance(e, RecursionError):
         why = "an argument or the result is nested too deeply"
     elif isinstance(e, CyclicTermError):

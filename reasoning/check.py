@@ -1,13 +1,14 @@
 """Static checks of clause files: the shapes of `(<- ...)`, `def-fact-group`, `load-extension`
 and `dynamic` forms and of the goals in clause bodies, each error with its span.
 
-`check_form` is what `Engine.consult` runs on each form; `check_forms` is its batch form for
+`check_form` is what `Engine.consult` runs on each form; `check_files` is its batch form for
 `rpl check`, which collects every error instead of stopping at the first.
 """
 
 from __future__ import annotations
 
 import os
+from typing import Sequence
 
 from rpl.sexp import NIL, InputError, List, Span, Symbol, Term, Var, to_text
 
@@ -18,6 +19,9 @@ from reasoning.unify import deref, list_items
 CLAUSE, FACT_GROUP, LOAD_EXTENSION, DYNAMIC = (
     Symbol(n) for n in ("<-", "def-fact-group", "load-extension", "dynamic"))
 CLAUSE_FORMS = frozenset({CLAUSE, FACT_GROUP, LOAD_EXTENSION, DYNAMIC})
+TOP_LEVEL_FORMS = {"<-": "clause", "def-fact-group": "fact group", "load-extension": "extension",
+                   "dynamic": "dynamic declaration"}
+"""The top-level forms of clause files, with the noun each is counted by."""
 
 # Arities of the built-ins whose misuse `check` can see: name -> allowed argument counts.
 ARITIES: dict[str, tuple[int, ...]] = {
@@ -203,12 +207,14 @@ def check_form(form: Term, span: Span | None) -> None:
         dynamic_indicators(form, span)
 
 
-def check_forms(forms: List) -> list[InputError]:
-    """Every error in the clause forms among `forms` (other forms are left to their owners)."""
+def check_files(files: Sequence[List]) -> list[InputError]:
+    """Every error in the clause forms of `files` (each the forms of one file); other forms
+    are left to their owners."""
     errors: list[InputError] = []
-    for i, form in enumerate(forms):
-        try:
-            check_form(form, forms.span_at(i))
-        except InputError as e:
-            errors.append(e)
+    for forms in files:
+        for i, form in enumerate(forms):
+            try:
+                check_form(form, forms.span_at(i))
+            except InputError as e:
+                errors.append(e)
     return errors

@@ -25,7 +25,7 @@ from reasoning.check import (CLAUSE, DYNAMIC, FACT_GROUP, LOAD_EXTENSION, check_
                              check_fact_group, check_goal, dynamic_indicators, extension_path)
 from reasoning.compiler import Control, compile_clause
 from reasoning.database import Clause, Database, first_arg_key
-from reasoning.errors import CyclicTermError, QueryError, ReasoningError
+from reasoning.errors import CyclicTermError, QueryError
 from reasoning.extensions import load_extension
 from reasoning.solver import Controls, Machine
 from reasoning.unify import LVar, deref, from_sexp, to_sexp, unify, unify_oc

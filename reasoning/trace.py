@@ -4,7 +4,7 @@ The plan interpreter and the projection record into a `Trace`; the trace predica
 (`reasoning.tracepreds`) query it; `save` and `load` keep it in a JSON Lines file.
 
 Read API:
-- `trace.tasks`: dict id -> `Task` (id, parent, path, goal, code, statuses [(status, time)],
+- `trace.tasks`: dict id -> `TaskRecord` (id, parent, path, goal, code, statuses [(status, time)],
   result, error, children), in the order the tasks were added.
 - `trace.events`: list of `Event` (term, time), in the order recorded.
 - `trace.intervals()`: list of `Interval` (fluent, start, end): a valued fluent `key` with value
@@ -36,8 +36,8 @@ STATUSES = ("created", "running", "done", "failed")
 
 
 @dataclass
-class Task:
-    """One task of the task tree, with its status history."""
+class TaskRecord:
+    """One recorded task of a trace's task tree, with its status history."""
 
     id: int
     parent: int | None
@@ -100,7 +100,7 @@ class Trace:
             json.dumps(self.meta, allow_nan=False)  # saved as JSON: no NaN or Infinity either
         except (TypeError, ValueError) as e:
             raise type(e)(f"trace meta is not JSON-serialisable: {e}") from None
-        self.tasks: dict[int, Task] = {}
+        self.tasks: dict[int, TaskRecord] = {}
         self.events: list[Event] = []
         self.values: dict[Term, list[tuple[float, Term]]] = {}
         self.asserted: dict[Term, list[list]] = {}
@@ -135,13 +135,13 @@ class Trace:
             raise ValueError(f"task id {id!r} is not a new integer")
         if parent is not None and (not _is_id(parent) or parent not in self.tasks):
             raise ValueError(f"parent task {parent!r} of task {id} is unknown")
-        self.tasks[id] = Task(id, parent, path, goal, code)
+        self.tasks[id] = TaskRecord(id, parent, path, goal, code)
         if parent is not None:
             self.tasks[parent].children.append(id)
         self._record("task", id=id, parent=parent, path=to_text(path), goal=to_text(goal),
                      code=to_text(code))
 
-    def _task(self, id: int) -> Task:
+    def _task(self, id: int) -> TaskRecord:
         task = self.tasks.get(id) if _is_id(id) else None
         if task is None:
             raise ValueError(f"unknown task {id!r}")

@@ -20,10 +20,11 @@ from rpl.sexp import Symbol
 
 from reasoning.errors import ArgumentError, ReasoningError
 from reasoning.solver import Machine
+from reasoning.trace import STATUSES
 from reasoning.unify import LVar, deref, from_sexp, list_items
 
 AT, THROUGHOUT, DURING = Symbol("at"), Symbol("throughout"), Symbol("during")
-STATUS = {s: Symbol(s) for s in ("created", "running", "done", "failed")}
+STATUS = {s: Symbol(s) for s in STATUSES}
 
 
 class TaskView:

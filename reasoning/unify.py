@@ -38,11 +38,6 @@ def deref(t):
     return t
 
 
-def same_atom(a, b) -> bool:
-    """Atom equality as Prolog sees it: `1` and `1.0` differ, as do `1` and `True`."""
-    return a is b or (type(a) is type(b) and a == b)
-
-
 def unify(a, b, trail: list) -> bool:
     """Unify internal terms `a` and `b`, binding in place and recording bindings on `trail`.
 

@@ -2,22 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Iterator
 
-from rpl.sexp import NIL, List, Span, Symbol, Term, to_text
+from projection.belief import Belief
+from projection.geometry import Pose2D
+from reasoning.values import to_term
+from rpl.sexp import List, Span, Symbol, Term, to_text
 
 QUANTIFIERS = frozenset({Symbol("a"), Symbol("an"), Symbol("the")})
 KINDS = frozenset({Symbol("object"), Symbol("location"), Symbol("action")})
-
-
-@dataclass(frozen=True)
-class Belief:
-    """What perception says of an object: its name, mean pose (x, y, yaw) and 3x3 covariance."""
-
-    name: str
-    pose: tuple[float, float, float]
-    covariance: tuple[tuple[float, ...], ...]
 
 
 @dataclass(eq=False)
@@ -35,8 +29,7 @@ class Designator:
     quantifier: Symbol = Symbol("a")
     span: Span | None = None
     belief: Belief | None = None
-    pose: tuple[float, float, float] | None = None
-    notes: dict[str, Any] = field(default_factory=dict)
+    pose: Pose2D | None = None
 
     def get(self, key: str, default: Any = None) -> Any:
         """The value of the first property `key` (a List if it was given several values)."""
@@ -69,21 +62,12 @@ class Designator:
                 items.append(List((key, *map(to_term, values))))
         return List(items, None, self.span)
 
+    def as_term(self) -> List:
+        """The designator as a term: its description (see `reasoning.values.to_term`)."""
+        return self.description()
+
     def __str__(self) -> str:
         return to_text(self.description())
-
-
-def to_term(value: Any) -> Term:
-    """`value` as an s-expression: designators by their description, others as they are."""
-    if isinstance(value, Designator):
-        return value.description()
-    if isinstance(value, List):
-        if value is NIL:
-            return NIL
-        return List((to_term(v) for v in value), to_term(value.tail), value.span, value.spans)
-    if isinstance(value, tuple):
-        return List(to_term(v) for v in value)
-    return value
 
 
 def is_designator_form(form: Term) -> bool:

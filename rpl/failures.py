@@ -12,7 +12,6 @@ PARENTS: dict[str, str] = {
     "manipulation-failed": "plan-failure",
     "grasp-failed": "manipulation-failed",
     "put-down-failed": "manipulation-failed",
-    "unknown-action": "plan-failure",
 }
 
 

@@ -1,57 +1,106 @@
-"""Location resolution: turning `(a location ...)` into a pose when the plan reaches it."""
+"""Location resolution: turning `(a location ...)` into a pose when the plan reaches it.
+
+A resolver is a strategy that answers for some location designators: `(a location (pose X Y
+YAW))` (ExplicitPose), the paper's FIXED offset from an object (FixedLocation), ARPlace. It
+returns a `Resolution`: the pose, the probability of success it expects (if it knows one) and
+other candidates it considered; the interpreter records the choice in the trace.
+"""
 
 from __future__ import annotations
 
-import math
+from dataclasses import dataclass
 from typing import Protocol, Sequence
 
+from projection.geometry import Pose2D
 from rpl.designators import Designator
 from rpl.failures import PlanFailure
-from rpl.process import Pose, pose_of
+from rpl.process import ProcessModules, pose_of
 from rpl.sexp import List, Symbol
+
+
+@dataclass(frozen=True)
+class Resolution:
+    """A resolved location: the pose, the expected probability of success, other candidates."""
+
+    pose: Pose2D
+    probability: float | None = None
+    candidates: tuple[tuple[Pose2D, float], ...] = ()
+    strategy: str = ""
 
 
 class LocationResolver(Protocol):
     """A strategy that turns some location designators into poses."""
 
-    def resolve(self, location: Designator) -> Pose | None:
-        """The pose for `location`, or None if this strategy does not handle it."""
+    def resolve(self, location: Designator, pm: ProcessModules) -> Resolution | None:
+        """The resolution of `location` for the robot behind `pm`, or None if this strategy
+        does not handle it."""
 
 
 class ExplicitPose:
     """Resolves `(a location (pose X Y YAW))` to that pose (a location with no purpose `to`)."""
 
-    def resolve(self, location: Designator) -> Pose | None:
+    def resolve(self, location: Designator, pm: ProcessModules) -> Resolution | None:
         """The given pose, if the designator has one and names no purpose."""
         pose = location.get("pose")
         if pose is None or location.get("to") is not None:
             return None
-        return pose_of(tuple(pose) if isinstance(pose, List) and len(pose) == 3 else pose)
+        value = tuple(pose) if isinstance(pose, List) and len(pose) == 3 else pose
+        return Resolution(pose_of(value, location.span), strategy="pose")
 
 
-class OffsetFromObjects:
-    """Stands `distance` metres from the perceived objects along `approach_yaw`, facing them.
+class FixedLocation:
+    """The paper's FIXED strategy: stand at a fixed offset from where the hand must go.
 
-    For `(a location (to pick-up) (the object ...)...)` in worlds without tables (tests, the
-    in-memory process modules); with several objects it faces their centroid.
+    `(a location (to pick-up) (the object O) (arm A))`: from the perceived object;
+    `(a location (to put-down) (a location (pose X Y YAW)) (arm A))`: from the place the object
+    is to be put. Facing the nearest table edge, never closer to a table than the robot's
+    radius. Locations for several objects are left to other strategies. Without `(arm A)` the
+    arm is the one the process modules will choose, so that the base stands where that arm
+    reaches. Needs process modules with a world map (`pm.spec`).
     """
 
-    def __init__(self, distance: float = 0.6, approach_yaw: float = math.pi):
-        self.distance, self.approach_yaw = distance, approach_yaw
+    def resolve(self, location: Designator, pm: ProcessModules) -> Resolution | None:
+        """The FIXED base pose for a one-object pick-up or put-down location."""
+        from projection.locations import fixed_base_pose
 
-    def resolve(self, location: Designator) -> Pose | None:
-        """A pose in front of the location's objects, if they have been perceived."""
-        objects = [o for o in location.get_all("object") if isinstance(o, Designator)]
-        if not objects:
+        target = self.target(location)
+        spec = getattr(pm, "spec", None)
+        if target is None or spec is None:
             return None
-        missing = [o for o in objects if o.belief is None]
-        if missing:
-            raise PlanFailure("location-not-resolved", f"{missing[0]} has not been perceived")
-        x = sum(o.belief.pose[0] for o in objects) / len(objects)
-        y = sum(o.belief.pose[1] for o in objects) / len(objects)
-        bx = x + self.distance * math.cos(self.approach_yaw)
-        by = y + self.distance * math.sin(self.approach_yaw)
-        return (bx, by, math.atan2(y - by, x - bx))
+        try:
+            pose = fixed_base_pose(spec, target, self.arm(location, pm))
+        except ValueError as e:
+            raise PlanFailure("location-not-resolved", str(e)) from None
+        return Resolution(tuple(pose), strategy="fixed")  # type: ignore[arg-type]
+
+    @staticmethod
+    def arm(location: Designator, pm: ProcessModules) -> str:
+        """The location's `(arm A)`, else the arm the process modules would use."""
+        arm = location.get("arm")
+        if isinstance(arm, Symbol) and arm.name in ("left", "right"):
+            return arm.name
+        if is_pick_up_location(location):
+            return pm.choose_arm(next(location.get_all("object")), picking=True)
+        holding = list(pm.holding())
+        return holding[0] if len(holding) == 1 else "right"
+
+    @staticmethod
+    def target(location: Designator) -> Pose2D | None:
+        """Where the hand must go: the perceived object, or the place to put it."""
+        if is_pick_up_location(location):
+            objects = [o for o in location.get_all("object") if isinstance(o, Designator)]
+            if len(objects) != 1:
+                return None
+            if objects[0].belief is None:
+                raise PlanFailure("location-not-resolved", f"{objects[0]} has not been perceived")
+            return objects[0].belief.mean
+        if is_put_down_location(location):
+            places = [p for p in location.get_all("location") if isinstance(p, Designator)]
+            if len(places) != 1 or places[0].get("pose") is None:
+                return None
+            explicit = ExplicitPose().resolve(places[0], None)  # type: ignore[arg-type]
+            return explicit.pose if explicit else None
+        return None
 
 
 class ResolverChain:
@@ -60,12 +109,12 @@ class ResolverChain:
     def __init__(self, resolvers: Sequence[LocationResolver]):
         self.resolvers = list(resolvers)
 
-    def resolve(self, location: Designator) -> Pose:
-        """The pose of `location`, or a `location-not-resolved` failure."""
+    def resolve(self, location: Designator, pm: ProcessModules) -> Resolution:
+        """The resolution of `location`, or a `location-not-resolved` failure."""
         for resolver in self.resolvers:
-            pose = resolver.resolve(location)
-            if pose is not None:
-                return pose
+            resolution = resolver.resolve(location, pm)
+            if resolution is not None:
+                return resolution
         raise PlanFailure("location-not-resolved", f"no strategy resolves {location}")
 
 

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from importlib import resources
 from typing import Iterable
 
-from rpl.sexp import InputError, List, Symbol, Term, Var, read_all, read_file
+from rpl import toplevel
+from rpl.checker import check_plan_files
+from rpl.library import library_forms
+from rpl.sexp import InputError, List, Symbol, Term, Var, read_file, to_text
 
-DEF_PLAN, DEF_GOAL, ACHIEVE = Symbol("def-plan"), Symbol("def-goal"), Symbol("achieve")
+DEF_PLAN, DEF_GOAL = Symbol("def-plan"), Symbol("def-goal")
 
 
 @dataclass(frozen=True)
@@ -44,14 +46,17 @@ class Program:
             if not isinstance(form, List) or not form:
                 continue
             if form[0] is DEF_PLAN:
-                self.plans[form[1]] = PlanDef(form[1], tuple(form[2]), form.rest(3), form)
+                _, name, params, *_ = form
+                self.plans[name] = PlanDef(name, tuple(params), form.rest(3), form)
             elif form[0] is DEF_GOAL:
-                self.goals.append(GoalDef(form[1][1], form.rest(2), form))
+                _, (_, pattern), *_ = form
+                self.goals.append(GoalDef(pattern, form.rest(2), form))
 
     def main_plan(self) -> PlanDef:
         """The plan a file runs by default: its first def-plan."""
         if not self.plans:
-            raise InputError("no def-plan to run")
+            raise InputError("no def-plan to run (a plan file defines one with "
+                             "(def-plan NAME (?PARAM...) BODY...))")
         return next(iter(self.plans.values()))
 
     def plan(self, name: str) -> PlanDef:
@@ -59,39 +64,23 @@ class Program:
         try:
             return self.plans[Symbol(name.lower())]
         except KeyError:
-            known = ", ".join(p.name for p in self.plans) or "none"
-            raise InputError(f"no plan named {name!r} (plans: {known})") from None
+            known = ", ".join(to_text(p) for p in self.plans) or "none"
+            raise InputError(f"no plan named '{to_text(Symbol(name.lower()))}' (plans: {known})") from None
 
 
-def library_forms() -> List:
-    """The goals every program has (being at a location, ...)."""
-    text = resources.files("rpl.library").joinpath("goals.rpl").read_text("utf-8")
-    return read_all(text, "<rpl library>/goals.rpl")
+def load_program(paths: Iterable[str | os.PathLike]) -> Program:
+    """The checked program of plan files `paths`; the first error found is raised."""
+    return program_from_forms(*(read_file(p) for p in paths))
 
 
-def other_forms() -> frozenset[Symbol]:
-    """Heads of the top-level forms a plan file may hold for other readers (worlds, facts)."""
-    from projection.worldfile import DEF_WORLD, USE_WORLD
-    from reasoning.check import CLAUSE_FORMS
+def program_from_forms(*files: List) -> Program:
+    """The checked program of the already-read forms of some files; the first error is raised.
 
-    return frozenset(CLAUSE_FORMS | {DEF_WORLD, USE_WORLD})
-
-
-def load_program(paths: Iterable[str | os.PathLike], ignore: frozenset[Symbol] | None = None) -> Program:
-    """The checked program of plan files `paths`; the first error found is raised.
-
-    Top-level forms whose head is in `ignore` (default: `other_forms()`) are left to their readers.
+    Forms that other readers own (worlds, clauses, rules: see `rpl.toplevel`) are left to them.
     """
-    return program_from_forms(*(read_file(p) for p in paths), ignore=ignore)
-
-
-def program_from_forms(*files: List, ignore: frozenset[Symbol] | None = None) -> Program:
-    """The checked program of the already-read forms of some files; the first error is raised."""
-    from rpl.checker import check_forms
-
-    errors = check_forms(files, other_forms() if ignore is None else ignore)
+    errors = toplevel.check_heads(files) + check_plan_files(files)
     if errors:
-        raise errors[0]
+        raise sorted(errors, key=toplevel.error_order(files))[0]
     return program_of(files)
 
 

@@ -5,19 +5,20 @@ from __future__ import annotations
 from typing import Any
 
 from reasoning.trace import Trace
-from rpl.designators import to_term
-from rpl.sexp import NIL, List, Symbol, Term, is_term
+from reasoning.values import NotATerm, to_term
+from rpl.sexp import List, Symbol, Term
 from rpl.tasks import Task
 
 ACHIEVE, ACHIEVED = Symbol("achieve"), Symbol("achieved")
 
 
 def value_term(value: Any) -> Term:
-    """A task's result as a term: designators by their description, None as ()."""
-    if value is None:
-        return NIL
-    term = to_term(value)
-    return term if is_term(term) else str(value)
+    """A task's result as a term: designators by their description, None as (), a value that
+    has no term by its Python text."""
+    try:
+        return to_term(value)
+    except NotATerm:
+        return str(value)
 
 
 class TraceRecorder:
@@ -49,3 +50,7 @@ class TraceRecorder:
         self.trace.set_result(task.id, value_term(task.result))
         if task.kind is ACHIEVE:
             self.trace.assert_fluent(List((ACHIEVED, task.goal[1])), task.time_of("done"))
+
+    def task_event(self, task: Task, term: Term, time: float) -> None:
+        """Record an event of the task (e.g. where a location was resolved)."""
+        self.trace.add_event(term, time)

@@ -6,31 +6,8 @@ from dataclasses import dataclass, field
 from typing import Any, Iterator, Protocol
 
 from reasoning.trace import STATUSES
+from rpl.clock import Clock
 from rpl.sexp import List, Symbol, Term
-
-
-class Clock(Protocol):
-    """Where task times come from: wall time on a robot, simulated seconds in projection."""
-
-    def now(self) -> float:
-        """The current time in seconds."""
-
-
-class SimClock:
-    """A simulated clock that only moves when told to."""
-
-    def __init__(self, start: float = 0.0):
-        self.time = float(start)
-
-    def now(self) -> float:
-        """The current simulated time."""
-        return self.time
-
-    def advance(self, seconds: float) -> None:
-        """Let `seconds` of simulated time pass."""
-        if seconds < 0:
-            raise ValueError(f"time cannot go backwards ({seconds} s)")
-        self.time += seconds
 
 
 @dataclass(eq=False)
@@ -78,6 +55,9 @@ class TaskListener(Protocol):
     def task_finished(self, task: Task) -> None:
         """`task` is done or failed; its result or error is set."""
 
+    def task_event(self, task: Task, term: Term, time: float) -> None:
+        """Something happened in `task` at `time`, e.g. `(location-resolved ...)`."""
+
 
 class TaskTree:
     """The tasks of one plan run, with stable paths and times from a clock."""
@@ -119,6 +99,12 @@ class TaskTree:
         self.set_status(task, "failed" if error is not None else "done")
         for listener in self.listeners:
             listener.task_finished(task)
+
+    def event(self, task: Task, term: Term) -> None:
+        """Tell the listeners that `term` happened in `task` now."""
+        time = self.clock.now()
+        for listener in self.listeners:
+            listener.task_event(task, term, time)
 
     def tasks(self) -> Iterator[Task]:
         """Every task, depth first."""

@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from collections import Counter
-from typing import Callable
 
 from rpl.cli import EXIT_BAD_INPUT, EXIT_OK
 
@@ -19,22 +17,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("files", nargs="+", metavar="FILE", help=".rpl files, checked together")
 
 
-def other_checkers() -> dict[str, Callable]:
-    """Checkers of the non-plan top-level forms (facts, worlds), by head symbol name."""
-    from projection import worldfile
-    from reasoning import check_forms as check_facts
-    from reasoning.check import CLAUSE_FORMS
-
-    checkers: dict[str, Callable] = {head.name: check_facts for head in CLAUSE_FORMS}
-    for head in (worldfile.DEF_WORLD, worldfile.USE_WORLD):
-        checkers[head.name] = worldfile.check_forms
-    return checkers
-
-
 def check_files(paths: list[str]) -> tuple[list, list]:
     """(errors, [(path, form counts)]) of checking `paths` together."""
-    from rpl.checker import check_forms, error_order
-    from rpl.sexp import InputError, List, Symbol, read_file
+    from rpl import toplevel
+    from rpl.sexp import InputError, read_file
 
     errors, files, summaries = [], [], []
     for path in paths:
@@ -44,26 +30,15 @@ def check_files(paths: list[str]) -> tuple[list, list]:
             errors.append(e)
             continue
         files.append(forms)
-        heads = Counter(f[0].name for f in forms if isinstance(f, List) and f and isinstance(f[0], Symbol))
-        summaries.append((path, heads))
-    checkers = other_checkers()
-    errors += check_forms(files, frozenset(map(Symbol, checkers)))
-    for checker in set(checkers.values()):
-        heads = {h for h, c in checkers.items() if c is checker}
-        for forms in files:
-            mine = [i for i, f in enumerate(forms) if isinstance(f, List) and f and getattr(f[0], "name", None) in heads]
-            if mine:
-                subset = List([forms[i] for i in mine], None, forms.span, tuple(forms.span_at(i) for i in mine))
-                errors += checker(subset)
-    return sorted(errors, key=error_order(files)), summaries
+        summaries.append((path, toplevel.count_forms(forms)))
+    return errors + toplevel.check_files(files), summaries
 
 
-def summary(heads: Counter) -> str:
-    """`1 plan, 2 goals` from the counts of top-level forms."""
-    names = {"def-plan": "plan", "def-goal": "goal", "def-world": "world", "<-": "clause",
-             "def-fact-group": "fact group", "def-flaw": "flaw", "def-tr-rule": "rule",
-             "use-world": "world reference"}
-    parts = [f"{n} {names.get(h, h)}{'s' if n != 1 else ''}" for h, n in heads.items()]
+def summary(counts: dict[str, int]) -> str:
+    """`1 plan, 2 goals` from the counts of top-level forms by head."""
+    from rpl.toplevel import noun
+
+    parts = [f"{n} {noun(head)}{'s' if n != 1 else ''}" for head, n in counts.items()]
     return ", ".join(parts) or "no forms"
 
 
@@ -74,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps({
             "ok": not errors,
             "errors": [error_json(e) for e in errors],
-            "files": [{"file": path, "forms": dict(heads)} for path, heads in summaries],
+            "files": [{"file": path, "forms": counts} for path, counts in summaries],
         }))
     elif errors:
         import sys
@@ -82,8 +57,8 @@ def run(args: argparse.Namespace) -> int:
         for e in errors:
             print(e, file=sys.stderr)
     else:
-        for path, heads in summaries:
-            print(f"{path}: ok ({summary(heads)})")
+        for path, counts in summaries:
+            print(f"{path}: ok ({summary(counts)})")
     return EXIT_BAD_INPUT if errors else EXIT_OK
 
 

@@ -60,26 +60,23 @@ def run(args: argparse.Namespace) -> int:
 
     forms = read_file(args.plan_file)
     program = program_from_forms(forms)
+    plan = program.plan(args.plan) if args.plan is not None else program.main_plan()
     path = world_path(args, forms)
     spec = load_world(path, args.overrides)
-    plan = program.plan(args.plan) if args.plan else program.main_plan()
     plan_args = [read(text, f"--arg {i + 1}") for i, text in enumerate(args.args)]
     if len(plan_args) != len(plan.params):
         raise InputError(f"plan '{plan.name.name}' takes {len(plan.params)} argument(s) "
                          f"(give each with --arg), given {len(plan_args)}")
     output_path(args.trace_out)
     output_path(args.snapshot)
-    projection = project(program, spec, args.seed, args.plan,
-                         {"plan_file": args.plan_file, "world_file": path}, args=plan_args)
-    try:
+    with project(program, spec, args.seed, args.plan,
+                 {"plan_file": args.plan_file, "world_file": path}, args=plan_args) as projection:
         if args.trace_out:
             projection.trace.save(args.trace_out)
         if args.snapshot:
             from projection.render import save_snapshot
 
             save_snapshot(projection.world, args.snapshot)
-    finally:
-        projection.world.close()
     report = summary(projection, args)
     print(json.dumps(report, indent=2) if args.json else human(report))
     return EXIT_OK if report["success"] else EXIT_FAILED

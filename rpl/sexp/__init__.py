@@ -5,9 +5,8 @@
 """
 
 from rpl.sexp.errors import InputError
-from rpl.sexp.printer import to_text
 from rpl.sexp.reader import ReadError, read, read_all, read_file
-from rpl.sexp.terms import NIL, Atom, Keyword, List, Span, Symbol, Term, Var, is_term, lst, sym
+from rpl.sexp.terms import NIL, Atom, Keyword, List, Span, Symbol, Term, Var, is_term, lst, sym, to_text
 
 __all__ = [
     "NIL", "Atom", "InputError", "Keyword", "List", "ReadError", "Span", "Symbol", "Term", "Var",

@@ -8,7 +8,8 @@ from functools import lru_cache
 from typing import Iterator
 
 from rpl.sexp.errors import InputError
-from rpl.sexp.printer import TOKEN, is_number_text
+from rpl.sexp.syntax import (ESCAPES, MAX_INTEGER_DIGITS, TOKEN, is_integer_text, is_number_text,
+                             is_plain_name)
 from rpl.sexp.terms import NIL, Keyword, List, Span, Symbol, Term, Var
 
 GRAMMAR = r"""
@@ -32,7 +33,7 @@ BLOCK_COMMENT: /#\|(?:.|\n)*?\|#/s
 %%ignore BLOCK_COMMENT
 """ % TOKEN
 
-_ESCAPES = {"n": "\n", "t": "\t", "r": "\r", '"': '"', "\\": "\\", "|": "|"}
+_HEX_ESCAPE = re.compile(r"x([0-9a-fA-F]{1,6});")
 _QUOTE = Symbol("quote")
 _DOT = object()
 
@@ -105,12 +106,21 @@ class _Builder:
         if text == ".":
             return _DOT
         if is_number_text(text):
-            return int(text) if re.fullmatch(r"[+-]?[0-9]+", text) else float(text)
+            if not is_integer_text(text):
+                return float(text)
+            if len(text.lstrip("+-")) > MAX_INTEGER_DIGITS:
+                self.fail(f"integer of {len(text.lstrip('+-'))} digits: at most "
+                          f"{MAX_INTEGER_DIGITS} digits are allowed", self.span(token))
+            return int(text)
         folded = text.lower()
         if folded[0] in "?:":
             if len(folded) == 1:
                 kind = "variable" if folded == "?" else "keyword"
                 self.fail(f"'{text}' needs a name: a {kind} is written {text}name", self.span(token))
+            kind = "variable" if folded[0] == "?" else "keyword"
+            if not is_plain_name(folded[1:]):
+                self.fail(f"{kind} name {text[1:]!r} has a character that cannot be written "
+                          f"unquoted (a {kind} name is printable symbol text)", self.span(token))
             return (Var if folded[0] == "?" else Keyword)(folded[1:])
         return NIL if folded == "nil" else Symbol(folded)
 
@@ -121,17 +131,25 @@ class _Builder:
         out, i = [], 0
         while i < len(body):
             c = body[i]
-            if c == "\\":
-                nxt = body[i + 1]
-                if nxt not in _ESCAPES:
-                    line = token.line + body.count("\n", 0, i)
-                    col = (i - body.rfind("\n", 0, i)) if "\n" in body[:i] else token.column + 1 + i
-                    self.fail(f"unknown escape '\\{nxt}' in {what}", Span(self.file, line, col))
-                out.append(_ESCAPES[nxt])
-                i += 2
-            else:
+            if c != "\\":
                 out.append(c)
                 i += 1
+                continue
+            nxt = body[i + 1]
+            if nxt in ESCAPES:
+                out.append(ESCAPES[nxt])
+                i += 2
+                continue
+            hexa = _HEX_ESCAPE.match(body, i + 1)
+            code = int(hexa.group(1), 16) if hexa else None
+            if code is None or code > 0x10FFFF or 0xD800 <= code <= 0xDFFF:
+                line = token.line + body.count("\n", 0, i)
+                col = (i - body.rfind("\n", 0, i)) if "\n" in body[:i] else token.column + 1 + i
+                cause = (f"unknown escape '\\{nxt}' in {what}" if nxt != "x" else
+                         f"bad escape in {what}: \\x is followed by hex digits and ';', e.g. \\x1b;")
+                self.fail(cause, Span(self.file, line, col))
+            out.append(chr(code))
+            i = hexa.end()
         return "".join(out)
 
 

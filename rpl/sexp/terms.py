@@ -1,10 +1,12 @@
-"""The atoms and lists that every file, query and plan is made of."""
+"""The atoms and lists that every file, query and plan is made of, and their canonical text."""
 
 from __future__ import annotations
 
 import weakref
 from dataclasses import dataclass
 from typing import Iterable, Union
+
+from rpl.sexp.syntax import float_text, integer_text, is_plain_name, escaped, symbol_text
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,8 +61,6 @@ class _Interned:
         return f"{type(self).__name__}({self.name!r})"
 
     def __str__(self) -> str:
-        from rpl.sexp.printer import to_text
-
         return to_text(self)
 
 
@@ -71,8 +71,6 @@ class Symbol(_Interned):
 
 
 def _check_plain(kind: str, name: str) -> None:
-    from rpl.sexp.printer import is_plain_name
-
     if not is_plain_name(name):
         raise ValueError(f"{kind} name {name!r} must be non-empty lower-case symbol text")
 
@@ -197,13 +195,9 @@ class List(tuple):
         return self
 
     def __repr__(self) -> str:
-        from rpl.sexp.printer import to_text
-
         return f"<List {to_text(self)}>"
 
     def __str__(self) -> str:
-        from rpl.sexp.printer import to_text
-
         return to_text(self)
 
 
@@ -228,3 +222,54 @@ def sym(name: str) -> Symbol:
 def lst(*items: Term, tail: Term | None = None) -> List:
     """A list of `items`, dotted with `tail` if given."""
     return List(items, tail)
+
+
+def atom_text(x: Term) -> str:
+    """The canonical text of an atom (anything but a non-empty List)."""
+    if x is NIL:
+        return "()"
+    if isinstance(x, Symbol):
+        return symbol_text(x.name)
+    if isinstance(x, Var):
+        return "?" + x.name
+    if isinstance(x, Keyword):
+        return ":" + x.name
+    if isinstance(x, str):
+        return escaped(x, '"')
+    if isinstance(x, bool):
+        raise TypeError(f"{x!r} is not an s-expression term (use the symbols t and nil)")
+    if isinstance(x, int):
+        return integer_text(x)
+    if isinstance(x, float):
+        return float_text(x)
+    raise TypeError(f"{type(x).__name__} {x!r} is not an s-expression term")
+
+
+def to_text(term: Term) -> str:
+    """The canonical text of `term`: `read(to_text(t)) == t` (iterative: any depth)."""
+    out: list[str] = []
+    stack: list[object] = [term]
+    while stack:
+        x = stack.pop()
+        if isinstance(x, _Text):
+            out.append(x)
+        elif isinstance(x, List) and x is not NIL:
+            stack.append(_CLOSE)
+            if x.tail is not NIL:
+                stack.append(x.tail)
+                stack.append(_DOT)
+            for i in range(len(x) - 1, -1, -1):
+                stack.append(tuple.__getitem__(x, i))
+                if i:
+                    stack.append(_SPACE)
+            out.append("(")
+        else:
+            out.append(atom_text(x))  # type: ignore[arg-type]
+    return "".join(out)
+
+
+class _Text(str):
+    """Literal output text on the printer's stack, as opposed to a term to print."""
+
+
+_CLOSE, _DOT, _SPACE = _Text(")"), _Text(" . "), _Text(" ")

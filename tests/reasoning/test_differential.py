@@ -5,8 +5,8 @@ import pytest
 from reasoning import Engine, ReasoningError
 from rpl.sexp import List
 
-from diff_programs import PROGRAMS
-from swi_prolog import SWIPL, normalize, run_swipl
+from tests.reasoning.diff_programs import PROGRAMS
+from tests.reasoning.swi_prolog import SWIPL, normalize, run_swipl
 
 LIMIT = 30  # solutions compared per query (some queries enumerate forever)
 

@@ -3,7 +3,7 @@
 import pytest
 
 from reasoning import (ArgumentError, CallError, Engine, InstantiationError, QueryError,
-                       ReasoningError, StepLimitExceeded, UndefinedPredicate, check_forms)
+                       ReasoningError, StepLimitExceeded, UndefinedPredicate, check_files)
 from rpl.sexp import InputError, List, Symbol, Var, read, read_all, to_text
 
 
@@ -93,10 +93,10 @@ def test_bad_clauses_point_at_the_input():
         e.consult("(<- (p) (findall ?x (q ?x)))")
 
 
-def test_check_forms_collects_every_error_with_its_span():
+def test_check_files_collects_every_error_with_its_span():
     forms = read_all('(<- 1)\n(def-fact-group g (p) (q))\n(load-extension "nope.hy")\n'
                      '(dynamic p)\n(def-plan x ())\n(<- (ok) (-> a))', "rules.rpl")
-    errors = check_forms(forms)
+    errors = check_files([forms])
     assert [str(e).split(": ")[0] for e in errors] == [
         "rules.rpl:1:5", "rules.rpl:2:23", "rules.rpl:3:1", "rules.rpl:4:10", "rules.rpl:6:10"]
     assert all(isinstance(e, InputError) for e in errors)

@@ -8,12 +8,11 @@ import json
 import os
 import random
 import stat
-import subprocess
 import sys
 
 import pytest
 
-from reasoning import CallError, Engine, QueryError, ReasoningError, Trace
+from reasoning import CallError, Engine, ReasoningError, Trace
 from rpl.cli import main
 from rpl.sexp import InputError, List, Symbol, Var, read, to_text
 

@@ -9,7 +9,7 @@ from reasoning import Engine, Trace
 from rpl.cli import main
 from rpl.sexp import to_text
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PLAN = str(ROOT / "examples" / "two-cups.rpl")
 WORLD = str(ROOT / "examples" / "worlds" / "two-cups.rpl")
 

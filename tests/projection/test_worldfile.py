@@ -4,10 +4,10 @@ from pathlib import Path
 
 import pytest
 
-from projection.worldfile import check_forms, load_world, used_world
+from projection.worldfile import check_files, load_world, used_world
 from rpl.sexp import InputError, read_all, read_file
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 WORLD = EXAMPLES / "worlds" / "two-cups.rpl"
 
 
@@ -65,14 +65,14 @@ def test_impossible_poses_point_at_their_clause(override, line, message):
     ('(use-world "nowhere.rpl")', 12, "world file nowhere.rpl not found"),
 ])
 def test_world_errors(text, column, message):
-    [error] = check_forms(read_all(text, "w.rpl"))
+    [error] = check_files([read_all(text, "w.rpl")])
     assert (error.span.file, error.span.line, error.span.column) == ("w.rpl", 1, column)
     assert message in error.message
 
 
 def test_l_shaped_table():
     text = "(def-world w (table c :shape l :x 0 :y 0 :length-x 2 :length-y 1.6 :depth 0.7) (robot :x -1 :y -1))"
-    assert check_forms(read_all(text, "w.rpl")) == []
+    assert check_files([read_all(text, "w.rpl")]) == []
 
 
 def test_plan_names_its_world():
@@ -89,7 +89,7 @@ WALLED = """(def-world walled
 
 def test_walls_are_obstacles():
     forms = read_all(WALLED, "w.rpl")
-    assert check_forms(forms) == []
+    assert check_files([forms]) == []
     from projection.worldfile import world_from_form
 
     spec = world_from_form(forms[0])
@@ -106,5 +106,5 @@ def test_robot_inside_a_wall_is_an_error():
         world_from_form(read_all(WALLED, "w.rpl")[0], ["robot.x=-0.55"])
     assert "robot at (-0.550, 1.000) is inside wall middle" in e.value.message
     assert e.value.span.line == 5
-    [error] = check_forms(read_all("(def-world w (table t :x 0 :y 0) (wall v :from (1 1)))", "w.rpl"))
+    [error] = check_files([read_all("(def-world w (table t :x 0 :y 0) (wall v :from (1 1)))", "w.rpl")])
     assert "wall v needs :to" in error.message

@@ -9,7 +9,7 @@ import pytest
 
 from rpl.cli import main
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 GOAL = "(def-goal (achieve (entity-picked-up ?o ?a)) (perceive ?o))\n"
 
 

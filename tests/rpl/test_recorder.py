@@ -1,34 +1,25 @@
 """A plan run recorded into a trace, and the paper's queries over it."""
 
-from pathlib import Path
+import pytest
 
 from reasoning import Engine, Trace
-from rpl.interpreter import Interpreter
-from rpl.locations import ExplicitPose, OffsetFromObjects, ResolverChain
-from rpl.process import InMemoryProcessModules
-from rpl.program import load_program
-from rpl.recorder import TraceRecorder
 from rpl.sexp import to_text
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
-CUPS = {"cup-1": {"type": "cup", "pose": (1.0, 0.2, 0.0)}, "cup-2": {"type": "cup", "pose": (1.0, -0.2, 0.0)}}
 
-
-def recorded_plan_a(**pm_options):
-    trace = Trace({"plan": "two-cups.rpl"})
-    pm = InMemoryProcessModules(CUPS, **pm_options)
-    interpreter = Interpreter(load_program([EXAMPLES / "two-cups.rpl"]), pm,
-                              ResolverChain([ExplicitPose(), OffsetFromObjects()]), [TraceRecorder(trace)])
-    result = interpreter.run()
-    trace.end(pm.clock.now())
-    return result, trace
+@pytest.fixture
+def recorded_plan_a(run_plan_a):
+    def run(**pm_options):
+        trace = Trace({"plan": "two-cups.rpl"})
+        result, _ = run_plan_a(trace=trace, **pm_options)
+        return result, trace
+    return run
 
 
 def solutions(engine, goal):
     return [{k: to_text(v) for k, v in s.items()} for s in engine.query(goal)]
 
 
-def test_trace_mirrors_the_task_tree():
+def test_trace_mirrors_the_task_tree(recorded_plan_a):
     result, trace = recorded_plan_a()
     tasks = list(result.tree.tasks())
     assert list(trace.tasks) == [t.id for t in tasks]
@@ -39,7 +30,7 @@ def test_trace_mirrors_the_task_tree():
         assert record.statuses == task.statuses
 
 
-def test_trace_round_trips_through_a_file(tmp_path):
+def test_trace_round_trips_through_a_file(recorded_plan_a, tmp_path):
     _, trace = recorded_plan_a()
     trace.save(tmp_path / "run.jsonl")
     loaded = Trace.load(tmp_path / "run.jsonl")
@@ -47,7 +38,7 @@ def test_trace_round_trips_through_a_file(tmp_path):
     assert [(t.goal, t.statuses) for t in loaded.tasks.values()] == [(t.goal, t.statuses) for t in trace.tasks.values()]
 
 
-def test_listing_1_pattern_matches_the_two_pick_ups():
+def test_listing_1_pattern_matches_the_two_pick_ups(recorded_plan_a):
     _, trace = recorded_plan_a()
     engine = Engine()
     engine.use_trace(trace)
@@ -61,7 +52,7 @@ def test_listing_1_pattern_matches_the_two_pick_ups():
     ]
 
 
-def test_listing_3_input_schema_matches_the_at_location_tasks():
+def test_listing_3_input_schema_matches_the_at_location_tasks(recorded_plan_a):
     _, trace = recorded_plan_a()
     engine = Engine()
     engine.use_trace(trace)
@@ -74,26 +65,40 @@ def test_listing_3_input_schema_matches_the_at_location_tasks():
     assert found[0]["?location-1"].startswith("(a location (to pick-up) (an object (type cup) (name cup-1))")
 
 
-def test_listing_2_finds_no_flaw_when_the_robot_arrives_exactly():
+LISTING_2 = """
+    (and (task-goal ?task (achieve (loc robot ?goal-loc)))
+         (task-status ?task done ?t)
+         (holds (loc robot ?robot-loc) (at ?t))
+         (not (== ?goal-loc ?robot-loc)))"""
+
+
+def test_listing_2_finds_no_flaw_when_the_robot_arrives_exactly(recorded_plan_a):
     _, trace = recorded_plan_a()
     engine = Engine()
     engine.use_trace(trace)
     navigations = solutions(engine, "(and (task-goal ?task (achieve (loc robot ?goal-loc))) (task-status ?task done ?t))")
     assert len(navigations) == 2
-    # the in-memory process modules record no robot fluent, so Listing 2 has nothing to compare
-    # with and finds no flaw; the projection test checks it against real localization error
-    assert solutions(engine, """
-        (and (task-goal ?task (achieve (loc robot ?goal-loc)))
-             (task-status ?task done ?t)
-             (holds (loc robot ?robot-loc) (at ?t))
-             (not (== ?goal-loc ?robot-loc)))""") == []
+    arrived = solutions(engine, "(and (task-goal ?task (achieve (loc robot ?goal-loc))) (task-status ?task done ?t)"
+                                " (holds (loc robot ?robot-loc) (at ?t)))")
+    assert [s["?robot-loc"] for s in arrived] == [s["?goal-loc"] for s in navigations]
+    assert solutions(engine, LISTING_2) == []
 
 
-def test_achieved_goals_hold_afterwards_and_failures_are_recorded():
+def test_listing_2_finds_every_navigation_that_missed_its_goal(recorded_plan_a):
+    _, trace = recorded_plan_a(arrival_error=(0.02, 0.0, 0.0))
+    engine = Engine()
+    engine.use_trace(trace)
+    flaws = solutions(engine, LISTING_2)
+    assert len(flaws) == 2
+    assert all(f["?goal-loc"] != f["?robot-loc"] for f in flaws)
+
+
+def test_achieved_goals_hold_afterwards_and_failures_are_recorded(recorded_plan_a):
     _, trace = recorded_plan_a(outcomes={"pick-up": [None, "grasp-failed"]})
     engine = Engine()
     engine.use_trace(trace)
-    held = solutions(engine, "(holds (achieved (entity-picked-up ?o ?arm)) (at 29.0))")
+    [first_done] = solutions(engine, "(and (task-goal ?t (achieve (entity-picked-up ?o left))) (task-ended-at ?t ?end))")
+    held = solutions(engine, f"(holds (achieved (entity-picked-up ?o ?arm)) (at {first_done['?end']}))")
     assert [s["?arm"] for s in held] == ["left"]
     failed = solutions(engine, "(and (task-outcome ?t failed) (task-goal ?t (perform ?a)))")
     assert len(failed) == 1

@@ -1,43 +1,22 @@
 """The plan interpreter and its task tree, against the in-memory process modules."""
 
-from pathlib import Path
-
 import pytest
 
-from rpl.checker import SPECIAL_FORMS, check_forms
+from rpl.checker import check_plan_files
 from rpl.designators import Designator
 from rpl.failures import PlanError
-from rpl.interpreter import FORMS, Interpreter
-from rpl.locations import ExplicitPose, OffsetFromObjects, ResolverChain
-from rpl.process import InMemoryProcessModules
-from rpl.program import load_program, program_of
+from rpl.interpreter import Interpreter
+from rpl.program import program_of
 from rpl.sexp import List, Symbol, read, read_all, to_text
-
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
-CUPS = {"cup-1": {"type": "cup", "pose": (1.0, 0.2, 0.0)}, "cup-2": {"type": "cup", "pose": (1.0, -0.2, 0.0)}}
-
-
-def run_plan_a(**pm_options):
-    program = load_program([EXAMPLES / "two-cups.rpl"])
-    pm = InMemoryProcessModules(CUPS, **pm_options)
-    interpreter = Interpreter(program, pm, ResolverChain([ExplicitPose(), OffsetFromObjects()]))
-    return interpreter.run(), pm
-
-
-def run_text(text, objects=CUPS, **pm_options):
-    forms = read_all(text, "test.rpl")
-    errors = check_forms([forms])
-    assert not errors, errors
-    pm = InMemoryProcessModules(objects, **pm_options)
-    interpreter = Interpreter(program_of([forms]), pm, ResolverChain([ExplicitPose(), OffsetFromObjects()]))
-    return interpreter.run(), pm
+from rpl.testing import InMemoryProcessModules
+from tests.conftest import CUPS
 
 
 def kinds(task):
     return [child.kind.name for child in task.children]
 
 
-def test_plan_a_task_tree():
+def test_plan_a_task_tree(run_plan_a):
     result, pm = run_plan_a()
     assert result.success and result.failure is None
     [plan] = result.tree.roots
@@ -57,7 +36,7 @@ def test_plan_a_task_tree():
     assert pm.holding() == {"left": "cup-1", "right": "cup-2"}
 
 
-def test_statuses_and_times():
+def test_statuses_and_times(run_plan_a):
     result, _ = run_plan_a()
     for task in result.tree.tasks():
         assert [s for s, _ in task.statuses] == ["created", "running", "done"]
@@ -69,7 +48,7 @@ def test_statuses_and_times():
     assert result.tree.roots[0].time_of("done") == 2 * (1.0 + 10.0 + 4.0)
 
 
-def test_at_location_goal_has_the_papers_shape():
+def test_at_location_goal_has_the_papers_shape(run_plan_a):
     result, _ = run_plan_a()
     at_location = result.tree.roots[0].children[0].children[1]
     goal = at_location.goal
@@ -79,7 +58,7 @@ def test_at_location_goal_has_the_papers_shape():
     assert at_location.code.span is not None and at_location.code.span.line == 17
 
 
-def test_paths_are_stable_across_runs():
+def test_paths_are_stable_across_runs(run_plan_a):
     first, _ = run_plan_a()
     second, _ = run_plan_a()
     paths = [to_text(t.path) for t in first.tree.tasks()]
@@ -89,7 +68,7 @@ def test_paths_are_stable_across_runs():
     assert paths[1] == "((achieve (entity-picked-up ?cup-1 left) 1) (plan fetch-two-cups 1))"
 
 
-def test_failing_perform_fails_its_ancestors():
+def test_failing_perform_fails_its_ancestors(run_plan_a):
     result, pm = run_plan_a(outcomes={"pick-up": [None, "grasp-failed"]})
     assert not result.success and result.failure.kind == "grasp-failed"
     plan = result.tree.roots[0]
@@ -112,7 +91,7 @@ GOALS = """
 """
 
 
-def test_retry_after_failure():
+def test_retry_after_failure(run_text):
     result, pm = run_text(GOALS + """
 (def-plan p ()
   (with-designators ((?cup (an object (type cup))))
@@ -125,7 +104,7 @@ def test_retry_after_failure():
     assert [to_text(a.path[0]) for a in achieves][-1].endswith(" 3)")
 
 
-def test_retry_budget_exhausted():
+def test_retry_budget_exhausted(run_text):
     result, _ = run_text(GOALS + """
 (def-plan p ()
   (with-designators ((?cup (an object (type cup))))
@@ -135,7 +114,7 @@ def test_retry_budget_exhausted():
     assert len(result.tree.roots[0].children) == 2
 
 
-def test_handler_return_and_unhandled_class():
+def test_handler_return_and_unhandled_class(run_text):
     result, _ = run_text("""
 (def-plan p ()
   (let ((?v (with-failure-handling ((object-not-found ?e (return ?e)))
@@ -149,7 +128,7 @@ def test_handler_return_and_unhandled_class():
     assert result.failure.kind == "my-failure" and result.failure.message == "nope"
 
 
-def test_first_matching_def_goal_in_file_order():
+def test_first_matching_def_goal_in_file_order(run_text):
     result, pm = run_text("""
 (def-goal (achieve (greeted ?who)) (fail wrong "not this one"))
 (def-goal (achieve (greeted world)) (seq 1))
@@ -170,7 +149,7 @@ def test_no_matching_goal_at_run_time_is_a_plan_error():
     assert interpreter.tree.roots[0].status == "failed"
 
 
-def test_at_location_skips_navigation_when_there():
+def test_at_location_skips_navigation_when_there(run_text):
     result, pm = run_text("""
 (def-plan p ()
   (with-designators ((?here (a location (pose 1.0 2.0 0.5))))
@@ -183,7 +162,7 @@ def test_at_location_skips_navigation_when_there():
     assert pm.robot_pose() == (1.0, 2.0, 0.5)
 
 
-def test_designators_nest_and_repeat_keys():
+def test_designators_nest_and_repeat_keys(run_text):
     result, _ = run_text("""
 (def-plan p ()
   (with-designators ((?c1 (an object (type cup) (name cup-1)))
@@ -198,19 +177,19 @@ def test_designators_nest_and_repeat_keys():
         "(an object (type cup) (name cup-2)) (the object (type cup)))")
 
 
-def test_perceive_updates_the_designator_and_resolution_uses_it():
+def test_perceive_updates_the_designator_and_resolution_uses_it(run_text):
     result, pm = run_text(GOALS + """
 (def-plan p ()
   (with-designators ((?cup (an object (type cup) (name cup-2))))
     (achieve (entity-picked-up ?cup right))
     ?cup))""")
     cup = result.value
-    assert cup.belief.name == "cup-2" and cup.belief.pose == (1.0, -0.2, 0.0)
+    assert cup.belief.name == "cup-2" and cup.belief.mean == (1.0, -0.2, 0.0)
     navigate = [a for a in pm.log if a[1] == "navigate"][0]
     assert navigate[2][0][:2] == pytest.approx((0.4, -0.2))
 
 
-def test_let_if_seq_par_and_plan_calls():
+def test_let_if_seq_par_and_plan_calls(run_text):
     result, _ = run_text("""
 (def-plan p ()
   (let ((?a 1) (?b (double ?a)))
@@ -221,11 +200,15 @@ def test_let_if_seq_par_and_plan_calls():
     assert [to_text(t.goal) for t in plan_tasks] == ["(p)", "(double 1)"]
 
 
-def test_interpreter_and_checker_agree_on_special_forms():
-    assert set(FORMS) == set(SPECIAL_FORMS)
+def test_every_special_form_documents_its_shape():
+    from rpl.forms import FORMS
+
+    for head, form in FORMS.items():
+        assert form.usage.startswith(f"({head.name}") and form.name == head.name
+        assert form.run.__doc__.startswith(f"`({head.name}"), head
 
 
-def test_task_results_are_values():
+def test_task_results_are_values(run_plan_a):
     result, _ = run_plan_a()
     perceive = result.tree.roots[0].children[0].children[0]
     assert isinstance(perceive.result, Designator)
@@ -235,12 +218,12 @@ def test_task_results_are_values():
 def test_endless_recursion_is_a_plan_error_not_a_crash():
     forms = read_all("(def-plan p () (p))", "r.rpl")
     interpreter = Interpreter(program_of([forms]), InMemoryProcessModules({}))
-    with pytest.raises(PlanError, match="r.rpl:1:1: plan 'p' nests tasks too deeply"):
+    with pytest.raises(PlanError, match=r"r.rpl:1:16: tasks nest deeper than 10000 levels"):
         interpreter.run()
     assert all(t.status == "failed" for t in interpreter.tree.tasks())
 
 
-def test_an_action_without_an_arm_takes_a_free_one():
+def test_an_action_without_an_arm_takes_a_free_one(run_text):
     result, pm = run_text("""
 (def-plan p ()
   (with-designators ((?c1 (an object (name cup-1))) (?c2 (an object (name cup-2))))
@@ -255,7 +238,7 @@ def test_an_action_without_an_arm_takes_a_free_one():
         ("cup-1", "right"), ("cup-2", "left"), ("cup-1", "right", (1.0, 1.0, 0.0)), ("cup-1", "right")]
 
 
-def test_fail_with_a_caught_failure_raises_it_again():
+def test_fail_with_a_caught_failure_raises_it_again(run_text):
     result, _ = run_text("""
 (def-plan p ()
   (with-failure-handling ((plan-failure ?e (fail ?e)))
@@ -263,7 +246,7 @@ def test_fail_with_a_caught_failure_raises_it_again():
     assert result.failure.kind == "grasp-failed" and result.failure.message == "slipped"
 
 
-def test_return_from_inside_a_task_leaves_the_task_cleanly():
+def test_return_from_inside_a_task_leaves_the_task_cleanly(run_text):
     result, _ = run_text("""
 (def-plan p ()
   (with-failure-handling ((plan-failure ?e (at-location ((a location (pose 0.0 0.0 0.0))) (return 5))))
@@ -282,5 +265,5 @@ def test_plan_arguments_are_evaluated_like_code():
 
 def test_dotted_forms_are_check_errors():
     for text, column in [("(def-plan p () . x)", 1), ("(def-plan p () (perceive (an object . ?x)))", 26)]:
-        [error] = check_forms([read_all(text, "d.rpl")])
+        [error] = check_plan_files([read_all(text, "d.rpl")])
         assert error.span.column == column and "dotted tail" in error.message

@@ -1,0 +1,115 @@
+"""Process modules that perform a plan's primitives in a projection `World`.
+
+The robot decides on its beliefs (its believed base pose, perceived object poses); the physics
+decides the outcome. Each operation's new log records are copied into the trace as they
+happen (`rpl.world_log`), and a failed operation is the plan failure of its class.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+from projection.belief import Belief
+from projection.geometry import Pose2D
+from reasoning.trace import Trace
+from rpl.clock import WorldClock
+from rpl.designators import Designator
+from rpl.failures import PlanFailure
+from rpl.process import ProcessModules, name_of, pose_term
+from rpl.sexp import Symbol, to_text
+from rpl.world_log import record_log
+
+if TYPE_CHECKING:
+    from projection.outcome import Outcome
+    from projection.specs import WorldSpec
+    from projection.world import World
+
+FAILURES = {"navigate": "navigation-failed", "perceive": "object-not-found",
+            "pick-up": "grasp-failed", "put-down": "put-down-failed"}
+"""The plan failure class of each failed operation."""
+
+
+class WorldProcessModules(ProcessModules):
+    """The plan's primitives performed in a projection `World`, its log copied into `trace`.
+
+    With `reperceive` (the default) a pick-up first looks at the object again from where the
+    robot stands, as a real robot's grasping routine does, so the grasp is planned on a
+    close-range estimate while the base pose still came from the belief the location was
+    resolved with.
+    """
+
+    def __init__(self, world: "World", trace: Trace | None = None, reperceive: bool = True):
+        self.world = world
+        self.trace = trace
+        self.reperceive = reperceive
+        self.clock = WorldClock(world)
+        self._copied = 0
+        self.copy_log()
+
+    @property
+    def spec(self) -> "WorldSpec":
+        """The world's map: tables, walls, objects as first placed, noise model."""
+        return self.world.spec
+
+    def copy_log(self) -> None:
+        """Copy the world's new log records into the trace."""
+        if self.trace is not None:
+            for record in self.world.log[self._copied:]:
+                record_log(self.trace, record)
+        self._copied = len(self.world.log)
+
+    def _outcome(self, action: str, outcome: "Outcome", subject: str) -> "Outcome":
+        self.copy_log()
+        if not outcome.success:
+            raise PlanFailure(FAILURES[action], f"{action} {subject}: {outcome.reason}",
+                              Symbol(outcome.reason) if outcome.reason else None)
+        return outcome
+
+    def robot_pose(self) -> Pose2D:
+        """Where the robot believes it is."""
+        return tuple(self.world.robot_belief)  # type: ignore[return-value]
+
+    def holding(self) -> dict[str, str]:
+        """Object names by the arm that holds them."""
+        return {arm: held.name for arm, held in self.world.held.items()}
+
+    def object_for(self, designator: Designator) -> str:
+        """The world object a designator describes: by name, else the nearest free one of its type."""
+        objects = self.world.spec.objects
+        name = designator.name
+        if name is not None:
+            if all(o.name != name for o in objects):
+                raise PlanFailure("object-not-found", f"the world has no object named {name}")
+            return name
+        kind = designator.get("type")
+        held = {h.name for h in self.world.held.values()}
+        candidates = [o for o in objects if (kind is None or o.type == getattr(kind, "name", kind))
+                      and o.name not in held]
+        if not candidates:
+            raise PlanFailure("object-not-found", f"no object matches {designator}")
+        # the camera measures distances from where the robot truly is, whatever it believes
+        x, y, _ = self.world.robot_pose()
+        return min(candidates, key=lambda o: math.hypot(o.x - x, o.y - y)).name
+
+    def perceive(self, designator: Designator) -> Belief:
+        """Look for the object and estimate its pose."""
+        name = self.object_for(designator)
+        return self._outcome("perceive", self.world.perceive(name), name).belief
+
+    def navigate(self, pose: Pose2D) -> None:
+        """Drive to `pose` around the tables."""
+        self._outcome("navigate", self.world.navigate(pose), f"to {to_text(pose_term(pose))}")
+
+    def pick_up(self, obj: Designator, arm: str) -> None:
+        """Grasp the object by its handle and lift it."""
+        name = name_of(obj)
+        if self.reperceive:
+            obj.belief = self.perceive(obj)
+        believed = obj.belief.mean if obj.belief is not None else None
+        self._outcome("pick-up", self.world.pick_up(name, arm, believed), f"{name} with the {arm} arm")
+
+    def put_down(self, obj: Designator, arm: str, pose: Pose2D) -> None:
+        """Put the object held in `arm` down at `pose`."""
+        name = name_of(obj)
+        self._outcome("put-down", self.world.put_down(name, arm, pose), f"{name} from the {arm} arm")

@@ -1,0 +1,62 @@
+"""Fixtures shared by the test packages: the examples, a scripted in-memory world, the CLI."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from reasoning.trace import Trace
+from rpl.cli import main
+from rpl.interpreter import Interpreter
+from rpl.locations import ExplicitPose, ResolverChain
+from rpl.program import load_program, program_from_forms
+from rpl.recorder import TraceRecorder
+from rpl.sexp import read_all
+from rpl.testing import InMemoryProcessModules, OffsetFromObjects
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+CUPS = {"cup-1": {"type": "cup", "pose": (1.0, 0.2, 0.0)}, "cup-2": {"type": "cup", "pose": (1.0, -0.2, 0.0)}}
+
+
+@pytest.fixture
+def examples() -> Path:
+    """The folder of shipped example plans and worlds."""
+    return EXAMPLES
+
+
+def _run(program, objects, trace: Trace | None, pm_options: dict):
+    pm = InMemoryProcessModules(objects, trace=trace, **pm_options)
+    listeners = [TraceRecorder(trace)] if trace is not None else []
+    interpreter = Interpreter(program, pm, ResolverChain([ExplicitPose(), OffsetFromObjects()]), listeners)
+    result = interpreter.run()
+    if trace is not None:
+        trace.end(pm.clock.now())
+    return result, pm
+
+
+@pytest.fixture
+def run_plan_a():
+    """Run the paper's Plan A (examples/two-cups.rpl) in memory: (result, process modules)."""
+    def run(trace: Trace | None = None, objects=CUPS, **pm_options):
+        return _run(load_program([EXAMPLES / "two-cups.rpl"]), objects, trace, pm_options)
+    return run
+
+
+@pytest.fixture
+def run_text():
+    """Check and run plan text in memory: (result, process modules)."""
+    def run(text: str, objects=CUPS, trace: Trace | None = None, **pm_options):
+        return _run(program_from_forms(read_all(text, "test.rpl")), objects, trace, pm_options)
+    return run
+
+
+@pytest.fixture
+def cli(capsys):
+    """Run `rpl` in-process: (exit code, parsed JSON stdout or None, stderr) with --json."""
+    def run(command: str, *args: str):
+        code = main([command, "--json", *args])
+        captured = capsys.readouterr()
+        return code, (json.loads(captured.out) if captured.out else None), captured.err
+    return run
