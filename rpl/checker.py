@@ -19,7 +19,8 @@ from rpl.library import library_forms
 from rpl.process import ACTIONS
 from rpl.sexp import NIL, InputError, List, Span, Symbol, Term, Var, to_text
 
-DEF_PLAN, DEF_GOAL, ACHIEVE, FAIL = (Symbol(n) for n in ("def-plan", "def-goal", "achieve", "fail"))
+DEF_PLAN, DEF_GOAL, ACHIEVE, FAIL, POSE = (Symbol(n) for n in ("def-plan", "def-goal", "achieve", "fail",
+                                                                 "pose"))
 OWN_HEADS = frozenset({DEF_PLAN, DEF_GOAL})
 
 
@@ -236,6 +237,8 @@ class Checker:
             return [Job("value", form[2], form.span_at(2), scope)]
         if form[1].name == "action":
             self.action(form)
+        elif form[1].name == "location":
+            self.location(form)
         jobs = []
         for i in range(2, len(form)):
             prop = form[i]
@@ -268,6 +271,27 @@ class Checker:
         for key in ACTIONS[kind[1].name]:
             if Symbol(key) not in props:
                 self.error(f"a {kind[1].name} action needs ({key} ...)", form.span)
+        for key in ("goal", "location"):
+            prop = props.get(Symbol(key))
+            if isinstance(prop, List) and not is_designator_form(prop):
+                self.pose_value(prop)
+
+    def pose_value(self, prop: List) -> None:
+        """`(KEY VALUE)` whose value is a pose: a variable, a location designator or (pose X Y YAW)."""
+        value = prop[1] if len(prop) == 2 else None
+        if isinstance(value, Var) or is_designator_form(value):
+            return
+        if is_pose_form(value):
+            return
+        self.error(f"({prop[0].name} ...) takes a variable, a location designator or (pose X Y YAW), "
+                   f"not {to_text(prop.rest(1)) if len(prop) != 2 else to_text(value)}", prop.span)
+
+    def location(self, form: List) -> None:
+        """A location designator written out: its (pose X Y YAW) has three numbers."""
+        for prop in form[2:]:
+            if isinstance(prop, List) and prop and prop[0] is POSE and not is_pose_form(prop):
+                self.error(f"a location's pose is (pose X Y YAW) with numbers or variables, "
+                           f"not {to_text(prop)}", prop.span)
 
     # -- achieve and goal matching -------------------------------------------------------
 
@@ -277,6 +301,13 @@ class Checker:
             if unify(from_sexp(goal, {}), from_sexp(pattern, {}), []):
                 return True
         return False
+
+
+def is_pose_form(term: Term) -> bool:
+    """True for `(pose X Y YAW)` with each of X, Y, YAW a number or a variable."""
+    return (isinstance(term, List) and len(term) == 4 and term.is_proper and term[0] is POSE
+            and all(isinstance(v, Var) or (isinstance(v, (int, float)) and not isinstance(v, bool))
+                    for v in term[1:]))
 
 
 def raised_classes(form: Term) -> set[str]:

@@ -33,16 +33,19 @@ stops here with a plan error)."""
 
 @dataclass
 class RunResult:
-    """What became of a plan run: the task tree, the plan's value or its failure."""
+    """What became of a plan run: the task tree, and the plan's value, its failure, or the
+    plan error that stopped it (a mistake in the plan found while it ran)."""
 
     tree: TaskTree
     value: Any = None
     failure: PlanFailure | None = None
+    error: PlanError | None = None
 
     @property
     def success(self) -> bool:
-        """True if every top-level task is done."""
-        return all(task.status == "done" for task in self.tree.roots)
+        """True if the run ended without failure or error and every top-level task is done."""
+        return (self.failure is None and self.error is None
+                and all(task.status == "done" for task in self.tree.roots))
 
 
 def drive(root: Step) -> Any:
@@ -97,8 +100,11 @@ class Interpreter:
         self.tolerance = tolerance
 
     def run(self, plan: str | None = None, args: Sequence[Any] = ()) -> RunResult:
-        """Run plan `plan` (default: the program's first) with `args` in a new task tree;
-        failures end up in the result, plan errors are raised.
+        """Run plan `plan` (default: the program's first) with `args` in a new task tree.
+
+        Failures and plan errors met while the plan runs end the run and are in the result, with
+        the task tree as far as it got; a plan that cannot start (unknown, wrong arguments)
+        raises its PlanError.
 
         Arguments are evaluated as plan code would be: `(an object (type cup))` is a designator.
         """
@@ -112,6 +118,8 @@ class Interpreter:
             result.value = drive(self._main(definition, args))
         except PlanFailure as failure:
             result.failure = failure
+        except PlanError as error:
+            result.error = error
         return result
 
     def _main(self, definition: PlanDef, args: Sequence[Any]) -> Step:
@@ -128,7 +136,7 @@ class Interpreter:
 
         `body(task)` returns the task's value, or a generator that computes it.
         """
-        if parent is not None and len(parent.path) >= MAX_TASK_DEPTH:
+        if parent is not None and parent.depth + 1 >= MAX_TASK_DEPTH:
             raise PlanError(f"tasks nest deeper than {MAX_TASK_DEPTH} levels (the limit of a plan "
                             "run): does a plan or goal call itself without end?", _span(code))
         task = self.tree.create(kind, goal, code, label, parent)

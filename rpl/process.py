@@ -20,7 +20,7 @@ def pose_of(value: Any, span: Span | None = None) -> Pose2D:
         return value.pose
     if isinstance(value, List) and len(value) == 4 and value[0] is Symbol("pose"):
         value = tuple(value[1:])
-    if isinstance(value, tuple) and len(value) == 3 and all(
+    if type(value) is tuple and len(value) == 3 and all(
         isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value
     ):
         return (float(value[0]), float(value[1]), float(value[2]))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Iterator, Protocol
 
 from reasoning.trace import STATUSES
@@ -18,12 +19,23 @@ class Task:
     kind: Symbol
     goal: Term
     code: Term
-    path: List
+    part: List
     parent: "Task | None" = None
     children: list["Task"] = field(default_factory=list)
     statuses: list[tuple[str, float]] = field(default_factory=list)
     result: Any = None
     error: Term | None = None
+    depth: int = 0
+    """How many tasks enclose this one (0 for a root)."""
+
+    @cached_property
+    def path(self) -> List:
+        """Where the task sits: its path part `(KIND LABEL N)` and its ancestors', innermost first."""
+        parts, task = [], self
+        while task is not None:
+            parts.append(task.part)
+            task = task.parent
+        return List(parts)
 
     @property
     def status(self) -> str:
@@ -74,9 +86,8 @@ class TaskTree:
         kind_symbol = Symbol(kind)
         key = (parent.id if parent else 0, kind_symbol, label)
         count = self._counts[key] = self._counts.get(key, 0) + 1
-        part = List((kind_symbol, label, count))
-        path = List((part, *parent.path)) if parent else List((part,))
-        task = Task(self._next_id, kind_symbol, goal, code, path, parent)
+        task = Task(self._next_id, kind_symbol, goal, code, List((kind_symbol, label, count)), parent,
+                    depth=parent.depth + 1 if parent else 0)
         self._next_id += 1
         (parent.children if parent else self.roots).append(task)
         for listener in self.listeners:

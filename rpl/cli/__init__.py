@@ -1,7 +1,9 @@
 """The `rpl` command: one subcommand per job, `--json` on each, one-line errors.
 
 Each subcommand lives in its own module here with `add_arguments(parser)` and `run(args) -> int`;
-modules import heavy libraries inside `run`, so that `rpl --help` stays fast.
+modules import heavy libraries inside `run`, so that `rpl --help` stays fast. Everything the
+command prints goes through `say`, which escapes control characters, so that no input can
+write raw escape codes to the user's terminal.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import json
 import sys
 
 from rpl.sexp.errors import InputError
+from rpl.sexp.syntax import printable
 
 COMMANDS = {
     "check": "check plan, world, fact and rule files without running them",
@@ -19,18 +22,32 @@ COMMANDS = {
     "query": "ask a Prolog-style query of clause files and an execution trace",
 }
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
 class RunFailed(Exception):
     """A run that could not complete for a reason other than bad input (exit code 1)."""
 
 
+class UsageError(InputError):
+    """A command line that does not parse: the message names the command and points at --help."""
+
+
 class Parser(argparse.ArgumentParser):
     """An argument parser whose errors are one line (and a pointer to --help), exit code 2."""
 
     def error(self, message: str):
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        raise UsageError(f"{self.prog}: error: {message} (see {self.prog} --help)")
+
+
+def version() -> str:
+    """The installed version of rpl-planner."""
+    from importlib.metadata import PackageNotFoundError, version as installed
+
+    try:
+        return installed("rpl-planner")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -39,10 +56,12 @@ def build_parser() -> argparse.ArgumentParser:
         prog="rpl",
         description="Plan, project, query and transform robot plans written in RPL.",
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    parser.add_argument("--version", action="version", version=f"rpl {version()}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=Parser)
     for name, help_text in COMMANDS.items():
         module = importlib.import_module(f"rpl.cli.{name}")
-        p = sub.add_parser(name, help=help_text, description=module.__doc__)
+        p = sub.add_parser(name, help=help_text, description=module.__doc__,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
         p.add_argument("--json", action="store_true", help="print machine-readable JSON")
         module.add_arguments(p)
         p.set_defaults(run=module.run)
@@ -51,17 +70,26 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run `rpl` with `argv` (default: the process arguments) and return its exit code."""
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = argparse.Namespace(command=None, json="--json" in argv)
     try:
+        args = build_parser().parse_args(argv)
         return args.run(args)
+    except SystemExit as e:  # --help and --version
+        return e.code if isinstance(e.code, int) else EXIT_OK
     except InputError as e:
         return report_error(args, str(e), EXIT_BAD_INPUT)
     except RunFailed as e:
         return report_error(args, str(e), EXIT_FAILED)
     except KeyboardInterrupt:
-        return report_error(args, "interrupted", 130)
+        return report_error(args, "interrupted", EXIT_INTERRUPTED)
     except BrokenPipeError:
         return EXIT_FAILED
+
+
+def say(text: str = "", file=None) -> None:
+    """Print `text` (a line or several) with control characters escaped."""
+    print(printable(text), file=file or sys.stdout)
 
 
 def report_error(args: argparse.Namespace, message: str, code: int) -> int:
@@ -69,14 +97,19 @@ def report_error(args: argparse.Namespace, message: str, code: int) -> int:
 
     A message that starts with its place (`file:line:col: ...`) is printed as it is.
     """
-    message = " ".join(message.split())
-    print(f"rpl {args.command}: error: {message}" if ":" not in message.split(" ")[0] else message,
-          file=sys.stderr)
+    message = printable(" ".join(message.split()))
+    prefix = f"rpl {args.command}: error: " if args.command else "rpl: error: "
+    placed = ":" in message.split(" ")[0] or message.startswith("rpl ")
+    say(message if placed else prefix + message, file=sys.stderr)
     if getattr(args, "json", False):
         print(json.dumps({"ok": False, "error": message}))
     return code
 
 
 def entry() -> None:
-    """The console script."""
-    sys.exit(main())
+    """The console script (Ctrl-C while the program starts up is an interruption too)."""
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:
+        print("rpl: interrupted", file=sys.stderr)
+        sys.exit(EXIT_INTERRUPTED)

@@ -1,18 +1,23 @@
 """Project a plan: run it in the pybullet simulation and report its tasks and outcome.
 
 The world is `--world FILE` or the plan file's `(use-world "FILE")`; `--set NAME.KEY=VALUE`
-changes it (e.g. `--set cup-2.y=-0.3`). Exit 0 if every top-level task is done, 1 if the plan
-failed, 2 for bad input.
+changes it (e.g. `--set cup-2.y=-0.3`). The task tree is printed one task per line: status,
+start and end in simulated seconds, and the task's goal indented by its depth (goals longer
+than a line end in `...`; --json has them whole). A failed run still prints the tree as far
+as it got, marks the task where it failed with `<-`, and writes the trace and the snapshot.
+
+Exit 0 if every top-level task is done, 1 if the plan failed, 2 for bad input, including a
+mistake in the plan found while it ran (such as an achieve that no def-goal matches).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
 
-from rpl.cli import EXIT_FAILED, EXIT_OK
-from rpl.sexp import InputError
+from rpl.cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, say
+from rpl.cli.arguments import check_outputs, seed
+from rpl.sexp import InputError, ReadError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -23,21 +28,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="an argument of the plan, as an s-expression, e.g. "
                              "'(an object (name cup-1))' (repeatable, in order)")
     parser.add_argument("--world", metavar="W", help="world file (default: the plan's use-world)")
-    parser.add_argument("--seed", type=int, default=0, metavar="S", help="seed of all noise (default 0)")
+    parser.add_argument("--seed", type=seed, default=0, metavar="S",
+                        help="seed of all noise, 0 to 2^63 - 1 (default 0)")
     parser.add_argument("--set", action="append", default=[], metavar="K=V", dest="overrides",
                         help="override a world value, e.g. cup-2.y=0.35 (repeatable)")
     parser.add_argument("--trace-out", metavar="T.jsonl", help="write the execution trace here")
-    parser.add_argument("--snapshot", metavar="P.png", help="write a picture of the final scene here")
-
-
-def output_path(path: str | None) -> None:
-    """Raise unless a file can be written at `path` (checked before the run, so nothing is half done)."""
-    if path is None:
-        return
-    if os.path.isdir(path):
-        raise InputError(f"cannot write {path}: it is a directory")
-    if not os.path.isdir(os.path.dirname(os.path.abspath(path))):
-        raise InputError(f"cannot write {path}: no such directory")
+    parser.add_argument("--snapshot", metavar="P.png", help="write a PNG picture of the final scene here")
 
 
 def world_path(args: argparse.Namespace, forms) -> str:
@@ -51,25 +47,38 @@ def world_path(args: argparse.Namespace, forms) -> str:
     return path
 
 
+def plan_arguments(texts: list[str]) -> list:
+    """The terms of the --arg values, in order; a bad one names its --arg."""
+    from rpl.sexp import read
+
+    terms = []
+    for i, text in enumerate(texts, start=1):
+        try:
+            terms.append(read(text, f"--arg {i}"))
+        except ReadError as e:
+            raise InputError(f"--arg {i} ({text!r}): {e.cause} at column {e.column}") from None
+    return terms
+
+
 def run(args: argparse.Namespace) -> int:
     """Project the plan and print what happened."""
     from projection.worldfile import load_world
     from rpl.program import program_from_forms
     from rpl.projector import project
-    from rpl.sexp import read, read_file
+    from rpl.sexp import read_file
 
     forms = read_file(args.plan_file)
     program = program_from_forms(forms)
     plan = program.plan(args.plan) if args.plan is not None else program.main_plan()
     path = world_path(args, forms)
     spec = load_world(path, args.overrides)
-    plan_args = [read(text, f"--arg {i + 1}") for i, text in enumerate(args.args)]
+    plan_args = plan_arguments(args.args)
     if len(plan_args) != len(plan.params):
         raise InputError(f"plan '{plan.name.name}' takes {len(plan.params)} argument(s) "
                          f"(give each with --arg), given {len(plan_args)}")
-    output_path(args.trace_out)
-    output_path(args.snapshot)
-    with project(program, spec, args.seed, args.plan,
+    check_outputs([args.plan_file, path], {"--trace-out": args.trace_out, "--snapshot": args.snapshot},
+                  {"--snapshot": ".png"})
+    with project(program, spec, args.seed, plan.name.name,
                  {"plan_file": args.plan_file, "world_file": path}, args=plan_args) as projection:
         if args.trace_out:
             projection.trace.save(args.trace_out)
@@ -78,50 +87,77 @@ def run(args: argparse.Namespace) -> int:
 
             save_snapshot(projection.world, args.snapshot)
     report = summary(projection, args)
-    print(json.dumps(report, indent=2) if args.json else human(report))
+    say(json.dumps(report, indent=2) if args.json else human(report))
+    if projection.result.error is not None:
+        return EXIT_BAD_INPUT
     return EXIT_OK if report["success"] else EXIT_FAILED
 
 
 def summary(projection, args: argparse.Namespace) -> dict:
     """The JSON report of a projection."""
+    from rpl.recorder import value_term
     from rpl.sexp import to_text
 
     result = projection.result
-    failure = result.failure
+    failure, error = result.failure, result.error
     return {
+        "ok": result.success,
         "success": result.success,
         "duration_s": round(projection.duration, 6),
         "wall_time_s": round(projection.wall_time, 3),
         "seed": args.seed,
         "world": projection.trace.meta.get("world"),
         "failure": None if failure is None else {"class": failure.kind, "message": failure.message},
-        "tasks": [
-            {"id": t.id, "parent": t.parent.id if t.parent else None, "goal": to_text(t.goal),
-             "status": t.status,
-             "started_at": t.time_of("running"), "ended_at": t.time_of(t.status),
-             "path": to_text(t.path)}
-            for t in result.tree.tasks()
-        ],
+        "error": None if error is None else str(error),
+        "value": to_text(value_term(result.value)) if result.success else None,
+        "tasks": [task_json(t) for t in result.tree.tasks()],
         "trace": args.trace_out,
         "snapshot": args.snapshot,
     }
 
 
+def task_json(task) -> dict:
+    """One task of the report: its place, goal, status, times, and its result or error."""
+    from rpl.recorder import value_term
+    from rpl.sexp import to_text
+
+    return {"id": task.id, "parent": task.parent.id if task.parent else None, "goal": to_text(task.goal),
+            "status": task.status, "started_at": task.time_of("running"),
+            "ended_at": task.time_of(task.status), "path": to_text(task.path),
+            "result": None if task.error is not None else to_text(value_term(task.result)),
+            "error": None if task.error is None else to_text(task.error)}
+
+
 def human(report: dict) -> str:
     """The report as a task table for people."""
-    failure = report["failure"]
-    head = "done" if report["success"] else \
-        f"FAILED ({failure['class']}{': ' + failure['message'] if failure['message'] else ''})"
+    failure, error = report["failure"], report["error"]
+    if report["success"]:
+        head = "done"
+    elif error:
+        head = f"ERROR ({error})"
+    else:
+        head = f"FAILED ({failure['class']}{': ' + failure['message'] if failure['message'] else ''})"
     lines = [f"{head}: {report['duration_s']:.1f} s simulated, {report['wall_time_s']:.1f} s wall, "
              f"seed {report['seed']}, world {report['world']}"]
     depth: dict[int | None, int] = {None: -1}
+    culprits = failed_leaves(report["tasks"])
     for t in report["tasks"]:
         depth[t["id"]] = depth[t["parent"]] + 1
-        lines.append(f"{t['status']:>6} {t['started_at']:7.1f} {t['ended_at']:7.1f}  "
-                     f"{'  ' * depth[t['id']]}{shorten(t['goal'])}")
+        line = (f"{t['status']:>6} {t['started_at']:7.1f} {t['ended_at']:7.1f}  "
+                f"{'  ' * depth[t['id']]}{shorten(t['goal'])}")
+        if t["id"] in culprits:
+            line += f"  <- {shorten(t['error'], 80)}"
+        lines.append(line)
     if report["trace"]:
         lines.append(f"trace: {report['trace']}")
     return "\n".join(lines)
+
+
+def failed_leaves(tasks: list[dict]) -> set[int]:
+    """The failed tasks none of whose children failed: where each failure started."""
+    failed = {t["id"] for t in tasks if t["status"] == "failed"}
+    parents = {t["parent"] for t in tasks if t["id"] in failed}
+    return failed - parents
 
 
 def shorten(text: str, width: int = 110) -> str:

@@ -12,6 +12,8 @@ import argparse
 import json
 import sys
 
+from rpl.cli.arguments import count, positive
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of `rpl query`."""
@@ -21,31 +23,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trace", metavar="T.jsonl", help="query this execution trace")
     parser.add_argument("--extension", action="append", default=[], metavar="E",
                         help="load a Hy or Python extension module (repeatable)")
-    parser.add_argument("--limit", type=_positive, metavar="N",
+    parser.add_argument("--limit", type=positive, metavar="N",
                         help="print at most N solutions (N >= 1)")
-    parser.add_argument("--step-limit", type=_count, metavar="N",
+    parser.add_argument("--step-limit", type=count, metavar="N",
                         help="stop the query after N inference steps")
     parser.add_argument("--ignore", action="append", metavar="FORM",
                         default=["def-plan", "def-goal", "def-world", "use-world", "def-flaw",
                                  "def-tr-rule"],
                         help="skip top-level forms with this head in the files (repeatable)")
-
-
-def _count(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"{text} is negative")
-    return n
-
-
-def _positive(text: str) -> int:
-    n = _count(text)
-    if n == 0:
-        raise argparse.ArgumentTypeError("0 is not a positive number of solutions")
-    return n
 
 
 def run(args: argparse.Namespace) -> int:

@@ -61,6 +61,14 @@ def _needs_escape(text: str, quote: str) -> bool:
     return "\\" in text or quote in text or not text.isprintable()
 
 
+def printable(text: str) -> str:
+    """`text` with every character that is not printable (but newlines) escaped as `\\xHH;`,
+    for output to a terminal: no raw control byte gets through."""
+    if text.isprintable():
+        return text
+    return "".join(c if c == "\n" or c.isprintable() else f"\\x{ord(c):x};" for c in text)
+
+
 def symbol_text(name: str) -> str:
     """How a symbol named `name` is written: plain if it reads back as itself, else `|name|`."""
     if (is_plain_name(name) and name[0] not in "?:" and name not in (".", "nil")

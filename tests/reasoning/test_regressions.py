@@ -366,10 +366,9 @@ def test_solution_before_a_lookahead_error_is_printed(capsys):
 
 
 def test_limit_must_be_positive(capsys):
-    with pytest.raises(SystemExit) as exit_:
-        main(["query", "--limit", "0", "(== ?x 1)"])
+    code = main(["query", "--limit", "0", "(== ?x 1)"])
     out, err = capsys.readouterr()
-    assert exit_.value.code == 2 and out == "" and "positive" in err
+    assert code == 2 and out == "" and "positive" in err
     assert rpl(capsys, "--limit", "1", "(member ?x (1 2))")[1] == "?x = 1.\n"
 
 

@@ -45,7 +45,8 @@ def test_statuses_and_times(run_plan_a):
         if task.parent:
             assert task.parent.time_of("running") <= times[0]
             assert times[-1] <= task.parent.time_of("done")
-    assert result.tree.roots[0].time_of("done") == 2 * (1.0 + 10.0 + 4.0)
+    d = InMemoryProcessModules.DURATIONS
+    assert result.tree.roots[0].time_of("done") == 2 * (d["perceive"] + d["navigate"] + d["pick-up"])
 
 
 def test_at_location_goal_has_the_papers_shape(run_plan_a):
@@ -144,8 +145,9 @@ def test_first_matching_def_goal_in_file_order(run_text):
 def test_no_matching_goal_at_run_time_is_a_plan_error():
     forms = read_all("(def-plan p (?g) (achieve ?g))", "t.rpl")
     interpreter = Interpreter(program_of([forms]), InMemoryProcessModules({}))
-    with pytest.raises(PlanError, match=r"t.rpl:1:27: no def-goal matches \(achieve \(fly\)\)"):
-        interpreter.run(args=[read("(fly)")])
+    result = interpreter.run(args=[read("(fly)")])
+    assert isinstance(result.error, PlanError) and not result.success
+    assert str(result.error) == "t.rpl:1:27: no def-goal matches (achieve (fly))"
     assert interpreter.tree.roots[0].status == "failed"
 
 
@@ -218,8 +220,8 @@ def test_task_results_are_values(run_plan_a):
 def test_endless_recursion_is_a_plan_error_not_a_crash():
     forms = read_all("(def-plan p () (p))", "r.rpl")
     interpreter = Interpreter(program_of([forms]), InMemoryProcessModules({}))
-    with pytest.raises(PlanError, match=r"r.rpl:1:16: tasks nest deeper than 10000 levels"):
-        interpreter.run()
+    result = interpreter.run()
+    assert str(result.error).startswith("r.rpl:1:16: tasks nest deeper than 10000 levels")
     assert all(t.status == "failed" for t in interpreter.tree.tasks())
 
 
@@ -267,3 +269,38 @@ def test_dotted_forms_are_check_errors():
     for text, column in [("(def-plan p () . x)", 1), ("(def-plan p () (perceive (an object . ?x)))", 26)]:
         [error] = check_plan_files([read_all(text, "d.rpl")])
         assert error.span.column == column and "dotted tail" in error.message
+
+
+def test_two_runs_of_one_interpreter_give_the_same_paths():
+    from rpl.program import load_program
+    from rpl.locations import ExplicitPose, ResolverChain
+    from rpl.testing import OffsetFromObjects
+    from tests.conftest import EXAMPLES
+
+    interpreter = Interpreter(load_program([EXAMPLES / "two-cups.rpl"]), InMemoryProcessModules(CUPS),
+                              ResolverChain([ExplicitPose(), OffsetFromObjects()]))
+    first = interpreter.run()
+    interpreter.pm.holding_arms.clear()
+    second = interpreter.run()
+    assert first.success and second.success and first.tree is not second.tree
+    paths = [[to_text(t.path) for t in run.tree.tasks()] for run in (first, second)]
+    assert paths[0] == paths[1] and paths[0][0] == "((plan fetch-two-cups 1))"
+
+
+def test_plans_may_nest_deeper_than_pythons_recursion_limit(run_text):
+    chain = "\n".join(f"(def-plan p{i} () (p{i + 1}))" for i in range(400))
+    result, _ = run_text(chain + "\n(def-plan p400 () (seq 42))")
+    assert result.success and result.value == 42
+    assert max(len(t.path) for t in result.tree.tasks()) == 401
+
+
+def test_deeply_nested_data_checks_and_runs(run_text):
+    data = "(b " * 3000 + "x" + ")" * 3000
+    result, _ = run_text(f"(def-plan p () (let ((?d {data})) (seq ?d)))")
+    assert result.success and to_text(result.value) == data
+
+
+def test_deeply_nested_code_checks_and_runs(run_text):
+    code = "(seq " * 2000 + "7" + ")" * 2000
+    result, _ = run_text(f"(def-plan p () {code})")
+    assert result.success and result.value == 7

@@ -58,8 +58,9 @@ def test_trace_holds_fluents_and_events(plan_a):
 
     def query(goal):
         return [{k: to_text(v) for k, v in s.items()} for s in engine.query(goal)]
-    assert query("(holds (object-in-hand cup-1 left) (at 33.0))") == [{}]
-    assert [s["?arm"] for s in query("(holds (object-in-hand cup-2 ?arm) (at 33.0))")] == ["right"]
+    end = trace.end_time
+    assert query(f"(holds (object-in-hand cup-1 left) (at {end}))") == [{}]
+    assert [s["?arm"] for s in query(f"(holds (object-in-hand cup-2 ?arm) (at {end}))")] == ["right"]
     assert query("(holds (object-in-hand ?o ?a) (at 0.5))") == []
     assert {s["?o"] for s in query("(occurs (object-perceived ?o ?pose ?cov) ?t)")} == {"cup-1", "cup-2"}
     assert {s["?o"] for s in query("(occurs (object-lifted ?o ?arm) ?t)")} == {"cup-1", "cup-2"}
@@ -144,4 +145,4 @@ def test_pick_and_place_example(tmp_path, capsys):
     engine.use_trace(Trace.load(tmp_path / "t.jsonl"))
     [s] = engine.query("(and (task-ended-at 1 ?t) (holds (loc cup-2 (pose ?x ?y ?z ?yaw)) (at ?t)))")
     assert abs(s["?x"] - 0.8) < 0.03 and abs(s["?y"] + 0.6) < 0.03
-    assert list(engine.query("(holds (object-in-hand ?o ?a) (at 29.0))")) == []
+    assert list(engine.query("(and (task-ended-at 1 ?t) (holds (object-in-hand ?o ?a) (at ?t)))")) == []
