@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from typing import Iterable, TextIO
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -51,7 +52,7 @@ def _positive(text: str) -> int:
 def run(args: argparse.Namespace) -> int:
     """Consult, load the trace and extensions, run the goal, print the solutions."""
     from rpl.cli import RunFailed
-    from rpl.sexp import InputError, to_text
+    from rpl.sexp import InputError
 
     from reasoning import Engine, ReasoningError, Trace, UndefinedFunction, UndefinedPredicate
     from reasoning.extensions import load_extension
@@ -67,10 +68,9 @@ def run(args: argparse.Namespace) -> int:
     out = sys.stdout
     try:
         if args.json:
-            found = [{k: to_text(v) for k, v in s.items()} for s in _take(solutions, args.limit)]
-            out.write(json.dumps(found) + "\n")
+            out.write(json.dumps(answers_json(solutions, args.limit)) + "\n")
         else:
-            _print_toplevel(out, solutions, args.limit, to_text)
+            print_toplevel(out, solutions, args.limit)
     except (UndefinedPredicate, UndefinedFunction) as e:  # a mistake in the query or the rules
         raise InputError(str(e)) from None
     except ReasoningError as e:
@@ -90,16 +90,38 @@ def _take(solutions, limit: int | None):
         yield s
 
 
-def _print_toplevel(out, solutions, limit: int | None, to_text) -> None:
-    """Print like a Prolog toplevel; look one solution ahead to choose `;` or `.`."""
+def answer_text(solution: dict) -> str:
+    """One solution as a Prolog toplevel shows it: `?x = 1,\n?y = (a b)`, or `true`.
+
+    A variable left unbound as itself is not shown (`?y = ?x` shows the aliasing).
+    """
+    from rpl.sexp import to_text
+
+    lines = [f"{k} = {text}" for k, text in ((k, to_text(v)) for k, v in solution.items())
+             if text != k]
+    return ",\n".join(lines) if lines else "true"
+
+
+def answers_json(solutions: Iterable[dict], limit: int | None = None) -> list[dict[str, str]]:
+    """Every solution (at most `limit`) as a dict of variable to s-expression text."""
+    from rpl.sexp import to_text
+
+    return [{k: to_text(v) for k, v in s.items()} for s in _take(solutions, limit)]
+
+
+def print_toplevel(out: TextIO, solutions: Iterable[dict], limit: int | None = None) -> None:
+    """Print like a Prolog toplevel; look one solution ahead to choose `;` or `.`.
+
+    If looking ahead raises (an error, Ctrl-C), the solution found is printed first, ending
+    in ` ;`, and the exception goes on to the caller.
+    """
     it = iter(_take(solutions, limit))
     current = next(it, None)
     if current is None:
         out.write("no.\n")
         return
     while current is not None:
-        lines = [f"{k} = {to_text(v)}" for k, v in current.items() if to_text(v) != k]
-        text = ",\n".join(lines) if lines else "true"
+        text = answer_text(current)
         try:
             following = next(it, None)
         except BaseException:
