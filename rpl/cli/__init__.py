@@ -17,6 +17,7 @@ COMMANDS = {
     "check": "check plan, world, fact and rule files without running them",
     "project": "run a plan in the pybullet simulation and record its execution trace",
     "query": "ask a Prolog-style query of clause files and an execution trace",
+    "repl": "the interactive reasoning REPL: load, project and query plans",
 }
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2

@@ -1,0 +1,297 @@
+"""The state of one REPL session: the engine, the loaded plan and world, the trace queried.
+
+Every call into the plan and projection layers goes through `load_session_plan`,
+`load_session_world` and `project_session`, so that a change of those APIs is adapted here.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Any, Iterator
+
+from rpl.sexp import NIL, InputError, List, Symbol, Term, read_file
+
+# Top-level forms that clause consulting leaves to other readers. Rule forms (flaws and
+# transformation rules) have no reader yet: they are skipped and the load line says so.
+RULE_FORMS = frozenset({"def-flaw", "def-tr-rule"})
+IGNORED_FORMS = frozenset({"def-plan", "def-goal", "def-world", "use-world"}) | RULE_FORMS
+PLAN_FORMS = frozenset({"def-plan", "def-goal"})
+
+
+@dataclass
+class SessionPlan:
+    """A plan file loaded into the session: its checked program and the world it names."""
+
+    path: str
+    program: Any  # rpl.program.Program
+    world_path: str | None
+
+
+@dataclass
+class SessionWorld:
+    """A world file loaded into the session."""
+
+    path: str
+    spec: Any  # projection.specs.WorldSpec
+
+
+@dataclass
+class SessionRun:
+    """What one projection left for the session: its trace and how it went."""
+
+    trace: Any  # reasoning.Trace
+    success: bool
+    failure: str | None
+    duration: float
+    wall_time: float
+    seed: int
+    world: str
+
+    def headline(self) -> str:
+        """One line like `rpl project` prints first: outcome, times, seed, world."""
+        head = "done" if self.success else f"FAILED ({self.failure})"
+        return (f"{head}: {self.duration:.1f} s simulated, {self.wall_time:.1f} s wall, "
+                f"seed {self.seed}, world {self.world}")
+
+
+# -- the plan and projection layers, in one place
+
+def load_session_plan(path: str, forms: List) -> SessionPlan:
+    """The checked program of the plan file at `path` (already read as `forms`)."""
+    from projection.worldfile import used_world
+    from rpl.program import program_from_forms
+
+    return SessionPlan(path, program_from_forms(forms), used_world(forms))
+
+
+def load_session_world(path: str) -> SessionWorld:
+    """The world of the world file at `path`."""
+    from projection.worldfile import load_world
+
+    return SessionWorld(path, load_world(path))
+
+
+def project_session(plan: SessionPlan, world: SessionWorld, seed: int) -> SessionRun:
+    """Project the plan's first def-plan in `world` with `seed`; the world is closed after."""
+    from rpl.projector import project
+
+    main = plan.program.main_plan()
+    if main.params:
+        raise InputError(f"plan '{main.name.name}' takes {len(main.params)} argument(s); "
+                         "the REPL projects plans without arguments (use rpl project --arg)")
+    projection = project(plan.program, world.spec, seed, None,
+                         {"plan_file": plan.path, "world_file": world.path})
+    try:
+        result = projection.result
+        failure = result.failure
+        return SessionRun(
+            trace=projection.trace, success=result.success,
+            failure=None if failure is None else
+            failure.kind + (f": {failure.message}" if failure.message else ""),
+            duration=projection.duration, wall_time=projection.wall_time, seed=seed,
+            world=world.spec.name)
+    finally:
+        projection.world.close()
+
+
+# -- the session
+
+@dataclass
+class Session:
+    """One REPL session: what is loaded and the trace that queries see."""
+
+    seed: int = 0
+    engine: Any = None  # reasoning.Engine
+    plan: SessionPlan | None = None
+    world: SessionWorld | None = None
+    trace: Any = None
+    trace_source: str | None = None  # the file the trace came from, or None if projected
+    hy_namespace: dict = field(default_factory=dict)
+    _names: dict[str, str] | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.engine is None:
+            from reasoning import Engine
+
+            self.engine = Engine()
+
+    def load(self, path: str, keep_world: bool = False) -> str:
+        """Load a plan, clause, rule or world file; a plan file's world too (unless
+        `keep_world`). Returns one line saying what was loaded."""
+        forms = read_file(path)
+        heads = form_heads(forms)
+        plan = world = None
+        if PLAN_FORMS & heads.keys():
+            plan = load_session_plan(path, forms)
+            if plan.world_path is not None and not keep_world:
+                world = load_session_world(plan.world_path)
+        elif "def-world" in heads:
+            world = load_session_world(path)
+        self.engine.consult_forms(forms, file=path, ignore=IGNORED_FORMS)
+        if plan is not None:
+            self.plan = plan
+        if world is not None:
+            self.world = world
+        self._names = None
+        return load_line(path, heads, world)
+
+    def consult(self, path: str) -> str:
+        """Consult the clauses of the file at `path` (consulting it again replaces them), skipping
+        plan, world and rule forms. Returns one line saying what the file held."""
+        forms = read_file(path)
+        self.engine.consult_forms(forms, file=path, ignore=IGNORED_FORMS)
+        return load_line(path, form_heads(forms), None)
+
+    def use_world(self, path: str) -> None:
+        """Project in the world of the file at `path` from now on."""
+        self.world = load_session_world(path)
+        self._names = None
+
+    def use_trace_file(self, path: str) -> None:
+        """Query the trace saved at `path`."""
+        from reasoning import Trace
+
+        self._use_trace(Trace.load(path), path)
+
+    def project(self, seed: int | None = None) -> SessionRun:
+        """Project the loaded plan (with `seed`, default the session's) and query its trace."""
+        if self.plan is None:
+            raise InputError("no plan is loaded: give rpl repl a PLAN or use :load FILE")
+        world = self.world
+        if world is None:
+            raise InputError(f"{self.plan.path}: no world: give --world FILE, :load a world "
+                             'file or put (use-world "FILE") in the plan file')
+        run = project_session(self.plan, world, self.seed if seed is None else seed)
+        self._use_trace(run.trace, None)
+        return run
+
+    def _use_trace(self, trace, source: str | None) -> None:
+        self.trace, self.trace_source = trace, source
+        self.engine.use_trace(trace)
+        self._names = None
+
+    def completion_names(self) -> dict[str, str]:
+        """Every name worth completing, mapped to what it is (`built-in`, `plan`, `object`, ...)."""
+        names = predicate_names(self.engine)
+        if self._names is None:
+            self._names = loaded_names(self.plan, self.world, self.trace)
+        for name, kind in self._names.items():
+            names.setdefault(name, kind)
+        return names
+
+
+def form_heads(forms: List) -> Counter:
+    """How many top-level forms of each head (`def-plan`, `<-`, ...) `forms` holds."""
+    return Counter(h for h in map(head_name, forms) if h is not None)
+
+
+def load_line(path: str, heads: Counter, world: SessionWorld | None) -> str:
+    """The line that says what loading a file found: `plan.rpl: 1 plan, 2 goals; world w (w.rpl)`."""
+    from rpl.cli.check import summary
+
+    line = f"{path}: {summary(heads)}"
+    if world is not None:
+        line += f"; world {world.spec.name} ({world.path})"
+    if RULE_FORMS & heads.keys():
+        line += "; flaws and transformation rules are skipped (not supported yet)"
+    return line
+
+
+def head_name(form: Term) -> str | None:
+    """The name of a top-level form's head symbol, if it has one."""
+    if isinstance(form, List) and form is not NIL and type(form[0]) is Symbol:
+        return form[0].name
+    return None
+
+
+# -- names for completion
+
+def predicate_names(engine) -> dict[str, str]:
+    """The callable predicates of `engine`: built-ins, trace predicates, clauses, dynamic ones."""
+    from reasoning import builtins, tracepreds
+    from reasoning.database import Database
+    from reasoning.engine import PRELUDE_GROUP
+    from reasoning.symbols import AND, ARROW, CUT, OR
+
+    trace_names = installed_names(tracepreds.install, engine_like=True)
+    builtin_names = installed_names(builtins.install)
+    names = {s.name: "control" for s in (AND, OR, ARROW, CUT)}
+    db: Database = engine.db
+    for (name, _), pred in db.preds.items():
+        if not pred.defined or name.name.startswith("%"):
+            continue
+        if pred.fn is not None:
+            kind = ("trace" if name.name in trace_names else
+                    "built-in" if name.name in builtin_names else "python")
+        elif pred.clauses and all(c.group == PRELUDE_GROUP for c in pred.clauses):
+            kind = "built-in"
+        else:
+            kind = "clause" if pred.clauses else "dynamic"
+        names.setdefault(name.name, kind)
+    for name in db.variadic:
+        names.setdefault(name.name, "built-in")
+    return names
+
+
+def installed_names(install, engine_like: bool = False) -> frozenset[str]:
+    """The predicate names an `install(db)` (or `install(engine)`) function defines."""
+    from reasoning.database import Database
+
+    db = Database()
+    install(type("EngineLike", (), {"db": db}) if engine_like else db)
+    return frozenset(name.name for name, _ in db.preds) | frozenset(n.name for n in db.variadic)
+
+
+def loaded_names(plan: SessionPlan | None, world: SessionWorld | None, trace) -> dict[str, str]:
+    """Plan and goal names, designator keys, object names, fluents and events of the session."""
+    names: dict[str, str] = {}
+    if plan is not None:
+        for name in plan.program.plans:
+            names.setdefault(name.name, "plan")
+        for goal in plan.program.goals:
+            head = head_name(goal.pattern)
+            if head is not None:
+                names.setdefault(head, "goal")
+        forms = [p.form for p in plan.program.plans.values()] + [g.form for g in plan.program.goals]
+        for key in designator_keys(forms):
+            names.setdefault(key, "key")
+    if world is not None:
+        spec = world.spec
+        for kind, items in (("object", spec.objects), ("table", spec.tables), ("wall", spec.walls)):
+            for item in items:
+                names.setdefault(item.name, kind)
+        names.setdefault("robot", "object")
+    if trace is not None:
+        for key in designator_keys([t.goal for t in trace.tasks.values()]):
+            names.setdefault(key, "key")
+        for interval in trace.intervals():
+            fluent = interval.fluent
+            if head_name(fluent) is not None:
+                names.setdefault(fluent[0].name, "fluent")
+                if len(fluent) > 1 and type(fluent[1]) is Symbol:
+                    names.setdefault(fluent[1].name, "object")
+        for event in trace.events:
+            if head_name(event.term) is not None:
+                names.setdefault(event.term[0].name, "event")
+    return names
+
+
+def designator_keys(terms) -> Iterator[str]:
+    """The property keys of every designator `(a|an|the KIND (KEY ...)...)` inside `terms`."""
+    from rpl.designators import is_designator_form
+
+    stack = list(terms)
+    while stack:
+        t = stack.pop()
+        if not isinstance(t, List) or t is NIL:
+            continue
+        if is_designator_form(t):
+            for prop in t[2:]:
+                name = head_name(prop)
+                if name is not None:
+                    yield name
+        stack.extend(t)
+        if t.tail is not NIL:
+            stack.append(t.tail)
+
