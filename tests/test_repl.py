@@ -298,12 +298,14 @@ def test_session_names_for_completion(rules):
     session.load(rules)
     session.load(str(ROOT / PLAN))  # loads the world of its use-world, no projection
     names = session.completion_names()
-    expected = {"member": "built-in", "findall": "built-in", "and": "control", "cut": "control",
+    expected = {"member": "built-in", "findall": "built-in", "not": "built-in", "true": "built-in",
+                "and": "control", "cut": "control",
                 "lisp-fun": "built-in", "task-goal": "trace", "holds": "trace",
                 "ancestor": "clause", "parent": "clause", "fetch-two-cups": "plan",
                 "entity-picked-up": "goal", "loc": "goal", "cup-1": "object", "cup-2": "object",
-                "robot": "object", "arm": "key", "type": "key", "to": "key"}
+                "robot": "object", "arm": "key", "type": "key", "to": "key", "object": "key"}
     assert {k: names.get(k) for k in expected} == expected
+    assert "an" not in names and "the" not in names  # quantifiers are not keys
     assert not any(n.startswith("%") for n in names)
 
 

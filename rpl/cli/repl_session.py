@@ -106,15 +106,16 @@ class Session:
     plan: SessionPlan | None = None
     world: SessionWorld | None = None
     trace: Any = None
-    trace_source: str | None = None  # the file the trace came from, or None if projected
     hy_namespace: dict = field(default_factory=dict)
     _names: dict[str, str] | None = field(default=None, repr=False)
+    _builtins: frozenset[str] = field(default=frozenset(), repr=False)
 
     def __post_init__(self) -> None:
         if self.engine is None:
             from reasoning import Engine
 
             self.engine = Engine()
+        self._builtins = frozenset(predicate_names(self.engine))  # before anything is loaded
 
     def load(self, path: str, keep_world: bool = False) -> str:
         """Load a plan, clause, rule or world file; a plan file's world too (unless
@@ -152,7 +153,7 @@ class Session:
         """Query the trace saved at `path`."""
         from reasoning import Trace
 
-        self._use_trace(Trace.load(path), path)
+        self._use_trace(Trace.load(path))
 
     def project(self, seed: int | None = None) -> SessionRun:
         """Project the loaded plan (with `seed`, default the session's) and query its trace."""
@@ -163,17 +164,17 @@ class Session:
             raise InputError(f"{self.plan.path}: no world: give --world FILE, :load a world "
                              'file or put (use-world "FILE") in the plan file')
         run = project_session(self.plan, world, self.seed if seed is None else seed)
-        self._use_trace(run.trace, None)
+        self._use_trace(run.trace)
         return run
 
-    def _use_trace(self, trace, source: str | None) -> None:
-        self.trace, self.trace_source = trace, source
+    def _use_trace(self, trace) -> None:
+        self.trace = trace
         self.engine.use_trace(trace)
         self._names = None
 
     def completion_names(self) -> dict[str, str]:
         """Every name worth completing, mapped to what it is (`built-in`, `plan`, `object`, ...)."""
-        names = predicate_names(self.engine)
+        names = predicate_names(self.engine, self._builtins)
         if self._names is None:
             self._names = loaded_names(self.plan, self.world, self.trace)
         for name, kind in self._names.items():
@@ -207,40 +208,32 @@ def head_name(form: Term) -> str | None:
 
 # -- names for completion
 
-def predicate_names(engine) -> dict[str, str]:
-    """The callable predicates of `engine`: built-ins, trace predicates, clauses, dynamic ones."""
-    from reasoning import builtins, tracepreds
+def predicate_names(engine, builtins: frozenset[str] = frozenset()) -> dict[str, str]:
+    """The callable predicates of `engine`, each with its kind: `control`, `trace`, `built-in`
+    (the names in `builtins`), `python` (registered by an extension), `clause` or `dynamic`."""
+    from reasoning import tracepreds
     from reasoning.database import Database
-    from reasoning.engine import PRELUDE_GROUP
     from reasoning.symbols import AND, ARROW, CUT, OR
 
-    trace_names = installed_names(tracepreds.install, engine_like=True)
-    builtin_names = installed_names(builtins.install)
+    db = Database()
+    tracepreds.install(type("EngineLike", (), {"db": db}))
+    trace_names = {name.name for name, _ in db.preds}
     names = {s.name: "control" for s in (AND, OR, ARROW, CUT)}
-    db: Database = engine.db
-    for (name, _), pred in db.preds.items():
+    for (name, _), pred in engine.db.preds.items():
         if not pred.defined or name.name.startswith("%"):
             continue
-        if pred.fn is not None:
-            kind = ("trace" if name.name in trace_names else
-                    "built-in" if name.name in builtin_names else "python")
-        elif pred.clauses and all(c.group == PRELUDE_GROUP for c in pred.clauses):
+        if name.name in trace_names:
+            kind = "trace"
+        elif name.name in builtins:
             kind = "built-in"
+        elif pred.fn is not None:
+            kind = "python"
         else:
             kind = "clause" if pred.clauses else "dynamic"
         names.setdefault(name.name, kind)
-    for name in db.variadic:
-        names.setdefault(name.name, "built-in")
+    for name in engine.db.variadic:
+        names.setdefault(name.name, "built-in" if name.name in builtins else "python")
     return names
-
-
-def installed_names(install, engine_like: bool = False) -> frozenset[str]:
-    """The predicate names an `install(db)` (or `install(engine)`) function defines."""
-    from reasoning.database import Database
-
-    db = Database()
-    install(type("EngineLike", (), {"db": db}) if engine_like else db)
-    return frozenset(name.name for name, _ in db.preds) | frozenset(n.name for n in db.variadic)
 
 
 def loaded_names(plan: SessionPlan | None, world: SessionWorld | None, trace) -> dict[str, str]:
@@ -288,9 +281,10 @@ def designator_keys(terms) -> Iterator[str]:
             continue
         if is_designator_form(t):
             for prop in t[2:]:
-                name = head_name(prop)
-                if name is not None:
-                    yield name
+                if is_designator_form(prop):  # a nested designator is keyed by its kind
+                    yield prop[1].name
+                elif head_name(prop) is not None:
+                    yield prop[0].name
         stack.extend(t)
         if t.tail is not NIL:
             stack.append(t.tail)
