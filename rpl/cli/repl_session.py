@@ -12,11 +12,17 @@ from typing import Any, Iterator
 
 from rpl.sexp import NIL, InputError, List, Symbol, Term, read_file
 
-# Top-level forms that clause consulting leaves to other readers. Rule forms (flaws and
-# transformation rules) have no reader yet: they are skipped and the load line says so.
+# Rule forms (flaws and transformation rules) have no reader in the REPL yet: they are
+# skipped and the load line says so.
 RULE_FORMS = frozenset({"def-flaw", "def-tr-rule"})
-IGNORED_FORMS = frozenset({"def-plan", "def-goal", "def-world", "use-world"}) | RULE_FORMS
 PLAN_FORMS = frozenset({"def-plan", "def-goal"})
+
+
+def ignored_forms() -> frozenset:
+    """The top-level forms clause consulting leaves to other readers."""
+    from rpl import toplevel
+
+    return frozenset(h.name for h in toplevel.heads_not_of("reasoning")) | RULE_FORMS
 
 
 @dataclass
@@ -80,19 +86,17 @@ def project_session(plan: SessionPlan, world: SessionWorld, seed: int) -> Sessio
     if main.params:
         raise InputError(f"plan '{main.name.name}' takes {len(main.params)} argument(s); "
                          "the REPL projects plans without arguments (use rpl project --arg)")
-    projection = project(plan.program, world.spec, seed, None,
-                         {"plan_file": plan.path, "world_file": world.path})
-    try:
+    with project(plan.program, world.spec, seed, None,
+                 {"plan_file": plan.path, "world_file": world.path}) as projection:
         result = projection.result
-        failure = result.failure
-        return SessionRun(
-            trace=projection.trace, success=result.success,
-            failure=None if failure is None else
-            failure.kind + (f": {failure.message}" if failure.message else ""),
-            duration=projection.duration, wall_time=projection.wall_time, seed=seed,
-            world=world.spec.name)
-    finally:
-        projection.world.close()
+        failure, error = result.failure, result.error
+        if error is not None:
+            why = f"plan error: {error}"
+        else:
+            why = None if failure is None else failure.kind + (f": {failure.message}" if failure.message else "")
+        return SessionRun(trace=projection.trace, success=result.success, failure=why,
+                          duration=projection.duration, wall_time=projection.wall_time, seed=seed,
+                          world=world.spec.name)
 
 
 # -- the session
@@ -129,7 +133,7 @@ class Session:
                 world = load_session_world(plan.world_path)
         elif "def-world" in heads:
             world = load_session_world(path)
-        self.engine.consult_forms(forms, file=path, ignore=IGNORED_FORMS)
+        self.engine.consult_forms(forms, file=path, ignore=ignored_forms())
         if plan is not None:
             self.plan = plan
         if world is not None:
@@ -141,7 +145,7 @@ class Session:
         """Consult the clauses of the file at `path` (consulting it again replaces them), skipping
         plan, world and rule forms. Returns one line saying what the file held."""
         forms = read_file(path)
-        self.engine.consult_forms(forms, file=path, ignore=IGNORED_FORMS)
+        self.engine.consult_forms(forms, file=path, ignore=ignored_forms())
         return load_line(path, form_heads(forms), None)
 
     def use_world(self, path: str) -> None:

@@ -18,7 +18,7 @@ from rpl.cli.repl_reading import Incomplete, needs_more, read_query
 from rpl.cli.repl_session import Session
 from rpl.sexp import InputError, ReadError, read
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PLAN = "examples/two-cups.rpl"
 TIMEOUT = 30  # seconds: generous, the machine is shared
 ESCAPES = r"(?:\x1b\[[0-9;?]*[A-Za-z])*"  # colours and cursor moves of the line editor
