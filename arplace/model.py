@@ -1,0 +1,174 @@
+"""The Generalized Success Model (section 3.4) and the on-line ARPlace computation it serves.
+
+Per arm, an `ArmModel` holds the mean boundary H̄, the PDM's modes P and the regression from
+(Δx_obj, Δψ_obj) to the mode weights b: a boundary is H̄ + P·b(Δx_obj, Δψ_obj), 20 landmarks in the
+edge frame with the object at (Δx_obj, 0). A `Model` holds the arms and computes ARPlaces.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from arplace import validate
+from arplace.boundary import Rect
+from arplace.errors import ExtrapolationWarning
+from arplace.montecarlo import gaussian_samples, place_from_objects
+from arplace.pdm import PointDistributionModel
+from arplace.place import ARPlace
+from arplace.regression import QuadraticRegression
+from arplace.report import ArmReport, LearnReport
+
+RANGE_TOLERANCE = 1e-9
+"""How far (m or rad) an object pose may lie outside the learned range without a warning."""
+
+
+@dataclass(frozen=True, eq=False)
+class ArmModel:
+    """The learned model of one arm and grasp, with the data it was learned from (for figures).
+
+    `object_poses` (n, 2) are the training poses, `landmarks` (n, m, 2) their boundaries'
+    landmarks, `contours` their SVM boundaries, `rect` the acquisition rectangle of the bases.
+    """
+
+    arm: str
+    grasp: str
+    pdm: PointDistributionModel
+    regression: QuadraticRegression
+    object_poses: np.ndarray
+    landmarks: np.ndarray
+    contours: tuple[np.ndarray, ...]
+    rect: Rect
+    report: ArmReport | None = None
+    params: dict = field(default_factory=dict)
+    data_hash: str = ""
+
+    def __post_init__(self) -> None:
+        d = self.pdm.d
+        if self.regression.coefficients.shape != (d, 6):
+            raise ValueError(f"regression has {self.regression.coefficients.shape[0]} outputs, "
+                             f"the PDM keeps {d} modes")
+        # The fast path of `boundary`: plain arrays, no attribute chains.
+        object.__setattr__(self, "_mean", np.ascontiguousarray(self.pdm.mean))
+        object.__setattr__(self, "_modes", np.ascontiguousarray(self.pdm.modes[:, :d]))
+        object.__setattr__(self, "_coef", np.ascontiguousarray(self.regression.coefficients))
+        object.__setattr__(self, "_m", self.pdm.landmarks)
+
+    @property
+    def object_range(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """((Δx_obj min, max), (Δψ_obj min, max)) of the training poses."""
+        lo, hi = self.object_poses.min(axis=0), self.object_poses.max(axis=0)
+        return (float(lo[0]), float(hi[0])), (float(lo[1]), float(hi[1]))
+
+    def boundary(self, dx_obj: float, dpsi_obj: float) -> np.ndarray:
+        """The boundary (m, 2) of base positions for an object at (Δx_obj, 0) turned by Δψ_obj."""
+        x, p = dx_obj, dpsi_obj
+        b = self._coef @ np.array((1.0, x, p, x * x, x * p, p * p))
+        return (self._mean + self._modes @ b).reshape(2, self._m).T
+
+    def boundaries(self, poses: np.ndarray) -> np.ndarray:
+        """Boundaries (S, m, 2) for object poses (S, 2) = (Δx_obj, Δψ_obj)."""
+        poses = np.asarray(poses, dtype=float).reshape(-1, 2)
+        x, p = poses[:, 0], poses[:, 1]
+        feats = np.column_stack([np.ones(len(x)), x, p, x * x, x * p, p * p])
+        h = self._mean + (feats @ self._coef.T) @ self._modes.T
+        return h.reshape(len(x), 2, self._m).transpose(0, 2, 1)
+
+    def contains(self, dx_obj: float, dpsi_obj: float, bases: np.ndarray) -> np.ndarray:
+        """Whether the model predicts success from each base (n, 2) for this object pose."""
+        from matplotlib.path import Path
+
+        bases = np.asarray(bases, dtype=float).reshape(-1, 2)
+        return Path(self.boundary(dx_obj, dpsi_obj)).contains_points(bases)
+
+
+@dataclass(frozen=True, eq=False)
+class Model:
+    """A Generalized Success Model for one or more arms, and the ARPlaces it computes."""
+
+    arms: dict[str, ArmModel]
+    metadata: dict = field(default_factory=dict)
+
+    def arm(self, arm: str) -> ArmModel:
+        """The model of one arm."""
+        if not isinstance(arm, str) or arm not in self.arms:
+            raise ValueError(f"unknown arm {arm!r} (arms: {', '.join(self.arms)})")
+        return self.arms[arm]
+
+    @property
+    def report(self) -> LearnReport:
+        """The learning report of every arm that has one."""
+        return LearnReport({a: m.report for a, m in self.arms.items() if m.report is not None})
+
+    def boundary(self, dx_obj: float, dpsi_obj: float, arm: str = "right") -> np.ndarray:
+        """The boundary (m, 2) for an object pose, as `ArmModel.boundary`."""
+        return self.arm(arm).boundary(dx_obj, dpsi_obj)
+
+    def arplace(self, obj_mean: tuple[float, float, float], obj_cov: np.ndarray | None = None,
+                rob_cov: np.ndarray | None = None, samples: int = 100,
+                seed: int | np.random.Generator | None = None, cell: float = 0.025,
+                arm: str = "right", frame: tuple[float, float, float] | None = None) -> ARPlace:
+        """The ARPlace of an object belief N(obj_mean, obj_cov) over (Δx_obj, y, Δψ_obj).
+
+        y is the object's position along the edge; `rob_cov` (2x2, edge frame) is the robot's
+        position uncertainty; None covariances are zero. `frame` is the world pose of the edge
+        frame, kept on the place for `best_pose` and `union`. Warns (ExtrapolationWarning) when
+        the mean lies outside the learned range of (Δx_obj, Δψ_obj).
+        """
+        model = self.arm(arm)
+        mean = validate.vector(obj_mean, 3, "obj_mean")
+        cov = validate.covariance(obj_cov, 3, "obj_cov")
+        rcov = validate.covariance(rob_cov, 2, "rob_cov")
+        samples = validate.count(samples, "samples")
+        cell = validate.positive(cell, "cell")
+        frame = None if frame is None else validate.pose(frame, "frame")
+        self._check_range(model, mean[0], mean[2])
+        pts = gaussian_samples(mean, cov, samples, np.random.default_rng(seed))
+        return place_from_objects(model, pts, None, rcov, cell, frame, tuple(mean))
+
+    def arplace_from_particles(self, particles: np.ndarray, weights: np.ndarray | None = None,
+                               rob_cov: np.ndarray | None = None, cell: float = 0.025,
+                               arm: str = "right",
+                               frame: tuple[float, float, float] | None = None) -> ARPlace:
+        """The ARPlace of a particle belief (S, 3) over (Δx_obj, y, Δψ_obj), each particle one
+        Monte Carlo sample (section 4.4.3), optionally weighted (S,)."""
+        model = self.arm(arm)
+        try:
+            pts = np.asarray(particles, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"particles must be an (S, 3) array, got {particles!r}") from None
+        if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) == 0:
+            raise ValueError(f"particles must have shape (S, 3) with S >= 1, got {pts.shape}")
+        if not np.all(np.isfinite(pts)):
+            raise ValueError("particles must be finite")
+        w = None
+        if weights is not None:
+            w = validate.vector(weights, len(pts), "weights")
+            if np.any(w < 0) or w.sum() <= 0:
+                raise ValueError("weights must be non-negative with a positive sum")
+        rcov = validate.covariance(rob_cov, 2, "rob_cov")
+        cell = validate.positive(cell, "cell")
+        frame = None if frame is None else validate.pose(frame, "frame")
+        mean = np.average(pts, axis=0, weights=w)
+        self._check_range(model, mean[0], mean[2])
+        return place_from_objects(model, pts, w, rcov, cell, frame, tuple(mean))
+
+    def save(self, path: str, command: str | None = None) -> None:
+        """Write the model file atomically (see `arplace.modelfile`)."""
+        from arplace.modelfile import save_model
+
+        save_model(self, path, command)
+
+    @staticmethod
+    def _check_range(model: ArmModel, dx: float, dpsi: float) -> None:
+        (xlo, xhi), (plo, phi) = model.object_range
+        dpsi = math.remainder(dpsi, 2 * math.pi)
+        if not (xlo - RANGE_TOLERANCE <= dx <= xhi + RANGE_TOLERANCE
+                and plo - RANGE_TOLERANCE <= dpsi <= phi + RANGE_TOLERANCE):
+            warnings.warn(f"object pose (Δx_obj {dx:.3f} m, Δψ_obj {dpsi:.3f} rad) is outside the "
+                          f"{model.arm} arm's learned range (Δx_obj {xlo:.3f}..{xhi:.3f} m, "
+                          f"Δψ_obj {plo:.3f}..{phi:.3f} rad): boundaries are held at the range's "
+                          f"edge", ExtrapolationWarning, stacklevel=3)

@@ -1,0 +1,98 @@
+"""A synthetic acquisition: labelled trials from a known success region, for tests and benchmarks.
+
+In the package rather than the tests because it lets everything downstream of learning (the
+benchmark, the location resolution and the planner's tests, a user's first try) build a model in
+about a second, without the minutes of simulated trials. The region is shaped like the measured
+one (issue 10): an ellipse in front of the table, cut flat on the table side, whose centre, size
+and orientation vary smoothly with (Δx_obj, Δψ_obj), on the issue's acquisition grid; the left
+arm's region is the mirror image of the right's. The truth is available as `in_region`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from arplace.dataset import Dataset
+
+GRID_X = (-1.15, -0.25, 11)
+"""The issue's Δx_rob grid (start, stop, count)."""
+
+GRID_Y = {"right": (-0.75, 1.25, 17), "left": (-1.25, 0.75, 17)}
+"""The issue's Δy_rob grid per arm (start, stop, count)."""
+
+OBJECT_DX = (0.10, 0.40)
+"""The range of Δx_obj (m) of the synthetic object poses."""
+
+OBJECT_DPSI = (-1.5, 1.5)
+"""The range of Δψ_obj (rad) of the synthetic object poses."""
+
+TABLE_CUT = -0.40
+"""Bases with Δx_rob above this fail (the robot would touch the table)."""
+
+ROBOT_RADIUS = 0.3
+"""Bases closer to the edge than this are pre-filtered (the paper's robot-radius bound)."""
+
+
+def ellipse(dx_obj: float, dpsi_obj: float) -> tuple[float, float, float, float, float]:
+    """The right arm's success ellipse (centre x, centre y, semi-axis x, semi-axis y, yaw)."""
+    return (-0.68 + 0.5 * (dx_obj - 0.25), 0.30 + 0.12 * dpsi_obj,
+            0.26 - 0.2 * (dx_obj - 0.25), 0.50 - 0.06 * dpsi_obj ** 2, 0.12 * dpsi_obj)
+
+
+def in_region(arm: str, dx_obj: float, dpsi_obj: float, bases: np.ndarray,
+              grow: float = 0.0) -> np.ndarray:
+    """Whether each base (n, 2) is in the true success region (grown by `grow` metres)."""
+    bases = np.asarray(bases, dtype=float).reshape(-1, 2)
+    x, y = bases[:, 0], bases[:, 1]
+    if arm == "left":
+        y, dpsi_obj = -y, -dpsi_obj
+    elif arm != "right":
+        raise ValueError(f"unknown arm {arm!r} (arms: left, right)")
+    cx, cy, a, b, yaw = ellipse(dx_obj, dpsi_obj)
+    c, s = math.cos(yaw), math.sin(yaw)
+    u, v = c * (x - cx) + s * (y - cy), -s * (x - cx) + c * (y - cy)
+    inside = (u / (a + grow)) ** 2 + (v / (b + grow)) ** 2 <= 1.0
+    return inside & (x <= TABLE_CUT + grow)
+
+
+def region_area(arm: str, dx_obj: float, dpsi_obj: float, step: float = 0.005) -> float:
+    """Area (m²) of the true region, by counting cells of `step` metres."""
+    ys = GRID_Y[arm]
+    gx, gy = np.meshgrid(np.arange(GRID_X[0], GRID_X[1], step),
+                         np.arange(ys[0], ys[1], step), indexing="ij")
+    pts = np.column_stack([gx.ravel(), gy.ravel()])
+    return float(in_region(arm, dx_obj, dpsi_obj, pts).sum() * step * step)
+
+
+def synthetic_dataset(arm: str = "right", poses: tuple[int, int] = (4, 4),
+                      grid: tuple[int, int] = (11, 17), noise: float = 0.0,
+                      seed: int = 0) -> Dataset:
+    """Trials of `arm` on the issue's grid: poses (Δx_obj count, Δψ_obj count) x bases.
+
+    Outcomes come from `in_region`; bases outside the region grown by 0.15 m or closer to the
+    edge than the robot radius are pre-filtered failures; `noise` flips executed outcomes with
+    that probability (seeded).
+    """
+    if arm not in GRID_Y:
+        raise ValueError(f"unknown arm {arm!r} (arms: left, right)")
+    rng = np.random.default_rng(seed)
+    gx = np.linspace(GRID_X[0], GRID_X[1], grid[0])
+    gy = np.linspace(GRID_Y[arm][0], GRID_Y[arm][1], grid[1])
+    bases = np.array([(x, y) for x in gx for y in gy])
+    objects, all_bases, success, reasons, pre = [], [], [], [], []
+    for dx in np.linspace(*OBJECT_DX, poses[0]):
+        for dpsi in np.linspace(*OBJECT_DPSI, poses[1]):
+            ok = in_region(arm, dx, dpsi, bases)
+            filtered = ~in_region(arm, dx, dpsi, bases, grow=0.15) | (bases[:, 0] > -ROBOT_RADIUS)
+            filtered &= ~ok
+            flip = (rng.random(len(bases)) < noise) & ~filtered
+            ok = ok ^ flip
+            objects.append(np.tile([dx, dpsi], (len(bases), 1)))
+            all_bases.append(bases)
+            success.append(ok)
+            reasons.append(np.where(ok, "", np.where(filtered, "unreachable", "collision")))
+            pre.append(filtered)
+    return Dataset(arm, np.vstack(objects), np.vstack(all_bases), np.concatenate(success),
+                   np.concatenate(reasons), np.concatenate(pre))
