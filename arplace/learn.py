@@ -120,7 +120,7 @@ def learn_arm(data: Dataset, params: LearnParams = LearnParams(), grasp: str = "
     regression = QuadraticRegression.fit(poses, weights)
     model = ArmModel(data.arm, grasp, pdm, regression, poses, search.landmarks,
                      tuple(b.contour for b in boundaries), rect, None, params.to_dict(),
-                     dataset_hash(data))
+                     dataset_hash(data), _grid(data))
     report = _report(data, model, classifiers, boundaries, search, params, excluded,
                      time.perf_counter() - start)
     object.__setattr__(model, "report", report)
@@ -135,6 +135,12 @@ def _check(data: Dataset) -> None:
     for name in ("objects", "bases"):
         if not np.all(np.isfinite(np.asarray(getattr(data, name), dtype=float))):
             raise ValueError(f"{data.arm} arm: dataset {name} must be finite")
+
+
+def _grid(data: Dataset) -> dict:
+    return {"object_poses": len(data.object_poses()),
+            "base_x": len(np.unique(data.bases[:, 0])), "base_y": len(np.unique(data.bases[:, 1])),
+            "trials": len(data)}
 
 
 def _rect(bases: np.ndarray) -> Rect:

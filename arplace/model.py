@@ -31,7 +31,9 @@ class ArmModel:
     """The learned model of one arm and grasp, with the data it was learned from (for figures).
 
     `object_poses` (n, 2) are the training poses, `landmarks` (n, m, 2) their boundaries'
-    landmarks, `contours` their SVM boundaries, `rect` the acquisition rectangle of the bases.
+    landmarks, `contours` their SVM boundaries, `rect` the acquisition rectangle of the bases,
+    `grid` the acquisition grid's counts, `params` the learning parameters, `data_hash` the
+    SHA-256 of the dataset it was learned from.
     """
 
     arm: str
@@ -45,6 +47,7 @@ class ArmModel:
     report: ArmReport | None = None
     params: dict = field(default_factory=dict)
     data_hash: str = ""
+    grid: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         d = self.pdm.d

@@ -1,0 +1,169 @@
+"""The model file: one `.npz` archive holding every arm's arrays and a JSON metadata record.
+
+Arrays are stored under "<arm>/<name>"; the metadata (format name and version, the command that
+made the file, the frame, and per arm the grasp, acquisition grid, parameters, the data's
+SHA-256 and the learning report) is UTF-8 JSON in the array "metadata". Nothing is pickled.
+Files are written atomically (a temporary file in the same directory, then a rename).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import zipfile
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from arplace.errors import ModelFileError
+from arplace.files import atomic_path
+from arplace.model import ArmModel, Model
+from arplace.pdm import PointDistributionModel
+from arplace.regression import QuadraticRegression
+from arplace.report import ArmReport
+
+FORMAT = "rpl-planner arplace model"
+"""The format name in every model file's metadata."""
+
+FORMAT_VERSION = 1
+"""The format version this code writes and reads."""
+
+DEFAULT_MODEL = "data/default-model.npz"
+"""Where the shipped model lives inside the arplace package."""
+
+ARRAYS = ("mean", "modes", "eigenvalues", "coefficients", "r2", "object_poses", "landmarks",
+          "contour_points", "contour_offsets")
+
+
+def save_model(model: Model, path: str | os.PathLike, command: str | None = None) -> None:
+    """Write `model` to `path` atomically; `command` (the command line that made it) is recorded."""
+    arrays, arms = {}, {}
+    for name, arm in model.arms.items():
+        if not re.fullmatch(r"[A-Za-z0-9_-]+", name):
+            raise ValueError(f"arm name {name!r} cannot be stored (letters, digits, _ and - only)")
+        lengths = [len(c) for c in arm.contours]
+        for key, value in (("mean", arm.pdm.mean), ("modes", arm.pdm.modes),
+                           ("eigenvalues", arm.pdm.eigenvalues),
+                           ("coefficients", arm.regression.coefficients), ("r2", arm.regression.r2),
+                           ("object_poses", arm.object_poses), ("landmarks", arm.landmarks),
+                           ("contour_points", np.concatenate(arm.contours)),
+                           ("contour_offsets", np.concatenate([[0], np.cumsum(lengths)]))):
+            arrays[f"{name}/{key}"] = np.asarray(value)
+        arms[name] = {"grasp": arm.grasp, "d": arm.pdm.d, "rect": list(arm.rect),
+                      "object_range": [list(r) for r in arm.object_range], "grid": arm.grid,
+                      "parameters": arm.params, "data_hash": arm.data_hash,
+                      "report": None if arm.report is None else arm.report.to_dict()}
+    meta = {"format": FORMAT, "format_version": FORMAT_VERSION,
+            "command": command if command is not None else model.metadata.get("command"),
+            "frame": model.metadata.get("frame"), "package_version": _version(), "arms": arms}
+    text = json.dumps(_plain(meta), ensure_ascii=False, allow_nan=False, sort_keys=True)
+    arrays["metadata"] = np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        np.savez_compressed(f, **arrays)
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def load_model(path: str | os.PathLike | None = None) -> Model:
+    """The model in `path`, or the one shipped with the package (arplace/data/default-model.npz)."""
+    if path is None:
+        ref = resources.files("arplace").joinpath(DEFAULT_MODEL)
+        if not ref.is_file():
+            raise ModelFileError(f"no default model is installed (arplace/{DEFAULT_MODEL}); learn "
+                                 "one with `rpl learn -o model.npz` and pass its path")
+        with resources.as_file(ref) as p:
+            return _load(Path(p))
+    return _load(Path(path))
+
+
+def _load(path: Path) -> Model:
+    if not path.is_file():
+        raise ModelFileError(f"{path}: no such model file")
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            if "metadata" not in npz.files:
+                raise ModelFileError(f"{path}: not an ARPlace model file (no metadata)")
+            meta = _metadata(path, npz["metadata"])
+            arms = {name: _arm(path, name, info, npz) for name, info in meta["arms"].items()}
+    except ModelFileError:
+        raise
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as e:
+        raise ModelFileError(f"{path}: not a readable ARPlace model file ({e})") from None
+    if not arms:
+        raise ModelFileError(f"{path}: the model file holds no arm")
+    return Model(arms, {"command": meta.get("command"), "frame": meta.get("frame"),
+                        "format_version": meta["format_version"],
+                        "package_version": meta.get("package_version"), "path": str(path)})
+
+
+def _metadata(path: Path, raw: np.ndarray) -> dict:
+    try:
+        meta = json.loads(raw.tobytes().decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        raise ModelFileError(f"{path}: corrupt model file (metadata is not JSON)") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise ModelFileError(f"{path}: not an ARPlace model file (format "
+                             f"{meta.get('format') if isinstance(meta, dict) else None!r})")
+    if meta.get("format_version") != FORMAT_VERSION:
+        raise ModelFileError(f"{path}: model format version {meta.get('format_version')!r}; this "
+                             f"rpl-planner reads version {FORMAT_VERSION}")
+    if not isinstance(meta.get("arms"), dict):
+        raise ModelFileError(f"{path}: corrupt model file (no arms in the metadata)")
+    return meta
+
+
+def _arm(path: Path, name: str, info: dict, npz: np.lib.npyio.NpzFile) -> ArmModel:
+    missing = [k for k in ARRAYS if f"{name}/{k}" not in npz.files]
+    if missing:
+        raise ModelFileError(f"{path}: corrupt model file ({name} arm lacks {', '.join(missing)})")
+    a = {k: npz[f"{name}/{k}"] for k in ARRAYS}
+    try:
+        d = int(info["d"])
+        pdm = PointDistributionModel(a["mean"], a["modes"], a["eigenvalues"], d)
+        offs = a["contour_offsets"]
+        contours = tuple(a["contour_points"][i:j] for i, j in zip(offs[:-1], offs[1:]))
+        m = len(a["mean"]) // 2
+        n = len(a["object_poses"])
+        shapes_ok = (a["modes"].shape[0] == 2 * m and a["modes"].shape[1] >= d
+                     and a["eigenvalues"].shape == (a["modes"].shape[1],)
+                     and a["landmarks"].shape == (n, m, 2) and len(contours) == n
+                     and a["object_poses"].shape == (n, 2))
+        if not shapes_ok:
+            raise ValueError("array shapes do not agree")
+        report = info.get("report")
+        return ArmModel(name, info.get("grasp", ""), pdm,
+                        QuadraticRegression(a["coefficients"], a["r2"]), a["object_poses"],
+                        a["landmarks"], contours, tuple(info["rect"]),
+                        None if report is None else ArmReport.from_dict(report),
+                        info.get("parameters", {}), info.get("data_hash", ""), info.get("grid", {}))
+    except (KeyError, TypeError, ValueError) as e:
+        raise ModelFileError(f"{path}: corrupt model file ({name} arm: {e})") from None
+
+
+def _plain(value: object) -> object:
+    """JSON-able data: NaN becomes null, numpy scalars and tuples plain Python."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        return None if math.isnan(value) else float(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def _version() -> str | None:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("rpl-planner")
+    except PackageNotFoundError:
+        return None
