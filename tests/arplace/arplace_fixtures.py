@@ -1,0 +1,32 @@
+"""Shared fixtures of the ARPlace tests: a model learned from the synthetic acquisition.
+
+Imported by the test modules (not a conftest.py, so that it cannot clash with the acquisition
+tests' files). The learning settings trade landmark resolution for speed (about 2 s).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from arplace.landmarks import LandmarkParams
+from arplace.learn import LearnParams, learn
+from arplace.synthetic import synthetic_dataset
+
+FAST = LearnParams(landmarks=LandmarkParams(resolution=4, max_sweeps=3), contour_step=0.02)
+"""Learning settings for tests: coarse landmark positions, few sweeps, a coarse contour grid."""
+
+PAPER_OBJ_COV = np.diag([0.03 ** 2, 0.03 ** 2, 0.30 ** 2])
+PAPER_ROB_COV = np.diag([0.05 ** 2, 0.05 ** 2])
+
+
+@pytest.fixture(scope="session")
+def datasets():
+    """Synthetic trials of both arms on the issue's grid (4 x 4 poses x 11 x 17 bases)."""
+    return {arm: synthetic_dataset(arm) for arm in ("right", "left")}
+
+
+@pytest.fixture(scope="session")
+def model(datasets):
+    """A model of both arms learned from the synthetic trials."""
+    return learn(datasets["right"], datasets["left"], params=FAST, command="pytest")
