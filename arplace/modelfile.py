@@ -13,6 +13,7 @@ import math
 import os
 import re
 import zipfile
+import zlib
 from importlib import resources
 from pathlib import Path
 
@@ -59,7 +60,7 @@ def save_model(model: Model, path: str | os.PathLike, command: str | None = None
     meta = {"format": FORMAT, "format_version": FORMAT_VERSION,
             "command": command if command is not None else model.metadata.get("command"),
             "frame": model.metadata.get("frame"), "package_version": _version(), "arms": arms}
-    text = json.dumps(_plain(meta), ensure_ascii=False, allow_nan=False, sort_keys=True)
+    text = json.dumps(_plain(meta), ensure_ascii=False, allow_nan=False)
     arrays["metadata"] = np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
         np.savez_compressed(f, **arrays)
@@ -90,7 +91,7 @@ def _load(path: Path) -> Model:
             arms = {name: _arm(path, name, info, npz) for name, info in meta["arms"].items()}
     except ModelFileError:
         raise
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as e:
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError) as e:
         raise ModelFileError(f"{path}: not a readable ARPlace model file ({e})") from None
     if not arms:
         raise ModelFileError(f"{path}: the model file holds no arm")

@@ -1,10 +1,13 @@
 """Shared fixtures of the ARPlace tests: a model learned from the synthetic acquisition.
 
 Imported by the test modules (not a conftest.py, so that it cannot clash with the acquisition
-tests' files). The learning settings trade landmark resolution for speed (about 2 s).
+tests' files); each module gets its own fixture, so the learning itself is cached per process.
+The learning settings trade landmark resolution for speed (about 2 s).
 """
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 import pytest
@@ -20,13 +23,24 @@ PAPER_OBJ_COV = np.diag([0.03 ** 2, 0.03 ** 2, 0.30 ** 2])
 PAPER_ROB_COV = np.diag([0.05 ** 2, 0.05 ** 2])
 
 
-@pytest.fixture(scope="session")
-def datasets():
-    """Synthetic trials of both arms on the issue's grid (4 x 4 poses x 11 x 17 bases)."""
+@functools.cache
+def _datasets():
     return {arm: synthetic_dataset(arm) for arm in ("right", "left")}
 
 
+@functools.cache
+def _model():
+    data = _datasets()
+    return learn(data["right"], data["left"], params=FAST, command="pytest")
+
+
 @pytest.fixture(scope="session")
-def model(datasets):
-    """A model of both arms learned from the synthetic trials."""
-    return learn(datasets["right"], datasets["left"], params=FAST, command="pytest")
+def datasets():
+    """Synthetic trials of both arms on the issue's grid (4 x 4 poses x 11 x 17 bases)."""
+    return _datasets()
+
+
+@pytest.fixture(scope="session")
+def model():
+    """A model of both arms learned from the synthetic trials (treat as read-only)."""
+    return _model()

@@ -1,0 +1,157 @@
+"""On-line ARPlaces: Monte Carlo over the object belief, conditioning on the robot's."""
+
+import warnings
+
+import numpy as np
+import pytest
+from arplace_fixtures import PAPER_OBJ_COV, PAPER_ROB_COV, datasets, model  # noqa: F401
+
+from arplace.conditioning import _kernel_1d, _kernel_2d, condition_on_robot
+from arplace.errors import ExtrapolationWarning
+from arplace.montecarlo import gaussian_samples
+from arplace.raster import rasterise
+
+MEAN = (0.25, 0.0, 0.5)
+
+
+def test_probabilities_grid_and_determinism(model):
+    p = model.arplace(MEAN, PAPER_OBJ_COV, PAPER_ROB_COV, samples=100, seed=3)
+    assert p.probabilities.shape == (len(p.xs), len(p.ys))
+    assert p.probabilities.min() >= 0.0 and p.probabilities.max() <= 1.0
+    assert np.allclose(np.diff(p.xs), 0.025) and np.allclose(np.diff(p.ys), 0.025)
+    assert p.arm == "right" and p.samples == 100
+    x, y, prob = p.best()
+    assert prob == p.probabilities.max() and p.at(x, y) == prob
+    assert x < -0.3                                    # in front of the table
+    again = model.arplace(MEAN, PAPER_OBJ_COV, PAPER_ROB_COV, samples=100, seed=3)
+    assert np.array_equal(again.probabilities, p.probabilities)
+    other = model.arplace(MEAN, PAPER_OBJ_COV, PAPER_ROB_COV, samples=100, seed=4)
+    assert not np.array_equal(other.probabilities, p.probabilities)
+
+
+def test_without_uncertainty_the_place_is_the_boundary(model):
+    p = model.arplace(MEAN, samples=5, seed=0)
+    poly = model.boundary(MEAN[0], MEAN[2])
+    assert set(np.unique(p.probabilities)) == {0.0, 1.0}
+    assert np.array_equal(p.probabilities, rasterise(poly[None], p.xs, p.ys))
+
+
+def test_more_object_uncertainty_lowers_the_best_probability(model):
+    best = [model.arplace(MEAN, np.diag([s ** 2, s ** 2, (10 * s) ** 2]), PAPER_ROB_COV,
+                          samples=200, seed=0).best()[2] for s in (0.01, 0.05, 0.1, 0.2)]
+    assert all(a > b for a, b in zip(best, best[1:])), best
+
+
+def test_more_robot_uncertainty_lowers_the_best_probability(model):
+    best = [model.arplace(MEAN, PAPER_OBJ_COV, np.eye(2) * s ** 2, samples=100, seed=0).best()[2]
+            for s in (0.0, 0.05, 0.1, 0.2)]
+    assert all(a > b for a, b in zip(best, best[1:])), best
+
+
+def test_y_shifts_the_place_along_the_edge(model):
+    a = model.arplace((0.25, 0.0, 0.5), seed=0)
+    b = model.arplace((0.25, 0.5, 0.5), seed=0)            # 0.5 m = 20 cells
+    assert b.origin == (a.origin[0], a.origin[1] + 20)
+    assert np.array_equal(a.probabilities, b.probabilities)
+    assert b.best()[1] == pytest.approx(a.best()[1] + 0.5)
+
+
+def test_y_uncertainty_spreads_the_place_along_the_edge_only(model):
+    sharp = model.arplace(MEAN, seed=0)
+    spread = model.arplace(MEAN, np.diag([0.0, 0.1 ** 2, 0.0]), seed=0, samples=400)
+    def extent(p, axis):
+        on = np.any(p.probabilities > 0, axis=1 - axis)
+        c = p.xs if axis == 0 else p.ys
+        return c[on].max() - c[on].min()
+    assert extent(spread, 0) == pytest.approx(extent(sharp, 0))
+    assert extent(spread, 1) > extent(sharp, 1) + 0.2
+
+
+def test_particles_are_monte_carlo_samples(model):
+    rng = np.random.default_rng(11)
+    pts = gaussian_samples(np.array(MEAN), PAPER_OBJ_COV, 100, rng)
+    a = model.arplace(MEAN, PAPER_OBJ_COV, PAPER_ROB_COV, samples=100, seed=11)
+    b = model.arplace_from_particles(pts, rob_cov=PAPER_ROB_COV)
+    assert np.array_equal(a.probabilities, b.probabilities)
+    # Weights: a particle of weight 2 counts as two particles.
+    w = np.ones(100)
+    w[:10] = 2.0
+    c = model.arplace_from_particles(pts, w, PAPER_ROB_COV)
+    d = model.arplace_from_particles(np.vstack([pts, pts[:10]]), rob_cov=PAPER_ROB_COV)
+    assert np.allclose(c.probabilities, d.probabilities)
+    # A bimodal belief (two handle orientations) is not a Gaussian: both modes show.
+    two = np.vstack([pts[:50], pts[50:] * [1, 1, -1]])
+    assert model.arplace_from_particles(two).probabilities.max() <= 1.0
+
+
+def test_extrapolation_warns_and_holds_the_shape(model):
+    with pytest.warns(ExtrapolationWarning, match="outside the right arm's learned range"):
+        far = model.arplace((0.8, 0.0, 0.5), seed=0)
+    edge = model.arplace((0.4, 0.0, 0.5), seed=0)
+    assert np.array_equal(far.probabilities, edge.probabilities) and far.clamped == 100
+    with pytest.warns(ExtrapolationWarning):
+        model.arplace((0.25, 0.0, 2.5), seed=0)
+    with pytest.warns(ExtrapolationWarning):
+        model.arplace_from_particles(np.array([[0.05, 0.0, 0.0]]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        model.arplace((0.25, 0.0, 0.5 + 2 * np.pi), seed=0)      # the same angle: inside
+        p = model.arplace((0.2, 0.0, 1.5), PAPER_OBJ_COV, seed=0)   # samples beyond: held
+    assert 20 < p.clamped < 80
+
+
+BAD = [
+    (dict(obj_mean=(0.2, 0.0)), "obj_mean must have shape"),
+    (dict(obj_mean=(0.2, np.nan, 0.0)), "obj_mean must be finite"),
+    (dict(obj_mean="abc"), "obj_mean must be 3 numbers"),
+    (dict(obj_cov=np.eye(2)), r"obj_cov must have shape \(3, 3\)"),
+    (dict(obj_cov=[[1, 0.5, 0], [0, 1, 0], [0, 0, 1]]), "obj_cov must be symmetric"),
+    (dict(obj_cov=np.diag([0.01, -0.01, 0.1])), "obj_cov must be positive semi-definite"),
+    (dict(obj_cov=np.diag([0.01, np.inf, 0.1])), "obj_cov must be finite"),
+    (dict(rob_cov=np.eye(3)), r"rob_cov must have shape \(2, 2\)"),
+    (dict(rob_cov=[[1, 2], [2, 1]]), "rob_cov must be positive semi-definite"),
+    (dict(arm="middle"), "unknown arm 'middle'"),
+    (dict(samples=0), "samples must be an integer >= 1"),
+    (dict(samples=2.5), "samples must be an integer"),
+    (dict(cell=-0.1), "cell must be a positive number"),
+    (dict(frame=(1.0, 2.0, np.nan)), "frame must be finite"),
+]
+
+
+@pytest.mark.parametrize("kwargs,message", BAD)
+def test_bad_input_is_a_clear_value_error(model, kwargs, message):
+    args = dict(obj_mean=MEAN, obj_cov=PAPER_OBJ_COV, rob_cov=PAPER_ROB_COV, seed=0)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=message):
+        model.arplace(**args)
+
+
+def test_bad_particles(model):
+    with pytest.raises(ValueError, match=r"shape \(S, 3\)"):
+        model.arplace_from_particles(np.zeros((4, 2)))
+    with pytest.raises(ValueError, match="finite"):
+        model.arplace_from_particles(np.full((4, 3), np.nan))
+    with pytest.raises(ValueError, match="non-negative"):
+        model.arplace_from_particles(np.zeros((2, 3)) + [0.2, 0, 0], weights=[1.0, -1.0])
+    with pytest.raises(ValueError, match=r"weights must have shape \(2,\)"):
+        model.arplace_from_particles(np.zeros((2, 3)) + [0.2, 0, 0], weights=[1.0])
+
+
+def test_conditioning_keeps_the_mass_and_spreads_it_by_the_covariance():
+    cell = 0.025
+    delta = np.zeros((81, 81))
+    delta[40, 40] = 1.0
+    gx, gy = np.meshgrid(np.arange(-40, 41) * cell, np.arange(-40, 41) * cell, indexing="ij")
+    for cov in (np.diag([0.05 ** 2, 0.08 ** 2]), np.array([[0.06 ** 2, 0.002], [0.002, 0.09 ** 2]])):
+        out = condition_on_robot(delta, cell, cov)
+        assert out.sum() == pytest.approx(1.0)
+        m = np.array([[(out * gx * gx).sum(), (out * gx * gy).sum()],
+                      [(out * gx * gy).sum(), (out * gy * gy).sum()]])
+        # Sheppard's correction: cell masses add cell²/12 to each variance.
+        assert m == pytest.approx(cov + np.eye(2) * cell ** 2 / 12, rel=0.03, abs=2e-5)
+    assert _kernel_1d(0.0001, cell).max() == pytest.approx(1.0)       # far below a cell: a delta
+    assert _kernel_1d(0.0, cell).tolist() == [1.0]
+    k = _kernel_2d(np.diag([0.05 ** 2, 0.05 ** 2]), cell)
+    k1 = _kernel_1d(0.05, cell)
+    assert np.allclose(k, np.outer(k1, k1), atol=2e-4)
+    assert condition_on_robot(delta, cell, np.zeros((2, 2))) is delta
