@@ -16,6 +16,7 @@ from __future__ import annotations
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -23,6 +24,9 @@ from arplace.dataset import Dataset
 from arplace.pdm import PointDistributionModel
 from arplace.regression import FEATURES, QuadraticRegression
 from arplace.svm import SVMParams, fit_classifier
+
+if TYPE_CHECKING:
+    from arplace.model import ArmModel
 
 
 def cross_validated(bases: np.ndarray, success: np.ndarray, params: SVMParams = SVMParams(),
@@ -41,7 +45,7 @@ def cross_validated(bases: np.ndarray, success: np.ndarray, params: SVMParams = 
     return out
 
 
-def leave_one_pose_out(model: "ArmModel") -> list[Callable[[np.ndarray], np.ndarray]] | None:  # noqa: F821
+def leave_one_pose_out(model: ArmModel) -> list[Callable[[np.ndarray], np.ndarray]] | None:
     """Per training pose, a predictor of success at bases (n, 2) from a model without that pose."""
     from matplotlib.path import Path
 
@@ -52,7 +56,8 @@ def leave_one_pose_out(model: "ArmModel") -> list[Callable[[np.ndarray], np.ndar
     for k in range(n):
         keep = np.arange(n) != k
         pdm = PointDistributionModel.fit(model.landmarks[keep], d=d)
-        reg = QuadraticRegression.fit(model.object_poses[keep], pdm.weights(model.landmarks[keep], d))
+        weights = pdm.weights(model.landmarks[keep], d)
+        reg = QuadraticRegression.fit(model.object_poses[keep], weights)
         poly = pdm.reconstruct(reg.predict(model.object_poses[k]))[0]
         out.append(Path(poly).contains_points)
     return out

@@ -55,7 +55,7 @@ class LandmarkSearch:
 
 
 def resample(contour: np.ndarray, samples: int) -> np.ndarray:
-    """`samples` points spaced evenly by arc length on a closed contour, from the canonical start."""
+    """`samples` points evenly spaced by arc length on a closed contour, from its start point."""
     contour = np.asarray(contour, dtype=float)
     if signed_area(contour) < 0:
         contour = contour[::-1]
@@ -98,7 +98,7 @@ def pdm_cost(stack: np.ndarray, d: int) -> tuple[np.ndarray, np.ndarray, np.ndar
     c, n, m, _ = stack.shape
     x = stack.reshape(c, n, 2 * m)
     x = x - x.mean(axis=1, keepdims=True)
-    gram = x @ x.transpose(0, 2, 1)                      # (C, n, n): same spectrum as the covariance
+    gram = x @ x.transpose(0, 2, 1)                 # (C, n, n): the covariance's spectrum
     vals, vecs = np.linalg.eigh(gram)
     vals, vecs = np.clip(vals[:, ::-1], 0.0, None), vecs[:, :, ::-1]
     total = vals.sum(axis=1)
@@ -128,8 +128,8 @@ def place_landmarks(contours: list[np.ndarray],
         return dense[rows, p % res]
 
     def cost_of(p: np.ndarray, d: int) -> tuple[float, float, float]:
-        c, e, l = pdm_cost(points(p)[None], d)
-        return float(c[0]), float(e[0]), float(l[0])
+        cost, energy, dist = pdm_cost(points(p)[None], d)
+        return float(cost[0]), float(energy[0]), float(dist[0])
 
     d_max = min(n - 1, 2 * m)
     d, sweeps, history = 1, [], []

@@ -17,7 +17,7 @@ import numpy as np
 from arplace.boundary import Boundary, Rect, success_boundary
 from arplace.dataset import Dataset
 from arplace.errors import EmptyRegionError
-from arplace.landmarks import LandmarkParams, place_landmarks
+from arplace.landmarks import LandmarkParams, LandmarkSearch, place_landmarks
 from arplace.model import ArmModel, Model
 from arplace.pdm import PointDistributionModel
 from arplace.regression import FEATURES, QuadraticRegression
@@ -70,7 +70,7 @@ def dataset_hash(data: Dataset) -> str:
 
 def learn(*datasets: Dataset, params: LearnParams = LearnParams(), grasp: str = "side",
           command: str | None = None) -> Model:
-    """The model of the arms of the datasets (one dataset per arm); its `report` says how it went."""
+    """The model of the datasets' arms (one dataset per arm); its `report` says how it went."""
     if not datasets:
         raise ValueError("learn needs at least one dataset")
     arms = [d.arm for d in datasets]
@@ -151,7 +151,7 @@ def _rect(bases: np.ndarray) -> Rect:
 
 
 def _report(data: Dataset, model: ArmModel, classifiers: list[PoseClassifier],
-            boundaries: list[Boundary], search, params: LearnParams,
+            boundaries: list[Boundary], search: LandmarkSearch, params: LearnParams,
             excluded: list[tuple[float, float]], seconds: float) -> ArmReport:
     from matplotlib.path import Path
 

@@ -10,11 +10,16 @@ extrapolated beyond its data is not a boundary model); their number is recorded.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from arplace.conditioning import condition_on_robot, kernel_radius
 from arplace.place import ARPlace
 from arplace.raster import centres, lattice, rasterise
+
+if TYPE_CHECKING:
+    from arplace.model import ArmModel
 
 
 def gaussian_samples(mean: np.ndarray, cov: np.ndarray, n: int,
@@ -25,7 +30,7 @@ def gaussian_samples(mean: np.ndarray, cov: np.ndarray, n: int,
     return mean + rng.standard_normal((n, len(mean))) @ factor.T
 
 
-def place_from_objects(arm_model: "ArmModel", objects: np.ndarray,  # noqa: F821
+def place_from_objects(arm_model: ArmModel, objects: np.ndarray,
                        weights: np.ndarray | None, rob_cov: np.ndarray, cell: float,
                        frame: tuple[float, float, float] | None,
                        mean: tuple[float, float, float]) -> ARPlace:

@@ -26,7 +26,7 @@ class PointDistributionModel:
     @classmethod
     def fit(cls, landmarks: np.ndarray, energy: float = 0.95, d: int | None = None
             ) -> "PointDistributionModel":
-        """The PDM of landmark sets (n, m, 2); d is the fewest modes reaching `energy` unless given."""
+        """The PDM of landmark sets (n, m, 2); d, unless given, the fewest modes with `energy`."""
         h = to_columns(landmarks)
         n = h.shape[1]
         if n < 2:

@@ -156,7 +156,7 @@ def union(*places: ARPlace, frame: Pose2D = (0.0, 0.0, 0.0), cell: float | None 
         raise ValueError("union needs at least one ARPlace")
     for p in places:
         if p.frame is None:
-            raise ValueError(f"the {p.arm} place has no world frame (pass frame= when computing it)")
+            raise ValueError(f"the {p.arm} place has no world frame (pass frame= to compute it)")
     frame = validate.pose(frame, "frame")
     cell = validate.positive(min(p.cell for p in places) if cell is None else cell, "cell")
     lo, hi = np.full(2, np.inf), np.full(2, -np.inf)

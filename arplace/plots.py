@@ -149,7 +149,7 @@ def plot_data_map(model: ArmModel, data: Dataset, path: str | os.PathLike) -> No
 
 
 def plot_modes(model: ArmModel, path: str | os.PathLike, modes: int = 3, steps: int = 5) -> None:
-    """Each of the first `modes` PDM modes varied between its extreme training weights (figure 8)."""
+    """The first `modes` PDM modes, each between its extreme training weights (figure 8)."""
     weights = model.pdm.weights(model.landmarks)
     modes = min(modes, weights.shape[1])
     if modes == 0:

@@ -49,7 +49,8 @@ def test_report_counts_energy_and_r2(model, datasets):
     rep = model.report.arms["right"]
     data = datasets["right"]
     assert (rep.trials, rep.successes) == (len(data), int(data.success.sum()))
-    assert rep.prefiltered == int(data.prefiltered.sum()) and rep.executed + rep.prefiltered == rep.trials
+    assert rep.prefiltered == int(data.prefiltered.sum())
+    assert rep.executed + rep.prefiltered == rep.trials
     assert len(rep.poses) == 16 and not rep.excluded
     assert 1 <= rep.d <= 3 and sum(rep.energy[:rep.d]) >= 0.95
     assert sum(rep.energy[:rep.d - 1]) < 0.95

@@ -142,7 +142,8 @@ def test_conditioning_keeps_the_mass_and_spreads_it_by_the_covariance():
     delta = np.zeros((81, 81))
     delta[40, 40] = 1.0
     gx, gy = np.meshgrid(np.arange(-40, 41) * cell, np.arange(-40, 41) * cell, indexing="ij")
-    for cov in (np.diag([0.05 ** 2, 0.08 ** 2]), np.array([[0.06 ** 2, 0.002], [0.002, 0.09 ** 2]])):
+    correlated = np.array([[0.06 ** 2, 0.002], [0.002, 0.09 ** 2]])
+    for cov in (np.diag([0.05 ** 2, 0.08 ** 2]), correlated):
         out = condition_on_robot(delta, cell, cov)
         assert out.sum() == pytest.approx(1.0)
         m = np.array([[(out * gx * gx).sum(), (out * gx * gy).sum()],

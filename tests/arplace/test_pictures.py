@@ -21,7 +21,8 @@ def test_every_figure_is_a_png(model, datasets, tmp_path):
     for name, draw in [("fig1", lambda p: plots.plot_arplace(place, p)),
                        ("fig6", lambda p: plots.plot_data_map(arm, datasets["right"], p)),
                        ("fig8", lambda p: plots.plot_modes(arm, p)),
-                       ("fig12", lambda p: plots.plot_merge([place, other], merge(place, other), p)),
+                       ("fig12", lambda p: plots.plot_merge([place, other], merge(place, other),
+                                                            p)),
                        ("fig18", lambda p: plots.plot_learning_curve(curve, p))]:
         path = tmp_path / f"{name}.png"
         draw(path)

@@ -58,7 +58,8 @@ def test_merge_refuses_other_cells_and_frames():
     with pytest.raises(ValueError, match="0.025 m and 0.05 m cells"):
         merge(a, grid_place(np.ones((2, 2)), cell=0.05))
     with pytest.raises(ValueError, match="different frames"):
-        merge(grid_place(np.ones((2, 2)), frame=(0, 0, 0)), grid_place(np.ones((2, 2)), frame=(1, 0, 0)))
+        merge(grid_place(np.ones((2, 2)), frame=(0, 0, 0)),
+              grid_place(np.ones((2, 2)), frame=(1, 0, 0)))
     with pytest.raises(ValueError, match="at least one"):
         merge()
 
