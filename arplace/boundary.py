@@ -23,7 +23,12 @@ Rect = tuple[float, float, float, float]
 
 @dataclass(frozen=True)
 class Boundary:
-    """A success region's outer contour (n, 2), counter-clockwise, not repeating its first point."""
+    """A success region's outer contour (n, 2), counter-clockwise, not repeating its first point.
+
+    `area` is the area inside the contour (holes filled); `lobes` the number of separate regions
+    found, `dropped_area` the area of those not kept, `holes` the holes filled, `clipped` whether
+    the contour runs along the rectangle.
+    """
 
     contour: np.ndarray
     area: float
@@ -37,6 +42,17 @@ def signed_area(polygon: np.ndarray) -> float:
     """Shoelace area of a polygon (n, 2): positive when counter-clockwise."""
     x, y = polygon[:, 0], polygon[:, 1]
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def centroid(polygon: np.ndarray) -> np.ndarray:
+    """The area centroid (2,) of a polygon (n, 2); the vertex mean if its area is zero."""
+    x, y = polygon[:, 0], polygon[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    a = cross.sum() / 2.0
+    if abs(a) < 1e-15:
+        return polygon.mean(axis=0)
+    return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * a)
 
 
 def success_boundary(decision: Callable[[np.ndarray], np.ndarray], rect: Rect,

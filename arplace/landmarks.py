@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from arplace.boundary import signed_area
+from arplace.boundary import centroid, signed_area
 
 
 @dataclass(frozen=True)
@@ -59,8 +59,9 @@ def resample(contour: np.ndarray, samples: int) -> np.ndarray:
     contour = np.asarray(contour, dtype=float)
     if signed_area(contour) < 0:
         contour = contour[::-1]
+    cy = centroid(contour)[1]
     contour = np.roll(contour, -_start_vertex(contour), axis=0)
-    start = _ray_exit(contour)
+    start = _ray_exit(contour, cy)
     ring = np.vstack([start, contour, start])
     seg = np.hypot(*np.diff(ring, axis=0).T)
     arc = np.concatenate([[0.0], np.cumsum(seg)])
@@ -72,7 +73,7 @@ def resample(contour: np.ndarray, samples: int) -> np.ndarray:
 
 def _start_vertex(contour: np.ndarray) -> int:
     """Index of the vertex just after the point where the centroid's +x ray leaves the contour."""
-    cx, cy = contour.mean(axis=0)
+    cy = centroid(contour)[1]
     a, b = contour, np.roll(contour, -1, axis=0)
     crosses = (a[:, 1] <= cy) != (b[:, 1] <= cy)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -83,9 +84,8 @@ def _start_vertex(contour: np.ndarray) -> int:
     return (int(np.argmax(x)) + 1) % len(contour)
 
 
-def _ray_exit(contour: np.ndarray) -> np.ndarray:
-    """The point on the segment ending at contour[0] where the centroid's +x ray leaves it."""
-    cy = contour[:, 1].mean()
+def _ray_exit(contour: np.ndarray, cy: float) -> np.ndarray:
+    """The point on the segment ending at contour[0] where the line y = cy crosses it."""
     a, b = contour[-1], contour[0]
     if (a[1] <= cy) == (b[1] <= cy) or a[1] == b[1]:
         return b
