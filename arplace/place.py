@@ -30,9 +30,11 @@ class ARPlace:
     """Success probabilities (nx, ny) at cell centres xs (nx,), ys (ny,) for `arm`.
 
     `frame` is the world pose of the grid's frame (an edge frame), None if not anchored; `yaw`
-    (nx, ny) is the base yaw per cell in that frame, None meaning 0 (facing the edge); `samples`
-    is the Monte Carlo sample count, `clamped` how many samples had their object pose held at the
-    edge of the learned range; `objects` the object beliefs' means (Δx, y, Δψ), for drawing.
+    (nx, ny) is the base yaw per cell in that frame, None meaning 0 (facing the edge: the grid
+    is an edge frame; a place from `union` has a yaw map); `samples` is the Monte Carlo sample
+    count, `clamped` how many samples had their object pose held at the edge of the learned
+    range; `objects` the object beliefs' means (Δx, y, Δψ) in the grid frame (the handle points
+    along π + Δψ), for drawing.
     """
 
     probabilities: np.ndarray
@@ -187,9 +189,16 @@ def union(*places: ARPlace, frame: Pose2D = (0.0, 0.0, 0.0), cell: float | None 
     source = np.argmax(layers, axis=0)
     pick = lambda a: np.take_along_axis(a, source[None], axis=0)[0]  # noqa: E731
     arms = list(dict.fromkeys(p.arm for p in places))
+    objects = []
+    for p in places:                      # object means, and handle directions, in `frame`
+        for dx, y, dpsi in p.objects:
+            ox, oy = _to_frame(frame, _from_frame(p.frame, np.array([[dx, y]])))[0]
+            o = (float(ox), float(oy), float(wrap_angle(dpsi + p.frame[2] - frame[2])))
+            if not any(np.allclose(o, q, atol=1e-9) for q in objects):   # one object, two edges
+                objects.append(o)
     return ARPlace(np.clip(pick(layers), 0.0, 1.0), xs, ys, "|".join(arms), cell, frame,
                    pick(yaws), min(p.samples for p in places), sum(p.clamped for p in places),
-                   tuple(o for p in places for o in p.objects))
+                   tuple(objects))
 
 
 def with_cost(place: ARPlace, robot_pose: tuple[float, ...], failure_cost: float = 5.0,

@@ -77,14 +77,16 @@ def _heat(ax, place: ARPlace, title: str | None = None, colorbar: bool = True) -
     ax.set_facecolor("#eeeeee")                       # outside the map: not computed
     x, y, p = place.best()
     ax.plot([x], [y], marker="+", color="black", ms=10, mew=2)
-    right = max(extent[1], max((o[0] for o in place.objects), default=0.0)) + 0.15
-    ax.set_xlim(extent[0], right)
+    edge_frame = place.yaw is None                    # a union's grid is not an edge frame
+    right = max(extent[1], max((o[0] for o in place.objects), default=extent[1])) + 0.15
+    ax.set_xlim(extent[0], right if edge_frame else max(right - 0.15, extent[1]))
     ax.set_ylim(extent[2], extent[3])
-    _draw_table(ax, right)
+    if edge_frame:
+        _draw_table(ax, right)
     for o in place.objects:
         _draw_object(ax, *o)
-    ax.set_xlabel("Δx_rob (m)")
-    ax.set_ylabel("Δy_rob (m)")
+    ax.set_xlabel("Δx_rob (m)" if edge_frame else "x (m)")
+    ax.set_ylabel("Δy_rob (m)" if edge_frame else "y (m)")
     ax.set_title(title or f"ARPlace {place.arm}: best P {p:.2f} at ({x:.2f}, {y:.2f})", fontsize=9)
     if colorbar:
         ax.figure.colorbar(im, ax=ax, label="P(success)", shrink=0.8)

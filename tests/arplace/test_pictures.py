@@ -6,7 +6,7 @@ from arplace_fixtures import PAPER_OBJ_COV, PAPER_ROB_COV, datasets, model  # no
 
 from arplace import plots
 from arplace.accuracy import learning_curve
-from arplace.place import merge
+from arplace.place import merge, union
 from arplace.textmap import symbol, text_map
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -18,7 +18,10 @@ def test_every_figure_is_a_png(model, datasets, tmp_path):
     curve = learning_curve(datasets["right"], sizes=[10, 40], repeats=2,
                            pose=tuple(datasets["right"].object_poses()[5]))
     arm = model.arm("right")
+    edges = union(model.arplace((0.2, 0.0, 1.0), frame=(0.0, 0.0, 0.0), seed=0),
+                  model.arplace((0.2, 0.0, 1.0), frame=(2.0, 2.0, 1.0), seed=0))
     for name, draw in [("fig1", lambda p: plots.plot_arplace(place, p)),
+                       ("fig13", lambda p: plots.plot_arplace(edges, p)),
                        ("fig6", lambda p: plots.plot_data_map(arm, datasets["right"], p)),
                        ("fig8", lambda p: plots.plot_modes(arm, p)),
                        ("fig12", lambda p: plots.plot_merge([place, other], merge(place, other),
@@ -28,7 +31,7 @@ def test_every_figure_is_a_png(model, datasets, tmp_path):
         draw(path)
         assert path.read_bytes()[:8] == PNG, name
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
-        f"{n}.png" for n in ("fig1", "fig6", "fig8", "fig12", "fig18"))
+        f"{n}.png" for n in ("fig1", "fig13", "fig6", "fig8", "fig12", "fig18"))
 
 
 def test_a_failed_picture_leaves_no_file(model, tmp_path):

@@ -119,6 +119,9 @@ def test_union_over_two_edges_of_a_table_faces_the_better_edge(model):
     for q in places:                                         # each edge's place is in the union
         (qx, qy, _), qp = q.best_pose()
         assert w.at(qx, qy) >= qp - 0.05
+    (ox, oy, odpsi), = w.objects                              # one cup, seen from both edges
+    assert (ox, oy) == pytest.approx(cup[:2])
+    assert math.cos(math.pi + odpsi - (cup[2] + math.pi / 2)) == pytest.approx(1.0)
 
 
 def test_the_cost_map_prefers_the_nearer_cup(model):
