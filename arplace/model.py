@@ -159,12 +159,6 @@ class Model:
         self._check_range(model, mean[0], mean[2])
         return place_from_objects(model, pts, w, rcov, cell, frame, tuple(mean))
 
-    def save(self, path: str, command: str | None = None) -> None:
-        """Write the model file atomically (see `arplace.modelfile`)."""
-        from arplace.modelfile import save_model
-
-        save_model(self, path, command)
-
     @staticmethod
     def _check_range(model: ArmModel, dx: float, dpsi: float) -> None:
         (xlo, xhi), (plo, phi) = model.object_range

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-from arplace_fixtures import datasets  # noqa: F401
 
 from arplace.accuracy import cross_validated, learning_curve
 

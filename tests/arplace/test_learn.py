@@ -4,7 +4,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from arplace_fixtures import FAST, datasets, model  # noqa: F401 (fixtures)
+from tests.arplace.conftest import FAST
 
 from arplace.dataset import Dataset
 from arplace.errors import EmptyRegionError

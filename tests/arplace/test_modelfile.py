@@ -6,7 +6,7 @@ import zipfile
 
 import numpy as np
 import pytest
-from arplace_fixtures import PAPER_OBJ_COV, PAPER_ROB_COV, datasets, model  # noqa: F401
+from tests.arplace.conftest import PAPER_OBJ_COV, PAPER_ROB_COV
 
 from arplace import modelfile
 from arplace.errors import ModelFileError
@@ -16,7 +16,7 @@ from arplace.modelfile import FORMAT_VERSION, load_model, save_model
 
 def test_round_trip_keeps_everything(model, datasets, tmp_path):
     path = tmp_path / "model.npz"
-    model.save(path, command="rpl learn --arm both -o model.npz")
+    save_model(model, path, command="rpl learn --arm both -o model.npz")
     back = load_model(path)
     assert set(back.arms) == {"right", "left"}
     assert back.metadata["command"] == "rpl learn --arm both -o model.npz"
@@ -42,7 +42,7 @@ def test_round_trip_keeps_everything(model, datasets, tmp_path):
 
 def test_saving_is_atomic(model, tmp_path, monkeypatch):
     path = tmp_path / "model.npz"
-    model.save(path)
+    save_model(model, path)
     before = path.read_bytes()
 
     def broken(*args, **kwargs):
@@ -50,7 +50,7 @@ def test_saving_is_atomic(model, tmp_path, monkeypatch):
 
     monkeypatch.setattr(np, "savez_compressed", broken)
     with pytest.raises(OSError, match="disk full"):
-        model.save(path)
+        save_model(model, path)
     assert path.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["model.npz"]
 
@@ -67,7 +67,7 @@ def rewrite_metadata(src, dst, change):
 
 def test_clear_errors_for_bad_files(model, tmp_path):
     good = tmp_path / "good.npz"
-    model.save(good)
+    save_model(model, good)
     with pytest.raises(ModelFileError, match="no such model file"):
         load_model(tmp_path / "missing.npz")
     text = tmp_path / "text.npz"
@@ -105,7 +105,7 @@ def test_clear_errors_for_bad_files(model, tmp_path):
 
 def test_corrupt_bytes_inside_the_archive(model, tmp_path):
     path = tmp_path / "m.npz"
-    model.save(path)
+    save_model(model, path)
     data = bytearray(path.read_bytes())
     with zipfile.ZipFile(path) as z:
         info = z.getinfo("right/modes.npy")
@@ -122,7 +122,7 @@ def test_the_default_model(model, tmp_path, monkeypatch):
     with pytest.raises(ModelFileError, match="no default model is installed.*rpl learn"):
         load_model()
     (tmp_path / "data").mkdir()
-    model.save(tmp_path / "data" / "absent-model.npz")
+    save_model(model, tmp_path / "data" / "absent-model.npz")
     monkeypatch.setattr(modelfile.resources, "files", lambda package: pathlib.Path(tmp_path))
     assert set(load_model().arms) == {"right", "left"}
 

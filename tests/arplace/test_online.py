@@ -4,7 +4,7 @@ import warnings
 
 import numpy as np
 import pytest
-from arplace_fixtures import PAPER_OBJ_COV, PAPER_ROB_COV, datasets, model  # noqa: F401
+from tests.arplace.conftest import PAPER_OBJ_COV, PAPER_ROB_COV
 
 from arplace.conditioning import _kernel_1d, _kernel_2d, condition_on_robot
 from arplace.errors import ExtrapolationWarning

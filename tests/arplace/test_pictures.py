@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from arplace_fixtures import PAPER_OBJ_COV, PAPER_ROB_COV, datasets, model  # noqa: F401
+from tests.arplace.conftest import PAPER_OBJ_COV, PAPER_ROB_COV
 
 from arplace import plots
 from arplace.accuracy import learning_curve

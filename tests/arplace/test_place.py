@@ -5,7 +5,7 @@ import warnings
 
 import numpy as np
 import pytest
-from arplace_fixtures import PAPER_OBJ_COV, PAPER_ROB_COV, datasets, model  # noqa: F401
+from tests.arplace.conftest import PAPER_OBJ_COV, PAPER_ROB_COV
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
