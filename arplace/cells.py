@@ -1,0 +1,142 @@
+"""One cell of an acquisition (arm, object pose, base position) and its evaluation in a worker.
+
+A worker (a local process or a dask worker thread) builds its World once, on its first cell,
+and reuses it for every later cell: `projection.trials.run_trial` resets the world between
+trials, and every worker builds the same world, so a cell's outcome does not depend on the
+worker or on the order of the cells.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import threading
+import time
+from dataclasses import dataclass, field
+
+from projection.geometry import Pose2D
+from projection.locations import Edge, base_pose_from_features, nearest_edge, object_pose_from_features
+from projection.specs import WorldSpec
+from projection.world import SOLVER_ITERATIONS, World
+from projection.worlds import single_mug
+
+
+@dataclass(frozen=True)
+class TrialConditions:
+    """What decides a trial's outcome besides its cell: the world, the grasp, the solver."""
+
+    grasp: str = "side"
+    solver_iterations: int = SOLVER_ITERATIONS
+
+    def spec(self, dx_obj: float = 0.15, dpsi_obj: float = 0.0) -> WorldSpec:
+        """The trial world (one long table, its near edge on x = 0) with the mug at a pose."""
+        return single_mug(dx_obj, dpsi_obj)
+
+    def edge(self) -> Edge:
+        """The table edge all features refer to (its frame is the world frame here)."""
+        spec = self.spec()
+        return nearest_edge(spec.tables[0], 0.0, 0.0)
+
+    def describe(self) -> dict[str, object]:
+        """Plain data for the configuration hash."""
+        spec = self.spec()
+        t = spec.tables[0]
+        return {"world": spec.name, "table": [t.x, t.y, t.yaw, list(t.size), t.height],
+                "object": {"type": spec.objects[0].type, "mass": spec.objects[0].mass},
+                "grasp": self.grasp, "solver_iterations": self.solver_iterations}
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One trial of the grid: the arm, the object pose (Δx_obj, Δψ_obj), the base (Δx_rob, Δy_rob).
+
+    `pose_index` and `base_index` give its place in the grid (object poses, base positions).
+    """
+
+    arm: str
+    pose_index: int
+    base_index: int
+    obj: tuple[float, float]
+    base: tuple[float, float]
+
+    @property
+    def key(self) -> tuple[str, float, float, float, float]:
+        """The store key within one configuration: arm, object pose, base position."""
+        return (self.arm, *self.obj, *self.base)
+
+    def poses(self, conditions: TrialConditions) -> tuple[Pose2D, Pose2D]:
+        """World poses (object, base) of the cell."""
+        edge = conditions.edge()
+        return (object_pose_from_features(edge, *self.obj),
+                base_pose_from_features(edge, *self.base))
+
+
+@dataclass(frozen=True)
+class CellResult:
+    """What evaluating a cell gave: outcome, whether a pre-filter decided it, its costs.
+
+    `wall` and `cpu` (s, the worker thread's CPU time) include the pre-filter check and, on a
+    worker's first cell, building its world. `details` holds what was hit, the lifted height,
+    and (when the trial was forced on a pre-filtered cell) the pre-filter's verdict.
+    """
+
+    cell: Cell
+    success: bool
+    reason: str
+    prefiltered: bool
+    sim_duration: float
+    wall: float
+    cpu: float
+    worker: str
+    details: dict[str, object] = field(default_factory=dict)
+
+
+_local = threading.local()
+
+
+def worker_world(conditions: TrialConditions) -> tuple[World, float]:
+    """This thread's World for the conditions, built on first use; (world, seconds to build)."""
+    worlds = getattr(_local, "worlds", None)
+    if worlds is None:
+        worlds = _local.worlds = {}
+    if conditions in worlds:
+        return worlds[conditions], 0.0
+    start = time.perf_counter()
+    world = World(conditions.spec(), seed=0, solver_iterations=conditions.solver_iterations)
+    world.planning  # noqa: B018 (the planning scene too, so that later cells cost the same)
+    worlds[conditions] = world
+    return world, time.perf_counter() - start
+
+
+def _worker_name() -> str:
+    name = f"{socket.gethostname()}:{os.getpid()}"
+    thread = threading.current_thread()
+    return name if thread is threading.main_thread() else f"{name}:{thread.name}"
+
+
+def evaluate_cell(cell: Cell, conditions: TrialConditions, force_trial: bool = False) -> CellResult:
+    """Pre-filter the cell and, unless a pre-filter rules it out, run its physics trial.
+
+    With `force_trial` the trial runs anyway and `details["prefilter"]` holds the verdict.
+    """
+    from arplace.prefilter import prefilter_reason
+    from projection.trials import run_trial
+
+    start, cpu0 = time.perf_counter(), time.thread_time()
+    spec = conditions.spec()
+    object_pose, base_pose = cell.poses(conditions)
+    verdict = prefilter_reason(spec, cell.arm, object_pose, base_pose)
+    details: dict[str, object] = {}
+    if verdict and not force_trial:
+        return CellResult(cell, False, verdict, True, 0.0, time.perf_counter() - start,
+                          time.thread_time() - cpu0, _worker_name(), details)
+    world, build = worker_world(conditions)
+    outcome = run_trial(world, base_pose, object_pose, cell.arm, conditions.grasp)
+    details = {"collisions": [list(c) for c in outcome.collisions],
+               "object_height": round(outcome.object_height, 4)}
+    if build:
+        details["world_build"] = round(build, 4)
+    if force_trial:
+        details["prefilter"] = verdict
+    return CellResult(cell, outcome.success, outcome.reason, False, outcome.duration,
+                      time.perf_counter() - start, time.thread_time() - cpu0, _worker_name(), details)

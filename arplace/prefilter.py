@@ -1,0 +1,86 @@
+"""The pre-filters of the paper's data acquisition (section 3.1.1): failures known without physics.
+
+A base position is labelled a failure without running its trial when the round base would be
+closer to a table than the robot's radius ("too-close"), or when the capability map says that
+no configuration of the arm puts the hand at the grasp pose ("unreachable"): inverse kinematics
+of the grasp frames of `projection.grasping`, without collisions, joint paths or physics.
+
+The capability check must never rule out a base from which the trial succeeds, so it is more
+generous than the trial's own planner: it starts from the planner's IK starts plus more random
+ones, iterates longer and accepts looser tolerances. `arplace.acquire.check_prefilter` counts
+its false negatives against physics trials.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from projection import kinematics as kin
+from projection.geometry import Pose2D, invert
+from projection.specs import ROBOT_RADIUS, WorldSpec
+
+CAPABILITY_IK = kin.IKSettings(iterations=60, enough=1, pos_tol=0.01, rot_tol=0.1)
+"""IK of the capability check: twice the planner's iterations, 5x its tolerances."""
+
+CAPABILITY_EXTRA_STARTS = 40
+"""Random starts added to the planner's own IK starts."""
+
+CAPABILITY_SEED = 20240611
+
+CLEARANCE_EPS = 1e-9
+"""Slack on the radius test, so that a base at exactly the radius from a table is not filtered."""
+
+TOO_CLOSE = "too-close"
+UNREACHABLE = "unreachable"
+
+
+def describe() -> dict[str, object]:
+    """The pre-filter settings, for the configuration hash of an acquisition."""
+    s = CAPABILITY_IK
+    return {"robot_radius": ROBOT_RADIUS, "ik_iterations": s.iterations, "ik_pos_tol": s.pos_tol,
+            "ik_rot_tol": s.rot_tol, "extra_starts": CAPABILITY_EXTRA_STARTS,
+            "seed": CAPABILITY_SEED}
+
+
+def too_close(spec: WorldSpec, base_pose: Pose2D) -> bool:
+    """Whether the base centre is closer to a table or wall than the robot's radius."""
+    clearance = min(t.distance(base_pose[0], base_pose[1]) for t in spec.obstacles())
+    return clearance < ROBOT_RADIUS - CLEARANCE_EPS
+
+
+@functools.lru_cache(maxsize=1)
+def _extra_starts() -> np.ndarray:
+    model = kin.panda_model()
+    rng = np.random.default_rng(CAPABILITY_SEED)
+    return rng.uniform(model.lower, model.upper, (CAPABILITY_EXTRA_STARTS, 7))
+
+
+def reachable(spec: WorldSpec, arm: str, object_pose: Pose2D, base_pose: Pose2D,
+              object_name: str | None = None) -> bool:
+    """The capability map: whether some arm configuration reaches a grasp pose of the object."""
+    from projection import grasping, scene
+
+    obj = spec.object(object_name) if object_name else spec.objects[0]
+    height = spec.table(obj.table).height
+    to_arm = invert(scene.mount_transform(base_pose, arm))
+    idle = np.array(scene.IDLE_POSES[arm])
+    model = kin.panda_model()
+    for task in grasping.pick_tasks(obj.name, object_pose, height):
+        key = to_arm @ task.main[-1]
+        if not kin.within_reach(key):
+            continue
+        starts = np.vstack([grasping.ik_starts(key, idle), _extra_starts()])
+        if len(kin.solve_ik(model, key, starts, CAPABILITY_IK)):
+            return True
+    return False
+
+
+def prefilter_reason(spec: WorldSpec, arm: str, object_pose: Pose2D, base_pose: Pose2D) -> str:
+    """Why a trial is a known failure without physics ("too-close", "unreachable"), or ""."""
+    if too_close(spec, base_pose):
+        return TOO_CLOSE
+    if not reachable(spec, arm, object_pose, base_pose):
+        return UNREACHABLE
+    return ""
