@@ -30,7 +30,7 @@ from typing import Callable, Iterable, Sequence
 import numpy as np
 
 from arplace import prefilter
-from arplace.cells import Cell, CellResult, TrialConditions, evaluate_cell
+from arplace.cells import Cell, CellResult, TrialConditions, evaluate_cells
 from arplace.dataset import Dataset
 from arplace.executors import ExecutorChoice
 from arplace.store import TrialStore, key_value
@@ -42,6 +42,11 @@ log = logging.getLogger(__name__)
 ARMS = ("right", "left")
 
 DESCRIPTION_VERSION = 1
+
+DASK_BATCH = 8
+"""Cells per task on a dask cluster, where a task costs milliseconds of overhead (on local
+processes each cell is its own task). A killed run loses the finished cells of its tasks in
+flight: with batches, up to this many per worker."""
 
 MAX_POOL_RESTARTS = 3
 """How often a local pool whose worker died is rebuilt before the acquisition gives up."""
@@ -94,8 +99,12 @@ class TrialGrid:
     def __post_init__(self) -> None:
         object.__setattr__(self, "poses", parse_size(self.poses, "object poses"))
         object.__setattr__(self, "bases", parse_size(self.bases, "base grid"))
-        for name in ("dx_obj", "dpsi_obj", "dx_rob", "dy_rob"):
+        counts = {"dx_obj": self.poses[0], "dpsi_obj": self.poses[1], "dx_rob": self.bases[0],
+                  "dy_rob": self.bases[1]}
+        for name, n in counts.items():
             lo, hi = _pair(getattr(self, name), name)
+            if lo == hi and n > 1:
+                raise InputError(f"{name} range ({lo}, {hi}) is one value but {n} were asked for")
             object.__setattr__(self, name, (lo, hi))
 
     @classmethod
@@ -178,6 +187,8 @@ def plan_cells(grid: TrialGrid, arms: Sequence[str],
             obj = (key_value(poses[i][0]), key_value(poses[i][1]))
             for j, (bx, by) in enumerate(bases):
                 cells.append(Cell(arm, i, j, obj, (key_value(bx), key_value(by))))
+    if len({c.key for c in cells}) != len(cells):
+        raise InputError("the grid has cells closer than 1e-9 to each other: use fewer values")
     return cells, skipped
 
 
@@ -333,13 +344,13 @@ def _summaries(store: TrialStore, config: str, arms: Sequence[str], cells: list[
     out = []
     for arm in arms:
         rows = list(store.rows(config, arm))
-        trials = [r for r in rows if not r[9]]
+        trials = [r for r in rows if not r.prefiltered]
         n_cells = sum(1 for c in cells if c.arm == arm)
         m = grid.bases[0] * grid.bases[1]
         out.append(ArmSummary(
-            arm, n_cells // m if m else 0, m, n_cells, len(rows), len(trials),
-            dict(Counter(r[8] or "success" for r in trials)),
-            dict(Counter(r[8] for r in rows if r[9])),
+            arm, n_cells // m, m, n_cells, len(rows), len(trials),
+            dict(Counter(r.reason or "success" for r in trials)),
+            dict(Counter(r.reason for r in rows if r.prefiltered)),
             now[arm]["evaluated"], now[arm]["trials"], now[arm]["cpu"]))
     return tuple(out)
 
@@ -362,33 +373,38 @@ def _progress(total: int, enabled: bool | None):  # -> tqdm | None
 
 
 def run_cells(cells: Sequence[Cell], conditions: TrialConditions, choice: ExecutorChoice,
-              on_result: Callable[[CellResult], None], force_trial: bool = False) -> None:
-    """Evaluate cells on the executor, calling `on_result` in this process as each finishes.
+              on_result: Callable[[CellResult], None], force_trial: bool = False,
+              batch: int | None = None) -> None:
+    """Evaluate cells on the executor, `batch` per task, calling `on_result` here for each.
 
-    A local pool whose worker died is rebuilt (up to MAX_POOL_RESTARTS times) for the cells
-    left; a cell whose evaluation raised stops the run with AcquisitionError.
+    `batch` defaults to 1 on local processes and DASK_BATCH on dask. A local pool whose
+    worker died is rebuilt (up to MAX_POOL_RESTARTS times) for the cells left; a cell whose
+    evaluation raised stops the run with AcquisitionError.
     """
     from concurrent.futures.process import BrokenProcessPool
 
+    batch = _batch_size(batch, choice)
     remaining = {c.key: c for c in cells}
     restarts = 0
     while remaining:
         left = len(remaining)
+        todo = list(remaining.values())
         try:
             with choice.open() as ex:
-                futures = {ex.submit(evaluate_cell, c, conditions, force_trial): c
-                           for c in remaining.values()}
+                futures = {ex.submit(evaluate_cells, todo[i:i + batch], conditions, force_trial):
+                           todo[i:i + batch] for i in range(0, len(todo), batch)}
                 for fut in as_completed(futures):
                     try:
-                        result = fut.result()
+                        results = fut.result()
                     except BrokenProcessPool:
                         raise
                     except Exception as e:
-                        c = futures[fut]
-                        raise AcquisitionError(f"the trial of {c.arm} arm, object {c.obj}, base "
-                                               f"{c.base} failed: {type(e).__name__}: {e}") from e
-                    on_result(result)
-                    del remaining[result.cell.key]
+                        where = ", ".join(f"object {c.obj} base {c.base}" for c in futures[fut])
+                        raise AcquisitionError(f"a trial of the {futures[fut][0].arm} arm failed "
+                                               f"({type(e).__name__}: {e}) in cells {where}") from e
+                    for result in results:
+                        on_result(result)
+                        del remaining[result.cell.key]
         except BrokenProcessPool:
             restarts += 1
             if len(remaining) == left:
@@ -402,6 +418,14 @@ def run_cells(cells: Sequence[Cell], conditions: TrialConditions, choice: Execut
                         len(remaining))
 
 
+def _batch_size(batch: int | None, choice: ExecutorChoice) -> int:
+    if batch is None:
+        return DASK_BATCH if choice.scheduler else 1
+    if isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
+        raise InputError(f"batch must be a positive integer, not {batch!r}")
+    return batch
+
+
 def _children_cpu() -> float:
     r = resource.getrusage(resource.RUSAGE_CHILDREN)
     return r.ru_utime + r.ru_stime
@@ -409,17 +433,19 @@ def _children_cpu() -> float:
 
 def acquire(grid: TrialGrid = TrialGrid(), arms: str | Iterable[str] = ARMS, *,
             db: str | os.PathLike[str], workers: int | None = None, scheduler: str | None = None,
-            progress: bool | None = None,
-            conditions: TrialConditions = TrialConditions()) -> AcquisitionReport:
+            progress: bool | None = None, conditions: TrialConditions = TrialConditions(),
+            batch: int | None = None) -> AcquisitionReport:
     """Acquire (or resume acquiring) the labelled trials of a grid for the arms into `db`.
 
     `workers` local processes (default: the CPU count) or a dask `scheduler` address
-    ("tcp://HOST:PORT"); `progress` shows a bar on stderr (default: when it is a terminal).
+    ("tcp://HOST:PORT"), `batch` cells per task (see `run_cells`); `progress` shows a bar on
+    stderr (default: when stderr is a terminal).
     Cells already in `db` under the same configuration are not run again. A KeyboardInterrupt
     stops the run (finished cells stay saved) and is re-raised.
     """
     arms = check_arms(arms)
     choice = ExecutorChoice(workers, scheduler)
+    batch = _batch_size(batch, choice)
     description = describe(grid, conditions)
     config = config_hash(description)
     cells, skipped = plan_cells(grid, arms, conditions)
@@ -447,7 +473,7 @@ def acquire(grid: TrialGrid = TrialGrid(), arms: str | Iterable[str] = ARMS, *,
 
         status = "failed"
         try:
-            run_cells(todo, conditions, choice, record)
+            run_cells(todo, conditions, choice, record, batch=batch)
             status = "done"
         except KeyboardInterrupt:
             status = "interrupted"
@@ -498,22 +524,24 @@ class PrefilterCheck:
 def check_prefilter(db: str | os.PathLike[str], arms: str | Iterable[str] = ARMS, *,
                     config: str | None = None, sample: int | None = None, seed: int = 0,
                     workers: int | None = None, scheduler: str | None = None,
-                    progress: bool | None = None) -> PrefilterCheck:
+                    progress: bool | None = None, batch: int | None = None) -> PrefilterCheck:
     """Run the physics trial on pre-filtered cells of an acquisition (all, or a seeded sample).
 
     Nothing is written to `db`; the cells are rebuilt from its stored configuration.
     """
     arms = check_arms(arms)
     choice = ExecutorChoice(workers, scheduler)
+    batch = _batch_size(batch, choice)
     with _open_existing(db) as store:
         config = config or _only_config(store, arms[0])
         description = store.config(config)
-        rows = [r for arm in arms for r in store.rows(config, arm) if r[9]]
+        rows = [r for arm in arms for r in store.rows(config, arm) if r.prefiltered]
     if description.get("code") != code_fingerprint():
         log.warning("configuration %s was acquired with other projection code: the check "
                     "compares its pre-filters with today's trials", config)
     grid, conditions = _from_description(description)
-    cells = [Cell(r[0], r[5], r[6], (r[1], r[2]), (r[3], r[4])) for r in rows]
+    cells = [Cell(r.arm, r.pose_index, r.base_index, (r.dx_obj, r.dpsi_obj), (r.dx_rob, r.dy_rob))
+             for r in rows]
     if sample is not None and sample < len(cells):
         pick = np.random.default_rng(seed).choice(len(cells), size=sample, replace=False)
         cells = [cells[i] for i in sorted(pick)]
@@ -530,7 +558,7 @@ def check_prefilter(db: str | os.PathLike[str], arms: str | Iterable[str] = ARMS
             bar.update()
 
     try:
-        run_cells(cells, conditions, choice, record, force_trial=True)
+        run_cells(cells, conditions, choice, record, force_trial=True, batch=batch)
     finally:
         if bar is not None:
             bar.close()
@@ -563,7 +591,8 @@ def load_dataset(db: str | os.PathLike[str], arm: str, config: str | None = None
     `config` names the acquisition when the database holds several. An acquisition that is
     not complete yet is returned as it is, with a warning.
     """
-    check_arms(arm)
+    if arm not in ARMS:
+        raise InputError(f"unknown arm {arm!r} (arms: {', '.join(ARMS)})")
     with _open_existing(db) as store:
         config = config or _only_config(store, arm)
         description = store.config(config)
@@ -576,8 +605,8 @@ def load_dataset(db: str | os.PathLike[str], arm: str, config: str | None = None
     if not rows:
         raise InputError(f"{os.fspath(db)}: acquisition {config} holds no trials of the {arm} arm")
     return Dataset(arm,
-                   np.array([(r[1], r[2]) for r in rows], dtype=float).reshape(-1, 2),
-                   np.array([(r[3], r[4]) for r in rows], dtype=float).reshape(-1, 2),
-                   np.array([r[7] for r in rows], dtype=bool),
-                   np.array([r[8] for r in rows], dtype=str),
-                   np.array([r[9] for r in rows], dtype=bool))
+                   np.array([(r.dx_obj, r.dpsi_obj) for r in rows], dtype=float),
+                   np.array([(r.dx_rob, r.dy_rob) for r in rows], dtype=float),
+                   np.array([r.success for r in rows], dtype=bool),
+                   np.array([r.reason for r in rows], dtype=str),
+                   np.array([r.prefiltered for r in rows], dtype=bool))

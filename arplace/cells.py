@@ -13,6 +13,7 @@ import socket
 import threading
 import time
 from dataclasses import dataclass, field
+from typing import Sequence
 
 from projection.geometry import Pose2D
 from projection.locations import Edge, base_pose_from_features, nearest_edge, object_pose_from_features
@@ -140,3 +141,9 @@ def evaluate_cell(cell: Cell, conditions: TrialConditions, force_trial: bool = F
         details["prefilter"] = verdict
     return CellResult(cell, outcome.success, outcome.reason, False, outcome.duration,
                       time.perf_counter() - start, time.thread_time() - cpu0, _worker_name(), details)
+
+
+def evaluate_cells(cells: Sequence[Cell], conditions: TrialConditions,
+                   force_trial: bool = False) -> list[CellResult]:
+    """Evaluate cells one after another: one task of an executor."""
+    return [evaluate_cell(c, conditions, force_trial) for c in cells]

@@ -14,7 +14,7 @@ import os
 import socket
 import sqlite3
 import time
-from typing import Iterator
+from typing import Iterator, NamedTuple
 
 from arplace.cells import CellResult
 from rpl.sexp import InputError
@@ -39,10 +39,24 @@ CREATE TABLE IF NOT EXISTS trials (
     PRIMARY KEY (config, arm, dx_obj, dpsi_obj, dx_rob, dy_rob));
 """
 
-TrialRow = tuple[str, float, float, float, float, int, int, bool, str, bool, float, float, float, str,
-                 int]
-"""arm, dx_obj, dpsi_obj, dx_rob, dy_rob, pose_index, base_index, success, reason, prefiltered,
-sim_duration, wall, cpu, worker, session."""
+class StoredTrial(NamedTuple):
+    """One stored cell: where, what happened, what it cost, who ran it."""
+
+    arm: str
+    dx_obj: float
+    dpsi_obj: float
+    dx_rob: float
+    dy_rob: float
+    pose_index: int
+    base_index: int
+    success: bool
+    reason: str
+    prefiltered: bool
+    sim_duration: float
+    wall: float
+    cpu: float
+    worker: str
+    session: int
 
 
 def key_value(v: float) -> float:
@@ -157,14 +171,14 @@ class TrialStore:
                  result.sim_duration, result.wall, result.cpu, result.worker,
                  json.dumps(result.details, sort_keys=True), session, time.time()))
 
-    def rows(self, config_hash: str, arm: str | None = None) -> Iterator[TrialRow]:
+    def rows(self, config_hash: str, arm: str | None = None) -> Iterator[StoredTrial]:
         """The rows of a configuration (of one arm) in grid order: arm, pose, base."""
         sql = ("SELECT arm, dx_obj, dpsi_obj, dx_rob, dy_rob, pose_index, base_index, success, "
                "reason, prefiltered, sim_duration, wall, cpu, worker, session FROM trials "
                "WHERE config = ?" + (" AND arm = ?" if arm else "")
                + " ORDER BY arm DESC, pose_index, base_index")
         for row in self.db.execute(sql, (config_hash, arm) if arm else (config_hash,)):
-            yield (*row[:7], bool(row[7]), row[8], bool(row[9]), *row[10:])
+            yield StoredTrial(*row[:7], bool(row[7]), row[8], bool(row[9]), *row[10:])
 
 
 def _alive(pid: int) -> bool:

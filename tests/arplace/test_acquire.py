@@ -71,13 +71,16 @@ def test_bad_ranges_arms_and_executors_are_input_errors(tmp_path):
         TrialGrid(dx_rob=(-0.25, -1.15))
     with pytest.raises(InputError, match="dy_rob"):
         TrialGrid(dy_rob=(float("nan"), 1.0))
+    with pytest.raises(InputError, match="dx_rob range .* is one value but 11"):
+        TrialGrid(dx_rob=(-0.5, -0.5))
     assert check_arms("both") == ("right", "left")
     with pytest.raises(InputError, match="unknown arm 'middle'"):
         check_arms(["right", "middle"])
     db = str(tmp_path / "x.sqlite")
     for kwargs, message in [({"workers": 0}, "positive integer"),
                             ({"workers": 2, "scheduler": "tcp://h:1"}, "not both"),
-                            ({"scheduler": "localhost:8786"}, "tcp://HOST:PORT")]:
+                            ({"scheduler": "localhost:8786"}, "tcp://HOST:PORT"),
+                            ({"batch": 0}, "batch must be a positive integer")]:
         with pytest.raises(InputError, match=message):
             acquire(GRID, "right", db=db, progress=False, **kwargs)
     with pytest.raises(InputError, match="directory"):
@@ -181,10 +184,10 @@ def test_a_rerun_resumes_and_runs_nothing(acquired):
     assert _rows(db) == before
 
 
-def test_outcomes_do_not_depend_on_the_number_of_workers(acquired, tmp_path):
+def test_outcomes_do_not_depend_on_the_number_of_workers_or_batches(acquired, tmp_path):
     db, _ = acquired
     one = str(tmp_path / "one-worker.sqlite")
-    acquire(GRID, "right", db=one, workers=1, progress=False)
+    acquire(GRID, "right", db=one, workers=1, progress=False, batch=5)
     strip = lambda rows: [r[:9] for r in rows]  # noqa: E731 (outcome and simulated duration)
     assert strip(_rows(one)) == strip(_rows(db))
     workers = {r[0] for r in sqlite3.connect(db).execute("SELECT worker FROM trials "

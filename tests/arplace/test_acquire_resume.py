@@ -85,3 +85,17 @@ def test_a_stopped_run_keeps_what_finished_and_a_rerun_does_the_rest_once(tmp_pa
     assert summary.successes >= CELLS // 2
     with TrialStore(db) as store:
         assert [s["status"] for s in store.sessions(report.config)] == [status, "done"]
+
+
+def test_a_progress_bar_on_a_terminal(tmp_path):
+    pexpect = pytest.importorskip("pexpect")
+    script = tmp_path / "bar_script.py"
+    # Every cell too close to the table: pre-filtered, so the run is short.
+    script.write_text(SCRIPT.replace("bases=(4, 4)", "bases=(1, 4)").replace(
+        "dx_rob=(-0.65, -0.4)", "dx_rob=(-0.25, -0.25)"))
+    child = pexpect.spawn(sys.executable, [str(script), str(tmp_path / "bar.sqlite")],
+                          timeout=40, encoding="utf-8")
+    child.expect(r"acquisition: 100%.*4/4")
+    child.expect(pexpect.EOF)
+    child.close()
+    assert child.exitstatus == 0
