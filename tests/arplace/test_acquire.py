@@ -9,8 +9,8 @@ import time
 import numpy as np
 import pytest
 
-from arplace.acquire import (TrialGrid, _progress, acquire, check_arms, check_prefilter,
-                             load_dataset, object_pose_problem, parse_size, plan_cells)
+from arplace.acquire import _progress, acquire, check_prefilter, load_dataset
+from arplace.grid import TrialGrid, check_arms, object_pose_problem, parse_size, plan_cells
 from arplace.cells import Cell, TrialConditions, evaluate_cell
 from arplace.dataset import Dataset
 from arplace.prefilter import prefilter_reason, too_close
