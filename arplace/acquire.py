@@ -356,18 +356,21 @@ class PrefilterCheck:
     """Physics trials run on pre-filtered cells: how many, their outcomes, the false negatives.
 
     A false negative is a pre-filtered cell whose trial succeeds. `outcomes` maps
-    (pre-filter reason, trial outcome) to counts.
+    (pre-filter reason, trial outcome) to counts; `cpu` is the workers' CPU time (s) for
+    pre-filtering and running these cells.
     """
 
     checked: int
     outcomes: dict[tuple[str, str], int]
     false_negatives: tuple[Cell, ...]
     wall: float
+    cpu: float
 
     def lines(self) -> list[str]:
         """The check as text lines."""
         out = [f"pre-filter check: {self.checked} pre-filtered cells run in the physics, "
-               f"{len(self.false_negatives)} false negatives (successes), {self.wall:.1f} s"]
+               f"{len(self.false_negatives)} false negatives (successes), {self.wall:.1f} s wall, "
+               f"{self.cpu:.1f} s CPU in workers"]
         out += [f"  pre-filtered {pre}: trial {got} x{n}" for (pre, got), n in sorted(self.outcomes.items())]
         out += [f"  false negative: {c.arm} object {c.obj} base {c.base}" for c in self.false_negatives]
         return out
@@ -399,11 +402,13 @@ def check_prefilter(db: str | os.PathLike[str], arms: str | Iterable[str] = ARMS
         cells = [cells[i] for i in sorted(pick)]
     outcomes: Counter = Counter()
     negatives: list[Cell] = []
+    cpu = [0.0]
     bar = _progress(len(cells), progress)
     start = time.perf_counter()
 
     def record(result: CellResult) -> None:
         outcomes[(str(result.details.get("prefilter", "")), result.reason or "success")] += 1
+        cpu[0] += result.cpu
         if result.success:
             negatives.append(result.cell)
         if bar is not None:
@@ -415,7 +420,8 @@ def check_prefilter(db: str | os.PathLike[str], arms: str | Iterable[str] = ARMS
         if bar is not None:
             bar.close()
     negatives.sort(key=lambda c: (c.arm, c.pose_index, c.base_index))
-    return PrefilterCheck(len(cells), dict(outcomes), tuple(negatives), time.perf_counter() - start)
+    return PrefilterCheck(len(cells), dict(outcomes), tuple(negatives), time.perf_counter() - start,
+                          cpu[0])
 
 
 # -- reading datasets ----------------------------------------------------------------------

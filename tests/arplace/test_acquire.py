@@ -200,7 +200,7 @@ def test_the_prefilter_check_finds_no_false_negatives(acquired):
     check = check_prefilter(db, "right", workers=2, progress=False)
     pre = sum(report.arm("right").prefiltered.values())
     assert check.checked == pre
-    assert check.false_negatives == ()
+    assert check.false_negatives == () and check.cpu > 0
     assert sum(check.outcomes.values()) == pre
     assert check.outcomes[("too-close", "collision")] == 6
     assert all(got != "success" for (_, got) in check.outcomes)
