@@ -1,6 +1,54 @@
-"""Action-Related Places (not built yet).
+"""Action-Related Places: where to stand to grasp an object, learned from simulated trials.
 
-Will hold the Generalized Success Model of the paper (SVMs per object pose, a Point Distribution
-Model over their boundaries, regression from object pose to deformation modes) learned from
-projection trials, and the on-line computation of ARPlaces from pose beliefs.
+The paper's Generalized Success Model (sections 3-4, appendix B): for each object pose relative
+to a table edge, an SVM separates base positions from which the grasp succeeded from the others;
+its boundary, as 20 landmarks in correspondence, feeds a Point Distribution Model whose mode
+weights a quadratic regression predicts from the object pose. On-line, sampling the object's
+pose belief and reconstructing a boundary per sample gives the probability of success per cell
+(an ARPlace), conditioned on the robot's own position uncertainty.
+
+Public API (imported lazily, so `import arplace` loads neither numpy nor scikit-learn):
+
+- Data: `Dataset` (labelled trials of one arm), `acquire` and `load_dataset` (trials in the
+  projection, stored in SQLite), `TrialGrid`, `synthetic_dataset` (a known region, for tests).
+- Learning: `learn(*datasets) -> Model`, `LearnParams`, `SVMParams`, `LandmarkParams`,
+  `learning_curve`, `dataset_hash`; reports `LearnReport`, `ArmReport`.
+- Model files: `save_model`, `load_model(path=None)` (the default model ships with the package).
+- On-line: `Model.arplace(obj_mean, obj_cov, rob_cov, samples, seed, cell, arm)`,
+  `Model.arplace_from_particles`, `ARPlace` (`probabilities`, `xs`, `ys`, `best()`), `merge`,
+  `union`, `with_cost`, `CostMap`, `text_map`.
+- Errors: `ExtrapolationWarning`, `EmptyRegionError`, `ModelFileError`.
+- Pictures: `arplace.plots` (figures 1, 6, 8, 12, 18 of the paper).
 """
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "Dataset": "arplace.dataset", "acquire": "arplace.acquire", "load_dataset": "arplace.acquire",
+    "AcquisitionError": "arplace.acquire", "TrialGrid": "arplace.grid",
+    "synthetic_dataset": "arplace.synthetic",
+    "learn": "arplace.learn", "LearnParams": "arplace.learn", "dataset_hash": "arplace.learn",
+    "SVMParams": "arplace.svm", "LandmarkParams": "arplace.landmarks",
+    "learning_curve": "arplace.accuracy", "LearningCurve": "arplace.accuracy",
+    "LearnReport": "arplace.report", "ArmReport": "arplace.report",
+    "Model": "arplace.model", "ArmModel": "arplace.model",
+    "save_model": "arplace.modelfile", "load_model": "arplace.modelfile",
+    "ARPlace": "arplace.place", "CostMap": "arplace.place", "merge": "arplace.place",
+    "union": "arplace.place", "with_cost": "arplace.place", "text_map": "arplace.textmap",
+    "ExtrapolationWarning": "arplace.errors", "EmptyRegionError": "arplace.errors",
+    "ModelFileError": "arplace.errors",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    """Load a public name from its module on first use."""
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'arplace' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_EXPORTS[name]), name)
+    globals()[name] = value
+    return value

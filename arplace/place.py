@@ -25,6 +25,10 @@ from arplace.raster import centres, lattice
 from projection.geometry import Pose2D, compose, wrap_angle
 
 
+TIE = 1e-9
+"""Probabilities closer than this to the maximum count as equally best."""
+
+
 @dataclass(frozen=True, eq=False)
 class ARPlace:
     """Success probabilities (nx, ny) at cell centres xs (nx,), ys (ny,) for `arm`.
@@ -70,16 +74,28 @@ class ARPlace:
         """Cells along x and along y."""
         return self.probabilities.shape
 
+    def best_cell(self) -> tuple[int, int]:
+        """Indices of the most probable cell; among equally probable cells (a plateau of P = 1
+        when there is no uncertainty), the one farthest inside the plateau."""
+        p = self.probabilities
+        top = p >= p.max() - TIE
+        if top.sum() == 1:
+            return np.unravel_index(int(np.argmax(p)), self.shape)
+        from scipy.ndimage import distance_transform_edt
+
+        depth = distance_transform_edt(np.pad(top, 1))[1:-1, 1:-1]
+        return np.unravel_index(int(np.argmax(depth)), self.shape)
+
     def best(self) -> tuple[float, float, float]:
-        """(x, y, p) of the most probable cell (the first such cell in x-major order on ties)."""
-        i, j = np.unravel_index(int(np.argmax(self.probabilities)), self.shape)
+        """(x, y, p) of the best cell (see `best_cell`)."""
+        i, j = self.best_cell()
         return (float(self.xs[i]), float(self.ys[j]), float(self.probabilities[i, j]))
 
     def best_pose(self) -> tuple[Pose2D, float]:
         """The world base pose of the best cell (facing its edge) and its probability."""
         if self.frame is None:
             raise ValueError("this ARPlace has no world frame (pass frame= when computing it)")
-        i, j = np.unravel_index(int(np.argmax(self.probabilities)), self.shape)
+        i, j = self.best_cell()
         return compose(self.frame, (float(self.xs[i]), float(self.ys[j]), self._yaw(i, j))), \
             float(self.probabilities[i, j])
 

@@ -20,6 +20,8 @@ COMMANDS = {
     "check": "check plan, world, fact and rule files without running them",
     "project": "run a plan in the pybullet simulation and record its execution trace",
     "query": "ask a Prolog-style query of clause files and an execution trace",
+    "learn": "learn the ARPlace model from grasp trials in the projection",
+    "place": "compute the ARPlace of an object pose belief: where to stand to grasp it",
     "repl": "the interactive reasoning REPL: load, project and query plans",
 }
 

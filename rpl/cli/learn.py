@@ -1,0 +1,124 @@
+"""Learn the ARPlace model: acquire labelled grasp trials in the projection, learn the
+Generalized Success Model from them, save it, and print the learning report.
+
+Trials go to an SQLite file as they finish (`--db`): a second run resumes and runs only what is
+missing, so an interrupted acquisition loses nothing that had finished. Trials run on local
+processes (`--workers`) or on a dask.distributed cluster (`--scheduler tcp://HOST:PORT`). The
+report gives, per arm, the trial counts (run against pre-filtered), the SVMs' accuracy on
+held-out trials, the energy of each deformation mode and the R² of the regression per mode,
+next to the paper's numbers (94 %, 96 % in 2 modes, R² 0.99 / 0.96).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import sys
+
+from rpl.cli import EXIT_FAILED, EXIT_OK, RunFailed, say
+from rpl.cli.arguments import check_outputs, positive
+
+DEFAULT_DB = "acquisition.sqlite"
+DEFAULT_MODEL = "arplace-model.npz"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of `rpl learn`."""
+    parser.add_argument("--arm", choices=("left", "right", "both"), default="both",
+                        help="which arm to learn (default both)")
+    parser.add_argument("--poses", default="4x4", metavar="NxM",
+                        help="object poses: Δx_obj x Δψ_obj values (default 4x4)")
+    parser.add_argument("--grid", default="11x17", metavar="NxM",
+                        help="base positions: Δx_rob x Δy_rob values (default 11x17)")
+    parser.add_argument("--dx-obj", type=span, default=(0.10, 0.40), metavar="FROM:TO",
+                        help="range of the objects' distance from the edge, m (default 0.1:0.4)")
+    parser.add_argument("--dpsi-obj", type=span, default=(-1.5, 1.5), metavar="FROM:TO",
+                        help="range of the handle directions, rad (default -1.5:1.5)")
+    parser.add_argument("--workers", type=positive, metavar="N",
+                        help="local worker processes (default: the number of CPUs)")
+    parser.add_argument("--scheduler", metavar="ADDR",
+                        help="submit trials to a dask.distributed scheduler, e.g. tcp://host:8786")
+    parser.add_argument("--db", default=DEFAULT_DB, metavar="DATA.sqlite",
+                        help=f"the trial store, resumed if it exists (default {DEFAULT_DB})")
+    parser.add_argument("-o", "--out", default=DEFAULT_MODEL, metavar="MODEL.npz",
+                        help=f"where to write the model (default {DEFAULT_MODEL})")
+    parser.add_argument("--plots", metavar="DIR",
+                        help="also draw the data maps, deformation modes and an ARPlace there")
+
+
+def span(text: str) -> tuple[float, float]:
+    """An option type: `FROM:TO`, two finite numbers."""
+    import math
+
+    try:
+        lo, hi = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected FROM:TO, two numbers, not {text!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
+        raise argparse.ArgumentTypeError(f"expected FROM:TO with FROM <= TO, not {text!r}")
+    return (lo, hi)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Acquire, learn, save, report."""
+    from arplace.acquire import AcquisitionError, acquire, load_dataset
+    from arplace.grid import TrialGrid, parse_size
+    from arplace.learn import learn
+    from arplace.modelfile import save_model
+
+    check_outputs([args.db], {"-o": args.out}, {"-o": ".npz"})
+    if args.plots and os.path.exists(args.plots) and not os.path.isdir(args.plots):
+        raise RunFailed(f"--plots {args.plots}: not a directory")
+    grid = TrialGrid(parse_size(args.poses, "object poses"), parse_size(args.grid, "base grid"),
+                     dx_obj=args.dx_obj, dpsi_obj=args.dpsi_obj)
+    try:
+        report = acquire(grid, args.arm, db=args.db, workers=args.workers, scheduler=args.scheduler)
+    except AcquisitionError as e:
+        raise RunFailed(str(e)) from None
+    if report.status != "done":
+        raise RunFailed(f"acquisition {report.status}")
+    datasets = [load_dataset(args.db, a.arm, config=report.config) for a in report.arms]
+    command = "rpl learn " + shlex.join(sys.argv[2:] if sys.argv[1:2] == ["learn"] else [])
+    try:
+        model = learn(*datasets, command=command.strip())
+    except ValueError as e:  # an object pose with no success region, ...
+        raise RunFailed(f"learning failed: {e}") from None
+    save_model(model, args.out)
+    plots = draw(model, datasets, args.plots) if args.plots else []
+    if args.json:
+        say(json.dumps({"ok": True, "acquisition": report.as_dict(), "report": {a: r.to_dict() for a, r in model.report.arms.items()},
+                        "model": args.out, "plots": plots}, indent=2, default=str))
+    else:
+        say("\n".join(report.lines()))
+        say(str(model.report))
+        say(f"model: {args.out}")
+        for p in plots:
+            say(f"plot: {p}")
+    return EXIT_OK if model.arms else EXIT_FAILED
+
+
+def draw(model, datasets, folder: str) -> list[str]:
+    """The learning pictures of each arm in `folder`: data map, deformation modes, an ARPlace."""
+    import numpy as np
+
+    from arplace import plots
+
+    os.makedirs(folder, exist_ok=True)
+    paths = []
+    for data in datasets:
+        arm = model.arm(data.arm)
+        for name, draw_one in (("data-map", lambda p: plots.plot_data_map(arm, data, p)),
+                               ("modes", lambda p: plots.plot_modes(arm, p))):
+            path = os.path.join(folder, f"{name}-{data.arm}.png")
+            draw_one(path)
+            paths.append(path)
+        place = model.arplace((0.2, 0.0, 1.5 if data.arm == "right" else -1.5),
+                              np.diag([0.03 ** 2, 0.03 ** 2, 0.3 ** 2]), np.diag([0.05 ** 2] * 2),
+                              seed=0, arm=data.arm)
+        path = os.path.join(folder, f"arplace-{data.arm}.png")
+        plots.plot_arplace(place, path, title=f"ARPlace, {data.arm} arm: object at 0.2 m, "
+                                              f"{place.objects[0][2]:+.1f} rad")
+        paths.append(path)
+    return paths

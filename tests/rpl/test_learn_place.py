@@ -1,0 +1,75 @@
+"""`rpl learn` and `rpl place`: the model learned from trials, and places computed from it."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from arplace.modelfile import load_model, save_model
+from rpl.cli import main
+from tests.arplace.conftest import FAST
+
+
+@pytest.fixture(scope="module")
+def model_file(tmp_path_factory):
+    from arplace.learn import learn
+    from arplace.synthetic import synthetic_dataset
+
+    path = tmp_path_factory.mktemp("model") / "synthetic.npz"
+    save_model(learn(synthetic_dataset("right"), synthetic_dataset("left"), params=FAST), path)
+    return path
+
+
+def test_learn_acquires_learns_saves_and_resumes(tmp_path, capsys):
+    args = ["learn", "--arm", "right", "--poses", "2x3", "--dx-obj", "0.15:0.25", "--dpsi-obj=-0.6:0.6",
+            "--grid", "6x9", "--workers", "2", "--db", str(tmp_path / "t.sqlite"), "-o", str(tmp_path / "m.npz")]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "arm right: 324 trials" in out and "SVM held-out" in out and "R²" in out
+    model = load_model(tmp_path / "m.npz")
+    assert set(model.arms) == {"right"} and model.metadata["command"].startswith("rpl learn")
+    assert main(args + ["--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["ok"] and report["acquisition"]["evaluated"] == 0 and report["acquisition"]["resumed"] == 324
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--poses", "4"], "object poses"),
+    (["--dx-obj", "0.4:0.1"], "FROM <= TO"),
+    (["-o", "model.txt"], "must end in .npz"),
+    (["--workers", "0"], "not a positive number"),
+])
+def test_learn_bad_input_is_one_line(capsys, args, message):
+    assert main(["learn", *args]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_place_prints_the_best_cell_and_json(model_file, capsys, tmp_path):
+    assert main(["place", "--object", "0.2,0.5", "--obj-sigma", "0.03,0.03,0.3", "--rob-sigma", "0.05",
+                 "--model", str(model_file), "--png", str(tmp_path / "p.png")]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("best: x -") and ("P 0." in out or "P 1.00" in out)
+    assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
+    assert main(["place", "--json", "--object", "0.2,0.5", "--model", str(model_file)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["ok"] and len(report["best"]) == 3 and report["best"][0] < 0 and report["best"][2] > 0.9
+    assert report["elapsed_ms"] < 1000 and len(report["shape"]) == 2
+
+
+def test_place_warns_when_extrapolating(model_file, capsys):
+    assert main(["place", "--object", "0.9,0.0", "--model", str(model_file)]) == 0
+    assert "outside the right arm's learned range" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--object", "0.2"], "expected 2 comma-separated numbers"),
+    (["--object", "0.2,nan"], "expected 2 comma-separated numbers"),
+    (["--object", "0.2,0", "--rob-sigma", "-1"], "non-negative"),
+    (["--object", "0.2,0", "--model", "/nonexistent.npz"], "model"),
+])
+def test_place_bad_input_is_one_line(capsys, args, message):
+    assert main(["place", *args]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
