@@ -76,15 +76,20 @@ class ARPlace:
 
     def best_cell(self) -> tuple[int, int]:
         """Indices of the most probable cell; among equally probable cells (a plateau of P = 1
-        when there is no uncertainty), the one farthest inside the plateau."""
+        when there is no uncertainty), the one farthest inside the plateau (nearest the middle
+        of the deepest cells)."""
         p = self.probabilities
         top = p >= p.max() - TIE
         if top.sum() == 1:
-            return np.unravel_index(int(np.argmax(p)), self.shape)
+            i, j = np.unravel_index(int(np.argmax(p)), self.shape)
+            return int(i), int(j)
         from scipy.ndimage import distance_transform_edt
 
         depth = distance_transform_edt(np.pad(top, 1))[1:-1, 1:-1]
-        return np.unravel_index(int(np.argmax(depth)), self.shape)
+        deepest = np.argwhere(depth >= depth.max() - TIE)
+        centre = deepest.mean(axis=0)
+        i, j = deepest[int(np.argmin(np.hypot(*(deepest - centre).T)))]
+        return int(i), int(j)
 
     def best(self) -> tuple[float, float, float]:
         """(x, y, p) of the best cell (see `best_cell`)."""

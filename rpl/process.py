@@ -94,6 +94,11 @@ class ProcessModules:
         """Object names by the arm that holds them."""
         raise NotImplementedError
 
+    def known_belief(self, obj: Designator) -> Belief | None:
+        """What the robot believes about the object `obj` describes: its designator's belief,
+        else what the robot's belief store holds for an object of that name."""
+        return obj.belief
+
     def choose_arm(self, obj: Designator, picking: bool) -> str:
         """The arm for an action that names none: the free one for a pick-up (right first),
         the one holding `obj` for a put-down."""

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import TYPE_CHECKING, Any, Sequence
 
 from reasoning.trace import Trace
@@ -17,8 +18,27 @@ if TYPE_CHECKING:
     from projection.specs import WorldSpec
     from projection.world import World
 
-DEFAULT_RESOLVERS: tuple[LocationResolver, ...] = (ExplicitPose(), FixedLocation())
-"""Location strategies of a projection unless told otherwise: explicit poses, then FIXED."""
+STRATEGIES = ("arplace", "fixed")
+"""How a projection resolves pick-up locations: with ARPlace (the default) or the paper's FIXED
+offset (the baseline)."""
+
+
+def location_strategy(strategy: str = "arplace", model_path: str | None = None) -> tuple[LocationResolver, ...]:
+    """The location resolvers of a strategy, in the order they are tried: explicit poses first;
+    with ARPlace, pick-ups through the learned model (`model_path`, default: the shipped
+    model), and FIXED for what the model does not cover (put-downs, objects out of its range)."""
+    if strategy == "fixed":
+        return (ExplicitPose(), FixedLocation())
+    if strategy != "arplace":
+        raise ValueError(f"unknown location strategy {strategy!r} (strategies: {', '.join(STRATEGIES)})")
+    return (ExplicitPose(), _arplace(model_path), FixedLocation())
+
+
+@lru_cache(maxsize=4)
+def _arplace(model_path: str | None) -> LocationResolver:
+    from rpl.arplace_locations import default_strategy
+
+    return default_strategy(model_path)
 
 
 @dataclass
@@ -54,11 +74,14 @@ class Projection:
 
 def project(program: Program, spec: "WorldSpec", seed: int = 0, plan: str | None = None,
             meta: dict | None = None, world: "World | None" = None, args: Sequence[Any] = (),
-            resolvers: Sequence[LocationResolver] = DEFAULT_RESOLVERS) -> Projection:
-    """Run `plan` of `program` with `args` in a new pybullet world of `spec` (or in `world`,
-    reset first), resolving locations with `resolvers` in order, and record a trace."""
+            resolvers: Sequence[LocationResolver] | None = None) -> Projection:
+    """Run `plan` of `program` with `args` in a new pybullet world of `spec` (or in `world`),
+    resolving locations with `resolvers` in order (default: `location_strategy()`, ARPlace
+    with the shipped model), and record a trace."""
     from projection.world import World
 
+    if resolvers is None:
+        resolvers = location_strategy()
     started = time.perf_counter()
     owns = world is None
     if world is None:

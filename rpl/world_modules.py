@@ -74,6 +74,17 @@ class WorldProcessModules(ProcessModules):
         """Object names by the arm that holds them."""
         return {arm: held.name for arm, held in self.world.held.items()}
 
+    def known_belief(self, obj: Designator) -> Belief | None:
+        """The designator's belief, else the world's belief store's for the object's name."""
+        if obj.belief is not None:
+            return obj.belief
+        return self.world.beliefs.get(obj.name) if obj.name is not None else None
+
+    @property
+    def seed(self) -> int:
+        """The seed of the world's noise; strategies derive their random choices from it."""
+        return self.world.seed
+
     def object_for(self, designator: Designator) -> str:
         """The world object a designator describes: by name, else the nearest free one of its type."""
         objects = self.world.spec.objects

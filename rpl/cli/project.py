@@ -32,6 +32,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="seed of all noise, 0 to 2^63 - 1 (default 0)")
     parser.add_argument("--set", action="append", default=[], metavar="K=V", dest="overrides",
                         help="override a world value, e.g. cup-2.y=0.35 (repeatable)")
+    parser.add_argument("--strategy", choices=("arplace", "fixed"), default="arplace",
+                        help="how pick-up locations are resolved: with the learned ARPlace model "
+                             "(default) or the paper's FIXED offset from the object")
+    parser.add_argument("--model", metavar="M.npz", help="ARPlace model file (default: the shipped model)")
     parser.add_argument("--trace-out", metavar="T.jsonl", help="write the execution trace here")
     parser.add_argument("--snapshot", metavar="P.png", help="write a PNG picture of the final scene here")
 
@@ -64,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     """Project the plan and print what happened."""
     from projection.worldfile import load_world
     from rpl.program import program_from_forms
-    from rpl.projector import project
+    from rpl.projector import location_strategy, project
     from rpl.sexp import read_file
 
     forms = read_file(args.plan_file)
@@ -76,10 +80,16 @@ def run(args: argparse.Namespace) -> int:
     if len(plan_args) != len(plan.params):
         raise InputError(f"plan '{plan.name.name}' takes {len(plan.params)} argument(s) "
                          f"(give each with --arg), given {len(plan_args)}")
-    check_outputs([args.plan_file, path], {"--trace-out": args.trace_out, "--snapshot": args.snapshot},
-                  {"--snapshot": ".png"})
-    with project(program, spec, args.seed, plan.name.name,
-                 {"plan_file": args.plan_file, "world_file": path}, args=plan_args) as projection:
+    check_outputs([args.plan_file, path, args.model],
+                  {"--trace-out": args.trace_out, "--snapshot": args.snapshot}, {"--snapshot": ".png"})
+    try:
+        resolvers = location_strategy(args.strategy, args.model)
+    except ValueError as e:  # a model file that does not load
+        raise InputError(str(e)) from None
+    meta = {"plan_file": args.plan_file, "world_file": path, "overrides": list(args.overrides),
+            "strategy": args.strategy}
+    with project(program, spec, args.seed, plan.name.name, meta, args=plan_args,
+                 resolvers=resolvers) as projection:
         if args.trace_out:
             projection.trace.save(args.trace_out)
         if args.snapshot:

@@ -141,9 +141,13 @@ def test_the_cost_map_prefers_the_nearer_cup(model):
         with_cost(near, robot, speed=0.0)
 
 
-def test_best_is_deterministic_on_ties():
+def test_the_best_of_a_plateau_is_its_most_central_cell():
     p = grid_place(np.ones((3, 4)))
-    assert p.best() == (p.xs[0], p.ys[0], 1.0)
+    assert p.best() == (p.xs[1], p.ys[1], 1.0)
+    q = np.zeros((7, 7))
+    q[1:6, 1:4] = 1.0
+    q[0, 0] = 1.0
+    assert grid_place(q).best_cell() == (3, 2)
     with pytest.raises(ValueError, match="no world frame"):
         p.best_pose()
     assert p.at(10.0, 10.0) == 0.0

@@ -116,7 +116,8 @@ def test_the_robot_drives_around_a_wall(tmp_path, capsys):
   (object cup-1 :type cup :on table-1 :x 0.75 :y 0.2 :yaw 1.0708)
   (object cup-2 :type cup :on table-1 :x 0.75 :y -0.2 :yaw 2.0708)
   (robot :x -1.8 :y 1.0 :yaw 0.0))""")
-    code, report, _ = project(capsys, PLAN, "--world", str(world), "--trace-out", str(tmp_path / "t.jsonl"))
+    code, report, _ = project(capsys, PLAN, "--world", str(world), "--strategy", "fixed",
+                              "--trace-out", str(tmp_path / "t.jsonl"))
     assert code == 0 and report["success"]
     engine = Engine()
     engine.use_trace(Trace.load(tmp_path / "t.jsonl"))

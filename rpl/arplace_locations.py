@@ -1,0 +1,191 @@
+"""Locations resolved with ARPlace: stand where the learned model says the grasp succeeds.
+
+`(a location (to pick-up) (the object O) (arm A))` resolves to the best cell of the ARPlace of
+O's current belief; a location naming several pick-ups, each object followed by its arm,
+
+    (a location (to pick-up) (the object ?cup-1) (arm left) (the object ?cup-2) (arm right))
+
+resolves through the merged ARPlace (section 4.4.1): one base pose for all the grasps. Beliefs
+are converted from the world frame into the frame of a table edge (covariance included), the
+robot's position uncertainty comes from the localization model, and cells where the base would
+touch another table or a wall are ruled out.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+import zlib
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Sequence
+
+from projection.belief import Belief
+from projection.geometry import compose, relative, wrap_angle
+from rpl.designators import Designator
+from rpl.failures import PlanFailure
+from rpl.locations import FixedLocation, Resolution, is_pick_up_location
+from rpl.process import ProcessModules
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from arplace.model import Model
+    from arplace.place import ARPlace
+    from projection.locations import Edge
+    from projection.specs import WorldSpec
+
+CLEARANCE_MARGIN = 0.02
+"""Extra clearance (m) beyond the robot's radius kept from tables other than the one faced."""
+
+
+@dataclass(frozen=True)
+class PickUp:
+    """One grasp a location is for: the object's name and belief, and the arm."""
+
+    name: str
+    belief: Belief
+    arm: str
+
+
+def pick_ups(location: Designator, pm: ProcessModules) -> list[PickUp] | None:
+    """The (object, arm) pairs of a pick-up location, objects paired with the arms that follow
+    them; None if it is not a pick-up location. An object not yet perceived is a failure."""
+    if not is_pick_up_location(location):
+        return None
+    objects = [o for o in location.get_all("object") if isinstance(o, Designator)]
+    arms = [a.name for a in location.get_all("arm") if hasattr(a, "name")]
+    if not objects:
+        return None
+    if len(arms) < len(objects):
+        if len(objects) > 1:
+            raise PlanFailure("location-not-resolved", f"{location}: a location for several pick-ups "
+                                                       "names the arm of each object")
+        arms = [FixedLocation.arm(location, pm)]
+    out = []
+    for obj, arm in zip(objects, arms):
+        belief = pm.known_belief(obj)
+        if belief is None:
+            raise PlanFailure("location-not-resolved", f"{obj} has not been perceived")
+        out.append(PickUp(belief.name, belief, arm))
+    return out
+
+
+def edge_belief(edge: "Edge", belief: Belief) -> tuple[tuple[float, float, float], "np.ndarray"]:
+    """A world-frame belief as (Δx_obj, y, Δψ_obj) in an edge frame, with its covariance."""
+    import numpy as np
+
+    from projection.locations import object_features
+
+    rel = relative(edge.frame, belief.mean)
+    dx, dpsi = object_features(edge, belief.mean)
+    c, s = math.cos(edge.frame[2]), math.sin(edge.frame[2])
+    rot = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    cov = rot @ np.asarray(belief.cov) @ rot.T
+    return (dx, rel[1], dpsi), (cov + cov.T) / 2
+
+
+def candidate_edges(spec: "WorldSpec", beliefs: Sequence[Belief]) -> list["Edge"]:
+    """The nearest table edge of each object, each edge once."""
+    from projection.locations import nearest_edge
+
+    edges: list = []
+    for b in beliefs:
+        edge = min((nearest_edge(t, b.mean[0], b.mean[1]) for t in spec.tables), key=lambda e: e.distance)
+        if not any(e.table == edge.table and e.start == edge.start and e.end == edge.end for e in edges):
+            edges.append(edge)
+    return edges
+
+
+def merged_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], seed: int,
+                 samples: int = 100) -> tuple["ARPlace", "Edge"] | None:
+    """The best merged ARPlace of the grasps over their candidate edges, cells where the base
+    would touch an obstacle removed; None if no edge has an object within the learned range."""
+    import numpy as np
+
+    from arplace.errors import ExtrapolationWarning
+    from arplace.place import merge
+
+    rob_std = spec.noise.loc_std
+    rob_cov = np.diag([rob_std[0] ** 2, rob_std[1] ** 2])
+    best = None
+    for edge in candidate_edges(spec, [g.belief for g in grasps]):
+        places = []
+        for k, g in enumerate(grasps):
+            mean, cov = edge_belief(edge, g.belief)
+            if not in_range(model, g.arm, mean):
+                break
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ExtrapolationWarning)
+                places.append(model.arplace(mean, cov, rob_cov, samples=samples, seed=[seed, k],
+                                            arm=g.arm, frame=edge.frame))
+        else:
+            place = without_obstacles(merge(*places) if len(places) > 1 else places[0], spec, edge)
+            if best is None or place.probabilities.max() > best[0].probabilities.max():
+                best = (place, edge)
+    return best
+
+
+def in_range(model: "Model", arm: str, mean: tuple[float, float, float]) -> bool:
+    """True if an object pose in an edge frame lies within the arm's learned range (a little
+    slack), so that the model speaks for it."""
+    (xlo, xhi), (plo, phi) = model.arm(arm).object_range
+    slack = 0.05
+    dpsi = wrap_angle(mean[2])
+    return xlo - slack <= mean[0] <= xhi + slack and plo - slack <= dpsi <= phi + slack
+
+
+def without_obstacles(place: "ARPlace", spec: "WorldSpec", edge: "Edge") -> "ARPlace":
+    """The place with the cells removed where the base would touch a table or wall."""
+    import dataclasses
+
+    import numpy as np
+
+    from projection.specs import ROBOT_RADIUS
+
+    prob = place.probabilities.copy()
+    need = ROBOT_RADIUS + CLEARANCE_MARGIN
+    for i, j in zip(*np.nonzero(prob > 0)):
+        x, y, _ = compose(edge.frame, (float(place.xs[i]), float(place.ys[j]), 0.0))
+        if min(t.distance(x, y) for t in spec.obstacles()) < need:
+            prob[i, j] = 0.0
+    return dataclasses.replace(place, probabilities=prob)
+
+
+class ARPlaceLocation:
+    """Resolves pick-up locations to the best cell of their (merged) ARPlace.
+
+    `model` is an `arplace.Model`; `samples` Monte Carlo samples per object. The random choices
+    are seeded from the world's seed and the location, so a projection is repeatable. Pick-up
+    locations whose objects lie outside the model's learned range are left to the next strategy.
+    """
+
+    def __init__(self, model: "Model", samples: int = 100):
+        self.model = model
+        self.samples = samples
+
+    def resolve(self, location: Designator, pm: ProcessModules) -> Resolution | None:
+        """The best base pose of the location's ARPlace and its probability of success."""
+        spec = getattr(pm, "spec", None)
+        if spec is None:
+            return None
+        grasps = pick_ups(location, pm)
+        if not grasps:
+            return None
+        seed = zlib.crc32(str(location).encode()) ^ (getattr(pm, "seed", 0) & 0xFFFFFFFF)
+        found = merged_place(self.model, spec, grasps, seed, self.samples)
+        if found is None:
+            return None
+        place, _ = found
+        pose, p = place.best_pose()
+        if p <= 0.0:
+            raise PlanFailure("location-not-resolved", f"{location}: no base pose from which the "
+                                                       "grasp can succeed (ARPlace is empty)")
+        return Resolution(tuple(float(v) for v in pose), p, strategy="arplace")  # type: ignore[arg-type]
+
+
+def default_strategy(model_path: str | None = None) -> ARPlaceLocation:
+    """ARPlace with the model at `model_path` (default: the model shipped with the package)."""
+    from arplace.modelfile import load_model
+
+    return ARPlaceLocation(load_model(model_path))
+
