@@ -28,6 +28,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="print at most N solutions (N >= 1)")
     parser.add_argument("--step-limit", type=count, metavar="N",
                         help="stop the query after N inference steps")
+    parser.add_argument("--world", metavar="W",
+                        help="the world of the ARPlace predicates (default: the trace's world file)")
+    parser.add_argument("--model", metavar="M.npz",
+                        help="the ARPlace model of the ARPlace predicates (default: the shipped model)")
+    parser.add_argument("--threshold", type=probability, default=0.85, metavar="P",
+                        help="merged probability optimized-action-location needs (default 0.85)")
     parser.add_argument("--ignore", action="append", metavar="FORM",
                         default=["def-plan", "def-goal", "def-world", "use-world", "def-flaw",
                                  "def-tr-rule"],
@@ -47,8 +53,10 @@ def run(args: argparse.Namespace) -> int:
         load_extension(engine, path)
     for path in args.file:
         engine.consult_forms(_read(path), file=path, ignore=frozenset(args.ignore))
-    if args.trace:
-        engine.use_trace(Trace.load(args.trace))
+    trace = Trace.load(args.trace) if args.trace else None
+    if trace is not None:
+        engine.use_trace(trace)
+    install_place_predicates(engine, args.world, args.model, args.threshold, trace)
     solutions = engine.query(args.goal)
     out = sys.stdout
     try:
@@ -61,6 +69,40 @@ def run(args: argparse.Namespace) -> int:
     except ReasoningError as e:
         raise RunFailed(str(e)) from None
     return 0
+
+
+def probability(text: str) -> float:
+    """An option type: a number from 0 to 1."""
+    try:
+        p = float(text)
+    except ValueError:
+        p = float("nan")
+    if not 0.0 <= p <= 1.0:
+        raise argparse.ArgumentTypeError(f"a probability is a number from 0 to 1, not {text!r}")
+    return p
+
+
+def install_place_predicates(engine, world: str | None, model: str | None, threshold: float,
+                             trace=None) -> None:
+    """Offer the ARPlace predicates (arplace, arplace-best, optimized-action-location), with
+    the world `world` or the one the trace was projected in, and the model `model`."""
+    from rpl.place_predicates import PlaceReasoner
+
+    def load_spec():
+        from projection.worldfile import load_world
+
+        meta = trace.meta if trace is not None else {}
+        path = world or meta.get("world_file")
+        if path is None:
+            raise ValueError("the ARPlace predicates need the world: give --world FILE")
+        return load_world(path, meta.get("overrides", []) if not world else [])
+
+    def load_model():
+        from arplace.modelfile import load_model as load
+
+        return load(model)
+    seed = trace.meta.get("seed", 0) if trace is not None and isinstance(trace.meta.get("seed"), int) else 0
+    PlaceReasoner(load_model, load_spec, threshold, seed).install(engine)
 
 
 def _read(path: str):
