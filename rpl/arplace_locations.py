@@ -62,7 +62,10 @@ def pick_ups(location: Designator, pm: ProcessModules) -> list[PickUp] | None:
                                                        "names the arm of each object")
         arms = [FixedLocation.arm(location, pm)]
     out = []
+    held = set(pm.holding().values())
     for obj, arm in zip(objects, arms):
+        if obj.name is not None and obj.name in held:
+            continue  # picked up already: the place is for the grasps still to do
         belief = pm.known_belief(obj)
         if belief is None:
             raise PlanFailure("location-not-resolved", f"{obj} has not been perceived")
@@ -169,8 +172,10 @@ class ARPlaceLocation:
         if spec is None:
             return None
         grasps = pick_ups(location, pm)
-        if not grasps:
+        if grasps is None:
             return None
+        if not grasps:  # every object named is in a hand already: nowhere else to go
+            return Resolution(pm.robot_pose(), 1.0, strategy="arplace")
         seed = zlib.crc32(str(location).encode()) ^ (getattr(pm, "seed", 0) & 0xFFFFFFFF)
         found = merged_place(self.model, spec, grasps, seed, self.samples)
         if found is None:

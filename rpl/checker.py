@@ -19,9 +19,11 @@ from rpl.library import library_forms
 from rpl.process import ACTIONS
 from rpl.sexp import NIL, InputError, List, Span, Symbol, Term, Var, to_text
 
-DEF_PLAN, DEF_GOAL, ACHIEVE, FAIL, POSE = (Symbol(n) for n in ("def-plan", "def-goal", "achieve", "fail",
-                                                                 "pose"))
-OWN_HEADS = frozenset({DEF_PLAN, DEF_GOAL})
+DEF_PLAN, DEF_GOAL, ACHIEVE, FAIL, POSE, REPLACE = (
+    Symbol(n) for n in ("def-plan", "def-goal", "achieve", "fail", "pose", "replace-task-code"))
+OWN_HEADS = frozenset({DEF_PLAN, DEF_GOAL, REPLACE})
+TASK_FORMS = ("achieve", "perceive", "perform", "at-location")
+"""The special forms that make a task (and so may have a replacement), besides plan calls."""
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,8 @@ class Checker:
 
     plans: dict[Symbol, tuple[int, Span | None]] = field(default_factory=dict)
     goal_patterns: list[Term] = field(default_factory=list)
+    replacements: list[tuple[List, Span | None]] = field(default_factory=list)
+    labels: set[tuple[str, Term]] = field(default_factory=set)
     failure_classes: set[str] = field(default_factory=lambda: {"plan-failure", *PARENTS})
     errors: list[InputError] = field(default_factory=list)
 
@@ -73,9 +77,12 @@ class Checker:
                 self.error(f"a {form[0].name} form cannot have a dotted tail", forms.span_at(i))
             elif form[0] is DEF_PLAN:
                 self.collect_plan(form)
-            else:
+            elif form[0] is DEF_GOAL:
                 self.collect_goal(form)
+            else:
+                self.replacements.append((form, forms.span_at(i)))
             self.failure_classes |= raised_classes(form)
+            self.labels |= task_labels(form)
 
     def collect_plan(self, form: List) -> None:
         """Note a def-plan's name and arity, or its shape errors."""
@@ -114,6 +121,41 @@ class Checker:
             return self.error("a goal pattern is a list that starts with a symbol, such as "
                               "(entity-picked-up ?obj)", head.span_at(1))
         self.goal_patterns.append(pattern)
+
+    def check_replacement(self, form: List, span: Span | None) -> None:
+        """`(replace-task-code PATH CODE)`: a path the program can have, code of the task's kind."""
+        usage = "(replace-task-code PATH CODE)"
+        if len(form) != 3:
+            return self.error(f"replace-task-code takes a task path and code: {usage}", span)
+        _, path, code = form
+        parts = list(path) if isinstance(path, List) and path.is_proper else []
+        if not parts or not all(isinstance(p, List) and len(p) == 3 and p.is_proper and isinstance(p[0], Symbol)
+                                and type(p[2]) is int and p[2] > 0 for p in parts):
+            return self.error("a task path is a list of parts (KIND LABEL N), innermost first, such as "
+                              "((at-location (a location ...) 1) (achieve (goal ...) 1) (plan main 1))",
+                              form.span_at(1))
+        root = parts[-1]
+        if root[0] is not Symbol("plan") or root[1] not in self.plans:
+            return self.error(f"the outermost part of a task path names a plan of the program, "
+                              f"not {to_text(root)}", path.span_at(len(parts) - 1))
+        for i, part in enumerate(parts[:-1]):
+            kind = part[0].name
+            if kind == "plan":
+                known = part[1] in self.plans
+            else:
+                known = (kind, part[1]) in self.labels
+            if not known:
+                return self.error(f"no task of the program has the path part {to_text(part)}",
+                                  path.span_at(i))
+        kind = parts[0][0].name
+        if kind not in TASK_FORMS:
+            return self.error(f"only {', '.join(TASK_FORMS)} tasks can have their code replaced, "
+                              f"not a {kind} task", path.span_at(0))
+        if not (isinstance(code, List) and code is not NIL and code[0] is Symbol(kind)):
+            return self.error(f"the code replacing a {kind} task is a ({kind} ...) form, not "
+                              f"{to_text(code)}", form.span_at(2))
+        self.run(List((form[0], code), None, form.span, (form.span_at(0), form.span_at(2))), 1,
+                 Scope(frozenset(variables(code))))
 
     def check(self, forms: List) -> None:
         """Second pass: the bodies of the well-formed plans and goals of `forms`."""
@@ -310,6 +352,26 @@ def is_pose_form(term: Term) -> bool:
                     for v in term[1:]))
 
 
+def task_labels(form: Term) -> set[tuple[str, Term]]:
+    """(kind, label) of every task-making form inside `form`, as path parts name them."""
+    found, stack = {("achieve", NAVIGATE_LABEL)}, [form]
+    while stack:
+        t = stack.pop()
+        if isinstance(t, List) and t is not NIL:
+            head = t[0]
+            if isinstance(head, Symbol) and head.name in TASK_FORMS and len(t) >= 2:
+                label = t[1]
+                if head.name == "at-location" and isinstance(label, List) and len(label) == 1:
+                    label = label[0]
+                found.add((head.name, label))
+            stack.extend(t)
+    return found
+
+
+NAVIGATE_LABEL = List((Symbol("loc"), Symbol("robot"), Var("location")))
+"""The label of the achieve an at-location runs to drive there (`rpl.forms.NAVIGATE`)."""
+
+
 def raised_classes(form: Term) -> set[str]:
     """The failure classes `(fail CLASS ...)` forms inside `form` raise."""
     found, stack = set(), [form]
@@ -349,4 +411,6 @@ def check_plan_files(files: Sequence[List]) -> list[InputError]:
     checker.collect(library_forms())
     for forms in files:
         checker.check(forms)
+    for form, span in checker.replacements:
+        checker.check_replacement(form, span)
     return checker.errors

@@ -202,6 +202,8 @@ class Return(Exception):
 @special_form("(achieve GOAL-PATTERN)", (1, 1), _achieve_shape)
 def achieve(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
     """`(achieve PATTERN)`: run the first def-goal whose pattern unifies with PATTERN."""
+    label = form[1]
+    form, original = interp.replaced(form, "achieve", label, task)
     _, pattern_code = form
     pattern = yield interp.data(pattern_code, env, task)
     goal = List((form[0], to_term(pattern)))
@@ -212,12 +214,14 @@ def achieve(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
             if bindings is not None:
                 return (yield interp.body(definition.body, bindings, t))
         raise PlanError(f"no def-goal matches {to_text(goal)}", form.span_at(1))
-    return (yield interp.run_task("achieve", goal, form, pattern_code, task, body))
+    return (yield interp.run_task("achieve", goal, form, label, task, body, original))
 
 
 @special_form("(perceive OBJECT-DESIGNATOR)", (1, 1), _designator_shape("object"))
 def perceive(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
     """`(perceive OBJECT)`: find the object; its designator now carries the belief."""
+    label = form[1]
+    form, original = interp.replaced(form, "perceive", label, task)
     _, obj_code = form
     obj = yield interp.designator_arg(obj_code, env, task, "object")
 
@@ -225,12 +229,14 @@ def perceive(interp: "Interpreter", form: List, env: "Env", task: "Task | None")
         obj.belief = interp.pm.perceive(obj)
         return obj
     goal = List((form[0], obj.description()))
-    return (yield interp.run_task("perceive", goal, form, obj_code, task, body))
+    return (yield interp.run_task("perceive", goal, form, label, task, body, original))
 
 
 @special_form("(perform ACTION-DESIGNATOR)", (1, 1), _designator_shape("action"))
 def perform(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
     """`(perform ACTION)`: run a primitive action through the process modules."""
+    label = form[1]
+    form, original = interp.replaced(form, "perform", label, task)
     _, action_code = form
     action = yield interp.designator_arg(action_code, env, task, "action")
 
@@ -241,25 +247,48 @@ def perform(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
                     interp.resolve(v, t)
         return interp.pm.perform(action)
     goal = List((form[0], action.description()))
-    return (yield interp.run_task("perform", goal, form, action_code, task, body))
+    return (yield interp.run_task("perform", goal, form, label, task, body, original))
 
 
 @special_form("(at-location (LOCATION-DESIGNATOR) BODY...)", (1, None), _at_location_shape)
 def at_location(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
-    """`(at-location (LOCATION) BODY...)`: resolve LOCATION now, go there, run BODY there."""
+    """`(at-location (LOCATION) BODY...)`: resolve LOCATION now, go there unless the robot is
+    there already, run BODY there. A robot standing where the same location was resolved to
+    before stays (one location designator for two tasks: Plan B's merged place)."""
+    (label,) = form[1]
+    form, original = interp.replaced(form, "at-location", label, task)
     (location_code,) = form[1]
     location = yield interp.designator_arg(location_code, env, task, "location")
     code = form.rest(2)
     goal = List((form[0], List((location.description(),))), code)
 
     def body(t: "Task"):
-        pose = interp.resolve(location, t)
+        if location.pose is not None and within(interp.pm.robot_pose(), location.pose, *interp.tolerance):
+            return (yield interp.body(code, env, t))  # where this location was resolved before
+        for obj in unseen_objects(interp, location):
+            yield look_at(interp, obj, t)
+        pose = interp.resolve(location, t).pose
         if not within(interp.pm.robot_pose(), pose, *interp.tolerance):
             yield achieve(interp, NAVIGATE, {Var("location"): pose_term(pose)}, t)
             if not within(interp.pm.robot_pose(), pose, *interp.tolerance):
                 raise PlanFailure("location-not-reached", f"the robot is not at {to_text(pose_term(pose))}")
         return (yield interp.body(code, env, t))
-    return (yield interp.run_task("at-location", goal, form, location_code, task, body))
+    return (yield interp.run_task("at-location", goal, form, label, task, body, original))
+
+
+def unseen_objects(interp: "Interpreter", location: Designator) -> list[Designator]:
+    """The object designators of a location the robot has no belief about yet."""
+    return [o for o in location.get_all("object")
+            if isinstance(o, Designator) and interp.pm.known_belief(o) is None]
+
+
+def look_at(interp: "Interpreter", obj: Designator, parent: "Task"):
+    """A perceive task for an object a location needs and the robot has not seen yet."""
+    def body(t: "Task"):
+        obj.belief = interp.pm.perceive(obj)
+        return obj
+    goal = List((Symbol("perceive"), obj.description()))
+    return interp.run_task("perceive", goal, goal, obj.description(), parent, body)
 
 
 @special_form("(with-designators ((?VAR DESIGNATOR)...) BODY...)", (1, None),

@@ -11,9 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from types import GeneratorType
-from typing import Any, Callable, Generator, Sequence
+from typing import Any, Callable, Generator, Mapping, Sequence
 
-from projection.geometry import Pose2D
 from rpl.designators import Designator, is_designator_form, to_term
 from rpl.failures import PlanError, PlanFailure
 from rpl.forms import FORMS, Retry, Return
@@ -24,6 +23,7 @@ from rpl.sexp import NIL, List, Symbol, Term, Var, to_text
 from rpl.tasks import Task, TaskListener, TaskTree
 
 Env = dict[Var, Any]
+LOCATION = Symbol("location")
 Step = Generator[Any, Any, Any]
 
 MAX_TASK_DEPTH = 10_000
@@ -82,6 +82,9 @@ class Interpreter:
 
     Location designators are resolved by `resolver` when an at-location reaches them (least
     commitment); the robot counts as being at a pose within `tolerance` (metres, radians).
+    `replacements` (task path -> code; default: the program's `replace-task-code` forms) is
+    CRAM's code replacement: a task whose path has a replacement runs that code instead, a form
+    of the same kind, in the same lexical environment, and keeps its path.
     """
 
     def __init__(
@@ -91,6 +94,7 @@ class Interpreter:
         resolver: LocationResolver | None = None,
         listeners: Sequence[TaskListener] = (),
         tolerance: tuple[float, float] = (0.05, 0.1),
+        replacements: Mapping[Term, Term] | None = None,
     ):
         self.program = program
         self.pm = process_modules
@@ -98,6 +102,9 @@ class Interpreter:
         self.listeners = tuple(listeners)
         self.tree = TaskTree(process_modules.clock, self.listeners)
         self.tolerance = tolerance
+        self.replacements = dict(program.replacements if replacements is None else replacements)
+        self.used_replacements: set[Term] = set()
+        self.locations: dict[Term, Designator] = {}
 
     def run(self, plan: str | None = None, args: Sequence[Any] = ()) -> RunResult:
         """Run plan `plan` (default: the program's first) with `args` in a new task tree.
@@ -113,6 +120,8 @@ class Interpreter:
             raise PlanError(f"plan '{definition.name.name}' takes {len(definition.params)} "
                             f"argument(s), given {len(args)}", definition.form.span)
         self.tree = TaskTree(self.pm.clock, self.listeners)
+        self.used_replacements = set()
+        self.locations: dict[Term, Designator] = {}
         result = RunResult(self.tree)
         try:
             result.value = drive(self._main(definition, args))
@@ -130,16 +139,27 @@ class Interpreter:
 
     # -- tasks ---------------------------------------------------------------------------
 
+    def replaced(self, form: List, kind: str, label: Term, parent: Task | None) -> tuple[List, List | None]:
+        """(the form to run, the original form or None): the replacement for the task `form`
+        would create, if its path has one."""
+        path = self.tree.next_path(kind, label, parent)
+        replacement = self.replacements.get(path)
+        if replacement is None:
+            return form, None
+        self.used_replacements.add(path)
+        return replacement, form
+
     def run_task(self, kind: str, goal: Term, code: Term, label: Term, parent: Task | None,
-                 body: Callable[[Task], Any]) -> Step:
+                 body: Callable[[Task], Any], original: Term | None = None) -> Step:
         """Run `body` as a new task under `parent`, recording its statuses and outcome.
 
-        `body(task)` returns the task's value, or a generator that computes it.
+        `body(task)` returns the task's value, or a generator that computes it; `original` is
+        the plan's own code when `code` is its replacement.
         """
         if parent is not None and parent.depth + 1 >= MAX_TASK_DEPTH:
             raise PlanError(f"tasks nest deeper than {MAX_TASK_DEPTH} levels (the limit of a plan "
                             "run): does a plan or goal call itself without end?", _span(code))
-        task = self.tree.create(kind, goal, code, label, parent)
+        task = self.tree.create(kind, goal, code, label, parent, original)
         self.tree.set_status(task, "running")
         try:
             value = body(task)
@@ -245,7 +265,10 @@ class Interpreter:
                 for v in prop[1:]:
                     values.append((yield self.evaluate(v, env, task)))
                 properties.append((prop[0], tuple(values)))
-        return Designator(form[1], tuple(properties), form[0], form.span)
+        designator = Designator(form[1], tuple(properties), form[0], form.span)
+        if designator.kind is LOCATION:  # one location per description in a run
+            return self.locations.setdefault(designator.description(), designator)
+        return designator
 
     def designator_arg(self, form: Term, env: Env, task: Task | None, kind: str) -> Step:
         """A `kind` designator written in place or held by a variable."""
@@ -255,15 +278,15 @@ class Interpreter:
                             _span(form))
         return value
 
-    def resolve(self, location: Designator, task: Task) -> Pose2D:
-        """The pose of `location`, resolved now for `task` (remembered on the designator and
+    def resolve(self, location: Designator, task: Task) -> Resolution:
+        """The resolution of `location` now, for `task` (its pose remembered on the designator,
         recorded as the event `(location-resolved TASK POSE P STRATEGY)`)."""
         resolution: Resolution = self.resolver.resolve(location, self.pm)
         location.pose = resolution.pose
         p = Symbol("unknown") if resolution.probability is None else numbers([resolution.probability])[0]
         self.tree.event(task, List((Symbol("location-resolved"), task.id, pose_term(resolution.pose), p,
                                     Symbol(resolution.strategy or "unknown"))))
-        return resolution.pose
+        return resolution
 
 
 def _is_constant(term: Term) -> bool:

@@ -11,7 +11,7 @@ from rpl.checker import check_plan_files
 from rpl.library import library_forms
 from rpl.sexp import InputError, List, Symbol, Term, Var, read_file, to_text
 
-DEF_PLAN, DEF_GOAL = Symbol("def-plan"), Symbol("def-goal")
+DEF_PLAN, DEF_GOAL, REPLACE = Symbol("def-plan"), Symbol("def-goal"), Symbol("replace-task-code")
 
 
 @dataclass(frozen=True)
@@ -39,6 +39,8 @@ class Program:
 
     plans: dict[Symbol, PlanDef] = field(default_factory=dict)
     goals: list[GoalDef] = field(default_factory=list)
+    replacements: dict[Term, Term] = field(default_factory=dict)
+    """Code replacements by task path, from `(replace-task-code PATH CODE)` forms."""
 
     def add_forms(self, forms: Iterable[Term]) -> None:
         """Take the def-plan and def-goal forms of `forms` (already checked), skip the rest."""
@@ -51,6 +53,9 @@ class Program:
             elif form[0] is DEF_GOAL:
                 _, (_, pattern), *_ = form
                 self.goals.append(GoalDef(pattern, form.rest(2), form))
+            elif form[0] is REPLACE:
+                _, path, code = form
+                self.replacements[path] = code
 
     def main_plan(self) -> PlanDef:
         """The plan a file runs by default: its first def-plan."""

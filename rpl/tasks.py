@@ -27,6 +27,8 @@ class Task:
     error: Term | None = None
     depth: int = 0
     """How many tasks enclose this one (0 for a root)."""
+    original: Term | None = None
+    """The code the plan has at this task's place, if a replacement ran instead (`code`)."""
 
     @cached_property
     def path(self) -> List:
@@ -81,13 +83,22 @@ class TaskTree:
         self._next_id = 1
         self._counts: dict[tuple[int, Symbol, Term], int] = {}
 
-    def create(self, kind: str, goal: Term, code: Term, label: Term, parent: Task | None) -> Task:
-        """A new task under `parent`; `label` (how the code names it) makes its path part."""
+    def next_path(self, kind: str, label: Term, parent: Task | None) -> List:
+        """The path the next task of `kind` and `label` under `parent` will have."""
+        kind_symbol = Symbol(kind)
+        count = self._counts.get((parent.id if parent else 0, kind_symbol, label), 0) + 1
+        part = List((kind_symbol, label, count))
+        return List((part, *parent.path)) if parent else List((part,))
+
+    def create(self, kind: str, goal: Term, code: Term, label: Term, parent: Task | None,
+               original: Term | None = None) -> Task:
+        """A new task under `parent`; `label` (how the code names it) makes its path part;
+        `original` is the plan's code at its place when `code` is a replacement."""
         kind_symbol = Symbol(kind)
         key = (parent.id if parent else 0, kind_symbol, label)
         count = self._counts[key] = self._counts.get(key, 0) + 1
         task = Task(self._next_id, kind_symbol, goal, code, List((kind_symbol, label, count)), parent,
-                    depth=parent.depth + 1 if parent else 0)
+                    depth=parent.depth + 1 if parent else 0, original=original)
         self._next_id += 1
         (parent.children if parent else self.roots).append(task)
         for listener in self.listeners:

@@ -44,7 +44,8 @@ def register(owner: str, nouns: Mapping[str, str], check: Check) -> None:
         FORMS[head] = TopLevelForm(head, owner, noun, check)
 
 
-register("rpl", {"def-plan": "plan", "def-goal": "goal"}, checker.check_plan_files)
+register("rpl", {"def-plan": "plan", "def-goal": "goal", "replace-task-code": "replacement"},
+         checker.check_plan_files)
 register("projection", worldfile.TOP_LEVEL_FORMS, worldfile.check_files)
 register("reasoning", clause_check.TOP_LEVEL_FORMS, clause_check.check_files)
 
