@@ -16,7 +16,7 @@ tuples in a solution become lists; True is the symbol `t`.
 from __future__ import annotations
 
 import os
-from typing import Callable, Iterator
+from typing import Callable, Iterator, Mapping
 
 from rpl.sexp import NIL, List, Span, Symbol, Term, Var, read, read_all, read_file
 
@@ -137,13 +137,21 @@ class Engine:
 
     # -- queries
 
-    def query(self, goal: str | Term, *, step_limit: int | None = None) -> Iterator[dict[str, Term]]:
-        """Solutions of `goal`, lazily: one dict per solution mapping "?var" to its value."""
+    def query(self, goal: str | Term, *, step_limit: int | None = None,
+              bindings: Mapping[Var, Term] | None = None) -> Iterator[dict[str, Term]]:
+        """Solutions of `goal`, lazily: one dict per solution mapping "?var" to its value.
+
+        `bindings` give some of the goal's variables values before it runs; a value is data
+        (a `?x` inside it is a constant, as in recorded plan code).
+        """
         term = read(goal, "<query>") if isinstance(goal, str) else goal
         span = term.span if isinstance(term, List) else None
         try:  # checking and conversion are iterative; this is a safety net
             check_goal(term, span)
             env: dict = {}
+            for var, value in (bindings or {}).items():
+                env[var] = LVar()
+                env[var].ref = from_sexp(value)
             internal = from_sexp(term, env)
         except RecursionError:
             raise QueryError("the query is nested too deeply", span) from None

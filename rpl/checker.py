@@ -82,7 +82,7 @@ class Checker:
             else:
                 self.replacements.append((form, forms.span_at(i)))
             self.failure_classes |= raised_classes(form)
-            self.labels |= task_labels(form)
+            self.labels |= task_labels(form if form[0] is not REPLACE else form.rest(2))
 
     def collect_plan(self, form: List) -> None:
         """Note a def-plan's name and arity, or its shape errors."""
@@ -150,9 +150,9 @@ class Checker:
         kind = parts[0][0].name
         if kind not in TASK_FORMS:
             return self.error(f"only {', '.join(TASK_FORMS)} tasks can have their code replaced, "
-                              f"not a {kind} task", path.span_at(0))
+                              f"not {article(kind)} {kind} task", path.span_at(0))
         if not (isinstance(code, List) and code is not NIL and code[0] is Symbol(kind)):
-            return self.error(f"the code replacing a {kind} task is a ({kind} ...) form, not "
+            return self.error(f"the code replacing {article(kind)} {kind} task is a ({kind} ...) form, not "
                               f"{to_text(code)}", form.span_at(2))
         self.run(List((form[0], code), None, form.span, (form.span_at(0), form.span_at(2))), 1,
                  Scope(frozenset(variables(code))))

@@ -7,9 +7,11 @@
 Object beliefs come from the trace: the last `object-perceived` event of the object before it
 was lifted (the robot's best estimate of where it stood). `optimized-action-location` takes
 the arms the objects were picked up with from the trace's `(achieve (entity-picked-up O ARM))`
-tasks, and succeeds only if the merged ARPlace's best probability exceeds the threshold (0.85
-by default), binding `?location` to a location designator the plan can run:
-`(a location (to pick-up) O1 (arm A1) O2 (arm A2))`. A place is a handle term
+tasks (two different arms: one hand cannot hold both), and succeeds only if the merged
+ARPlace's best probability exceeds the threshold (0.85 by default), binding `?location` to a
+location designator the plan can run: `(a location (to pick-up) O1 (arm A1) O2 (arm A2))`, the
+object picked up first first (so both orders of the question give the same location). Every
+answer is kept in `evaluations`, so that a planner can say why it did not merge. A place is a handle term
 `(arplace-map N)` valid in the engine that made it.
 """
 
@@ -35,6 +37,31 @@ THRESHOLD = 0.85
 """Merged best probability above which two pick-ups share one location (the paper's 0.85)."""
 
 
+@dataclass(frozen=True)
+class MergeEvaluation:
+    """One question `optimized-action-location` answered: two pick-ups, their merged ARPlace's
+    best probability, the threshold, and so the answer."""
+
+    objects: tuple[str, str]
+    arms: tuple[str, str]
+    probability: float | None
+    threshold: float
+
+    @property
+    def merged(self) -> bool:
+        """True if one base pose serves both pick-ups well enough."""
+        return self.probability is not None and self.probability > self.threshold
+
+    def describe(self) -> str:
+        """One line for explanations."""
+        pair = f"{self.objects[0]} ({self.arms[0]} arm) and {self.objects[1]} ({self.arms[1]} arm)"
+        if self.probability is None:
+            return f"{pair}: no merged ARPlace (an object outside the model's range, or unseen)"
+        relation = ">" if self.merged else "<="
+        return (f"{pair}: merged ARPlace best P {self.probability:.2f} {relation} threshold "
+                f"{self.threshold:.2f}: {'one place serves both' if self.merged else 'not merged'}")
+
+
 @dataclass
 class PlaceReasoner:
     """The ARPlace predicates of one engine: the model, the world's map, the places made.
@@ -49,6 +76,7 @@ class PlaceReasoner:
     threshold: float = THRESHOLD
     seed: int = 0
     places: list["ARPlace"] = field(default_factory=list)
+    evaluations: list[MergeEvaluation] = field(default_factory=list)
 
     @cached_property
     def model(self) -> "Model":
@@ -93,15 +121,19 @@ class PlaceReasoner:
             raise ValueError("optimized-action-location needs both objects bound")
         arms = picked_up_with(engine.trace)
         a1, a2 = arms.get(o1), arms.get(o2)
-        if a1 is None or a2 is None:
-            return []
-        location = List((S("a"), S("location"), List((S("to"), S("pick-up"))), o1,
-                         List((S("arm"), a1)), o2, List((S("arm"), a2))))
+        if a1 is None or a2 is None or a1 is a2 or o1 == o2:
+            return []  # one hand cannot hold both
+        first, second = sorted(((o1, a1), (o2, a2)), key=lambda pair: picked_first(engine.trace, pair[0]))
+        location = List((S("a"), S("location"), List((S("to"), S("pick-up"))), first[0],
+                         List((S("arm"), first[1])), second[0], List((S("arm"), second[1]))))
         grasps = self.grasps(engine, location)
         found = merged_place(self.model, self.spec, grasps, self.seed) if grasps else None
-        if found is None or found[0].best_pose()[1] <= self.threshold:
-            return []
-        return [(None, None, location)]
+        p = found[0].best_pose()[1] if found is not None else None
+        evaluation = MergeEvaluation((_name(first[0]), _name(second[0])), (first[1].name, second[1].name),
+                                     p, self.threshold)
+        if evaluation not in self.evaluations:
+            self.evaluations.append(evaluation)
+        return [(None, None, location)] if evaluation.merged else []
 
     # -- helpers
 
@@ -131,6 +163,21 @@ class PlaceReasoner:
                 return []
             out.append(PickUp(belief.name, belief, arm.name))
         return out
+
+
+def _name(description: Term) -> str:
+    return object_name(description) or to_text(description)
+
+
+def picked_first(trace: Any, obj: Term) -> int:
+    """The id of the first task that achieves picking `obj` up (order of the pick-ups)."""
+    for task in trace.tasks.values():
+        goal = task.goal
+        if isinstance(goal, List) and len(goal) == 2 and goal[0] is S("achieve") \
+                and isinstance(goal[1], List) and len(goal[1]) == 3 and goal[1][0] is S("entity-picked-up") \
+                and goal[1][1] == obj:
+            return task.id
+    return 0
 
 
 def object_name(description: Term) -> str | None:

@@ -5,13 +5,14 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 from reasoning.trace import Trace
 from rpl.interpreter import Interpreter, RunResult
 from rpl.locations import ExplicitPose, FixedLocation, LocationResolver, ResolverChain
 from rpl.program import Program
 from rpl.recorder import TraceRecorder
+from rpl.sexp import Term
 from rpl.world_modules import WorldProcessModules
 
 if TYPE_CHECKING:
@@ -74,10 +75,12 @@ class Projection:
 
 def project(program: Program, spec: "WorldSpec", seed: int = 0, plan: str | None = None,
             meta: dict | None = None, world: "World | None" = None, args: Sequence[Any] = (),
-            resolvers: Sequence[LocationResolver] | None = None) -> Projection:
+            resolvers: Sequence[LocationResolver] | None = None,
+            replacements: Mapping[Term, Term] | None = None) -> Projection:
     """Run `plan` of `program` with `args` in a new pybullet world of `spec` (or in `world`),
     resolving locations with `resolvers` in order (default: `location_strategy()`, ARPlace
-    with the shipped model), and record a trace."""
+    with the shipped model), with the code `replacements` by task path (default: the
+    program's own), and record a trace."""
     from projection.world import World
 
     if resolvers is None:
@@ -88,7 +91,8 @@ def project(program: Program, spec: "WorldSpec", seed: int = 0, plan: str | None
         world = World(spec, seed)
     trace = Trace({"seed": seed, "world": spec.name, **(meta or {})})
     pms = WorldProcessModules(world, trace)
-    interpreter = Interpreter(program, pms, ResolverChain(resolvers), [TraceRecorder(trace)])
+    interpreter = Interpreter(program, pms, ResolverChain(resolvers), [TraceRecorder(trace)],
+                              replacements=replacements)
     try:
         result = interpreter.run(plan, args)
     except BaseException:

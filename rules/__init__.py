@@ -1,5 +1,36 @@
-"""Flaws, transformation rules and the transformational planner (not built yet).
+"""Flaws, transformation rules and the transformational planner (the paper's section 5).
 
-Will hold `def-flaw` and `def-tr-rule` definitions, the matching of input schemas against
-execution traces, the rewriting of plan code by task path, and the project-criticize-repair loop.
+    from rules import Planner, load_rules
+    planner = Planner(program, spec, load_rules(["my-rules.rpl"]))
+    result = planner.run()           # result.applied, result.after, result.replacements
+
+Rule files hold `(def-flaw NAME QUERY)` and `(def-tr-rule NAME :flaw FLAW :input-schema (...)
+[:transformation HY] :output-plan (...))` forms (and helper clauses); the shipped library
+(`rules/library/`) has the paper's unoptimized-locations flaw and its repair, a failed-grasp
+repair, and Listing 2 as a diagnosis. Importing the package registers the two heads with the
+top-level-form registry (`rpl.toplevel`), so that `rpl check` knows them.
 """
+
+from __future__ import annotations
+
+from rpl import toplevel
+from rules import check as _check
+
+toplevel.register("rules", {"def-flaw": "flaw", "def-tr-rule": "rule"}, _check.check_files)
+
+
+def __getattr__(name: str):
+    """Load the planner's public names on first use (they import the projection)."""
+    import importlib
+
+    homes = {"Planner": "rules.planner", "Result": "rules.planner", "Outcome": "rules.planner",
+             "load_rules": "rules.ruleset", "RuleSet": "rules.ruleset", "Flaw": "rules.ruleset",
+             "Rule": "rules.ruleset", "transformed_text": "rules.writer", "diff": "rules.writer"}
+    if name not in homes:
+        raise AttributeError(f"module 'rules' has no attribute {name!r}")
+    value = getattr(importlib.import_module(homes[name]), name)
+    globals()[name] = value
+    return value
+
+
+__all__ = ["Flaw", "Outcome", "Planner", "Result", "Rule", "RuleSet", "diff", "load_rules", "transformed_text"]

@@ -20,6 +20,7 @@ COMMANDS = {
     "check": "check plan, world, fact and rule files without running them",
     "project": "run a plan in the pybullet simulation and record its execution trace",
     "query": "ask a Prolog-style query of clause files and an execution trace",
+    "transform": "find flaws in a plan's projection and repair them with transformation rules",
     "learn": "learn the ARPlace model from grasp trials in the projection",
     "place": "compute the ARPlace of an object pose belief: where to stand to grasp it",
     "repl": "the interactive reasoning REPL: load, project and query plans",
@@ -76,6 +77,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = argparse.Namespace(command=None, json="--json" in argv)
     try:
+        import rules  # noqa: F401 (registers the rule files' top-level forms with rpl.toplevel)
+
         args = build_parser().parse_args(argv)
         return args.run(args)
     except SystemExit as e:  # --help and --version

@@ -1,0 +1,177 @@
+"""Transform a plan: project it, find its flaws, repair them with transformation rules, and
+keep the repairs that project better (more successful, or as successful and faster).
+
+Prints each flaw found with its bindings, the rule applied, the projected numbers before and
+after (means over the seeds), why a candidate was rejected, the diagnoses (flaws no rule
+repairs), and the diff of the plan file. The transformed plan is written to `-o` (default:
+PLAN-transformed.rpl in the current folder) as the original plan plus `replace-task-code`
+forms: it loads, checks and projects again. Rules come from the shipped library
+(rules/library/) and from `--rules FILE`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+
+from rpl.cli import EXIT_OK, say
+from rpl.cli.arguments import check_outputs, positive, seed
+from rpl.cli.query import probability
+from rpl.sexp import InputError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of `rpl transform`."""
+    parser.add_argument("plan_file", metavar="PLAN", help="plan file (.rpl)")
+    parser.add_argument("--plan", metavar="NAME", help="plan to transform (default: the file's first def-plan)")
+    parser.add_argument("--world", metavar="W", help="world file (default: the plan's use-world)")
+    parser.add_argument("--rules", action="append", default=[], metavar="R",
+                        help="a rule file, besides the shipped library (repeatable)")
+    parser.add_argument("--no-library", action="store_true", help="do not load the shipped rules")
+    parser.add_argument("--seed", type=seed, default=0, metavar="S", help="first seed (default 0)")
+    parser.add_argument("--seeds", type=positive, default=3, metavar="K",
+                        help="number of seeds each plan is projected on (default 3)")
+    parser.add_argument("--set", action="append", default=[], metavar="K=V", dest="overrides",
+                        help="override a world value, e.g. cup-2.y=0.35 (repeatable)")
+    parser.add_argument("--threshold", type=probability, default=0.85, metavar="P",
+                        help="merged ARPlace probability that merges two locations (default 0.85)")
+    parser.add_argument("--strategy", choices=("arplace", "fixed"), default="arplace",
+                        help="how pick-up locations are resolved while projecting (default arplace)")
+    parser.add_argument("--model", metavar="M.npz", help="ARPlace model file (default: the shipped model)")
+    parser.add_argument("--iterations", type=positive, default=5, metavar="N",
+                        help="at most N rounds of projecting and repairing (default 5)")
+    parser.add_argument("-o", "--out", metavar="OUT.rpl", help="where to write the transformed plan")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Transform the plan and explain what happened."""
+    import rules  # noqa: F401 (registers def-flaw and def-tr-rule)
+    from projection.worldfile import load_world
+    from rpl.cli.project import world_path
+    from rpl.program import program_from_forms
+    from rpl.sexp import read_file
+    from rules.planner import Planner
+    from rules.ruleset import load_rules
+    from rules.writer import diff, transformed_text
+
+    forms = read_file(args.plan_file)
+    program = program_from_forms(forms)
+    plan = program.plan(args.plan) if args.plan is not None else program.main_plan()
+    path = world_path(args, forms)
+    spec = load_world(path, args.overrides)
+    rule_set = load_rules(args.rules, library=not args.no_library, extra=[forms])
+    out = args.out or os.path.splitext(os.path.basename(args.plan_file))[0] + "-transformed.rpl"
+    check_outputs([args.plan_file, path, args.model, *args.rules], {"-o": out}, {"-o": ".rpl"})
+    seeds = range(args.seed, args.seed + args.seeds)
+    try:
+        planner = Planner(program, spec, rule_set, seeds, plan.name.name, args.threshold, args.model,
+                          args.strategy, max_iterations=args.iterations)
+        result = planner.run()
+    except ValueError as e:  # a model file that does not load
+        raise InputError(str(e)) from None
+    with open(args.plan_file, encoding="utf-8") as f:
+        before_text = f.read()
+    after_text = transformed_text(before_text, args.plan_file, out, result.replacements,
+                                  [f"{s.match.rule.name.name} repairs {s.match.instance.flaw.name.name}: "
+                                   f"{s.why}" for s in result.applied])
+    write_atomically(out, after_text)
+    changes = diff(before_text, after_text, args.plan_file, out)
+    report = summary(result, out, changes)
+    say(json.dumps(report, indent=2) if args.json else human(result, report, args))
+    return EXIT_OK
+
+
+def write_atomically(path: str, text: str) -> None:
+    """Write `text` to `path` all at once (a temporary file beside it, then renamed)."""
+    import tempfile
+
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".rpl-", suffix=".rpl")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
+def summary(result, out: str, changes: str) -> dict:
+    """The JSON report of a transformation."""
+    from rpl.sexp import to_text
+
+    def bindings(step) -> dict:
+        return {k: to_text(v) for k, v in step.match.instance.bindings.items()}
+
+    return {
+        "ok": True,
+        "applied": [{"rule": s.match.rule.name.name, "flaw": s.match.instance.flaw.name.name,
+                     "bindings": bindings(s), "outcome": s.outcome.as_dict()} for s in result.applied],
+        "rejected": [{"rule": s.match.rule.name.name, "flaw": s.match.instance.flaw.name.name,
+                      "bindings": bindings(s), "why": s.why} for s in result.steps if not s.accepted],
+        "diagnoses": [{"flaw": d.flaw.name.name, "bindings": {k: to_text(v) for k, v in d.bindings.items()}}
+                      for d in result.diagnoses],
+        "notes": result.notes,
+        "before": result.before.as_dict(),
+        "after": result.after.as_dict(),
+        "seeds": list(result.before.seeds),
+        "plan_out": out,
+        "diff": changes,
+        "wall_time_s": round(result.wall_time, 3),
+    }
+
+
+def short_bindings(instance) -> str:
+    """The bindings of a flaw instance that are atoms, or object names, in a few words."""
+    from rpl.sexp import Symbol, to_text
+
+    out = []
+    for k, v in instance.bindings.items():
+        name = next((i[1] for i in v if hasattr(i, "__len__") and len(i) == 2 and i[0] is Symbol("name")),
+                    None) if hasattr(v, "__iter__") and not isinstance(v, str) else None
+        if name is not None or not hasattr(v, "__iter__") or isinstance(v, str):
+            out.append(f"{k} = {to_text(name if name is not None else v)}")
+    return ", ".join(out)
+
+
+def shorten(text: str, width: int = 100) -> str:
+    """One line of at most `width` characters."""
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def human(result, report: dict, args: argparse.Namespace) -> str:
+    """The explanation for people."""
+    from rpl.sexp import to_text
+
+    seeds = result.before.seeds
+    lines = [f"rpl transform {args.plan_file}: {len(seeds)} seeds ({seeds[0]}-{seeds[-1]})",
+             f"before: {result.before.summary()}"]
+    for step in result.steps:
+        instance = step.match.instance
+        if step.outcome is None and not step.match.why_not:
+            lines.append(f"flaw {instance.flaw.name.name} again ({short_bindings(instance)}): "
+                         f"rule {step.match.rule.name.name} would give a plan already projected")
+            continue
+        lines.append(f"flaw {instance.flaw.name.name}:")
+        lines += [f"    {k} = {shorten(to_text(v))}" for k, v in instance.bindings.items()]
+        lines.append(f"  rule {step.match.rule.name.name}: {step.why}")
+    if not result.steps:
+        lines.append("no flaw that a rule repairs")
+    for note in result.notes:
+        lines.append(f"  {note}")
+    shown = result.diagnoses[:3]
+    for d in shown:
+        lines.append(f"diagnosis {d.describe()}")
+    if len(result.diagnoses) > len(shown):
+        lines.append(f"  ... and {len(result.diagnoses) - len(shown)} more diagnoses (--json lists them)")
+    if report["diff"]:
+        lines.append(report["diff"].rstrip("\n"))
+    change = (result.after.duration - result.before.duration) / result.before.duration * 100 \
+        if result.before.duration else 0.0
+    lines.append(f"after: {result.after.summary()} ({change:+.1f} % time)")
+    lines.append(f"written: {report['plan_out']} ({result.wall_time:.1f} s wall)")
+    return "\n".join(lines)

@@ -1,0 +1,237 @@
+"""The transformational planner: project, criticize, repair, and keep what projects better.
+
+One iteration projects the current plan on k seeds, finds the flaws in the traces, and for each
+flaw instance not tried before applies the rules that repair its flaw: the code replacements a
+rule makes give a candidate plan, projected on the same seeds. A candidate is kept if it
+succeeds more often, or as often and faster on average (simulated time); the first kept
+candidate becomes the current plan and the next iteration starts from its traces. The loop
+ends when no flaw instance is left untried or after `max_iterations`. Flaws no rule repairs are
+diagnoses, reported with their bindings. Every step is explained.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Sequence
+
+from rpl.place_predicates import PlaceReasoner
+from rpl.sexp import Term, to_text
+
+from rules.matching import GOAL_TOLERANCE, FlawInstance, Match, apply_rule, find_flaws, reasoner
+from rules.ruleset import RuleSet
+
+if TYPE_CHECKING:
+    from projection.specs import WorldSpec
+    from reasoning.trace import Trace
+    from rpl.program import Program
+
+MAX_ITERATIONS = 5
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """A plan projected on some seeds: per seed its duration, success and trace."""
+
+    seeds: tuple[int, ...]
+    durations: tuple[float, ...]
+    successes: tuple[bool, ...]
+    traces: tuple["Trace", ...]
+    failures: tuple[str, ...]
+
+    @property
+    def duration(self) -> float:
+        """Mean simulated duration over the seeds (s)."""
+        return statistics.fmean(self.durations)
+
+    @property
+    def success(self) -> float:
+        """Fraction of the seeds on which the plan succeeded."""
+        return sum(self.successes) / len(self.successes)
+
+    def better_than(self, other: "Outcome") -> bool:
+        """True if it succeeds more often, or as often and is faster on average."""
+        if self.success != other.success:
+            return self.success > other.success
+        return self.duration < other.duration
+
+    def summary(self) -> str:
+        """`26.3 s simulated on average, 3/3 succeeded`."""
+        return (f"{self.duration:.1f} s simulated on average, {sum(self.successes)}/{len(self.successes)} "
+                "succeeded")
+
+    def as_dict(self) -> dict:
+        """The means, for JSON."""
+        return {"duration_s": round(self.duration, 3), "success": round(self.success, 4)}
+
+
+@dataclass
+class Step:
+    """One candidate the planner considered: the match, its projection, the verdict."""
+
+    match: Match
+    outcome: Outcome | None = None
+    accepted: bool = False
+    why: str = ""
+    notes: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Result:
+    """What the planner did: the outcomes before and after, the plan's replacements, steps,
+    diagnoses, and notes on what was considered and not found flawed."""
+
+    before: Outcome
+    after: Outcome
+    replacements: dict[Term, Term]
+    steps: list[Step]
+    diagnoses: list[FlawInstance]
+    notes: list[str]
+    wall_time: float = 0.0
+
+    @property
+    def applied(self) -> list[Step]:
+        """The steps whose candidates were kept."""
+        return [s for s in self.steps if s.accepted]
+
+
+class Planner:
+    """Transforms a program's plan in a world with a rule set (see the module docstring)."""
+
+    def __init__(self, program: "Program", spec: "WorldSpec", rules: RuleSet, seeds: Sequence[int] = (0, 1, 2),
+                 plan: str | None = None, threshold: float = 0.85, model_path: str | None = None,
+                 strategy: str = "arplace", goal_tolerance: tuple[float, float] = GOAL_TOLERANCE,
+                 max_iterations: int = MAX_ITERATIONS):
+        if not seeds:
+            raise ValueError("the planner needs at least one seed")
+        self.program, self.spec, self.rules = program, spec, rules
+        self.seeds, self.plan = tuple(seeds), plan
+        self.threshold, self.model_path, self.strategy = threshold, model_path, strategy
+        self.goal_tolerance, self.max_iterations = goal_tolerance, max_iterations
+        self._model = None
+
+    # -- projecting
+
+    def project(self, replacements: dict[Term, Term]) -> Outcome:
+        """The plan with `replacements` projected on every seed."""
+        from rpl.projector import location_strategy, project
+
+        resolvers = location_strategy(self.strategy, self.model_path)
+        durations, successes, traces, failures = [], [], [], []
+        for seed in self.seeds:
+            with project(self.program, self.spec, seed, self.plan, resolvers=resolvers,
+                         replacements=replacements) as projection:
+                result = projection.result
+                durations.append(projection.duration)
+                successes.append(result.success)
+                traces.append(projection.trace)
+                failures.append("" if result.success else _failure_text(result))
+        return Outcome(self.seeds, tuple(durations), tuple(successes), tuple(traces), tuple(failures))
+
+    def places(self, trace: "Trace") -> PlaceReasoner:
+        """The ARPlace predicates for a trace of this planner's world."""
+        from arplace.modelfile import load_model
+
+        def model():
+            if self._model is None:
+                self._model = load_model(self.model_path)
+            return self._model
+        seed = trace.meta.get("seed", 0)
+        return PlaceReasoner(model, lambda: self.spec, self.threshold, seed if isinstance(seed, int) else 0)
+
+    # -- the loop
+
+    def run(self) -> Result:
+        """Transform the plan; every step is in the result."""
+        started = time.perf_counter()
+        current = dict(self.program.replacements)
+        outcome = before = self.project(current)
+        steps: list[Step] = []
+        tried_instances: set = set()
+        tried_plans = {_plan_key(current)}
+        notes: list[str] = []
+        for _ in range(self.max_iterations):
+            candidates, diagnoses, notes = self.criticize(outcome)
+            kept = None
+            for instance, match, engine_note in candidates:
+                if instance.key in tried_instances and match.rule.name in _rules_tried(steps, instance):
+                    continue
+                step = Step(match, notes=engine_note)
+                steps.append(step)
+                tried_instances.add(instance.key)
+                if match.why_not:
+                    step.why = f"not applicable: {match.why_not}"
+                    continue
+                plan = {**current, **match.changes}
+                if _plan_key(plan) in tried_plans:
+                    step.why = "not tried: it gives a plan already projected"
+                    continue
+                tried_plans.add(_plan_key(plan))
+                step.outcome = self.project(plan)
+                step.accepted, step.why = verdict(step.outcome, outcome)
+                if step.accepted:
+                    kept = (plan, step.outcome)
+                    break
+            if kept is None:
+                break
+            current, outcome = kept
+        _, diagnoses, final_notes = self.criticize(outcome)
+        return Result(before, outcome, current, steps, diagnoses, final_notes,
+                      time.perf_counter() - started)
+
+    def criticize(self, outcome: Outcome) -> tuple[list[tuple[FlawInstance, Match, list[str]]],
+                                                   list[FlawInstance], list[str]]:
+        """The rule matches of the flaws of every trace of `outcome` (each flaw instance once),
+        the diagnoses (flaws no rule repairs), and notes on locations that were not merged."""
+        candidates, diagnoses, notes, seen = [], [], [], set()
+        for trace in outcome.traces:
+            places = self.places(trace)
+            engine = reasoner(trace, places, self.rules, self.goal_tolerance)
+            for instance in find_flaws(engine, self.rules):
+                if instance.key in seen:
+                    continue
+                seen.add(instance.key)
+                rules = self.rules.rules_for(instance.flaw.name)
+                if not rules:
+                    diagnoses.append(instance)
+                for rule in rules:
+                    candidates.append((instance, apply_rule(engine, rule, instance), places_notes(places)))
+            for note in places_notes(places):
+                if note not in notes:
+                    notes.append(note)
+        return candidates, diagnoses, notes
+
+
+def verdict(candidate: Outcome, current: Outcome) -> tuple[bool, str]:
+    """Whether a candidate is kept, and why, in numbers."""
+    change = (candidate.duration - current.duration) / current.duration * 100 if current.duration else 0.0
+    numbers = f"{candidate.summary()} ({change:+.1f} % time)"
+    if candidate.better_than(current):
+        return True, f"kept: {numbers}"
+    if candidate.success < current.success:
+        return False, f"rejected, less successful: {numbers} against {current.summary()}"
+    if not any(candidate.successes):
+        return False, f"rejected, failed to run: {'; '.join(sorted(set(candidate.failures)))}"
+    return False, f"rejected, not faster: {numbers} against {current.summary()}"
+
+
+def places_notes(places: PlaceReasoner) -> list[str]:
+    """What the ARPlace predicates concluded about merging locations."""
+    return [e.describe() for e in getattr(places, "evaluations", [])]
+
+
+def _plan_key(replacements: dict[Term, Term]) -> tuple:
+    return tuple(sorted((to_text(k), to_text(v)) for k, v in replacements.items()))
+
+
+def _rules_tried(steps: list[Step], instance: FlawInstance) -> set:
+    return {s.match.rule.name for s in steps if s.match.instance.key == instance.key}
+
+
+def _failure_text(result) -> str:
+    if result.error is not None:
+        return f"plan error: {result.error.message}"
+    if result.failure is not None:
+        return f"{result.failure.kind}: {result.failure.message}"
+    return "a top-level task did not finish"
