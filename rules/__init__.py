@@ -24,7 +24,7 @@ def __getattr__(name: str):
     import importlib
 
     homes = {"Planner": "rules.planner", "Result": "rules.planner", "Outcome": "rules.planner",
-             "load_rules": "rules.ruleset", "RuleSet": "rules.ruleset", "Flaw": "rules.ruleset",
+             "load_rules": "rules.loading", "RuleSet": "rules.ruleset", "Flaw": "rules.ruleset",
              "Rule": "rules.ruleset", "transformed_text": "rules.writer", "diff": "rules.writer"}
     if name not in homes:
         raise AttributeError(f"module 'rules' has no attribute {name!r}")

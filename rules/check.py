@@ -17,6 +17,7 @@ from rpl.checker import article, variables
 from rpl.forms import FORMS, ShapeError
 from rpl.sexp import NIL, InputError, Keyword, List, Span, Symbol, Term, Var, to_text
 
+from rules.library import library_forms
 from rules.ruleset import DEF_FLAW, DEF_TR_RULE, REQUIRED_KEYS, RULE_KEYS, USAGE, replaced_task_var, rule_keys
 
 BINDING_FORMS = {"let", "with-designators"}
@@ -26,8 +27,6 @@ TASK_KINDS = ("achieve", "perceive", "perform", "at-location")
 def check_files(files: Sequence[List]) -> list[InputError]:
     """Every error in the def-flaw and def-tr-rule forms of `files` (each one file's forms); a
     rule may name a flaw of these files or of the shipped library."""
-    from rules.ruleset import library_forms
-
     errors: list[InputError] = []
     flaws: dict[Symbol, List] = {}
     rules: list[tuple[List, Span | None]] = []

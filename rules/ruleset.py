@@ -15,13 +15,10 @@ rule repairs is a diagnosis: it is reported, not repaired.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
-from functools import lru_cache
-from importlib import resources
-from typing import Iterable, Sequence
+from typing import Iterable
 
-from rpl.sexp import NIL, List, Symbol, Term, Var, read_all, read_file, to_text
+from rpl.sexp import NIL, List, Symbol, Term, Var, to_text
 
 DEF_FLAW, DEF_TR_RULE, TASK_GOAL = Symbol("def-flaw"), Symbol("def-tr-rule"), Symbol("task-goal")
 CLAUSE_HEADS = frozenset({Symbol("<-"), Symbol("def-fact-group")})
@@ -99,39 +96,6 @@ def replaced_task_var(conjunction: Term) -> Var | None:
         if isinstance(goal, List) and len(goal) == 3 and goal[0] is TASK_GOAL and isinstance(goal[1], Var):
             return goal[1]
     return None
-
-
-def library_files() -> list[str]:
-    """The rule files shipped in `rules/library/`, by name."""
-    folder = resources.files("rules").joinpath("library")
-    return sorted(str(f) for f in folder.iterdir() if f.name.endswith(".rpl"))
-
-
-@lru_cache(maxsize=1)
-def _library_forms() -> tuple[List, ...]:
-    return tuple(read_all(resources.files("rules").joinpath("library", os.path.basename(p)).read_text("utf-8"),
-                          f"<rules library>/{os.path.basename(p)}") for p in library_files())
-
-
-def library_forms() -> list[List]:
-    """The forms of each shipped rule file (read once)."""
-    return list(_library_forms())
-
-
-def load_rules(paths: Sequence[str | os.PathLike] = (), library: bool = True,
-               extra: Sequence[List] = ()) -> RuleSet:
-    """The checked rule set of rule files `paths` (and of forms already read, `extra`), after
-    the shipped library unless `library` is False; the first error is raised."""
-    from rules.check import check_files
-
-    files = (library_forms() if library else []) + [read_file(p) for p in paths] + list(extra)
-    errors = check_files(files)
-    if errors:
-        raise errors[0]
-    rules = RuleSet()
-    for forms in files:
-        rules.add_forms(forms)
-    return rules
 
 
 def describe(term: Term) -> str:

@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     from rpl.program import program_from_forms
     from rpl.sexp import read_file
     from rules.planner import Planner
-    from rules.ruleset import load_rules
+    from rules.loading import load_rules
     from rules.writer import diff, transformed_text
 
     forms = read_file(args.plan_file)
