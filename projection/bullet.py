@@ -14,16 +14,21 @@ from typing import Iterator
 
 @contextlib.contextmanager
 def _stderr_silenced() -> Iterator[None]:
-    """Send what C code writes to file descriptor 2 to /dev/null for the duration."""
+    """Send what C code writes to file descriptor 2 to /dev/null for the duration (C writes
+    there whatever Python's sys.stderr is, even when a test harness captures it)."""
+    fd = 2
     try:
-        fd = sys.stderr.fileno()
-    except (AttributeError, OSError, ValueError):  # no real stderr (captured): nothing to hide
+        os.fstat(fd)
+    except OSError:  # no file descriptor 2 at all: nothing to hide
         yield
         return
     import ctypes
 
     libc = ctypes.CDLL(None)
-    sys.stderr.flush()
+    try:
+        sys.stderr.flush()
+    except (AttributeError, OSError, ValueError):
+        pass
     libc.fflush(None)
     saved = os.dup(fd)
     try:

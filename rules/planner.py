@@ -14,7 +14,7 @@ from __future__ import annotations
 import statistics
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 from rpl.place_predicates import PlaceReasoner
 from rpl.sexp import Term, to_text
@@ -96,41 +96,39 @@ class Result:
         return [s for s in self.steps if s.accepted]
 
 
-class Planner:
-    """Transforms a program's plan in a world with a rule set (see the module docstring)."""
+@dataclass(frozen=True)
+class Run:
+    """One projection of a plan on one seed: its trace, whether it succeeded, how long it took."""
 
-    def __init__(self, program: "Program", spec: "WorldSpec", rules: RuleSet, seeds: Sequence[int] = (0, 1, 2),
-                 plan: str | None = None, threshold: float = 0.85, model_path: str | None = None,
-                 strategy: str = "arplace", goal_tolerance: tuple[float, float] = GOAL_TOLERANCE,
-                 max_iterations: int = MAX_ITERATIONS):
-        if not seeds:
-            raise ValueError("the planner needs at least one seed")
-        self.program, self.spec, self.rules = program, spec, rules
-        self.seeds, self.plan = tuple(seeds), plan
-        self.threshold, self.model_path, self.strategy = threshold, model_path, strategy
-        self.goal_tolerance, self.max_iterations = goal_tolerance, max_iterations
+    trace: "Trace"
+    success: bool
+    duration: float
+    failure: str = ""
+
+
+class WorldProjector:
+    """Projects a program's plan in a pybullet world of `spec` (with ARPlace or FIXED
+    locations), and offers the ARPlace predicates for its traces."""
+
+    def __init__(self, program: "Program", spec: "WorldSpec", plan: str | None = None,
+                 strategy: str = "arplace", model_path: str | None = None, threshold: float = 0.85):
+        self.program, self.spec, self.plan = program, spec, plan
+        self.strategy, self.model_path, self.threshold = strategy, model_path, threshold
         self._model = None
 
-    # -- projecting
-
-    def project(self, replacements: dict[Term, Term]) -> Outcome:
-        """The plan with `replacements` projected on every seed."""
+    def __call__(self, replacements: dict[Term, Term], seed: int) -> Run:
+        """The plan with `replacements` projected with `seed`."""
         from rpl.projector import location_strategy, project
 
         resolvers = location_strategy(self.strategy, self.model_path)
-        durations, successes, traces, failures = [], [], [], []
-        for seed in self.seeds:
-            with project(self.program, self.spec, seed, self.plan, resolvers=resolvers,
-                         replacements=replacements) as projection:
-                result = projection.result
-                durations.append(projection.duration)
-                successes.append(result.success)
-                traces.append(projection.trace)
-                failures.append("" if result.success else _failure_text(result))
-        return Outcome(self.seeds, tuple(durations), tuple(successes), tuple(traces), tuple(failures))
+        with project(self.program, self.spec, seed, self.plan, resolvers=resolvers,
+                     replacements=replacements) as projection:
+            result = projection.result
+            return Run(projection.trace, result.success, projection.duration,
+                       "" if result.success else _failure_text(result))
 
     def places(self, trace: "Trace") -> PlaceReasoner:
-        """The ARPlace predicates for a trace of this planner's world."""
+        """The ARPlace predicates for a trace of this world."""
         from arplace.modelfile import load_model
 
         def model():
@@ -139,6 +137,37 @@ class Planner:
             return self._model
         seed = trace.meta.get("seed", 0)
         return PlaceReasoner(model, lambda: self.spec, self.threshold, seed if isinstance(seed, int) else 0)
+
+
+class Planner:
+    """Transforms a program's plan with a rule set (see the module docstring).
+
+    `projector(replacements, seed) -> Run` projects the plan with some code replacements
+    (a `WorldProjector` for the pybullet projection); its `places(trace)`, if it has one, gives
+    the ARPlace predicates for the flaw queries.
+    """
+
+    def __init__(self, program: "Program", rules: RuleSet, projector: Callable[[dict, int], Run],
+                 seeds: Sequence[int] = (0, 1, 2), goal_tolerance: tuple[float, float] = GOAL_TOLERANCE,
+                 max_iterations: int = MAX_ITERATIONS):
+        if not seeds:
+            raise ValueError("the planner needs at least one seed")
+        self.program, self.rules, self.projector = program, rules, projector
+        self.seeds = tuple(seeds)
+        self.goal_tolerance, self.max_iterations = goal_tolerance, max_iterations
+
+    # -- projecting
+
+    def project(self, replacements: dict[Term, Term]) -> Outcome:
+        """The plan with `replacements` projected on every seed."""
+        runs = [self.projector(replacements, seed) for seed in self.seeds]
+        return Outcome(self.seeds, tuple(r.duration for r in runs), tuple(r.success for r in runs),
+                       tuple(r.trace for r in runs), tuple(r.failure for r in runs))
+
+    def places(self, trace: "Trace") -> PlaceReasoner | None:
+        """The ARPlace predicates for a trace, if the projector offers them."""
+        places = getattr(self.projector, "places", None)
+        return places(trace) if places is not None else None
 
     # -- the loop
 
@@ -196,8 +225,8 @@ class Planner:
                 if not rules:
                     diagnoses.append(instance)
                 for rule in rules:
-                    candidates.append((instance, apply_rule(engine, rule, instance), places_notes(places)))
-            for note in places_notes(places):
+                    candidates.append((instance, apply_rule(engine, rule, instance), []))
+            for note in places_notes(places) if places is not None else []:
                 if note not in notes:
                     notes.append(note)
         return candidates, diagnoses, notes

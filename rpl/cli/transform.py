@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     from rpl.cli.project import world_path
     from rpl.program import program_from_forms
     from rpl.sexp import read_file
-    from rules.planner import Planner
+    from rules.planner import Planner, WorldProjector
     from rules.loading import load_rules
     from rules.writer import diff, transformed_text
 
@@ -65,8 +65,8 @@ def run(args: argparse.Namespace) -> int:
     check_outputs([args.plan_file, path, args.model, *args.rules], {"-o": out}, {"-o": ".rpl"})
     seeds = range(args.seed, args.seed + args.seeds)
     try:
-        planner = Planner(program, spec, rule_set, seeds, plan.name.name, args.threshold, args.model,
-                          args.strategy, max_iterations=args.iterations)
+        projector = WorldProjector(program, spec, plan.name.name, args.strategy, args.model, args.threshold)
+        planner = Planner(program, rule_set, projector, seeds, max_iterations=args.iterations)
         result = planner.run()
     except ValueError as e:  # a model file that does not load
         raise InputError(str(e)) from None
