@@ -45,19 +45,28 @@ class Edge:
 
 def nearest_edge(table: TableSpec, x: float, y: float) -> Edge:
     """The outer-boundary segment of `table` nearest to the world point (x, y)."""
+    return edges_near(table, x, y)[0]
+
+
+def edges_near(table: TableSpec, x: float, y: float, reach: float = math.inf) -> list[Edge]:
+    """The outer-boundary segments of `table` within `reach` of the world point (x, y), each as
+    the Edge the point sees (foot of its normal), nearest first (at least the nearest one)."""
     px, py, _ = relative(table.pose, (x, y, 0.0))
-    best = None
+    found = []
     for seg in table.boundary_segments():
         qx, qy = _closest_on_segment(px, py, seg)
-        d = math.hypot(px - qx, py - qy)
-        if best is None or d < best[0] - 1e-12:
-            best = (d, seg, (qx, qy))
-    d, seg, (qx, qy) = best
-    # Segments run counter-clockwise, so the table is on their left: inward = direction + 90°.
-    inward = math.atan2(seg[3] - seg[1], seg[2] - seg[0]) + math.pi / 2
+        found.append((math.hypot(px - qx, py - qy), seg, (qx, qy)))
+    found.sort(key=lambda f: f[0])
     to_world = lambda u, v: compose(table.pose, (u, v, 0.0))[:2]  # noqa: E731
-    return Edge(table.name, to_world(seg[0], seg[1]), to_world(seg[2], seg[3]), to_world(qx, qy),
-                wrap_angle(inward + table.yaw), d)
+    edges = []
+    for d, seg, (qx, qy) in found:
+        if edges and d > reach:
+            break
+        # Segments run counter-clockwise, so the table is on their left: inward = direction + 90°.
+        inward = math.atan2(seg[3] - seg[1], seg[2] - seg[0]) + math.pi / 2
+        edges.append(Edge(table.name, to_world(seg[0], seg[1]), to_world(seg[2], seg[3]), to_world(qx, qy),
+                          wrap_angle(inward + table.yaw), d))
+    return edges
 
 
 def object_features(edge: Edge, object_pose: Pose2D) -> tuple[float, float]:

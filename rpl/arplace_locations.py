@@ -34,6 +34,9 @@ if TYPE_CHECKING:
     from projection.locations import Edge
     from projection.specs import WorldSpec
 
+RANGE_SLACK = 0.05
+"""How far (m, rad) outside the model's learned range of object poses it is still trusted."""
+
 CLEARANCE_MARGIN = 0.02
 """Extra clearance (m) beyond the robot's radius kept from tables other than the one faced."""
 
@@ -87,15 +90,18 @@ def edge_belief(edge: "Edge", belief: Belief) -> tuple[tuple[float, float, float
     return (dx, rel[1], dpsi), (cov + cov.T) / 2
 
 
-def candidate_edges(spec: "WorldSpec", beliefs: Sequence[Belief]) -> list["Edge"]:
-    """The nearest table edge of each object, each edge once."""
-    from projection.locations import nearest_edge
+def candidate_edges(spec: "WorldSpec", beliefs: Sequence[Belief], reach: float) -> list["Edge"]:
+    """The table edges a robot could face to grasp the objects: for each object, the nearest
+    edge of the table it stands on and every other edge of that table within `reach`, each
+    edge once."""
+    from projection.locations import edges_near
 
     edges: list = []
     for b in beliefs:
-        edge = min((nearest_edge(t, b.mean[0], b.mean[1]) for t in spec.tables), key=lambda e: e.distance)
-        if not any(e.table == edge.table and e.start == edge.start and e.end == edge.end for e in edges):
-            edges.append(edge)
+        table = min(spec.tables, key=lambda t: t.distance(b.mean[0], b.mean[1]))
+        for edge in edges_near(table, b.mean[0], b.mean[1], reach):
+            if not any(e.table == edge.table and e.start == edge.start and e.end == edge.end for e in edges):
+                edges.append(edge)
     return edges
 
 
@@ -111,7 +117,8 @@ def merged_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], se
     rob_std = spec.noise.loc_std
     rob_cov = np.diag([rob_std[0] ** 2, rob_std[1] ** 2])
     best = None
-    for edge in candidate_edges(spec, [g.belief for g in grasps]):
+    reach = max(model.arm(g.arm).object_range[0][1] for g in grasps) + RANGE_SLACK
+    for edge in candidate_edges(spec, [g.belief for g in grasps], reach):
         places = []
         for k, g in enumerate(grasps):
             mean, cov = edge_belief(edge, g.belief)
@@ -132,9 +139,9 @@ def in_range(model: "Model", arm: str, mean: tuple[float, float, float]) -> bool
     """True if an object pose in an edge frame lies within the arm's learned range (a little
     slack), so that the model speaks for it."""
     (xlo, xhi), (plo, phi) = model.arm(arm).object_range
-    slack = 0.05
     dpsi = wrap_angle(mean[2])
-    return xlo - slack <= mean[0] <= xhi + slack and plo - slack <= dpsi <= phi + slack
+    return (xlo - RANGE_SLACK <= mean[0] <= xhi + RANGE_SLACK
+            and plo - RANGE_SLACK <= dpsi <= phi + RANGE_SLACK)
 
 
 def without_obstacles(place: "ARPlace", spec: "WorldSpec", edge: "Edge") -> "ARPlace":
