@@ -12,7 +12,8 @@ import shlex
 from dataclasses import dataclass
 from typing import Callable, TextIO
 
-from rpl.sexp import InputError
+from rpl.process import pose_term
+from rpl.sexp import InputError, to_text
 
 from rpl.cli.repl_session import Session
 
@@ -207,6 +208,92 @@ def hy_(session: Session, text: str, out: TextIO) -> None:
 
 def _exit(code=None):
     raise SystemExit(code)
+
+
+@command("flaws", ":flaws", "the flaws of the trace: the shipped rules' and those loaded")
+def flaws(session: Session, text: str, out: TextIO) -> None:
+    """Find the flaws of the current trace and say which rule repairs each."""
+    from rules.matching import find_flaws, reasoner
+
+    _no_arguments("flaws", text)
+    if session.trace is None:
+        raise InputError("no trace: :project the loaded plan or give --trace")
+    rules = session.rules()
+    places = session.places()
+    found = find_flaws(reasoner(session.trace, places, rules), rules)
+    for instance in found:
+        repairs = ", ".join(r.name.name for r in rules.rules_for(instance.flaw.name)) or "none (a diagnosis)"
+        out.write(f"{instance.describe()}\n  repaired by: {repairs}\n")
+    for evaluation in places.evaluations:
+        out.write(f"  {evaluation.describe()}\n")
+    if not found:
+        out.write("no flaws.\n")
+
+
+@command("transform", ":transform [--seeds K]",
+         "run the planner on the loaded plan: explanation, diff; Plan B becomes the loaded plan")
+def transform(session: Session, text: str, out: TextIO) -> None:
+    """Transform the loaded plan and make the result the loaded plan."""
+    from rules.planner import Planner, WorldProjector
+
+    options = _Options(prog="transform", add_help=False)
+    options.add_argument("--seeds", type=int, default=3)
+    args = options.parse_args(_words(text))
+    if session.plan is None:
+        raise InputError("no plan is loaded: give rpl repl a PLAN or use :load FILE")
+    if args.seeds < 1:
+        raise InputError(":transform: --seeds must be at least 1")
+    program = session.plan.program
+    main = program.main_plan()
+    projector = WorldProjector(program, session.world_spec(), main.name.name, threshold=session.threshold)
+    seeds = range(session.seed, session.seed + args.seeds)
+    result = Planner(program, session.rules(), projector, seeds).run()
+    out.write(f"before: {result.before.summary()}\n")
+    for step in result.steps:
+        if step.outcome is not None or step.match.why_not:
+            out.write(f"flaw {step.match.instance.describe()}\n  rule {step.match.rule.name.name}: {step.why}\n")
+    for note in result.notes:
+        out.write(f"  {note}\n")
+    for path, code in result.replacements.items():
+        if program.replacements.get(path) != code:
+            out.write(f"+ (replace-task-code {to_text(path)}\n+   {to_text(code)})\n")
+    out.write(f"after: {result.after.summary()}\n")
+    program.replacements = dict(result.replacements)
+    if result.applied:
+        out.write("the transformed plan is now the loaded plan (:project projects it)\n")
+
+
+@command("place", ":place OBJ [--arm A] [--png P]",
+         "the ARPlace of the object's current belief: a text heat map (and a picture)")
+def place(session: Session, text: str, out: TextIO) -> None:
+    """Show the ARPlace of one object as the trace last believed it."""
+    from arplace.textmap import text_map
+    from rpl.arplace_locations import PickUp, merged_place
+    from rpl.place_predicates import last_beliefs
+
+    options = _Options(prog="place", add_help=False)
+    options.add_argument("object")
+    options.add_argument("--arm", choices=("left", "right"), default="right")
+    options.add_argument("--png")
+    args = options.parse_args(_words(text))
+    if session.trace is None:
+        raise InputError("no trace: :project the loaded plan or give --trace")
+    belief = last_beliefs(session.trace).get(args.object)
+    if belief is None:
+        raise InputError(f":place: the trace has no belief about an object named {args.object}")
+    found = merged_place(session.model(), session.world_spec(), [PickUp(args.object, belief, args.arm)],
+                         seed=session.seed)
+    if found is None:
+        raise InputError(f":place: {args.object} is outside the ARPlace model's range from every table edge")
+    arplace, _ = found
+    pose, p = arplace.best_pose()
+    out.write(f"{args.object} ({args.arm} arm): best base pose {to_text(pose_term(pose))}, P {p:.2f}\n")
+    out.write(text_map(arplace) + "\n")
+    if args.png:
+        from arplace.plots import plot_arplace
+
+        plot_arplace(arplace, args.png)
+        out.write(f"picture: {args.png}\n")
 
 
 @command("quit", ":quit", "end the session (so does Ctrl-D)")

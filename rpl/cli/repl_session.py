@@ -12,8 +12,7 @@ from typing import Any, Iterator
 
 from rpl.sexp import NIL, InputError, List, Symbol, Term, read_file
 
-# Rule forms (flaws and transformation rules) have no reader in the REPL yet: they are
-# skipped and the load line says so.
+# Flaws and transformation rules: the session keeps them for :flaws and :transform.
 RULE_FORMS = frozenset({"def-flaw", "def-tr-rule"})
 PLAN_FORMS = frozenset({"def-plan", "def-goal"})
 
@@ -111,8 +110,11 @@ class Session:
     world: SessionWorld | None = None
     trace: Any = None
     hy_namespace: dict = field(default_factory=dict)
+    rule_files: list[List] = field(default_factory=list)
+    threshold: float = 0.85
     _names: dict[str, str] | None = field(default=None, repr=False)
     _builtins: frozenset[str] = field(default=frozenset(), repr=False)
+    _model: Any = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         if self.engine is None:
@@ -120,12 +122,44 @@ class Session:
 
             self.engine = Engine()
         self._builtins = frozenset(predicate_names(self.engine))  # before anything is loaded
+        self.places().install(self.engine)
+
+    # -- ARPlace and the planner
+
+    def model(self):
+        """The ARPlace model (the shipped one), loaded on first use."""
+        if self._model is None:
+            from arplace.modelfile import load_model
+
+            self._model = load_model()
+        return self._model
+
+    def world_spec(self):
+        """The loaded world, or an error saying that there is none."""
+        if self.world is None:
+            raise InputError("no world is loaded: :load a plan or world file, or give --world")
+        return self.world.spec
+
+    def places(self):
+        """ARPlace predicates over this session's world and trace."""
+        from rpl.place_predicates import PlaceReasoner
+
+        seed = self.trace.meta.get("seed", 0) if self.trace is not None else 0
+        return PlaceReasoner(self.model, self.world_spec, self.threshold, seed if isinstance(seed, int) else 0)
+
+    def rules(self):
+        """The shipped rules and the rule files loaded, checked together."""
+        from rules.loading import load_rules
+
+        return load_rules(extra=self.rule_files)
 
     def load(self, path: str, keep_world: bool = False) -> str:
         """Load a plan, clause, rule or world file; a plan file's world too (unless
         `keep_world`). Returns one line saying what was loaded."""
         forms = read_file(path)
         heads = form_heads(forms)
+        if RULE_FORMS & heads.keys():
+            self.add_rules(forms)
         plan = world = None
         if PLAN_FORMS & heads.keys():
             plan = load_session_plan(path, forms)
@@ -141,10 +175,19 @@ class Session:
         self._names = None
         return load_line(path, heads, world)
 
+    def add_rules(self, forms: List) -> None:
+        """Take the flaws and rules of a file (checked with those loaded before)."""
+        from rules.loading import load_rules
+
+        load_rules(extra=[*self.rule_files, forms])
+        self.rule_files.append(forms)
+
     def consult(self, path: str) -> str:
-        """Consult the clauses of the file at `path` (consulting it again replaces them), skipping
-        plan, world and rule forms. Returns one line saying what the file held."""
+        """Consult the clauses of the file at `path` (consulting it again replaces them), and
+        take its flaws and rules. Returns one line saying what the file held."""
         forms = read_file(path)
+        if RULE_FORMS & form_heads(forms).keys():
+            self.add_rules(forms)
         self.engine.consult_forms(forms, file=path, ignore=ignored_forms())
         return load_line(path, form_heads(forms), None)
 
@@ -198,8 +241,6 @@ def load_line(path: str, heads: Counter, world: SessionWorld | None) -> str:
     line = f"{path}: {summary(heads)}"
     if world is not None:
         line += f"; world {world.spec.name} ({world.path})"
-    if RULE_FORMS & heads.keys():
-        line += "; flaws and transformation rules are skipped (not supported yet)"
     return line
 
 

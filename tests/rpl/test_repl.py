@@ -389,3 +389,16 @@ def test_world_option_overrides_the_plans_world(env):
     proc = repl_pipe(env, ":tasks\n", PLAN, "--world", "examples/worlds/kitchen-l.rpl")
     assert proc.returncode == 0, proc.stderr
     assert "world kitchen-l" in proc.stderr and "(fetch-two-cups)" in proc.stdout
+
+
+def test_flaws_place_and_transform_in_a_pipe(env):
+    script = ":flaws\n:place cup-1 --arm left\n:transform --seeds 1\n:project\n:place nothing\n"
+    proc = repl_pipe(env, script, PLAN)
+    out = proc.stdout
+    assert "unoptimized-locations (?task-1 = 2" in out and "repaired by: fix-unoptimized-locations" in out
+    assert "merged ARPlace best P" in out
+    assert "cup-1 (left arm): best base pose (pose " in out and "'**' best" in out
+    assert "rule fix-unoptimized-locations: kept:" in out and "the transformed plan is now the loaded plan" in out
+    runs = [line for line in out.splitlines() if line.startswith("done: ")]
+    assert len(runs) == 1 and float(runs[0].split()[1]) < 30.0
+    assert "no belief about an object named nothing" in proc.stderr
