@@ -89,6 +89,8 @@ class Result:
     diagnoses: list[FlawInstance]
     notes: list[str]
     wall_time: float = 0.0
+    evaluations: list = field(default_factory=list)
+    """What the ARPlace predicates concluded on the first plan's traces (MergeEvaluation)."""
 
     @property
     def applied(self) -> list[Step]:
@@ -180,8 +182,11 @@ class Planner:
         tried_instances: set = set()
         tried_plans = {_plan_key(current)}
         notes: list[str] = []
+        first_evaluations = None
         for _ in range(self.max_iterations):
-            candidates, diagnoses, notes = self.criticize(outcome)
+            candidates, diagnoses, notes, evaluations = self.criticize(outcome)
+            if first_evaluations is None:
+                first_evaluations = evaluations
             kept = None
             for instance, match, engine_note in candidates:
                 if instance.key in tried_instances and match.rule.name in _rules_tried(steps, instance):
@@ -205,15 +210,16 @@ class Planner:
             if kept is None:
                 break
             current, outcome = kept
-        _, diagnoses, final_notes = self.criticize(outcome)
+        _, diagnoses, final_notes, _ = self.criticize(outcome)
         return Result(before, outcome, current, steps, diagnoses, final_notes,
-                      time.perf_counter() - started)
+                      time.perf_counter() - started, first_evaluations or [])
 
     def criticize(self, outcome: Outcome) -> tuple[list[tuple[FlawInstance, Match, list[str]]],
-                                                   list[FlawInstance], list[str]]:
+                                                   list[FlawInstance], list[str], list]:
         """The rule matches of the flaws of every trace of `outcome` (each flaw instance once),
-        the diagnoses (flaws no rule repairs), and notes on locations that were not merged."""
-        candidates, diagnoses, notes, seen = [], [], [], set()
+        the diagnoses (flaws no rule repairs), notes on locations merged or not, and those
+        conclusions themselves (MergeEvaluation)."""
+        candidates, diagnoses, notes, seen, evaluations = [], [], [], set(), []
         for trace in outcome.traces:
             places = self.places(trace)
             engine = reasoner(trace, places, self.rules, self.goal_tolerance)
@@ -226,10 +232,11 @@ class Planner:
                     diagnoses.append(instance)
                 for rule in rules:
                     candidates.append((instance, apply_rule(engine, rule, instance), []))
-            for note in places_notes(places) if places is not None else []:
-                if note not in notes:
-                    notes.append(note)
-        return candidates, diagnoses, notes
+            for evaluation in places.evaluations if places is not None else []:
+                if evaluation.describe() not in notes:
+                    notes.append(evaluation.describe())
+                    evaluations.append(evaluation)
+        return candidates, diagnoses, notes, evaluations
 
 
 def verdict(candidate: Outcome, current: Outcome) -> tuple[bool, str]:
@@ -243,11 +250,6 @@ def verdict(candidate: Outcome, current: Outcome) -> tuple[bool, str]:
     if not any(candidate.successes):
         return False, f"rejected, failed to run: {'; '.join(sorted(set(candidate.failures)))}"
     return False, f"rejected, not faster: {numbers} against {current.summary()}"
-
-
-def places_notes(places: PlaceReasoner) -> list[str]:
-    """What the ARPlace predicates concluded about merging locations."""
-    return [e.describe() for e in getattr(places, "evaluations", [])]
 
 
 def _plan_key(replacements: dict[Term, Term]) -> tuple:

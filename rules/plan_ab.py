@@ -1,0 +1,221 @@
+"""The paper's section 6.3: Plan A against Plan B over the distance between two cups.
+
+Two cups stand along the near edge of a table long enough, at each distance; the planner
+projects Plan A (examples/two-cups.rpl: one base place per cup), finds the unoptimized-locations
+flaw and projects Plan B (one place for both) on the same seeds. A row per distance says
+whether the plan was transformed, the merged ARPlace's best probability, the mean durations
+and success rates before and after, and why a candidate was rejected. The paper: Plan A 48 s,
+Plan B 32 s, no transformation above 45 cm (its robot's arms reach less far than ours).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import statistics
+from dataclasses import asdict, dataclass
+from typing import Sequence
+
+from projection.specs import NoiseSpec, ObjectSpec, RobotSpec, TableSpec, WorldSpec
+
+HANDLES = ("facing", "apart", "random")
+PAPER = {"plan_a_s": 48.0, "plan_b_s": 32.0, "largest_merged_m": 0.45}
+EDGE_X, DX_OBJ = 0.6, 0.15
+
+
+@dataclass(frozen=True)
+class Row:
+    """One distance: what the planner did and the projected numbers (means over the seeds)."""
+
+    distance_m: float
+    handles: str
+    transformed: bool
+    merged_p: float | None
+    before_s: float
+    after_s: float
+    success_before: float
+    success_after: float
+    rejected_why: str
+    before_runs: tuple[float, ...] = ()
+    after_runs: tuple[float, ...] = ()
+
+
+def handle_turns(handles: str, seed: int) -> tuple[float, float]:
+    """Δψ of cup-1 and cup-2: 0 (handles facing the robot), turned apart, or random in ±1 rad."""
+    if handles == "facing":
+        return (0.0, 0.0)
+    if handles == "apart":
+        return (-0.5, 0.5)
+    if handles == "random":
+        import numpy as np
+
+        rng = np.random.default_rng(seed)
+        return tuple(float(v) for v in rng.uniform(-1.0, 1.0, 2))  # type: ignore[return-value]
+    raise ValueError(f"handles are {', '.join(HANDLES)}, not {handles!r}")
+
+
+def world(distance: float, handles: str = "apart", seed: int = 0, noise: NoiseSpec | None = None) -> WorldSpec:
+    """Two cups `distance` m apart along the near edge (x = 0.6) of a table long enough for them,
+    15 cm in from the edge, the robot in front of the table, facing it."""
+    length = max(2.4, distance + 1.2)
+    turn_1, turn_2 = handle_turns(handles, seed)
+    table = TableSpec("table-1", EDGE_X + 0.5, 0.0, 0.0, (1.0, length), 0.75)
+    cups = (ObjectSpec("cup-1", "table-1", EDGE_X + DX_OBJ, distance / 2, math.pi / 2 + turn_1),
+            ObjectSpec("cup-2", "table-1", EDGE_X + DX_OBJ, -distance / 2, math.pi / 2 + turn_2))
+    return WorldSpec(f"two-cups-{distance:.2f}m", (table,), cups, RobotSpec(-0.9, 0.0, 0.0),
+                     noise if noise is not None else NoiseSpec())
+
+
+def distances(text: str | None) -> list[float]:
+    """`FROM:TO:STEP` (metres) as a list; default 0.1 to 2.0 in 0.1 steps."""
+    lo, hi, step = (0.1, 2.0, 0.1) if text is None else _three(text)
+    if not (0 < lo <= hi and step > 0) or (hi - lo) / step > 1000:
+        raise ValueError(f"distances FROM:TO:STEP need 0 < FROM <= TO and a positive STEP, not {text!r}")
+    n = int(math.floor((hi - lo) / step + 1e-9)) + 1
+    return [round(lo + i * step, 6) for i in range(n)]
+
+
+def _three(text: str) -> tuple[float, float, float]:
+    try:
+        lo, hi, step = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise ValueError(f"distances are FROM:TO:STEP in metres, not {text!r}") from None
+    return lo, hi, step
+
+
+def run_distance(plan_file: str, distance: float, handles: str, seeds: Sequence[int],
+                 model_path: str | None = None, threshold: float = 0.85) -> Row:
+    """Plan A and, if the planner transforms it, Plan B at one distance."""
+    from rpl.program import load_program
+    from rules.loading import load_rules
+    from rules.planner import Planner, WorldProjector
+
+    program = load_program([plan_file])
+    spec = world(distance, handles, seeds[0])
+    projector = WorldProjector(program, spec, None, "arplace", model_path, threshold)
+    rules = load_rules()
+    result = Planner(program, rules, projector, seeds, max_iterations=2).run()
+    merged = [e.probability for e in result.evaluations if e.probability is not None]
+    rejected = "; ".join(s.why for s in result.steps if not s.accepted and s.outcome is not None)
+    if not result.applied and not rejected:
+        rejected = "; ".join(e.describe().split(": ", 1)[1] for e in result.evaluations) or "no flaw"
+    return Row(distance, handles, bool(result.applied), max(merged) if merged else None,
+               result.before.duration, result.after.duration, result.before.success,
+               result.after.success, rejected, result.before.durations, result.after.durations)
+
+
+def paired_test(rows: Sequence[Row]) -> dict:
+    """Paired t-test of Plan A's against Plan B's durations, seed by seed, over the distances
+    where the plan was transformed (scipy.stats.ttest_rel)."""
+    from scipy import stats
+
+    before = [d for r in rows if r.transformed for d in r.before_runs]
+    after = [d for r in rows if r.transformed for d in r.after_runs]
+    if len(before) < 2:
+        return {"pairs": len(before), "t": None, "p_value": None}
+    t, p = stats.ttest_rel(before, after)
+    return {"pairs": len(before), "t": float(t), "p_value": float(p),
+            "mean_a_s": statistics.fmean(before), "mean_b_s": statistics.fmean(after)}
+
+
+def largest_merged(rows: Sequence[Row]) -> float | None:
+    """The largest distance at which the plan was transformed."""
+    merged = [r.distance_m for r in rows if r.transformed]
+    return max(merged) if merged else None
+
+
+def plot(rows: Sequence[Row], path: str | os.PathLike) -> None:
+    """Durations of Plan A and Plan B against distance, the largest merged distance marked, and
+    the merged probability on a second axis (written atomically as PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from arplace.files import atomic_path
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    xs = [r.distance_m for r in rows]
+    ax.plot(xs, [r.before_s for r in rows], "o-", color="tab:red", label="Plan A")
+    ax.plot(xs, [r.after_s if r.transformed else math.nan for r in rows], "s-", color="tab:green",
+            label="Plan B")
+    edge = largest_merged(rows)
+    if edge is not None:
+        ax.axvline(edge, color="grey", linestyle="--", label=f"largest merged {edge:.2f} m")
+    ax.set_xlabel("distance between the cups (m)")
+    ax.set_ylabel("simulated duration (s)")
+    twin = ax.twinx()
+    twin.plot(xs, [r.merged_p if r.merged_p is not None else math.nan for r in rows], ":", color="tab:blue",
+              label="merged ARPlace best P")
+    twin.set_ylim(0, 1.05)
+    twin.set_ylabel("merged best probability")
+    lines = ax.get_legend_handles_labels()
+    more = twin.get_legend_handles_labels()
+    ax.legend(lines[0] + more[0], lines[1] + more[1], loc="lower right", fontsize=8)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)
+
+
+def as_dict(row: Row) -> dict:
+    """A row as plain data (durations rounded)."""
+    d = asdict(row)
+    for k in ("before_s", "after_s", "merged_p"):
+        if d[k] is not None:
+            d[k] = round(d[k], 4)
+    d["before_runs"] = [round(v, 3) for v in row.before_runs]
+    d["after_runs"] = [round(v, 3) for v in row.after_runs]
+    return d
+
+
+def evaluate(plan_file: str, distance_list: Sequence[float], handles: str, seeds: Sequence[int],
+             workers: int | None = None, model_path: str | None = None, threshold: float = 0.85,
+             progress: bool | None = None) -> list[Row]:
+    """A row per distance, the distances on `workers` local processes (the same rows whatever
+    their number: each distance depends only on its seeds)."""
+    import sys
+    from concurrent.futures import as_completed
+
+    from arplace.executors import ExecutorChoice
+
+    rows: dict[float, Row] = {}
+    show = sys.stderr.isatty() if progress is None else progress
+    bar = None
+    if show:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(distance_list), desc="plan-ab", unit="distance", file=sys.stderr)
+    with ExecutorChoice(workers=workers).open() as ex:
+        futures = {ex.submit(run_distance, os.path.abspath(plan_file), d, handles, tuple(seeds),
+                             model_path, threshold): d for d in distance_list}
+        for future in as_completed(futures):
+            rows[futures[future]] = future.result()
+            if bar is not None:
+                bar.update()
+    if bar is not None:
+        bar.close()
+    return [rows[d] for d in distance_list]
+
+
+def markdown(rows: Sequence[Row], test: dict) -> str:
+    """The table and the summary, with the paper's numbers next to ours."""
+    lines = ["| distance (m) | transformed | merged P | Plan A (s) | Plan B (s) | success A | success B | why not |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        p = f"{r.merged_p:.2f}" if r.merged_p is not None else "-"
+        after = f"{r.after_s:.1f}" if r.transformed else "-"
+        lines.append(f"| {r.distance_m:.2f} | {'yes' if r.transformed else 'no'} | {p} | {r.before_s:.1f} | "
+                     f"{after} | {r.success_before:.2f} | {r.success_after:.2f} | {r.rejected_why} |")
+    edge = largest_merged(rows)
+    merged = [r for r in rows if r.transformed]
+    if merged:
+        a = statistics.fmean(r.before_s for r in merged)
+        b = statistics.fmean(r.after_s for r in merged)
+        lines += ["", f"Where transformed: Plan A {a:.1f} s, Plan B {b:.1f} s on average ({(b - a) / a * 100:+.1f} %); "
+                      f"paper: {PAPER['plan_a_s']:.0f} s and {PAPER['plan_b_s']:.0f} s."]
+    lines.append(f"Largest distance transformed: {edge if edge is not None else 'none'} m; paper: "
+                 f"{PAPER['largest_merged_m']} m (its robot's reach).")
+    if test.get("p_value") is not None:
+        lines.append(f"Paired t-test over {test['pairs']} seed pairs: t = {test['t']:.2f}, p = {test['p_value']:.2g}.")
+    return "\n".join(lines)
