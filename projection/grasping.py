@@ -1,9 +1,13 @@
 """Side grasp of a mug's handle: TCP targets, and planning the whole pick-up motion on beliefs.
 
 The hand approaches horizontally along minus the handle direction with its x axis vertical, so
-the fingers close across the handle's thickness (along the mug's x axis). A plan is a chain of
-joint configurations: transit to the pre-grasp, Cartesian approach, (close), Cartesian lift;
-every configuration and every segment between them is collision-checked in the planning scene.
+the fingers close across the handle's thickness (along the mug's x axis); the approach may turn
+by GRASP_YAWS about the vertical through the grasp point, as a grasp planner's set of grasps
+would. A plan is a chain of joint configurations: transit to the pre-grasp, Cartesian
+approach, (close), Cartesian lift; every configuration and every segment between them is
+collision-checked in the planning scene. Transits are straight joint paths where those are
+free; otherwise the motion planner (`projection.joint_paths`) plans them, for the
+MAX_PLANNED_CANDIDATES nearest key configurations whose Cartesian chains are free.
 """
 
 from __future__ import annotations
@@ -15,8 +19,9 @@ from typing import Callable
 
 import numpy as np
 
-from projection import kinematics as kin
+from projection import joint_paths, kinematics as kin
 from projection.geometry import invert, planar_transform, rot_y, rot_z, transform
+from projection.joint_paths import Connect
 from projection.planning import PlanningScene
 
 GRASPS = ("side",)
@@ -30,6 +35,14 @@ LIFT_HEIGHT = 0.15
 LIFT_WAYPOINTS = 5
 MAX_WAYPOINT_JUMP = 0.5   # rad: larger joint changes between Cartesian waypoints mean a flip
 MAX_GRASP_CANDIDATES = 30
+MAX_PLANNED_CANDIDATES = 3
+"""Key configurations per manipulation whose transit the motion planner may try to plan."""
+
+GRASP_YAWS = (0.0, 0.1, -0.1, 0.2, -0.2)
+"""Approach directions (rad about the vertical through the grasp point, 0 along the handle
+axis) in the order they are tried. The measured grasp still holds with the approach 0.2 rad off
+the handle axis; the Panda reaches the 0 direction nowhere on the line where that axis passes
+through its shoulder (its joint limits), so the set of grasps, not the one, decides reach."""
 
 
 def hand_rotations() -> tuple[np.ndarray, np.ndarray]:
@@ -39,13 +52,16 @@ def hand_rotations() -> tuple[np.ndarray, np.ndarray]:
 
 
 def grasp_frames(mug_pose: tuple[float, float, float], table_height: float,
-                 rotation: np.ndarray) -> dict[str, list[np.ndarray]]:
-    """World TCP targets (4x4) for one hand orientation: approach (pre-grasp first) and lift."""
+                 rotation: np.ndarray, yaw: float = 0.0) -> dict[str, list[np.ndarray]]:
+    """World TCP targets (4x4) for one hand orientation and approach direction `yaw` (about the
+    vertical through the grasp point): approach (pre-grasp first) and lift."""
     mug = planar_transform(mug_pose, table_height)
+    turn = rot_z(yaw)
+    grasp_point = np.array([0.0, GRASP_DEPTH, GRASP_HEIGHT])
     approach = []
     for k in range(APPROACH_WAYPOINTS + 1):
-        depth = GRASP_DEPTH + PRE_GRASP_OFFSET * (1 - k / APPROACH_WAYPOINTS)
-        approach.append(mug @ transform(rotation, (0.0, depth, GRASP_HEIGHT)))
+        back = PRE_GRASP_OFFSET * (1 - k / APPROACH_WAYPOINTS)
+        approach.append(mug @ transform(turn @ rotation, grasp_point + turn @ np.array([0.0, back, 0.0])))
     grasp = approach[-1]
     lift = []
     for k in range(1, LIFT_WAYPOINTS + 1):
@@ -123,16 +139,20 @@ def _chain(model: kin.ArmModel, frames: list[np.ndarray], start: np.ndarray,
 def plan_cartesian(scene: PlanningScene, arm: str, mount: np.ndarray, current: np.ndarray,
                    tasks: list[CartesianTask], rest: np.ndarray | None = None,
                    before_post: Callable[[], None] | None = None,
-                   after_post: Callable[[], None] | None = None) -> ArmPlan:
+                   after_post: Callable[[], None] | None = None,
+                   planned: Connect | None = None) -> ArmPlan:
     """Plan one of the tasks: transit, Cartesian main chain, post chain, optional way to `rest`.
 
     `mount` is the arm's link0 in the believed world (4x4), `current` the arm's configuration.
     `before_post`/`after_post` let the caller change the planning scene around the post chain
-    (e.g. release the placed object).
+    (e.g. release the placed object). Transits and the way to `rest` are straight joint paths;
+    where those collide, `planned` (if given) joins the configurations instead, for the
+    MAX_PLANNED_CANDIDATES nearest key configurations.
     """
     model = kin.panda_model()
     to_arm = invert(mount)
     n_ik, blocked = 0, False
+    deferred: list[tuple[CartesianTask, list[np.ndarray], list[np.ndarray], np.ndarray]] = []
     for task in tasks:
         main = [to_arm @ f for f in task.main]
         post = [to_arm @ f for f in task.post]
@@ -148,26 +168,47 @@ def plan_cartesian(scene: PlanningScene, arm: str, mount: np.ndarray, current: n
             if scene.collides(arm, q_key, task.ignore_main):
                 blocked = True
                 continue
+            connect = _Straight(scene, arm)
             plan = _plan_from_key(model, scene, arm, current, q_key, main, post, task, rest,
-                                  before_post, after_post)
+                                  before_post, after_post, connect)
             if plan is not None:
                 plan.ik_solutions = n_ik
                 return plan
             blocked = True
+            if connect.collided:
+                deferred.append((task, main, post, q_key))
+    if planned is not None:
+        deferred.sort(key=lambda d: float(np.abs(d[3] - current).max()))
+        for task, main, post, q_key in deferred[:MAX_PLANNED_CANDIDATES]:
+            plan = _plan_from_key(model, scene, arm, current, q_key, main, post, task, rest,
+                                  before_post, after_post, planned)
+            if plan is not None:
+                plan.ik_solutions = n_ik
+                return plan
     return ArmPlan(False, "blocked" if blocked else "unreachable", ik_solutions=n_ik)
+
+
+class _Straight:
+    """Joins configurations by straight joint paths, noting whether one collided."""
+
+    def __init__(self, scene: PlanningScene, arm: str) -> None:
+        self.scene, self.arm, self.collided = scene, arm, False
+
+    def __call__(self, q0: np.ndarray, q1: np.ndarray, ignore: frozenset) -> list[np.ndarray] | None:
+        path = joint_paths.straight(self.scene, self.arm, q0, q1, ignore)
+        self.collided = self.collided or path is None
+        return path
 
 
 def _plan_from_key(model: kin.ArmModel, scene: PlanningScene, arm: str, current: np.ndarray,
                    q_key: np.ndarray, main: list[np.ndarray], post: list[np.ndarray],
                    task: CartesianTask, rest: np.ndarray | None,
                    before_post: Callable[[], None] | None,
-                   after_post: Callable[[], None] | None) -> ArmPlan | None:
+                   after_post: Callable[[], None] | None, connect: Connect) -> ArmPlan | None:
     back = _chain(model, main[-2::-1], q_key, scene, arm, task.ignore_main)
     if back is None:
         return None
     chain = back[::-1] + [q_key]
-    if scene.path_collides(arm, current, chain[0], ignore=task.ignore_main):
-        return None
     if before_post is not None:
         before_post()
     try:
@@ -176,30 +217,35 @@ def _plan_from_key(model: kin.ArmModel, scene: PlanningScene, arm: str, current:
             return None
         out: list[np.ndarray] = []
         if rest is not None:
-            end = forward[-1] if forward else q_key
-            if scene.collides(arm, rest, task.ignore_post) or scene.path_collides(
-                    arm, end, rest, ignore=task.ignore_post):
+            way = connect(forward[-1] if forward else q_key, rest, task.ignore_post)
+            if way is None:
                 return None
-            out = [rest]
+            out = way
     finally:
         if after_post is not None:
             after_post()
-    return ArmPlan(True, transit=[chain[0]], main=chain[1:], post=forward, out=out)
+    transit = connect(current, chain[0], task.ignore_main)
+    if transit is None:
+        return None
+    return ArmPlan(True, transit=transit, main=chain[1:], post=forward, out=out)
 
 
 def pick_tasks(object_name: str, mug_pose: tuple[float, float, float],
                table_height: float) -> list[CartesianTask]:
-    """Side-grasp tasks (both hand rolls) for a mug believed at `mug_pose`."""
+    """Side-grasp tasks (every approach yaw of GRASP_YAWS, both hand rolls) for a mug believed
+    at `mug_pose`, in the order they are tried."""
     tasks = []
-    for rotation in hand_rotations():
-        frames = grasp_frames(mug_pose, table_height, rotation)
-        tasks.append(CartesianTask(frames["approach"], frames["lift"],
-                                   ignore_post=frozenset({object_name})))
+    for yaw in GRASP_YAWS:
+        for rotation in hand_rotations():
+            frames = grasp_frames(mug_pose, table_height, rotation, yaw)
+            tasks.append(CartesianTask(frames["approach"], frames["lift"],
+                                       ignore_post=frozenset({object_name})))
     return tasks
 
 
 def plan_pick(scene: PlanningScene, arm: str, mount: np.ndarray, current: np.ndarray,
               object_name: str, mug_pose: tuple[float, float, float],
-              table_height: float) -> ArmPlan:
+              table_height: float, planned: Connect | None = None) -> ArmPlan:
     """Plan transit, approach and lift for a side grasp of the mug believed at `mug_pose`."""
-    return plan_cartesian(scene, arm, mount, current, pick_tasks(object_name, mug_pose, table_height))
+    return plan_cartesian(scene, arm, mount, current, pick_tasks(object_name, mug_pose, table_height),
+                          planned=planned)

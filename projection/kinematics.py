@@ -49,6 +49,7 @@ class ArmModel:
     tip: np.ndarray                   # fixed transform from link7 to the TCP
     lower: np.ndarray
     upper: np.ndarray
+    velocity: np.ndarray              # joint speed limits (rad/s)
 
 
 @functools.lru_cache(maxsize=1)
@@ -64,7 +65,7 @@ def panda_model() -> ArmModel:
         chain.append(by_child[link])
         link = chain[-1].find("parent").get("link")
     pending = np.eye(4)
-    origins, lower, upper = [], [], []
+    origins, lower, upper, velocity = [], [], [], []
     for joint in reversed(chain):
         pending = pending @ _origin(joint.find("origin"))
         if joint.get("type") == "revolute":
@@ -75,8 +76,9 @@ def panda_model() -> ArmModel:
             limit = joint.find("limit")
             lower.append(float(limit.get("lower")))
             upper.append(float(limit.get("upper")))
+            velocity.append(float(limit.get("velocity")))
             pending = np.eye(4)
-    return ArmModel(tuple(origins), pending, np.array(lower), np.array(upper))
+    return ArmModel(tuple(origins), pending, np.array(lower), np.array(upper), np.array(velocity))
 
 
 def _rz_batch(q: np.ndarray) -> np.ndarray:

@@ -1,8 +1,12 @@
 """Pick-up and put-down process modules: plan on beliefs, execute in the physics.
 
 Pick-up: side grasp of the handle (pre-grasp, approach, close, lift 15 cm, hold); it succeeds
-iff the object's bottom is more than 10 cm above the table top at the end. A failed pick-up
-opens the hand, backs the arm out along the way it came, and costs a reposition.
+iff the object's bottom is more than LIFTED_HEIGHT above the table top at the end. A failed
+pick-up opens the hand, backs the arm out along the way it came, and costs a reposition.
+Put-down: lower the held object onto the table at the target, open, retreat, return to the idle
+pose; it succeeds iff the object stands upright on the table within PLACE_TOLERANCE of the
+target. Transits between the Cartesian parts are straight joint paths, or planned paths where
+those collide (`projection.joint_paths`), seeded from the world's planning stream.
 """
 
 from __future__ import annotations
@@ -12,11 +16,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from projection import grasping, kinematics as kin, motion, scene
+from projection import grasping, joint_paths, kinematics as kin, motion, scene
+from projection.belief import Belief
 from projection.geometry import Pose2D, invert, planar_transform
+from projection.joint_paths import Connect
 from projection.motion import object_transform, tcp_transform
-from projection.planning import Held
+from projection.operation import Operation
 from projection.outcome import Outcome
+from projection.planning import Held
 
 if TYPE_CHECKING:
     from projection.world import World
@@ -24,11 +31,24 @@ if TYPE_CHECKING:
 LIFTED_HEIGHT = 0.10     # success: object bottom this far above the table top
 ARM_PLANNING_TIME = 0.5  # simulated seconds charged for planning an arm motion
 REPOSITION_TIME = 5.0    # simulated seconds charged after a failed grasp (the paper's cost)
-CLOSE_TIME = 0.25
-HOLD_TIME = 0.25
+CLOSE_TIME = 0.25        # s for the fingers to close (or open)
+HOLD_TIME = 0.25         # s the lifted object is held before the grasp is judged
 PLACE_CLEARANCE = 0.015  # object bottom above the table top when released
-PRE_PLACE_HEIGHT = 0.10
-RETREAT = 0.08
+PRE_PLACE_HEIGHT = 0.10  # the placing descent starts this far above the release pose
+RETREAT = 0.08           # the hand backs off this far along its approach after releasing
+PLACE_TOLERANCE = 0.05   # m: a placed object farther than this from the target is misplaced
+ON_TABLE_TOLERANCE = 0.01  # m: a placed object's bottom within this of the table top is on it
+UPRIGHT_TOLERANCE = 0.3  # rad: a placed object tilted more than this has fallen
+UNCHANGED_CONFIG = 0.02  # rad: an arm this close to its stow target is not moved
+
+
+def planner(world: "World", arm: str) -> Connect:
+    """The world's way to join two configurations of `arm` when a straight path collides:
+    RRT-Connect in the planning scene, seeded from the world's planning stream."""
+    def connect(q0: np.ndarray, q1: np.ndarray, ignore: frozenset) -> list[np.ndarray] | None:
+        seed = int(world.planning_rng.integers(1, 2**31 - 1))
+        return joint_paths.plan(world.planning, arm, q0, q1, seed, ignore)
+    return connect
 
 
 def _check_args(world: "World", name: str, arm: str) -> None:
@@ -36,15 +56,6 @@ def _check_args(world: "World", name: str, arm: str) -> None:
         raise ValueError(f"unknown arm {arm!r} (arms: {', '.join(scene.ARMS)})")
     if name not in world.objects:
         raise ValueError(f"unknown object {name!r} (objects: {', '.join(world.objects)})")
-
-
-def _finish(world: "World", op: tuple[str, tuple], start: float, success: bool, reason: str = "",
-            **details: object) -> Outcome:
-    """Log the end of operation `op` (name, args) and build its Outcome."""
-    world.record_moved_objects()
-    world.record("operation", name=op[0], status="succeeded" if success else "failed",
-                 reason=reason, args=op[1])
-    return Outcome(success, reason, world.time - start, details=details)
 
 
 def _sync_planning(world: "World", overrides: dict[str, Pose2D]) -> None:
@@ -71,37 +82,36 @@ def pick_up(world: "World", name: str, arm: str, believed_pose: Pose2D | None = 
     _check_args(world, name, arm)
     if grasp not in grasping.GRASPS:
         raise ValueError(f"unknown grasp {grasp!r} (grasps: {', '.join(grasping.GRASPS)})")
-    start = world.time
-    op = ("pick-up", (name, arm))
-    world.record("operation", name=op[0], status="started", reason="", args=op[1])
+    op = Operation(world, "pick-up", (name, arm))
     if believed_pose is None and name in world.beliefs:
         believed_pose = world.beliefs[name].mean
     if believed_pose is None:
-        return _finish(world, op, start, False, "unknown-pose")
+        return op.fail("unknown-pose")
     if arm in world.held:
-        return _finish(world, op, start, False, "hand-occupied")
+        return op.fail("hand-occupied")
     collisions = motion.CollisionLog(world)
     if collisions.add(motion.base_collisions(world)):
         world.advance(REPOSITION_TIME)
-        return _finish(world, op, start, False, "collision")
+        return op.fail("collision")
     _sync_planning(world, {name: believed_pose})
     plan = grasping.plan_pick(world.planning, arm, scene.mount_transform(world.robot_belief, arm),
                               world.commanded[arm], name, believed_pose,
-                              _believed_table_height(world, name, believed_pose))
+                              _believed_table_height(world, name, believed_pose),
+                              planned=planner(world, arm))
     world.advance(ARM_PLANNING_TIME)
     if not plan.ok:
         world.advance(REPOSITION_TIME)
-        return _finish(world, op, start, False, plan.reason)
-    return _execute_pick(world, op, name, arm, plan, collisions, start)
+        return op.fail(plan.reason)
+    return _execute_pick(world, op, name, arm, plan, collisions)
 
 
-def _execute_pick(world: "World", op: tuple[str, tuple], name: str, arm: str, plan: grasping.ArmPlan,
-                  collisions: motion.CollisionLog, start: float) -> Outcome:
+def _execute_pick(world: "World", op: Operation, name: str, arm: str, plan: grasping.ArmPlan,
+                  collisions: motion.CollisionLog) -> Outcome:
     fingers_only = motion.Allowance(arm, name)
     whole_hand = motion.Allowance(arm, name, whole_arm=True)
     executed: list[np.ndarray] = [world.commanded[arm].copy()]
     in_hand = False
-    ok = motion.move_arm(world, arm, plan.transit, motion.TRANSIT_SPEED, fingers_only, collisions)
+    ok = motion.transit(world, arm, plan.transit, fingers_only, collisions)
     executed += plan.transit
     if ok:
         ok = motion.move_arm(world, arm, plan.main, motion.CARTESIAN_SPEED, fingers_only, collisions)
@@ -120,11 +130,11 @@ def _execute_pick(world: "World", op: tuple[str, tuple], name: str, arm: str, pl
         held = Held(name, invert(tcp_transform(world, arm)) @ object_transform(world, name))
         world.held[arm] = held
         world.record("object-lifted", object=name, arm=arm, height=round(height, 4))
-        return _finish(world, op, start, True, height=height)
+        return op.succeed(height=height)
     reason = "collision" if collisions.any else ("slipped" if in_hand else "missed")
     _back_out(world, arm, executed, collisions, dropped=name if in_hand else None)
     world.advance(REPOSITION_TIME)
-    return _finish(world, op, start, False, reason, height=height)
+    return op.fail(reason, height=height)
 
 
 def _back_out(world: "World", arm: str, executed: list[np.ndarray],
@@ -138,28 +148,25 @@ def _back_out(world: "World", arm: str, executed: list[np.ndarray],
     current = scene.arm_config(world.client, world.robot.arms[arm])
     world.commanded[arm] = current
     path = [q for q in reversed(executed[:-1])] + [np.array(scene.IDLE_POSES[arm])]
-    motion.move_arm(world, arm, path, motion.TRANSIT_SPEED, allow, collisions,
-                    stop_on_collision=False)
+    motion.transit(world, arm, path, allow, collisions, stop_on_collision=False, physical=True)
 
 
 def put_down(world: "World", name: str, arm: str, target: Pose2D) -> Outcome:
     """Place the object held in `arm` upright at `target` (x, y, yaw) on a table, then retreat."""
     _check_args(world, name, arm)
-    start = world.time
-    op = ("put-down", (name, arm, *target))
-    world.record("operation", name=op[0], status="started", reason="", args=op[1])
+    op = Operation(world, "put-down", (name, arm, *target))
     held = world.held.get(arm)
     if held is None or held.name != name:
-        return _finish(world, op, start, False, "not-holding")
+        return op.fail("not-holding")
     table = world.table_under(target[0], target[1])
     if table is None:
-        return _finish(world, op, start, False, "not-on-table")
+        return op.fail("not-on-table")
     _sync_planning(world, {})
     plan = _plan_place(world, arm, held, target, table.height)
     world.advance(ARM_PLANNING_TIME)
     if not plan.ok:
-        return _finish(world, op, start, False, plan.reason)
-    return _execute_place(world, op, name, arm, plan, target, table.height, start)
+        return op.fail(plan.reason)
+    return _execute_place(world, op, name, arm, plan, target, table.height)
 
 
 def _plan_place(world: "World", arm: str, held: Held, target: Pose2D,
@@ -188,34 +195,45 @@ def _plan_place(world: "World", arm: str, held: Held, target: Pose2D,
     return grasping.plan_cartesian(planning, arm, scene.mount_transform(world.robot_belief, arm),
                                    world.commanded[arm], [task],
                                    rest=np.array(scene.IDLE_POSES[arm]),
-                                   before_post=release, after_post=regrasp)
+                                   before_post=release, after_post=regrasp, planned=planner(world, arm))
 
 
-def _execute_place(world: "World", op: tuple[str, tuple], name: str, arm: str,
-                   plan: grasping.ArmPlan, target: Pose2D,
-                   height: float, start: float) -> Outcome:
+def _execute_place(world: "World", op: Operation, name: str, arm: str, plan: grasping.ArmPlan,
+                   target: Pose2D, height: float) -> Outcome:
     collisions = motion.CollisionLog(world)
     holding = motion.Allowance(arm, name, whole_arm=True)
-    ok = motion.move_arm(world, arm, plan.transit, motion.TRANSIT_SPEED, holding, collisions)
+    ok = motion.transit(world, arm, plan.transit, holding, collisions)
     ok = ok and motion.move_arm(world, arm, plan.main, motion.CARTESIAN_SPEED, holding, collisions)
     world.command_gripper(arm, closed=False)
     motion.wait(world, CLOSE_TIME, holding, collisions)
     world.held.pop(arm, None)
     world.record("object-released", object=name, arm=arm)
     ok = motion.move_arm(world, arm, plan.post, motion.CARTESIAN_SPEED, holding, collisions) and ok
-    ok = motion.move_arm(world, arm, plan.out, motion.TRANSIT_SPEED, holding, collisions) and ok
+    ok = motion.transit(world, arm, plan.out, holding, collisions) and ok
+    _believe_placed(world, name, target)
     x, y, z, yaw = world.object_pose(name)
     error = math.hypot(x - target[0], y - target[1])
-    upright = scene.is_upright(world.client, world.objects[name])
-    on_table = abs(z - height) < 0.01
-    if upright and on_table and error < 0.05 and ok:
-        return _finish(world, op, start, True, error=error)
+    upright = scene.is_upright(world.client, world.objects[name], UPRIGHT_TOLERANCE)
+    on_table = abs(z - height) < ON_TABLE_TOLERANCE
+    if upright and on_table and error < PLACE_TOLERANCE and ok:
+        return op.succeed(error=error)
     reason = "collision" if collisions.any else ("fell" if not upright else "misplaced")
-    return _finish(world, op, start, False, reason, error=error)
+    return op.fail(reason, error=error)
 
 
-def _carry_config(world: "World", arm: str) -> np.ndarray | None:
-    """A collision-free configuration holding the hand (same orientation) at CARRY_TCP."""
+def _believe_placed(world: "World", name: str, target: Pose2D) -> None:
+    """After letting go, the robot believes the object is where it put it (in its own frame,
+    so with its localization uncertainty); no perception from this stand has seen it there."""
+    c, s = math.cos(world.robot_belief[2]), math.sin(world.robot_belief[2])
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    cov = rot @ world.noise.localization_cov @ rot.T
+    world.beliefs[name] = Belief(name, tuple(target), tuple(tuple(float(v) for v in row) for row in cov))
+    world.belief_stand[name] = -1
+
+
+def _carry_config(world: "World", arm: str) -> tuple[np.ndarray, list[np.ndarray]] | None:
+    """A collision-free configuration holding the hand (same orientation) at CARRY_TCP and the
+    way there, or None."""
     model = kin.panda_model()
     current = world.commanded[arm]
     target = kin.fk(model, current)[0]
@@ -223,9 +241,17 @@ def _carry_config(world: "World", arm: str) -> np.ndarray | None:
     cx, cy, cz = scene.CARRY_TCP[arm]
     target[:3, 3] = (cx - mx, cy - my, cz - mz)
     solutions = kin.unique_configs(kin.solve_ik(model, target, grasping.ik_starts(target, current)))
-    for q in sorted(solutions, key=lambda s: float(np.abs(s - current).max())):
-        if not world.planning.collides(arm, q) and not world.planning.path_collides(arm, current, q):
-            return q
+    free = [q for q in sorted(solutions, key=lambda s: float(np.abs(s - current).max()))
+            if not world.planning.collides(arm, q)]
+    for q in free:
+        path = joint_paths.straight(world.planning, arm, current, q)
+        if path is not None:
+            return q, path
+    connect = planner(world, arm)
+    for q in free[:grasping.MAX_PLANNED_CANDIDATES]:
+        path = connect(current, q, frozenset())
+        if path is not None:
+            return q, path
     return None
 
 
@@ -235,15 +261,16 @@ def stow_arms(world: "World", collisions: motion.CollisionLog) -> None:
     for arm in scene.ARMS:
         current = world.commanded[arm]
         if arm in world.held:
-            target = _carry_config(world, arm)
+            found = _carry_config(world, arm)
             allow = motion.Allowance(arm, world.held[arm].name, whole_arm=True)
         else:
             target = np.array(scene.IDLE_POSES[arm])
             allow = motion.Allowance()
-            if np.abs(target - current).max() < 0.02 or world.planning.path_collides(arm, current, target):
-                target = None
-        if target is None or np.abs(target - current).max() < 0.02:
+            found = None
+            if np.abs(target - current).max() >= UNCHANGED_CONFIG:
+                path = planner(world, arm)(current, target, frozenset())
+                found = (target, path) if path is not None else None
+        if found is None or np.abs(found[0] - current).max() < UNCHANGED_CONFIG:
             continue
-        motion.move_arm(world, arm, [target], motion.TRANSIT_SPEED, allow, collisions,
-                        stop_on_collision=False)
-        world.planning.set_config(arm, target)
+        motion.transit(world, arm, found[1], allow, collisions, stop_on_collision=False)
+        world.planning.set_config(arm, found[0])

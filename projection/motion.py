@@ -1,9 +1,13 @@
-"""Executing arm motions in the physics, with collision monitoring and a protective stop.
+"""Executing arm motions, with collision monitoring and a protective stop.
 
-Joint targets are interpolated at a capped joint speed (jumping to a target overshoots and
-knocks objects over). Contacts of the robot with tables, the floor, objects or the other arm
-(contact points with negative distance beyond a small tolerance) are `collision` events; the
-motion then stops where it is, as a real arm's protective stop would.
+Contact-rich motions (approach, lift, place, holding) run in the physics: joint targets are
+interpolated at a capped joint speed (jumping to a target overshoots and knocks objects over),
+and contacts of the robot with tables, the floor, objects or the other arm (contact points
+with negative distance beyond a small tolerance) are `collision` events; the motion then stops
+where it is, as a real arm's protective stop would. Free-space (transit) motions are timed at
+the arm's joint speed limits and, in a fast world, executed kinematically like the base: the
+arm and what it holds are stepped along the joint path with an overlap check every
+KINEMATIC_CHECK_STEP, and the clock advances by the motion's duration.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ import numpy as np
 from projection.bullet import TIME_STEP, pybullet as p
 
 from projection import scene
-from projection.geometry import transform
+from projection.geometry import quat_from_matrix, transform
 
 if TYPE_CHECKING:
     from projection.world import World
@@ -25,10 +29,22 @@ if TYPE_CHECKING:
 COLLISION_TOLERANCE = 5e-4
 """Penetration (m) below which a touching contact is not a collision."""
 
-TRANSIT_SPEED = 2.0     # rad/s, free-space motions (the real Panda allows 2.175)
 CARTESIAN_SPEED = 0.75  # rad/s, approach, lift and place
 CHECK_EVERY = 2         # physics steps between contact checks
+KINEMATIC_CHECK_STEP = 0.04  # rad between overlap checks of a kinematic transit
 FINGER_LINKS = frozenset(scene.FINGER_JOINTS)
+
+
+def joint_speed_limits() -> np.ndarray:
+    """The Panda's joint speed limits (rad/s, from its URDF): free-space motions run at them."""
+    from projection.kinematics import panda_model
+
+    return panda_model().velocity
+
+
+def transit_duration(q0: np.ndarray, q1: np.ndarray) -> float:
+    """Seconds a free-space motion from q0 to q1 takes with every joint within its speed limit."""
+    return float((np.abs(np.asarray(q1) - np.asarray(q0)) / joint_speed_limits()).max())
 
 
 @dataclass(frozen=True)
@@ -126,11 +142,28 @@ class CollisionLog:
 
 def move_arm(world: "World", arm: str, targets: list[np.ndarray], speed: float,
              allow: Allowance, collisions: CollisionLog, stop_on_collision: bool = True) -> bool:
-    """Drive an arm through joint targets; False if a collision stopped it."""
+    """Drive an arm through joint targets in the physics at `speed` (rad/s, the fastest joint);
+    False if a collision stopped it."""
+    return _step_through(world, arm, targets, lambda q0, q1: float(np.abs(q1 - q0).max()) / speed,
+                         allow, collisions, stop_on_collision)
+
+
+def transit(world: "World", arm: str, targets: list[np.ndarray], allow: Allowance,
+            collisions: CollisionLog, stop_on_collision: bool = True, physical: bool = False) -> bool:
+    """A free-space motion through joint targets at the joint speed limits: kinematic in a fast
+    world unless `physical` (a motion that may drag something along), stepped in the physics
+    otherwise; False if a collision stopped it."""
+    if world.fast and not physical:
+        return _kinematic(world, arm, targets, allow, collisions, stop_on_collision)
+    return _step_through(world, arm, targets, transit_duration, allow, collisions, stop_on_collision)
+
+
+def _step_through(world: "World", arm: str, targets: list[np.ndarray], duration, allow: Allowance,
+                  collisions: CollisionLog, stop_on_collision: bool) -> bool:
     q = world.commanded[arm].copy()
     for target in targets:
         target = np.asarray(target, dtype=float)
-        n = max(1, math.ceil(np.abs(target - q).max() / (speed * TIME_STEP)))
+        n = max(1, math.ceil(duration(q, target) / TIME_STEP))
         for k in range(1, n + 1):
             world.command_arm(arm, q + (target - q) * (k / n))
             world.step()
@@ -140,6 +173,66 @@ def move_arm(world: "World", arm: str, targets: list[np.ndarray], speed: float,
                     return False
         q = target
     return settle(world, arm, allow, collisions, stop_on_collision)
+
+
+def _kinematic(world: "World", arm: str, targets: list[np.ndarray], allow: Allowance,
+               collisions: CollisionLog, stop_on_collision: bool) -> bool:
+    body = world.robot.arms[arm]
+    held = world.held.get(arm)
+    carried = (np.linalg.inv(tcp_transform(world, arm)) @ object_transform(world, held.name)
+               if held is not None else None)
+    q = world.commanded[arm].copy()
+    for target in targets:
+        target = np.asarray(target, dtype=float)
+        seconds = transit_duration(q, target)
+        n = max(1, math.ceil(float(np.abs(target - q).max()) / KINEMATIC_CHECK_STEP))
+        for k in range(1, n + 1):
+            qk = q + (target - q) * (k / n)
+            p.resetJointStatesMultiDof(body, list(scene.ARM_JOINTS), [[float(v)] for v in qk],
+                                       targetVelocities=[[0.0]] * 7, physicsClientId=world.client)
+            if carried is not None:
+                t = tcp_transform(world, arm) @ carried
+                scene.set_frame_pose(world.client, world.objects[held.name], tuple(t[:3, 3]),
+                                     quat_from_matrix(t[:3, :3]))
+            if collisions.add(arm_overlaps(world, arm, allow)) and stop_on_collision:
+                world.advance(seconds * k / n)
+                world.command_arm(arm, qk)
+                return False
+        world.advance(seconds)
+        q = target
+    world.command_arm(arm, q)
+    return True
+
+
+def arm_overlaps(world: "World", arm: str, allow: Allowance) -> list[tuple[str, str, float]]:
+    """Overlaps of one arm (and what it holds) with the tables, walls, objects, the base and the
+    other arm (and what that holds), by closest-point query, as (robot link, other, depth)."""
+    body = world.robot.arms[arm]
+    held = {a: h.name for a, h in world.held.items()}
+    movers = [(body, None)] + ([(world.objects[held[arm]], held[arm])] if arm in held else [])
+    others = [(b, n) for n, b in world.static_bodies().items()]
+    others += [(b, n) for n, b in world.objects.items() if n not in held.values()]
+    others.append((world.robot.base, "base"))
+    for other_arm, other_body in world.robot.arms.items():
+        if other_arm != arm:
+            others.append((other_body, f"{other_arm}-arm"))
+            if other_arm in held:
+                others.append((world.objects[held[other_arm]], held[other_arm]))
+    found = []
+    for mover, mover_name in movers:
+        for other, name in others:
+            for cp in p.getClosestPoints(mover, other, 0.0, physicsClientId=world.client):
+                if cp[8] >= -COLLISION_TOLERANCE:
+                    continue
+                if mover == body and (cp[3] == -1 and other == world.robot.base):
+                    continue  # link0 stands on the base
+                if mover == body and name == allow.obj and allow.arm == arm and (
+                        allow.whole_arm or cp[3] in FINGER_LINKS):
+                    continue
+                link = world.robot.link_names.get((body, cp[3]), f"{arm}_arm") if mover == body else mover_name
+                found.append((link, name, -cp[8]))
+                break
+    return found
 
 
 def settle(world: "World", arm: str, allow: Allowance, collisions: CollisionLog,

@@ -9,7 +9,6 @@ goal plus a seeded Gaussian localization error Σ_rob (robot frame); the belief 
 
 from __future__ import annotations
 
-import heapq
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -18,10 +17,13 @@ import numpy as np
 
 from projection import motion, scene
 from projection.bullet import TIME_STEP
+from projection.floor_grid import (CELL, MAX_CELLS, REGION_MARGIN, FloorGrid, contains, footprint_box,
+                                   trip_region)
 from projection.geometry import Pose2D, compose, quat_from_matrix, relative, wrap_angle
 from projection.manipulation import stow_arms
 from projection.motion import object_transform, tcp_transform
-from projection.specs import ROBOT_RADIUS, TableSpec
+from projection.operation import Operation
+from projection.specs import ROBOT_RADIUS
 from projection.outcome import Outcome
 
 if TYPE_CHECKING:
@@ -32,7 +34,6 @@ ANGULAR_SPEED = 0.8      # rad/s
 SETTLE_TIME = 1.0        # s at arrival (physics is stepped for SETTLE_STEPPED of it)
 SETTLE_STEPPED = 0.25
 CLEARANCE = 0.15         # extra free space kept around the base while driving
-CELL = 0.05              # grid resolution (m)
 PATH_CHECK_SPACING = 0.1
 GOAL_TOLERANCE = 0.01
 FAILED_SEARCH_TIME = 0.5  # simulated seconds charged for a path search that found nothing
@@ -51,107 +52,6 @@ class Path:
     def duration(self) -> float:
         """Simulated seconds to drive it, settle included."""
         return self.length / LINEAR_SPEED + self.turning / ANGULAR_SPEED + SETTLE_TIME
-
-
-class FloorGrid:
-    """Free space of the floor for the base centre: clearance to the tables and walls on a grid."""
-
-    def __init__(self, tables: tuple[TableSpec, ...], extra_points: list[tuple[float, float]],
-                 margin: float = 2.0) -> None:
-        xs, ys = [], []
-        for t in tables:
-            for seg in t.boundary_segments():
-                for px, py in ((seg[0], seg[1]), (seg[2], seg[3])):
-                    wx, wy, _ = compose(t.pose, (px, py, 0.0))
-                    xs.append(wx)
-                    ys.append(wy)
-        xs += [p[0] for p in extra_points]
-        ys += [p[1] for p in extra_points]
-        self.x0, self.y0 = min(xs) - margin, min(ys) - margin
-        self.nx = int(math.ceil((max(xs) + margin - self.x0) / CELL)) + 1
-        self.ny = int(math.ceil((max(ys) + margin - self.y0) / CELL)) + 1
-        self.tables = tables
-        gx = self.x0 + CELL * np.arange(self.nx)
-        gy = self.y0 + CELL * np.arange(self.ny)
-        self.clearance = np.array([[min(t.distance(x, y) for t in tables) for y in gy] for x in gx])
-
-    def cell(self, x: float, y: float) -> tuple[int, int]:
-        """Grid index nearest to a point (clamped)."""
-        i = min(self.nx - 1, max(0, round((x - self.x0) / CELL)))
-        j = min(self.ny - 1, max(0, round((y - self.y0) / CELL)))
-        return i, j
-
-    def point(self, cell: tuple[int, int]) -> tuple[float, float]:
-        """Centre of a grid cell."""
-        return (self.x0 + CELL * cell[0], self.y0 + CELL * cell[1])
-
-    def free(self, cell: tuple[int, int], radius: float) -> bool:
-        """Whether the base centred on the cell keeps `radius` from every table."""
-        return bool(self.clearance[cell] >= radius)
-
-    def clearance_at(self, x: float, y: float) -> float:
-        """Exact clearance of a point to the nearest table."""
-        return min(t.distance(x, y) for t in self.tables)
-
-    def line_free(self, a: tuple[float, float], b: tuple[float, float], radius: float) -> bool:
-        """Whether the straight segment a-b keeps `radius` from every table."""
-        n = max(1, int(math.hypot(b[0] - a[0], b[1] - a[1]) / (CELL / 2)))
-        return all(self.clearance_at(a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n)
-                   >= radius for k in range(n + 1))
-
-    def astar(self, start: tuple[float, float], goal: tuple[float, float],
-              radius: float) -> list[tuple[float, float]] | None:
-        """Shortest 8-connected grid path between two free points, shortcut; None if none."""
-        s, g = self.free_cell_near(start, radius), self.free_cell_near(goal, radius)
-        if s is None or g is None:
-            return None
-        came, cost = {s: s}, {s: 0.0}
-        frontier = [(0.0, s)]
-        moves = [(dx, dy, math.hypot(dx, dy)) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy]
-        while frontier:
-            _, c = heapq.heappop(frontier)
-            if c == g:
-                break
-            for dx, dy, w in moves:
-                n = (c[0] + dx, c[1] + dy)
-                if not (0 <= n[0] < self.nx and 0 <= n[1] < self.ny) or not self.free(n, radius):
-                    continue
-                new = cost[c] + w
-                if new < cost.get(n, math.inf):
-                    cost[n], came[n] = new, c
-                    heapq.heappush(frontier, (new + math.hypot(g[0] - n[0], g[1] - n[1]), n))
-        if g not in came:
-            return None
-        cells = [g]
-        while cells[-1] != s:
-            cells.append(came[cells[-1]])
-        points = [start] + [self.point(c) for c in reversed(cells[1:-1])] + [goal]
-        return self._shortcut(points, radius)
-
-    def free_cell_near(self, point: tuple[float, float], radius: float) -> tuple[int, int] | None:
-        """The free cell nearest to a free point (its own cell's centre may lie closer to a table).
-
-        None if the point itself is not free or no free cell within two cells reaches it in a
-        straight free line.
-        """
-        if self.clearance_at(*point) < radius:
-            return None
-        i, j = self.cell(*point)
-        near = sorted(((i + di, j + dj) for di in range(-2, 3) for dj in range(-2, 3)
-                       if 0 <= i + di < self.nx and 0 <= j + dj < self.ny),
-                      key=lambda c: math.dist(self.point(c), point))
-        return next((c for c in near if self.free(c, radius) and self.line_free(point, self.point(c), radius)),
-                    None)
-
-    def _shortcut(self, points: list[tuple[float, float]], radius: float) -> list[tuple[float, float]]:
-        out, i = [points[0]], 0
-        while i < len(points) - 1:
-            j = len(points) - 1
-            while j > i + 1 and not self.line_free(points[i], points[j], radius):
-                j -= 1
-            out.append(points[j])
-            i = j
-        return out
 
 
 def backed_off(grid: FloorGrid, pose: Pose2D, radius: float, limit: float = 1.0) -> Pose2D:
@@ -184,14 +84,41 @@ def plan_path(grid: FloorGrid, start: Pose2D, goal: Pose2D) -> Path | None:
     return Path(tuple(poses), length, turning)
 
 
-def _grid(world: "World", goal: Pose2D) -> FloorGrid:
-    grid = world.floor_grid
+def _grid(world: "World", goal: Pose2D, margin: float = REGION_MARGIN) -> FloorGrid:
+    """A floor grid covering the trip from the robot's belief to `goal`, kept for the next trips.
+
+    The world's grid is reused when it covers the trip's region, else replaced by one covering
+    both (or the new region alone when both would exceed MAX_CELLS at CELL resolution).
+    """
     points = [world.robot_belief[:2], goal[:2]]
-    if grid is None or any(not (grid.x0 <= x <= grid.x0 + CELL * (grid.nx - 1) and
-                                grid.y0 <= y <= grid.y0 + CELL * (grid.ny - 1)) for x, y in points):
-        grid = FloorGrid(world.spec.obstacles(), points)
-        world.floor_grid = grid
+    obstacles = world.spec.obstacles()
+    grid = world.floor_grid
+    if not world.fast:  # the reference: a grid of the whole map, one exact query per cell
+        if grid is None or not all(grid.covers(*p) for p in points):
+            boxes = [footprint_box(t) for t in obstacles] + [(x, y, x, y) for x, y in points]
+            box = (min(b[0] for b in boxes) - margin, min(b[1] for b in boxes) - margin,
+                   max(b[2] for b in boxes) + margin, max(b[3] for b in boxes) + margin)
+            grid = world.floor_grid = FloorGrid(obstacles, box, vectorized=False)
+        return grid
+    region = trip_region(obstacles, points, margin)
+    if grid is not None and contains(grid.box, region):
+        return grid
+    if grid is not None:
+        union = (min(grid.box[0], region[0]), min(grid.box[1], region[1]),
+                 max(grid.box[2], region[2]), max(grid.box[3], region[3]))
+        if (union[2] - union[0]) * (union[3] - union[1]) <= MAX_CELLS * CELL * CELL:
+            region = union
+    grid = world.floor_grid = FloorGrid(obstacles, region)
     return grid
+
+
+def find_path(world: "World", goal: Pose2D) -> Path | None:
+    """The base path from the robot's belief to `goal`; a wider region is tried once when the
+    trip's own region holds none."""
+    path = plan_path(_grid(world, goal), world.robot_belief, goal)
+    if path is None and world.fast:
+        path = plan_path(_grid(world, goal, 3 * REGION_MARGIN), world.robot_belief, goal)
+    return path
 
 
 def sample_path(path: Path, spacing: float = PATH_CHECK_SPACING) -> list[tuple[float, Pose2D, bool]]:
@@ -250,16 +177,13 @@ def navigate(world: "World", goal: Pose2D) -> Outcome:
     overlapping a table is driven to, and the collision is what fails.
     """
     goal = (float(goal[0]), float(goal[1]), float(goal[2]))
-    start_time = world.time
     problem = goal_problem(world, goal)
     goal = (goal[0], goal[1], wrap_angle(goal[2])) if not problem else goal
-    world.record("operation", name="navigate", status="started", reason="", args=goal)
-    path = None if problem else plan_path(_grid(world, goal), world.robot_belief, goal)
+    op = Operation(world, "navigate", goal)
+    path = None if problem else find_path(world, goal)
     if path is None:
         world.advance(FAILED_SEARCH_TIME)
-        reason = problem or "no-path"
-        world.record("operation", name="navigate", status="failed", reason=reason, args=goal)
-        return Outcome(False, reason, world.time - start_time)
+        return op.fail(problem or "no-path")
     collisions = motion.CollisionLog(world)
     stow_arms(world, collisions)
     offset = _belief_to_truth(world)
@@ -274,18 +198,15 @@ def navigate(world: "World", goal: Pose2D) -> Outcome:
     arrival = compose(goal, localization_error(world))
     teleport(world, arrival)
     world.robot_belief = goal
+    world.stand += 1
     world.time = t0 + path.duration - SETTLE_STEPPED
     _settle(world, collisions)
     world.record_robot_pose()
     _check_held(world)
-    world.record_moved_objects()
-    arrived = collisions.add(motion.kinematic_collisions(world))
-    reason = "collision" if arrived else ""
-    world.record("operation", name="navigate", status="failed" if arrived else "succeeded",
-                 reason=reason, args=goal)
-    return Outcome(not arrived, reason, world.time - start_time,
-                   details={"length": path.length, "turning": path.turning,
-                            "true_pose": world.robot_pose()})
+    details = {"length": path.length, "turning": path.turning, "true_pose": world.robot_pose()}
+    if collisions.add(motion.kinematic_collisions(world)):
+        return op.fail("collision", **details)
+    return op.succeed(**details)
 
 
 def _belief_to_truth(world: "World") -> Pose2D:
@@ -294,6 +215,11 @@ def _belief_to_truth(world: "World") -> Pose2D:
 
 
 def _settle(world: "World", collisions: motion.CollisionLog) -> None:
+    """Let a held object come to rest in the hand after the drive (SETTLE_STEPPED of physics);
+    with empty hands nothing can move, so only the clock advances."""
+    if world.fast and not world.held:
+        world.advance(SETTLE_STEPPED)
+        return
     steps = round(SETTLE_STEPPED / TIME_STEP)
     for k in range(steps):
         world.step()

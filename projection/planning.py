@@ -42,6 +42,7 @@ class PlanningScene:
         self.held: dict[str, Held] = {}
         self._aabb_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.checks = 0
+        self.stats = {"straight": 0, "planned": 0, "no-path": 0, "guard": 0, "planner_checks": 0}
 
     def close(self) -> None:
         """Disconnect the planning client."""
@@ -72,9 +73,8 @@ class PlanningScene:
 
     def set_config(self, arm: str, q: np.ndarray) -> None:
         """Put one arm (and what it holds) into configuration q."""
-        body = self.robot.arms[arm]
-        for j, v in zip(scene.ARM_JOINTS, q):
-            p.resetJointState(body, j, float(v), physicsClientId=self.client)
+        p.resetJointStatesMultiDof(self.robot.arms[arm], list(scene.ARM_JOINTS), [[float(v)] for v in q],
+                                   physicsClientId=self.client)
         if arm in self.held:
             self._move_held(arm)
 

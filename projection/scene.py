@@ -157,14 +157,16 @@ def build_robot(client: int, pose: Pose2D, visual: bool = True,
                 base_height: float = BASE_HEIGHT) -> RobotBodies:
     """The round base (mass 0, moved kinematically) with a Panda arm per side, idle poses set.
 
-    `base_height` below BASE_HEIGHT leaves a gap under the arm mounts (for collision queries).
+    Without `visual` the Panda's visual meshes are not loaded (they are 90 % of its load time
+    and only pictures need them). `base_height` below BASE_HEIGHT leaves a gap under the arm
+    mounts (for collision queries).
     """
     base = _base_body(client, visual, base_height)
     urdf = os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf")
+    flags = p.URDF_USE_INERTIA_FROM_FILE | (0 if visual else p.URDF_IGNORE_VISUAL_SHAPES)
     arms, names = {}, {(base, -1): "base"}
     for arm in ARMS:
-        body = p.loadURDF(urdf, useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE,
-                          physicsClientId=client)
+        body = p.loadURDF(urdf, useFixedBase=True, flags=flags, physicsClientId=client)
         arms[arm] = body
         names[(body, -1)] = f"{arm}_panda_link0"
         for j in range(p.getNumJoints(body, physicsClientId=client)):

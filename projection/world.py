@@ -27,19 +27,33 @@ for fast learning sweeps."""
 SETTLE_STEPS = 48
 """Steps run after building a world so that the mugs come to rest (not on the clock)."""
 
+HEAD_REST = (0.0, -0.6)
+"""The head camera's (pan, tilt) in the robot frame before it first looks somewhere (rad)."""
+
+MAX_SEED = 2**63 - 1
+"""The largest seed (numpy's SeedSequence takes non-negative integers)."""
+
+
+def check_seed(seed: int) -> None:
+    """Raise ValueError unless `seed` is an integer in 0..MAX_SEED."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+        raise ValueError(f"seed {seed!r} is not an integer in 0..{MAX_SEED}")
+
 
 class World:
     """A pybullet simulation of a WorldSpec with its own client, clock, beliefs and log."""
 
     def __init__(self, spec: WorldSpec, seed: int = 0, *,
-                 solver_iterations: int = SOLVER_ITERATIONS) -> None:
+                 solver_iterations: int = SOLVER_ITERATIONS, fast: bool = True) -> None:
         from projection.bullet import connect_direct, pybullet as p
 
         from projection import scene
 
         spec.validate()
+        check_seed(seed)
         self.spec = spec
         self.seed = seed
+        self.fast = fast
         self._p = p
         self.client = connect_direct()
         p.setGravity(0, 0, -9.81, physicsClientId=self.client)
@@ -52,7 +66,7 @@ class World:
                       for w in spec.walls}
         self.objects = {o.name: scene.build_mug(self.client, o, self.table_height(o.table))
                         for o in spec.objects}
-        self.robot = scene.build_robot(self.client, spec.robot.pose)
+        self.robot = scene.build_robot(self.client, spec.robot.pose, visual=not fast)
         self.commanded = {arm: np.array(scene.IDLE_POSES[arm]) for arm in scene.ARMS}
         self.gripper_closed = {arm: False for arm in scene.ARMS}
         for arm in scene.ARMS:
@@ -64,16 +78,19 @@ class World:
         self.log: list[LogRecord] = []
         self.robot_belief: Pose2D = spec.robot.pose
         self.beliefs: dict[str, Belief] = {}
+        self.belief_stand: dict[str, int] = {}
+        self.stand = 0
+        self.head = HEAD_REST
         self.held: dict[str, object] = {}
         self.profile: dict[str, float] = {"steps": 0.0}
-        self._rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)]
+        self._rngs: list[np.random.Generator] = []
         self._planning = None
-        self.floor_grid = None  # navigation's FloorGrid of the map, built on first use
+        self.floor_grid = None  # navigation's FloorGrid (static obstacles only), kept across resets
         self._logged_object_poses: dict[str, tuple[float, float, float, float]] = {}
         for _ in range(SETTLE_STEPS):
             p.stepSimulation(physicsClientId=self.client)
-        self._record_initial()
         self._initial_state = p.saveState(physicsClientId=self.client)
+        self.reset(seed)
 
     # -- lifecycle ---------------------------------------------------------------------------
 
@@ -98,15 +115,20 @@ class World:
         except Exception:  # interpreter shutdown: pybullet may already be gone
             pass
 
-    def reset(self) -> None:
-        """Return to the state right after construction: physics, clock, log, beliefs, hands.
+    def reset(self, seed: int | None = None) -> None:
+        """Return to the state right after construction, noise streams restarted from `seed`
+        (default: the world's seed): physics, clock, log, beliefs, hands, head.
 
-        restoreState keeps Bullet's cached contacts, which made outcomes depend on the previous
-        trial; moving the movable bodies far away and running collision detection once first
-        clears them.
+        A reset world and a fresh one of the same seed give the same projection. restoreState
+        keeps Bullet's cached contacts, which made outcomes depend on the previous run; moving
+        the movable bodies far away and running collision detection once first clears them
+        (construction ends with the same reset, so a fresh world starts alike).
         """
         from projection import scene
 
+        if seed is not None:
+            check_seed(seed)
+            self.seed = seed
         p = self._p
         for i, body in enumerate(list(self.objects.values()) + list(self.robot.arms.values())):
             scene.set_frame_pose(self.client, body, (100.0 + 3.0 * i, 100.0, 100.0), (0, 0, 0, 1))
@@ -116,11 +138,16 @@ class World:
         self.log.clear()
         self.held.clear()
         self.beliefs.clear()
+        self.belief_stand.clear()
+        self.stand = 0
+        self.head = HEAD_REST
         self.robot_belief = self.spec.robot.pose
         self._logged_object_poses.clear()
+        self._rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(self.seed).spawn(3)]
         for arm in scene.ARMS:
             self.command_arm(arm, np.array(scene.IDLE_POSES[arm]))
             self.command_gripper(arm, closed=False)
+        self._record_initial()
 
     # -- randomness --------------------------------------------------------------------------
 
@@ -133,6 +160,11 @@ class World:
     def perception_rng(self) -> np.random.Generator:
         """The seeded stream for perception errors."""
         return self._rngs[1]
+
+    @property
+    def planning_rng(self) -> np.random.Generator:
+        """The seeded stream the arm motion planner's seeds are drawn from."""
+        return self._rngs[2]
 
     # -- state -------------------------------------------------------------------------------
 

@@ -3,14 +3,14 @@
 import math
 
 from projection.geometry import compose
-from projection.navigation import CELL, FloorGrid
+from projection.floor_grid import CELL, FloorGrid, trip_region
 from projection.specs import TableSpec
 
 
 def test_goal_at_the_clearance_boundary_of_a_rotated_table_is_reachable():
     table = TableSpec("t", 1.0, 1.0, math.pi / 4, (1.0, 2.4), 0.75)
     radius = 0.33
-    grid = FloorGrid((table,), [(-1.0, -1.0)])
+    grid = FloorGrid((table,), trip_region((table,), [(-1.0, -1.0)]))
     # points exactly `radius` in front of the rotated edge, between grid cells
     goals = [compose(table.pose, (-0.5 - radius - 0.001, y, 0.0))[:2] for y in (-0.9, -0.31, 0.27, 0.83)]
     unfree_cells = [g for g in goals if not grid.free(grid.cell(*g), radius)]
@@ -23,5 +23,5 @@ def test_goal_at_the_clearance_boundary_of_a_rotated_table_is_reachable():
 
 def test_a_point_inside_the_inflated_table_has_no_path():
     table = TableSpec("t", 0.0, 0.0, 0.0, (1.0, 1.0), 0.75)
-    grid = FloorGrid((table,), [(-2.0, 0.0)])
+    grid = FloorGrid((table,), trip_region((table,), [(-2.0, 0.0)]))
     assert grid.astar((-2.0, 0.0), (-0.6, 0.0), 0.33) is None

@@ -58,8 +58,9 @@ def test_trace_holds_fluents_and_events(plan_a):
 
     def query(goal):
         return [{k: to_text(v) for k, v in s.items()} for s in engine.query(goal)]
-    assert query("(holds (object-in-hand cup-1 left) (at 33.0))") == [{}]
-    assert [s["?arm"] for s in query("(holds (object-in-hand cup-2 ?arm) (at 33.0))")] == ["right"]
+    end = trace.end_time
+    assert query(f"(holds (object-in-hand cup-1 left) (at {end}))") == [{}]
+    assert [s["?arm"] for s in query(f"(holds (object-in-hand cup-2 ?arm) (at {end}))")] == ["right"]
     assert query("(holds (object-in-hand ?o ?a) (at 0.5))") == []
     assert {s["?o"] for s in query("(occurs (object-perceived ?o ?pose ?cov) ?t)")} == {"cup-1", "cup-2"}
     assert {s["?o"] for s in query("(occurs (object-lifted ?o ?arm) ?t)")} == {"cup-1", "cup-2"}

@@ -1,0 +1,207 @@
+"""The floor as navigation sees it: clearance to the tables and walls on a grid, and A* over it.
+
+A grid covers only the region a trip needs: the start and the goal with a margin, grown to
+take in every obstacle that reaches into it (so a path around them fits). Its size is bounded
+(MAX_CELLS): a region too large for 5 cm cells gets coarser ones. Clearances come from one
+numpy pass per obstacle; exact point queries use the obstacles' own signed distance.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from projection.geometry import compose
+from projection.specs import TableSpec
+
+CELL = 0.05
+"""Grid resolution (m) for regions of up to MAX_CELLS cells."""
+
+MAX_CELLS = 2_000_000
+"""Most cells one grid may have (8 MB of clearances); larger regions get coarser cells."""
+
+REGION_MARGIN = 2.0
+"""Free floor (m) kept around the start, the goal and the obstacles of a trip's region."""
+
+Box = tuple[float, float, float, float]
+"""An axis-aligned box (x0, y0, x1, y1) on the floor."""
+
+
+def footprint_box(table: TableSpec) -> Box:
+    """The axis-aligned bounding box of an obstacle's footprint."""
+    xs, ys = [], []
+    for cx, cy, sx, sy in table.rects():
+        for u in (cx - sx / 2, cx + sx / 2):
+            for v in (cy - sy / 2, cy + sy / 2):
+                x, y, _ = compose(table.pose, (u, v, 0.0))
+                xs.append(x)
+                ys.append(y)
+    return (min(xs), min(ys), max(xs), max(ys))
+
+
+def _grow(box: Box, by: float) -> Box:
+    return (box[0] - by, box[1] - by, box[2] + by, box[3] + by)
+
+
+def _overlap(a: Box, b: Box) -> bool:
+    return a[0] <= b[2] and b[0] <= a[2] and a[1] <= b[3] and b[1] <= a[3]
+
+
+def _union(a: Box, b: Box) -> Box:
+    return (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
+
+
+def contains(outer: Box, inner: Box) -> bool:
+    """Whether box `inner` lies inside box `outer`."""
+    return outer[0] <= inner[0] and outer[1] <= inner[1] and inner[2] <= outer[2] and inner[3] <= outer[3]
+
+
+def trip_region(obstacles: Sequence[TableSpec], points: Iterable[tuple[float, float]],
+                margin: float = REGION_MARGIN) -> Box:
+    """The floor region for a trip between `points`: their box plus `margin`, grown until every
+    obstacle reaching into it lies inside it with `margin` to spare."""
+    pts = list(points)
+    box = _grow((min(p[0] for p in pts), min(p[1] for p in pts),
+                 max(p[0] for p in pts), max(p[1] for p in pts)), margin)
+    pending = {t.name: footprint_box(t) for t in obstacles}
+    grown = True
+    while grown:
+        grown = False
+        for name, fb in list(pending.items()):
+            if _overlap(box, fb):
+                box = _union(box, _grow(fb, margin))
+                del pending[name]
+                grown = True
+    return box
+
+
+def clearance(obstacles: Sequence[TableSpec], x: np.ndarray, y: np.ndarray,
+              cap: float = math.inf) -> np.ndarray:
+    """Distance (m) from each point to the nearest obstacle footprint, at most `cap`; negative
+    inside one (the sign is exact, the depth inside is a lower bound)."""
+    best = np.full(np.broadcast(x, y).shape, cap, dtype=float)
+    for t in obstacles:
+        c, s = math.cos(t.yaw), math.sin(t.yaw)
+        dx0, dy0 = x - t.x, y - t.y
+        px, py = c * dx0 + s * dy0, -s * dx0 + c * dy0
+        for cx, cy, sx, sy in t.rects():
+            dx, dy = np.abs(px - cx) - sx / 2.0, np.abs(py - cy) - sy / 2.0
+            outside = np.hypot(np.maximum(dx, 0.0), np.maximum(dy, 0.0))
+            d = np.where((dx <= 0) & (dy <= 0), np.maximum(dx, dy), outside)
+            np.minimum(best, d, out=best)
+    return best
+
+
+class FloorGrid:
+    """Free space of the floor for the base centre within a box: clearances on a grid."""
+
+    def __init__(self, obstacles: Sequence[TableSpec], box: Box, vectorized: bool = True) -> None:
+        area = (box[2] - box[0]) * (box[3] - box[1])
+        self.step = max(CELL, math.sqrt(area / MAX_CELLS))
+        self.box = box
+        self.x0, self.y0 = box[0], box[1]
+        self.nx = int(math.ceil((box[2] - box[0]) / self.step)) + 1
+        self.ny = int(math.ceil((box[3] - box[1]) / self.step)) + 1
+        reach = _grow(box, 1.0)
+        self.tables = tuple(t for t in obstacles if _overlap(reach, footprint_box(t)))
+        gx = self.x0 + self.step * np.arange(self.nx)
+        gy = self.y0 + self.step * np.arange(self.ny)
+        if vectorized:
+            self.clearance = clearance(self.tables, gx[:, None], gy[None, :], cap=10.0).astype(np.float32)
+        else:  # the reference implementation: one exact query per cell
+            self.clearance = np.array([[min((t.distance(x, y) for t in self.tables), default=10.0)
+                                        for y in gy] for x in gx])
+
+    @property
+    def cells(self) -> int:
+        """Number of cells."""
+        return self.nx * self.ny
+
+    def covers(self, x: float, y: float) -> bool:
+        """Whether a point lies inside the grid's box."""
+        return self.box[0] <= x <= self.box[2] and self.box[1] <= y <= self.box[3]
+
+    def cell(self, x: float, y: float) -> tuple[int, int]:
+        """Grid index nearest to a point (clamped)."""
+        i = min(self.nx - 1, max(0, round((x - self.x0) / self.step)))
+        j = min(self.ny - 1, max(0, round((y - self.y0) / self.step)))
+        return i, j
+
+    def point(self, cell: tuple[int, int]) -> tuple[float, float]:
+        """Centre of a grid cell."""
+        return (self.x0 + self.step * cell[0], self.y0 + self.step * cell[1])
+
+    def free(self, cell: tuple[int, int], radius: float) -> bool:
+        """Whether the base centred on the cell keeps `radius` from every obstacle."""
+        return bool(self.clearance[cell] >= radius)
+
+    def clearance_at(self, x: float, y: float) -> float:
+        """Exact clearance of a point to the nearest obstacle (10 m if none is near)."""
+        return min((t.distance(x, y) for t in self.tables), default=10.0)
+
+    def line_free(self, a: tuple[float, float], b: tuple[float, float], radius: float) -> bool:
+        """Whether the straight segment a-b keeps `radius` from every obstacle (sampled every
+        half cell) and stays in the grid's box."""
+        if not (self.covers(*a) and self.covers(*b)):
+            return False
+        n = max(1, int(math.hypot(b[0] - a[0], b[1] - a[1]) / (CELL / 2)))
+        f = np.linspace(0.0, 1.0, n + 1)
+        xs, ys = a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f
+        return bool(np.all(clearance(self.tables, xs, ys, cap=radius + 1.0) >= radius))
+
+    def astar(self, start: tuple[float, float], goal: tuple[float, float],
+              radius: float) -> list[tuple[float, float]] | None:
+        """Shortest 8-connected grid path between two free points, shortcut; None if none."""
+        if self.line_free(start, goal, radius):
+            return [start, goal]
+        s, g = self.free_cell_near(start, radius), self.free_cell_near(goal, radius)
+        if s is None or g is None:
+            return None
+        came, cost = {s: s}, {s: 0.0}
+        frontier = [(0.0, s)]
+        moves = [(dx, dy, math.hypot(dx, dy)) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy]
+        while frontier:
+            _, c = heapq.heappop(frontier)
+            if c == g:
+                break
+            for dx, dy, w in moves:
+                n = (c[0] + dx, c[1] + dy)
+                if not (0 <= n[0] < self.nx and 0 <= n[1] < self.ny) or not self.free(n, radius):
+                    continue
+                new = cost[c] + w
+                if new < cost.get(n, math.inf):
+                    cost[n], came[n] = new, c
+                    heapq.heappush(frontier, (new + math.hypot(g[0] - n[0], g[1] - n[1]), n))
+        if g not in came:
+            return None
+        cells = [g]
+        while cells[-1] != s:
+            cells.append(came[cells[-1]])
+        points = [start] + [self.point(c) for c in reversed(cells[1:-1])] + [goal]
+        return self._shortcut(points, radius)
+
+    def free_cell_near(self, point: tuple[float, float], radius: float) -> tuple[int, int] | None:
+        """The free cell nearest to a free point (its own cell's centre may lie closer to an
+        obstacle). None if the point itself is not free or no free cell within two cells
+        reaches it in a straight free line."""
+        if not self.covers(*point) or self.clearance_at(*point) < radius:
+            return None
+        i, j = self.cell(*point)
+        near = sorted(((i + di, j + dj) for di in range(-2, 3) for dj in range(-2, 3)
+                       if 0 <= i + di < self.nx and 0 <= j + dj < self.ny),
+                      key=lambda c: math.dist(self.point(c), point))
+        return next((c for c in near if self.free(c, radius) and self.line_free(point, self.point(c), radius)),
+                    None)
+
+    def _shortcut(self, points: list[tuple[float, float]], radius: float) -> list[tuple[float, float]]:
+        out, i = [points[0]], 0
+        while i < len(points) - 1:
+            j = len(points) - 1
+            while j > i + 1 and not self.line_free(points[i], points[j], radius):
+                j -= 1
+            out.append(points[j])
+            i = j
+        return out
