@@ -27,7 +27,11 @@ from projection.planning import PlanningScene
 GRASPS = ("side",)
 """Grasp names run_trial and pick_up accept."""
 
-GRASP_DEPTH = 0.070       # TCP along the mug's +y (the handle's outer bar is at 0.073-0.081)
+GRASP_DEPTH = 0.060
+"""TCP along the mug's +y (m): 1.3 cm inside the handle's outer bar (0.073-0.081), at the deep end
+of the clean grasps, so that the grasp holds for belief errors along the handle from -3 to +3 cm
+(slips from +3.5, misses from +4). At 0.070 it slipped from +2 cm, and 5-7 of 40 noisy Plan-A
+runs missed a grasp on that side."""
 GRASP_HEIGHT = 0.065      # TCP above the mug's bottom
 PRE_GRASP_OFFSET = 0.06   # pre-grasp stand-off back along the handle
 APPROACH_WAYPOINTS = 5

@@ -228,7 +228,7 @@ def _believe_placed(world: "World", name: str, target: Pose2D) -> None:
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     cov = rot @ world.noise.localization_cov @ rot.T
     world.beliefs[name] = Belief(name, tuple(target), tuple(tuple(float(v) for v in row) for row in cov))
-    world.belief_stand[name] = -1
+    world.views.pop(name, None)
 
 
 def _carry_config(world: "World", arm: str) -> tuple[np.ndarray, list[np.ndarray]] | None:

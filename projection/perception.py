@@ -1,93 +1,136 @@
-"""Perception process module: noisy object pose estimates with covariance.
+"""Perception process module: a look with the head camera, noisy pose estimates of all it sees.
+
+`perceive(world, name)` turns the head towards where the robot expects the object (its belief,
+else the map's pose for it; simulated time for the turn), looks (PERCEIVE_TIME), and estimates
+the pose of every object the camera sees (`projection.camera`): each with its own noise, each
+stored in the robot's belief store (`world.beliefs`, by object name) and logged as an
+`object-perceived` record. The operation fails when the designated object is not seen.
 
 An object is measured relative to the robot's *true* pose (the camera sees what is there) with
-Gaussian noise growing with distance, worst in yaw (the handle is hard to see), and expressed
-in the world through the robot's *believed* pose, so localization error propagates into object
-beliefs as on a real robot. The reported covariance is the measurement noise plus the robot's
-own localization uncertainty Σ_rob propagated through the pose composition.
+Gaussian noise growing with the distance from the camera, worst in yaw (the handle is hard to
+see), and expressed in the world through the robot's *believed* pose, so localization error
+propagates into object beliefs as on a real robot. The reported covariance is the measurement
+noise plus the robot's localization uncertainty Σ_rob propagated through the pose composition.
 
-Repeated perception fuses: the new estimate is combined with the stored belief by an
-information (Kalman) update, treating the two as independent; if they disagree beyond the
-99.9 % gate (the object moved) the new estimate replaces the old one.
+Repeated looks from one stand (the robot has not driven in between) fuse in the robot frame:
+an information (Kalman) update of the relative estimates, Σ_rob added once, the new estimate
+alone if the two disagree beyond the 99.9 % gate (the object moved). A look from a new stand
+replaces the old estimate: the two carry different localization errors, and a world-frame
+fusion that treated them as independent noise put a mix of both into the grasp's frame (it
+made 5 of 40 noisy Plan-A runs miss a grasp; see the projection notes).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from projection.geometry import Pose2D, compose, compose_jacobians, relative, wrap_angle
+from projection import camera
 from projection.belief import Belief
+from projection.geometry import Pose2D, compose, compose_jacobians, relative, wrap_angle
+from projection.operation import Operation
 from projection.outcome import Outcome
+from projection.specs import MUG_HEIGHT
 
 if TYPE_CHECKING:
     from projection.world import World
 
-PERCEIVE_TIME = 1.0     # simulated seconds per perception
+PERCEIVE_TIME = 1.0     # simulated seconds a look takes once the head points the right way
 GATE = 16.27            # chi-square, 3 degrees of freedom, 99.9 %
+SINGULAR = 1e-18        # determinant below which two estimates cannot be weighed
+
+
+@dataclass(frozen=True)
+class View:
+    """An object's estimate relative to the robot at one stand: the stand's number, the mean
+    (x, y, yaw) in the robot's frame and its 3x3 measurement covariance."""
+
+    stand: int
+    mean: Pose2D
+    cov: np.ndarray
 
 
 def measurement_std(world: "World", distance: float) -> np.ndarray:
-    """Standard deviations (x, y, yaw) of one measurement at a distance."""
+    """Standard deviations (x, y, yaw) of one measurement at a distance from the camera."""
     n = world.noise
     pos = n.pos_std + n.pos_std_per_m * distance
     return np.array([pos, pos, n.yaw_std + n.yaw_std_per_m * distance])
 
 
-def _estimate(world: "World", name: str, distance: float, rel: Pose2D) -> Belief:
+def _measure(world: "World", name: str, distance: float) -> View:
+    x, y, _, yaw = world.object_pose(name)
+    rel = relative(world.robot_pose(), (x, y, yaw))
     std = measurement_std(world, distance)
     noise = world.perception_rng.normal(0.0, 1.0, 3) * std
     z = (rel[0] + noise[0], rel[1] + noise[1], wrap_angle(rel[2] + noise[2]))
-    belief = world.robot_belief
-    mean = compose(belief, z)
-    ja, jb = compose_jacobians(belief, z)
-    rot = np.eye(3)
-    rot[:2, :2] = [[math.cos(belief[2]), -math.sin(belief[2])], [math.sin(belief[2]), math.cos(belief[2])]]
-    cov_rob = rot @ world.noise.localization_cov @ rot.T
-    cov = ja @ cov_rob @ ja.T + jb @ np.diag(std ** 2) @ jb.T
-    return Belief(name, mean, _as_tuple(cov))
+    return View(world.stand, z, np.diag(std ** 2))
 
 
-def _as_tuple(cov: np.ndarray) -> tuple[tuple[float, float, float], ...]:
-    return tuple(tuple(float(v) for v in row) for row in cov)
-
-
-def fuse(prior: Belief, new: Belief) -> Belief:
-    """Information-weighted fusion of two estimates; the new one alone if they disagree."""
-    p1, p2 = prior.cov_matrix, new.cov_matrix
+def fuse(prior: View, new: View) -> View:
+    """Information-weighted fusion of two estimates from one stand; the new one alone if they
+    disagree beyond the gate."""
+    p1, p2 = prior.cov, new.cov
     e = np.array(new.mean) - np.array(prior.mean)
     e[2] = wrap_angle(e[2])
     s = p1 + p2
-    if np.linalg.det(s) <= 1e-18:
-        return new
-    if float(e @ np.linalg.solve(s, e)) > GATE:
+    if np.linalg.det(s) <= SINGULAR or float(e @ np.linalg.solve(s, e)) > GATE:
         return new
     k = p1 @ np.linalg.inv(s)
     mean = np.array(prior.mean) + k @ e
     cov = (np.eye(3) - k) @ p1
-    cov = (cov + cov.T) / 2
-    return Belief(new.name, (float(mean[0]), float(mean[1]), wrap_angle(float(mean[2]))), _as_tuple(cov))
+    return View(new.stand, (float(mean[0]), float(mean[1]), wrap_angle(float(mean[2]))), (cov + cov.T) / 2)
+
+
+def belief_of(world: "World", name: str, view: View) -> Belief:
+    """The world-frame belief of a view through the robot's believed pose, Σ_rob included."""
+    belief = world.robot_belief
+    mean = compose(belief, view.mean)
+    ja, jb = compose_jacobians(belief, view.mean)
+    c, s = math.cos(belief[2]), math.sin(belief[2])
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    cov_rob = rot @ world.noise.localization_cov @ rot.T
+    cov = ja @ cov_rob @ ja.T + jb @ view.cov @ jb.T
+    return Belief(name, mean, tuple(tuple(float(v) for v in row) for row in cov))  # type: ignore[arg-type]
+
+
+def expected_point(world: "World", name: str) -> np.ndarray:
+    """Where the robot expects an object's centre: its belief, else the map's pose for it."""
+    pose = world.beliefs[name].mean if name in world.beliefs else world.spec.object(name).pose
+    table = world.table_under(pose[0], pose[1])
+    height = table.height if table is not None else world.table_height(world.spec.object(name).table)
+    return np.array([pose[0], pose[1], height + MUG_HEIGHT / 2])
 
 
 def perceive(world: "World", name: str) -> Outcome:
-    """Measure an object's pose; fails with 'out-of-range' beyond the sensing range."""
+    """Turn the head to the object, look, and perceive every object in view; fails with
+    `out-of-range`, `not-in-view` or `occluded` when the designated object is not seen."""
     if name not in world.objects:
         raise ValueError(f"unknown object {name!r} (objects: {', '.join(world.objects)})")
-    start = world.time
-    world.record("operation", name="perceive", status="started", reason="", args=(name,))
-    x, y, _, yaw = world.object_pose(name)
-    rel = relative(world.robot_pose(), (x, y, yaw))
-    distance = math.hypot(rel[0], rel[1])
+    op = Operation(world, "perceive", (name,))
+    head = camera.aim(world.robot_belief, expected_point(world, name))
+    world.advance(camera.turn_time(world.head, head))
+    world.head = head
     world.advance(PERCEIVE_TIME)
-    if distance > world.noise.max_range:
-        world.record("operation", name="perceive", status="failed", reason="out-of-range", args=(name,))
-        return Outcome(False, "out-of-range", world.time - start, details={"distance": distance})
-    estimate = _estimate(world, name, distance, rel)
-    belief = fuse(world.beliefs[name], estimate) if name in world.beliefs else estimate
-    world.beliefs[name] = belief
-    world.record("object-perceived", object=name, mean=belief.mean, cov=belief.cov,
-                 distance=round(distance, 4))
-    world.record("operation", name="perceive", status="succeeded", reason="", args=(name,))
-    return Outcome(True, "", world.time - start, belief=belief, details={"distance": distance})
+    held = {h.name for h in world.held.values()}
+    others = sorted(n for n in world.objects if n != name and n not in held)
+    seen = camera.look(world, [name, *others], world.noise.max_range)
+    for obj in [name, *others]:
+        status, distance = seen[obj]
+        if status != "visible":
+            continue
+        view = _measure(world, obj, distance)
+        prior = world.views.get(obj)
+        if prior is not None and prior.stand == view.stand:
+            view = fuse(prior, view)
+        world.views[obj] = view
+        belief = world.beliefs[obj] = belief_of(world, obj, view)
+        world.record("object-perceived", object=obj, mean=belief.mean, cov=belief.cov,
+                     distance=round(distance, 4))
+    status, distance = seen[name]
+    if status != "visible":
+        return op.fail(status, distance=distance)
+    return op.succeed(world.beliefs[name], distance=distance,
+                      seen=tuple(o for o in [name, *others] if seen[o][0] == "visible"))

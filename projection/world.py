@@ -78,7 +78,7 @@ class World:
         self.log: list[LogRecord] = []
         self.robot_belief: Pose2D = spec.robot.pose
         self.beliefs: dict[str, Belief] = {}
-        self.belief_stand: dict[str, int] = {}
+        self.views: dict[str, object] = {}  # perception's View of each object at its stand
         self.stand = 0
         self.head = HEAD_REST
         self.held: dict[str, object] = {}
@@ -138,7 +138,7 @@ class World:
         self.log.clear()
         self.held.clear()
         self.beliefs.clear()
-        self.belief_stand.clear()
+        self.views.clear()
         self.stand = 0
         self.head = HEAD_REST
         self.robot_belief = self.spec.robot.pose

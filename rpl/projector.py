@@ -63,6 +63,10 @@ def project(program: Program, spec: "WorldSpec", seed: int = 0, plan: str | None
     owns = world is None
     if world is None:
         world = World(spec, seed)
+    else:
+        if world.spec != spec:
+            raise ValueError(f"project: the world lent is of world {world.spec.name}, not of the spec given")
+        world.reset(seed)
     trace = Trace({"seed": seed, "world": spec.name, **(meta or {})})
     pms = WorldProcessModules(world, trace)
     interpreter = Interpreter(program, pms, ResolverChain(resolvers), [TraceRecorder(trace)])

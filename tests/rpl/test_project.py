@@ -110,9 +110,10 @@ def test_a_plan_without_world_is_an_error(tmp_path, capsys):
 
 def test_the_robot_drives_around_a_wall(tmp_path, capsys):
     world = tmp_path / "walled.rpl"
+    # 1 m high: the base has to go around it, the head camera (1.4 m) sees the cups over it
     world.write_text("""(def-world walled
   (table table-1 :x 1.1 :y 0.0 :size (1.0 2.4) :height 0.75)
-  (wall middle :from (-0.5 -0.2) :to (-0.5 2.0) :thickness 0.15)
+  (wall middle :from (-0.5 -0.2) :to (-0.5 2.0) :thickness 0.15 :height 1.0)
   (object cup-1 :type cup :on table-1 :x 0.75 :y 0.2 :yaw 1.0708)
   (object cup-2 :type cup :on table-1 :x 0.75 :y -0.2 :yaw 2.0708)
   (robot :x -1.8 :y 1.0 :yaw 0.0))""")

@@ -1,0 +1,123 @@
+"""The robot's pan-tilt head camera: where it looks and what it can see from there.
+
+A Kinect-like camera on a head above the base centre (the paper's PR2 has one). The head pans
+and tilts towards a point; an object is seen when its centre lies in the field of view, within
+range, and at least MIN_VISIBLE_FRACTION of the rays from the camera to points inside the
+object (pybullet's batched ray test) reach it first: a wall, a table, another object or the
+robot's own arm in between hides it.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Sequence
+
+import numpy as np
+
+from projection.geometry import Pose2D, compose, wrap_angle
+
+if TYPE_CHECKING:
+    from projection.world import World
+
+HEAD_POSITION = (0.0, 0.0, 1.4)
+"""The camera in the base frame (m). Lower, the tucked arms hide a mug on a table in front
+from some stands (at 1.3 m from 4 of 20 measured ones)."""
+
+FIELD_OF_VIEW = (math.radians(58.0), math.radians(45.0))
+"""Horizontal and vertical opening angles (rad), as a Kinect's."""
+
+PAN_LIMITS = (-2.9, 2.9)
+TILT_LIMITS = (-1.2, 0.8)
+"""The head's joint ranges (rad): pan about the vertical (0 straight ahead, positive to the
+left), tilt about the horizontal (negative looks down)."""
+
+HEAD_SPEED = 2.0
+"""rad/s of the head's pan and tilt joints; a turn takes its larger angle over this."""
+
+SIGHT_POINTS = ((0.0, 0.0, 0.02), (0.0, 0.0, 0.05), (0.0, 0.0, 0.08), (0.0, 0.077, 0.05))
+"""Points inside a mug (its frame: axis at three heights, the handle's bar) that rays aim at;
+two more lie 2.5 cm to either side of the axis as the camera sees it."""
+
+SIDE_OFFSET = 0.025
+MIN_VISIBLE_FRACTION = 0.5
+"""An object is seen when at least this fraction of its rays reach it."""
+
+Head = tuple[float, float]
+"""The head's (pan, tilt) in rad."""
+
+
+def camera_position(base: Pose2D) -> np.ndarray:
+    """The camera's world position for a base pose."""
+    x, y, _ = compose(base, (HEAD_POSITION[0], HEAD_POSITION[1], 0.0))
+    return np.array([x, y, HEAD_POSITION[2]])
+
+
+def aim(base: Pose2D, point: Sequence[float]) -> Head:
+    """The (pan, tilt), within the head's limits, that centres `point` for a base pose."""
+    cam = camera_position(base)
+    d = np.asarray(point, dtype=float) - cam
+    pan = wrap_angle(math.atan2(d[1], d[0]) - base[2])
+    tilt = math.atan2(d[2], math.hypot(d[0], d[1]))
+    return (min(max(pan, PAN_LIMITS[0]), PAN_LIMITS[1]), min(max(tilt, TILT_LIMITS[0]), TILT_LIMITS[1]))
+
+
+def turn_time(start: Head, end: Head) -> float:
+    """Seconds the head needs to turn from `start` to `end`."""
+    return max(abs(wrap_angle(end[0] - start[0])), abs(end[1] - start[1])) / HEAD_SPEED
+
+
+def in_field_of_view(base: Pose2D, head: Head, point: Sequence[float]) -> bool:
+    """Whether `point` lies in the camera's field of view for a base pose and head angles."""
+    cam = camera_position(base)
+    d = np.asarray(point, dtype=float) - cam
+    horizontal = wrap_angle(math.atan2(d[1], d[0]) - base[2] - head[0])
+    vertical = math.atan2(d[2], math.hypot(d[0], d[1])) - head[1]
+    return abs(horizontal) <= FIELD_OF_VIEW[0] / 2 and abs(vertical) <= FIELD_OF_VIEW[1] / 2
+
+
+def sight_points(pose: Sequence[float], camera: np.ndarray) -> np.ndarray:
+    """The points (N x 3) inside an object at (x, y, z of its bottom, yaw) that rays aim at."""
+    x, y, z, yaw = pose
+    points = [(*compose((x, y, yaw), (px, py, 0.0))[:2], z + pz) for px, py, pz in SIGHT_POINTS]
+    d = np.array([x, y]) - camera[:2]
+    side = np.array([-d[1], d[0]]) / max(float(np.linalg.norm(d)), 1e-9)
+    points += [(x + s * SIDE_OFFSET * side[0], y + s * SIDE_OFFSET * side[1], z + 0.05) for s in (-1, 1)]
+    return np.array(points)
+
+
+def centre(pose: Sequence[float]) -> np.ndarray:
+    """An object's centre (half way up its axis) from (x, y, z of its bottom, yaw)."""
+    return np.array([pose[0], pose[1], pose[2] + 0.05])
+
+
+def look(world: "World", names: Sequence[str], max_range: float) -> dict[str, tuple[str, float]]:
+    """What the camera of `world` sees now, per object: ("visible" | "not-in-view" |
+    "out-of-range" | "occluded", distance from the camera to its centre in m)."""
+    from projection.bullet import pybullet as p
+
+    base = world.robot_pose()
+    cam = camera_position(base)
+    status: dict[str, tuple[str, float]] = {}
+    rays_from, rays_to, owners = [], [], []
+    for name in names:
+        pose = world.object_pose(name)
+        distance = float(np.linalg.norm(centre(pose) - cam))
+        if distance > max_range:
+            status[name] = ("out-of-range", distance)
+        elif not in_field_of_view(base, world.head, centre(pose)):
+            status[name] = ("not-in-view", distance)
+        else:
+            status[name] = ("occluded", distance)
+            for q in sight_points(pose, cam):
+                rays_from.append(cam.tolist())
+                rays_to.append(q.tolist())
+                owners.append(name)
+    if rays_from:
+        hits = p.rayTestBatch(rays_from, rays_to, physicsClientId=world.client)
+        reached: dict[str, list[bool]] = {}
+        for name, hit in zip(owners, hits):
+            reached.setdefault(name, []).append(hit[0] == world.objects[name])
+        for name, seen in reached.items():
+            if sum(seen) >= MIN_VISIBLE_FRACTION * len(seen):
+                status[name] = ("visible", status[name][1])
+    return status
