@@ -20,8 +20,9 @@ from projection.specs import TableSpec
 CELL = 0.05
 """Grid resolution (m) for regions of up to MAX_CELLS cells."""
 
-MAX_CELLS = 2_000_000
-"""Most cells one grid may have (8 MB of clearances); larger regions get coarser cells."""
+MAX_CELLS = 500_000
+"""Most cells one grid may have (2 MB of clearances, 6 MB of search state); larger regions
+get coarser cells."""
 
 REGION_MARGIN = 2.0
 """Free floor (m) kept around the start, the goal and the obstacles of a trip's region."""
@@ -99,12 +100,14 @@ class FloorGrid:
     """Free space of the floor for the base centre within a box: clearances on a grid."""
 
     def __init__(self, obstacles: Sequence[TableSpec], box: Box, vectorized: bool = True) -> None:
-        area = (box[2] - box[0]) * (box[3] - box[1])
-        self.step = max(CELL, math.sqrt(area / MAX_CELLS))
+        width, depth = box[2] - box[0], box[3] - box[1]
+        self.step = max(CELL, math.sqrt(width * depth / MAX_CELLS))
+        while (math.ceil(width / self.step) + 1) * (math.ceil(depth / self.step) + 1) > MAX_CELLS:
+            self.step *= 1.01
         self.box = box
         self.x0, self.y0 = box[0], box[1]
-        self.nx = int(math.ceil((box[2] - box[0]) / self.step)) + 1
-        self.ny = int(math.ceil((box[3] - box[1]) / self.step)) + 1
+        self.nx = int(math.ceil(width / self.step)) + 1
+        self.ny = int(math.ceil(depth / self.step)) + 1
         reach = _grow(box, 1.0)
         self.tables = tuple(t for t in obstacles if _overlap(reach, footprint_box(t)))
         gx = self.x0 + self.step * np.arange(self.nx)
@@ -160,28 +163,42 @@ class FloorGrid:
         s, g = self.free_cell_near(start, radius), self.free_cell_near(goal, radius)
         if s is None or g is None:
             return None
-        came, cost = {s: s}, {s: 0.0}
-        frontier = [(0.0, s)]
+        came = self._search(s, g, radius)
+        if came is None:
+            return None
+        cells, c = [g], g[0] * self.ny + g[1]
+        while c != s[0] * self.ny + s[1]:
+            c = int(came[c])
+            cells.append(divmod(c, self.ny))
+        points = [start] + [self.point(c) for c in reversed(cells[1:-1])] + [goal]
+        return self._shortcut(points, radius)
+
+    def _search(self, s: tuple[int, int], g: tuple[int, int], radius: float) -> np.ndarray | None:
+        """A* from cell s to cell g over free cells; the predecessor (flat index) of every
+        reached cell, or None if g is not reached. Search state is arrays of the grid's size."""
+        ny = self.ny
+        free = self.clearance >= radius
+        cost = np.full(self.nx * ny, np.inf)
+        came = np.full(self.nx * ny, -1, dtype=np.int64)
+        start, target = s[0] * ny + s[1], g[0] * ny + g[1]
+        cost[start], came[start] = 0.0, start
+        frontier = [(0.0, start)]
         moves = [(dx, dy, math.hypot(dx, dy)) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy]
         while frontier:
             _, c = heapq.heappop(frontier)
-            if c == g:
-                break
+            if c == target:
+                return came
+            ci, cj = divmod(c, ny)
             for dx, dy, w in moves:
-                n = (c[0] + dx, c[1] + dy)
-                if not (0 <= n[0] < self.nx and 0 <= n[1] < self.ny) or not self.free(n, radius):
+                i, j = ci + dx, cj + dy
+                if not (0 <= i < self.nx and 0 <= j < ny) or not free[i, j]:
                     continue
+                n = i * ny + j
                 new = cost[c] + w
-                if new < cost.get(n, math.inf):
+                if new < cost[n]:
                     cost[n], came[n] = new, c
-                    heapq.heappush(frontier, (new + math.hypot(g[0] - n[0], g[1] - n[1]), n))
-        if g not in came:
-            return None
-        cells = [g]
-        while cells[-1] != s:
-            cells.append(came[cells[-1]])
-        points = [start] + [self.point(c) for c in reversed(cells[1:-1])] + [goal]
-        return self._shortcut(points, radius)
+                    heapq.heappush(frontier, (new + math.hypot(g[0] - i, g[1] - j), n))
+        return None
 
     def free_cell_near(self, point: tuple[float, float], radius: float) -> tuple[int, int] | None:
         """The free cell nearest to a free point (its own cell's centre may lie closer to an
@@ -197,11 +214,21 @@ class FloorGrid:
                     None)
 
     def _shortcut(self, points: list[tuple[float, float]], radius: float) -> list[tuple[float, float]]:
-        out, i = [points[0]], 0
-        while i < len(points) - 1:
-            j = len(points) - 1
-            while j > i + 1 and not self.line_free(points[i], points[j], radius):
-                j -= 1
+        """The path through the farthest point in sight at each step (found by doubling, then
+        halving the step, so a long path costs few line checks)."""
+        out, i, last = [points[0]], 0, len(points) - 1
+        while i < last:
+            if self.line_free(points[i], points[last], radius):
+                j = last
+            else:
+                step, j = 1, i + 1
+                while j + step <= last and self.line_free(points[i], points[j + step], radius):
+                    j += step
+                    step *= 2
+                while step > 1:
+                    step //= 2
+                    if j + step <= last and self.line_free(points[i], points[j + step], radius):
+                        j += step
             out.append(points[j])
             i = j
         return out

@@ -62,9 +62,12 @@ def plan(scene: "PlanningScene", arm: str, q0: np.ndarray, q1: np.ndarray, seed:
 def rrt_connect(scene: "PlanningScene", arm: str, q0: np.ndarray, q1: np.ndarray, seed: int,
                 ignore: frozenset[str] = frozenset(), budget: int = PLANNING_BUDGET) -> list[np.ndarray] | None:
     """An RRT-Connect path q0 -> q1 in the planning scene, rope-shortcut; None if none within
-    `budget` validity checks. q0 is assumed free."""
+    `budget` validity checks, or if q0 or q1 collides."""
     from ompl import base as ob, geometric as og
 
+    if scene.collides(arm, q1, ignore) or scene.collides(arm, q0, ignore):
+        scene.stats["no-path"] += 1
+        return None
     model = kin.panda_model()
     _seed(seed)
     space = ob.RealVectorStateSpace(7)

@@ -26,6 +26,32 @@ MUG_HEIGHT = 0.10
 OBJECT_TYPES = ("cup", "mug")
 """Object types the world can build (both are the handled mug)."""
 
+WORLD_LIMIT = 1000.0
+"""Every coordinate of a world (table corners, wall ends, objects, the robot) lies within
+±WORLD_LIMIT m of the origin."""
+
+YAW_LIMIT = 100.0
+"""Every yaw lies within ±YAW_LIMIT rad (larger values have lost their precision)."""
+
+TABLE_SIDES = (0.1, 100.0)
+"""Smallest and largest side of a table's rectangle (m)."""
+
+TABLE_HEIGHTS = (0.3, 1.2)
+"""Lowest and highest table top (m)."""
+
+WALL_THICKNESSES = (0.01, 5.0)
+WALL_HEIGHTS = (0.1, 10.0)
+MIN_WALL_LENGTH = 0.05
+"""Bounds of a wall's thickness and height (m) and its shortest length."""
+
+NOISE_LIMITS = {"loc-std": (0.5, 0.5, math.pi), "pos-std": 0.5, "pos-std-per-m": 0.5,
+                "yaw-std": math.pi, "yaw-std-per-m": math.pi, "max-range": 100.0}
+"""Largest value of each noise setting (m, rad, per metre; world-file names); all are >= 0,
+max-range > 0."""
+
+OVERLAP_TOLERANCE = 1e-6
+"""Tables may touch; overlapping by more than this (m) is an error."""
+
 
 class SpecError(ValueError):
     """An impossible world: the message, and the name of the part it is about (its subject:
@@ -257,7 +283,7 @@ class WorldSpec:
         raise ValueError(f"world {self.name}: unknown object {name!r}")
 
     def validate(self) -> None:
-        """Raise ValueError naming the first impossible part of the spec."""
+        """Raise SpecError naming the first impossible part of the spec."""
         names = ([t.name for t in self.tables] + [w.name for w in self.walls]
                  + [o.name for o in self.objects])
         dup = {n for n in names if names.count(n) > 1}
@@ -267,8 +293,10 @@ class WorldSpec:
             raise SpecError(f"world {self.name}: 'robot' is reserved for the robot", "robot")
         if not self.tables:
             raise SpecError(f"world {self.name}: no tables")
+        _validate_extent(self)
         for t in self.tables:
             _validate_table(self.name, t)
+        _validate_table_overlaps(self)
         for w in self.walls:
             _validate_wall(self.name, w)
         for o in self.objects:
@@ -278,17 +306,80 @@ class WorldSpec:
         _validate_noise(self.name, self.noise)
 
 
+def _validate_extent(spec: WorldSpec) -> None:
+    """Every coordinate within ±WORLD_LIMIT m, every yaw within ±YAW_LIMIT rad."""
+    parts: list[tuple[str, str, list[tuple[str, float]], float]] = []
+    for t in spec.tables:
+        coords = [("x", t.x), ("y", t.y)]
+        if abs(t.x) <= WORLD_LIMIT and abs(t.y) <= WORLD_LIMIT and abs(t.yaw) <= YAW_LIMIT:
+            corners = np.concatenate([_rect_corners(t, r) for r in t.rects()])
+            coords.append(("a corner", float(corners.flat[np.argmax(np.abs(corners))])))
+        parts.append(("table", t.name, coords, t.yaw))
+    for w in spec.walls:
+        parts.append(("wall", w.name, [("from x", w.x0), ("from y", w.y0), ("to x", w.x1), ("to y", w.y1)], 0.0))
+    for o in spec.objects:
+        parts.append(("object", o.name, [("x", o.x), ("y", o.y)], o.yaw))
+    parts.append(("robot", "robot", [("x", spec.robot.x), ("y", spec.robot.y)], spec.robot.yaw))
+    for kind, name, coords, yaw in parts:
+        label = kind if kind == name else f"{kind} {name}"
+        for key, v in coords:
+            if not abs(v) <= WORLD_LIMIT:
+                what = f"reaches {v:g} m" if key == "a corner" else f"{key} = {v:g} m is"
+                raise SpecError(f"world {spec.name}: {label} {what} outside ±{WORLD_LIMIT:g} m "
+                                "(world coordinates are bounded)", name)
+        if not abs(yaw) <= YAW_LIMIT:
+            raise SpecError(f"world {spec.name}: {label} yaw {yaw:g} rad is outside ±{YAW_LIMIT:g} rad", name)
+
+
 def _validate_table(world: str, t: TableSpec) -> None:
+    lo, hi = TABLE_SIDES
     for cx, cy, sx, sy in t.rects():
-        if not (sx > 0 and sy > 0):
-            raise SpecError(f"world {world}: table {t.name} has a non-positive size {sx} x {sy}", t.name)
-    if not 0.3 <= t.height <= 1.2:
-        raise SpecError(f"world {world}: table {t.name} height {t.height} m is outside 0.3-1.2 m", t.name)
+        if not (lo <= sx <= hi and lo <= sy <= hi):
+            raise SpecError(f"world {world}: table {t.name} size {sx:g} x {sy:g} m is outside "
+                            f"{lo:g}-{hi:g} m per side", t.name)
+    if not TABLE_HEIGHTS[0] <= t.height <= TABLE_HEIGHTS[1]:
+        raise SpecError(f"world {world}: table {t.name} height {t.height:g} m is outside "
+                        f"{TABLE_HEIGHTS[0]:g}-{TABLE_HEIGHTS[1]:g} m", t.name)
+
+
+def _rect_corners(t: TableSpec, rect: Rect) -> np.ndarray:
+    cx, cy, sx, sy = rect
+    local = [(cx - sx / 2, cy - sy / 2), (cx + sx / 2, cy - sy / 2), (cx + sx / 2, cy + sy / 2),
+             (cx - sx / 2, cy + sy / 2)]
+    return np.array([compose(t.pose, (u, v, 0.0))[:2] for u, v in local])
+
+
+def _overlap_depth(a: np.ndarray, b: np.ndarray) -> float:
+    """How deep two convex polygons (corners in order) overlap: 0 if a separating axis exists."""
+    depth = math.inf
+    for poly in (a, b):
+        for i in range(len(poly)):
+            edge = poly[(i + 1) % len(poly)] - poly[i]
+            axis = np.array([-edge[1], edge[0]]) / np.linalg.norm(edge)
+            pa, pb = a @ axis, b @ axis
+            depth = min(depth, min(pa.max(), pb.max()) - max(pa.min(), pb.min()))
+            if depth <= 0:
+                return 0.0
+    return depth
+
+
+def _validate_table_overlaps(spec: WorldSpec) -> None:
+    for i, a in enumerate(spec.tables):
+        for b in spec.tables[i + 1:]:
+            for ra in a.rects():
+                for rb in b.rects():
+                    if _overlap_depth(_rect_corners(a, ra), _rect_corners(b, rb)) > OVERLAP_TOLERANCE:
+                        raise SpecError(f"world {spec.name}: tables {a.name} and {b.name} overlap "
+                                        "(tables may touch, not overlap)", b.name)
 
 
 def _validate_wall(world: str, w: WallSpec) -> None:
-    if not (w.length > 0 and w.thickness > 0 and w.height > 0):
-        raise SpecError(f"world {world}: wall {w.name} needs a positive length, thickness and height", w.name)
+    if not w.length >= MIN_WALL_LENGTH:
+        raise SpecError(f"world {world}: wall {w.name} is {w.length:g} m long, shorter than "
+                        f"{MIN_WALL_LENGTH:g} m", w.name)
+    for what, v, (lo, hi) in (("thickness", w.thickness, WALL_THICKNESSES), ("height", w.height, WALL_HEIGHTS)):
+        if not lo <= v <= hi:
+            raise SpecError(f"world {world}: wall {w.name} {what} {v:g} m is outside {lo:g}-{hi:g} m", w.name)
 
 
 def _validate_object(spec: WorldSpec, o: ObjectSpec) -> None:
@@ -341,8 +432,17 @@ def _validate_robot(spec: WorldSpec) -> None:
 
 
 def _validate_noise(world: str, n: NoiseSpec) -> None:
-    values = list(n.loc_std) + [n.pos_std, n.pos_std_per_m, n.yaw_std, n.yaw_std_per_m]
-    if len(n.loc_std) != 3 or any(v < 0 for v in values):
-        raise SpecError(f"world {world}: noise standard deviations must be 3 + 4 non-negative numbers", "noise")
-    if n.max_range <= 0:
-        raise SpecError(f"world {world}: perception max_range must be positive", "noise")
+    if len(n.loc_std) != 3:
+        raise SpecError(f"world {world}: noise :loc-std needs 3 values (forward, left, yaw)", "noise")
+    values = [("loc-std", v, limit, "m" if k < 2 else "rad")
+              for k, (v, limit) in enumerate(zip(n.loc_std, NOISE_LIMITS["loc-std"]))]
+    values += [("pos-std", n.pos_std, NOISE_LIMITS["pos-std"], "m"),
+               ("pos-std-per-m", n.pos_std_per_m, NOISE_LIMITS["pos-std-per-m"], "m per m"),
+               ("yaw-std", n.yaw_std, NOISE_LIMITS["yaw-std"], "rad"),
+               ("yaw-std-per-m", n.yaw_std_per_m, NOISE_LIMITS["yaw-std-per-m"], "rad per m")]
+    for key, v, limit, unit in values:
+        if not 0 <= v <= limit:
+            raise SpecError(f"world {world}: noise :{key} {v:g} is outside 0-{limit:.4g} {unit}", "noise")
+    if not 0 < n.max_range <= NOISE_LIMITS["max-range"]:
+        raise SpecError(f"world {world}: noise :max-range {n.max_range:g} is outside "
+                        f"0-{NOISE_LIMITS['max-range']:g} m (and must be positive)", "noise")

@@ -2,7 +2,11 @@
 
 The robot decides on its beliefs (its believed base pose, perceived object poses); the physics
 decides the outcome. Each operation's new log records are copied into the trace as they
-happen (`rpl.world_log`), and a failed operation is the plan failure of its class.
+happen (`rpl.world_log`), and a failed operation is the plan failure of its class, the
+operation's reason (`projection.operation.REASONS`) its cause.
+
+Perception looks with the head camera and perceives every object in view; the robot keeps one
+belief per object name (the world's belief store), and a designator's belief comes from it.
 """
 
 from __future__ import annotations
@@ -74,8 +78,20 @@ class WorldProcessModules(ProcessModules):
         """Object names by the arm that holds them."""
         return {arm: held.name for arm, held in self.world.held.items()}
 
+    @property
+    def beliefs(self) -> dict[str, Belief]:
+        """The robot's belief store: the latest belief of every object it has seen, by name."""
+        return self.world.beliefs
+
+    def belief_of(self, designator: Designator) -> Belief | None:
+        """The stored belief of the object a designator names (None if never seen)."""
+        name = designator.name
+        return self.world.beliefs.get(str(name)) if name is not None else None
+
     def object_for(self, designator: Designator) -> str:
-        """The world object a designator describes: by name, else the nearest free one of its type."""
+        """The world object a designator describes: by name, else the nearest free one of its
+        type by what the robot knows (its beliefs, else the map's poses), from where it
+        believes it stands."""
         objects = self.world.spec.objects
         name = designator.name
         if name is not None:
@@ -88,12 +104,17 @@ class WorldProcessModules(ProcessModules):
                       and o.name not in held]
         if not candidates:
             raise PlanFailure("object-not-found", f"no object matches {designator}")
-        # the camera measures distances from where the robot truly is, whatever it believes
-        x, y, _ = self.world.robot_pose()
-        return min(candidates, key=lambda o: math.hypot(o.x - x, o.y - y)).name
+        x, y, _ = self.world.robot_belief
+
+        def distance(o) -> float:
+            ox, oy, _ = self.world.beliefs[o.name].mean if o.name in self.world.beliefs else o.pose
+            return math.hypot(ox - x, oy - y)
+
+        return min(candidates, key=distance).name
 
     def perceive(self, designator: Designator) -> Belief:
-        """Look for the object and estimate its pose."""
+        """Look for the object with the head camera; every object in view is perceived into
+        the belief store, and the designated one's belief is returned."""
         name = self.object_for(designator)
         return self._outcome("perceive", self.world.perceive(name), name).belief
 

@@ -25,3 +25,21 @@ def test_a_point_inside_the_inflated_table_has_no_path():
     table = TableSpec("t", 0.0, 0.0, 0.0, (1.0, 1.0), 0.75)
     grid = FloorGrid((table,), trip_region((table,), [(-2.0, 0.0)]))
     assert grid.astar((-2.0, 0.0), (-0.6, 0.0), 0.33) is None
+
+
+def test_a_grid_covers_only_the_trip_and_stays_bounded():
+    from projection.floor_grid import MAX_CELLS, footprint_box
+
+    near = TableSpec("near", 1.1, 0.0, 0.0, (1.0, 2.4), 0.75)
+    other = TableSpec("other", -0.9, -0.9, 0.0, (0.6, 1.4), 0.75)
+    far = TableSpec("far", 900.0, 0.0, 0.0, (1.0, 1.0), 0.75)
+    tables = (near, other, far)
+    box = trip_region(tables, [(-1.8, -0.9), (0.15, 0.3)])
+    assert box[2] < 10.0                                  # the far table is not part of the trip
+    x0, y0, x1, y1 = footprint_box(other)
+    assert box[0] < x0 and box[1] < y1 and box[2] > x1    # an obstacle reaching into it is
+    grid = FloorGrid(tables, box)
+    assert grid.step == CELL and grid.cells < 40_000
+    long_trip = FloorGrid(tables, trip_region(tables, [(-1.8, -0.9), (898.0, 0.0)]))
+    assert long_trip.cells <= MAX_CELLS and long_trip.step > CELL
+    assert long_trip.astar((-1.5, 1.0), (898.0, 1.5), 0.45) is not None

@@ -108,3 +108,33 @@ def test_robot_inside_a_wall_is_an_error():
     assert e.value.span.line == 5
     [error] = check_files([read_all("(def-world w (table t :x 0 :y 0) (wall v :from (1 1)))", "w.rpl")])
     assert "wall v needs :to" in error.message
+
+
+@pytest.mark.parametrize("override, line, message", [
+    ("table-2.size=(1e-9 1e-9)", 9, "table table-2 size 1e-09 x 1e-09 m is outside 0.1-100 m per side"),
+    ("table-2.x=1.1", 9, "tables table-1 and table-2 overlap"),
+    ("table-2.x=0.5", 9, "tables table-1 and table-2 overlap"),
+    ("noise.pos-std=1e160", 7, "noise :pos-std 1e+160 is outside 0-0.5 m"),
+    ("noise.loc-std=(0.01 0.01 7)", 7, "noise :loc-std 7 is outside 0-3.142 rad"),
+    ("noise.max-range=0", 7, "noise :max-range 0 is outside 0-100 m (and must be positive)"),
+    ("cup-1.x=1e300", 10, "object cup-1 x = 1e+300 m is outside ±1000 m (world coordinates are bounded)"),
+    ("robot.y=-2000", 12, "robot y = -2000 m is outside ±1000 m"),
+    ("table-1.x=999.8", 8, "table table-1 reaches 1000.3 m outside ±1000 m"),
+    ("robot.yaw=1e200", 12, "robot yaw 1e+200 rad is outside ±100 rad"),
+])
+def test_out_of_bounds_values_are_errors_at_their_clause(override, line, message):
+    with pytest.raises(InputError) as e:
+        load_world(WORLD, [override])
+    assert e.value.span.line == line and message in e.value.message
+    assert len(e.value.message) < 200                    # no 300-digit numbers
+
+
+def test_identical_tables_are_an_error_at_the_second():
+    text = "(def-world w (table a :x 0 :y 0) (table b :x 0 :y 0) (robot :x -3 :y 0))"
+    [error] = check_files([read_all(text, "w.rpl")])
+    assert error.span.column == 34 and "tables a and b overlap" in error.message
+
+
+def test_tables_may_touch():
+    text = "(def-world w (table a :x 0 :y 0 :size (1 1)) (table b :x 1 :y 0 :size (1 1)) (robot :x -3 :y 0))"
+    assert check_files([read_all(text, "w.rpl")]) == []

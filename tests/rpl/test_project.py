@@ -147,3 +147,25 @@ def test_pick_and_place_example(tmp_path, capsys):
     [s] = engine.query("(and (task-ended-at 1 ?t) (holds (loc cup-2 (pose ?x ?y ?z ?yaw)) (at ?t)))")
     assert abs(s["?x"] - 0.8) < 0.03 and abs(s["?y"] + 0.6) < 0.03
     assert list(engine.query("(holds (object-in-hand ?o ?a) (at 29.0))")) == []
+
+
+def test_a_reused_world_gives_the_trace_of_a_fresh_one(tmp_path):
+    from projection.world import World
+    from projection.worldfile import load_world
+    from rpl.program import load_program
+    from rpl.projector import project as run
+
+    program, spec = load_program([PLAN]), load_world(WORLD)
+
+    def text(projection, name):
+        path = tmp_path / name
+        projection.trace.save(path)
+        return path.read_text()
+
+    with run(program, spec, 2) as fresh:
+        expected = text(fresh, "fresh.jsonl")
+    with World(spec, seed=5) as world:
+        first = text(run(program, spec, 2, world=world), "first.jsonl")
+        run(program, spec, 7, world=world)
+        again = text(run(program, spec, 2, world=world), "again.jsonl")
+    assert first == expected and again == expected

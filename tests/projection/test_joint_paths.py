@@ -1,0 +1,77 @@
+"""Arm motion planning: a straight joint path first, RRT-Connect when it collides, deterministic."""
+
+import numpy as np
+import pytest
+
+from projection import grasping, joint_paths, manipulation, navigation, scene
+from projection.specs import NoiseSpec
+from projection.world import World
+from projection.worlds import two_cups
+
+BASE = (0.05, 0.1, 0.0)   # 0.55 m in front of table-1's edge, facing two mugs 0.2 m apart
+
+
+@pytest.fixture(scope="module")
+def holding_left():
+    """The left hand holds cup-1; the right arm's straight way to cup-2 passes through it."""
+    spec = two_cups(0.2, 0.0, NoiseSpec.noiseless())
+    with World(spec, seed=0) as w:
+        navigation.teleport(w, BASE)
+        w.robot_belief = BASE
+        assert w.pick_up("cup-1", "left", spec.object("cup-1").pose).success
+        manipulation._sync_planning(w, {"cup-2": spec.object("cup-2").pose})
+        yield w
+
+
+def _plan(w, planned):
+    pose = w.spec.object("cup-2").pose
+    return grasping.plan_pick(w.planning, "right", scene.mount_transform(w.robot_belief, "right"),
+                              w.commanded["right"], "cup-2", pose, 0.75, planned=planned)
+
+
+def test_a_transit_blocked_for_straight_paths_is_planned_around_the_held_mug(holding_left):
+    w = holding_left
+    assert _plan(w, None).reason == "blocked"
+    plan = _plan(w, manipulation.planner(w, "right"))
+    assert plan.ok and len(plan.transit) >= 2
+    path = [w.commanded["right"], *plan.transit]
+    ps = w.planning
+    assert not any(ps.path_collides("right", a, b, ignore=frozenset({"cup-2"})) for a, b in zip(path, path[1:]))
+    model_lower, model_upper = grasping.kin.panda_model().lower, grasping.kin.panda_model().upper
+    assert all(np.all(q >= model_lower - 1e-9) and np.all(q <= model_upper + 1e-9) for q in plan.transit)
+
+
+def test_the_planner_is_deterministic_in_its_seed(holding_left):
+    w = holding_left
+    target = _plan(w, manipulation.planner(w, "right")).transit[-1]
+    start = w.commanded["right"]
+    ignore = frozenset({"cup-2"})
+    first = joint_paths.rrt_connect(w.planning, "right", start, target, seed=11, ignore=ignore)
+    again = joint_paths.rrt_connect(w.planning, "right", start, target, seed=11, ignore=ignore)
+    assert first is not None and len(first) == len(again)
+    assert all(np.array_equal(a, b) for a, b in zip(first, again))
+
+
+def test_a_free_straight_path_is_used_without_planning(holding_left):
+    w = holding_left
+    q0 = w.commanded["right"]
+    q1 = q0 + 0.05
+    planned = w.planning.stats["planned"]
+    assert joint_paths.plan(w.planning, "right", q0, q1, seed=3) == [pytest.approx(q1)]
+    assert w.planning.stats["planned"] == planned
+
+
+def test_no_path_within_the_budget_or_to_a_colliding_goal_is_none(holding_left):
+    w = holding_left
+    start = w.commanded["right"]
+    ignore = frozenset({"cup-2"})
+    target = _plan(w, manipulation.planner(w, "right")).transit[-1]
+    assert joint_paths.straight(w.planning, "right", start, target, ignore) is None
+    guards, checks = w.planning.stats["guard"], w.planning.stats["planner_checks"]
+    joint_paths.rrt_connect(w.planning, "right", start, target, seed=1, ignore=ignore, budget=20)
+    # the budget is looked at between iterations; one iteration checks at most one long motion
+    assert w.planning.stats["planner_checks"] - checks < 20 + 400
+    inside_table = np.array([0.0, 1.2, 0.0, -0.5, 0.0, 1.0, 0.785])   # reaching down into table-1
+    assert w.planning.collides("right", inside_table)
+    assert joint_paths.rrt_connect(w.planning, "right", start, inside_table, seed=1) is None
+    assert w.planning.stats["guard"] == guards                          # ended by budget, not clock
