@@ -1,7 +1,15 @@
-"""Benchmark of the projection layer: trial cost, memory growth, Plan A's simulated/wall ratio.
+"""Benchmark of the projection layer: speed against the reference implementation, success maps,
+two grasps from one base, and the example plans over many seeds.
 
-Run as `python3 benchmarks/projection.py [--trials N] [--map] [--two-cups]`; prints numbers.
-One process, one core.
+    python3 benchmarks/projection.py                 # speed: whole process and reused world
+    python3 benchmarks/projection.py --map [--show]  # success maps, right and left arm
+    python3 benchmarks/projection.py --two-grasps    # two mugs from one base pose, 0.1-0.4 m apart
+    python3 benchmarks/projection.py --seeds 40      # examples/two-cups.rpl and hold-and-place.rpl
+
+Speed is measured as simulated seconds per wall second (and per CPU second, steadier on a
+shared machine), interleaving the current projection with its reference implementation
+(`World(..., fast=False)`: the robot's visual meshes loaded, the floor grid of the whole map
+rebuilt cell by cell, free-space arm motions stepped in the physics) in one run. One core.
 """
 
 from __future__ import annotations
@@ -10,234 +18,257 @@ import argparse
 import logging
 import os
 import resource
+import statistics
+import subprocess
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
 
 import numpy as np  # noqa: E402
 
-from projection import grasping, manipulation  # noqa: E402
-from projection.locations import fixed_base_pose  # noqa: E402
-from projection.trials import reset_world, run_trial  # noqa: E402
-from projection.world import World  # noqa: E402
-from projection.worlds import TWO_CUPS_BASE, single_mug, two_cups  # noqa: E402
+PLAN_A = os.path.join(ROOT, "examples", "two-cups.rpl")
+HOLD_AND_PLACE = os.path.join(ROOT, "examples", "hold-and-place.rpl")
+CODES = {"success": "#", "collision": "C", "unreachable": ".", "blocked": "b", "missed": "m",
+         "slipped": "s"}
+MAP_X = np.linspace(-1.05, -0.25, 11)     # edge-frame base dx_rob
+MAP_Y = np.linspace(-0.8, 1.2, 17)        # edge-frame base dy_rob for the right arm (mirrored for the left)
+MAP_PSI = (-1.0, 0.0, 1.0)
+PAIR_X = np.linspace(-1.05, -0.25, 9)     # two grasps: base dx_rob in front of table-1's edge
+PAIR_Y = np.linspace(-1.0, 1.0, 21)
 
 log = logging.getLogger("benchmarks.projection")
 
-CODES = {"": "#", "collision": "C", "unreachable": ".", "blocked": "b", "missed": "m", "slipped": "s"}
-GRID_X = np.linspace(-1.05, -0.25, 11)
-GRID_Y = np.linspace(-0.8, 1.2, 17)
 
+# -- one projection, as `rpl project` does it ------------------------------------------------
 
-def rss_mb() -> float:
-    """Current resident set size in MB (Linux /proc)."""
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1e6
-
-
-def success_map(world: World, arm: str = "right") -> tuple[list[str], dict[str, float]]:
-    """ASCII map of trial outcomes over the 11 x 17 grid of base poses (edge frame)."""
-    mug = world.spec.objects[0].pose
-    ys = GRID_Y if arm == "right" else -GRID_Y[::-1]
-    rows, counts = [], {}
-    planning = [0.0]
-    original = grasping.plan_cartesian
-
-    def timed(*args, **kwargs):
-        t = time.perf_counter()
-        try:
-            return original(*args, **kwargs)
-        finally:
-            planning[0] += time.perf_counter() - t
-
-    manipulation.grasping.plan_cartesian = timed
-    steps0 = world.profile["steps"]
-    start = time.perf_counter()
-    try:
-        for x in GRID_X:
-            row = ""
-            for y in ys:
-                outcome = run_trial(world, (x, y, 0.0), mug, arm)
-                row += CODES.get(outcome.reason, "?")
-                counts[outcome.reason or "success"] = counts.get(outcome.reason or "success", 0) + 1
-            rows.append(f"  x={x:+.2f} |{row}|")
-    finally:
-        manipulation.grasping.plan_cartesian = original
-    wall = time.perf_counter() - start
-    n = len(GRID_X) * len(GRID_Y)
-    stats = {"wall_per_trial_ms": 1e3 * wall / n, "planning_per_trial_ms": 1e3 * planning[0] / n,
-             "steps_per_trial": (world.profile["steps"] - steps0) / n, **counts}
-    return rows, stats
-
-
-def step_cost_us(world: World, n: int = 480) -> float:
-    """Wall microseconds per physics step with the robot idle."""
-    reset_world(world)
-    start = time.perf_counter()
-    world.step(n)
-    return 1e6 * (time.perf_counter() - start) / n
-
-
-def memory_growth(world: World, trials: int) -> tuple[float, float, float]:
-    """(RSS growth MB, trials/s, mean wall ms) over `trials` trials on varied base poses."""
-    mug = world.spec.objects[0].pose
-    rng = np.random.default_rng(7)
-    bases = np.column_stack([rng.uniform(-0.9, -0.3, trials), rng.uniform(-0.4, 1.0, trials)])
-    for b in bases[:20]:
-        run_trial(world, (b[0], b[1], 0.0), mug, "right")
-    before = rss_mb()
-    start = time.perf_counter()
-    for b in bases:
-        run_trial(world, (b[0], b[1], 0.0), mug, "right")
-    wall = time.perf_counter() - start
-    return rss_mb() - before, trials / wall, 1e3 * wall / trials
-
-
-def plan_a(seed: int) -> tuple[float, float, list[tuple[str, bool, str]]]:
-    """Perceive cup-1, navigate (FIXED), pick up left; the same for cup-2 with the right arm."""
-    spec = two_cups()
-    with World(spec, seed) as world:
-        world.planning  # noqa: B018 (build the planning scene outside the timed run)
-        steps = []
-        start = time.perf_counter()
-        for cup, arm in (("cup-1", "left"), ("cup-2", "right")):
-            seen = world.perceive(cup)
-            steps.append(("perceive " + cup, seen.success, seen.reason))
-            if not seen.success:
-                continue
-            goal = fixed_base_pose(spec, seen.belief.mean, arm, "table-1")
-            nav = world.navigate(goal)
-            steps.append(("navigate", nav.success, nav.reason))
-            picked = world.pick_up(cup, arm)
-            steps.append((f"pick-up {cup} {arm}", picked.success, picked.reason))
-        wall = time.perf_counter() - start
-        return world.time, wall, steps
-
-
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-PLAN_FILE = os.path.join(ROOT, "examples", "two-cups.rpl")
-
-
-def plan_a_interpreted(seed: int) -> tuple[float, float, float, bool]:
-    """examples/two-cups.rpl through the plan interpreter, as `rpl project` runs it.
-
-    Returns (simulated s, wall s of the run, wall s including building the world, success).
-    """
+def run_once(plan_file: str, seed: int, fast: bool) -> None:
+    """Project a plan file in a new world (fast or the reference) and print one line: what
+    `rpl project` does, for timing whole processes."""
+    from projection.world import World
     from projection.worldfile import load_world, used_world
-    from rpl.program import load_program
+    from rpl.program import program_from_forms
     from rpl.projector import project
     from rpl.sexp import read_file
 
-    program = load_program([PLAN_FILE])
-    spec = load_world(used_world(read_file(PLAN_FILE)))
-    start = time.perf_counter()
-    with World(spec, seed) as world:
-        world.planning  # noqa: B018 (built on first use; counted in the total, not in the run)
+    forms = read_file(plan_file)
+    program = program_from_forms(forms)
+    spec = load_world(used_world(forms))
+    with World(spec, seed, fast=fast) as world:
         run = project(program, spec, seed, world=world)
-    return run.duration, run.wall_time, time.perf_counter() - start, run.result.success
+        print(f"{'done' if run.result.success else 'FAILED'}: {run.duration:.1f} s simulated")
 
 
-def reset_versus_reload(trials: int) -> tuple[float, float]:
-    """Wall seconds per trial with saveState/restoreState (ours) and with a fresh world (baseline)."""
-    spec = single_mug(0.15, 0.0)
-    base = (-0.6, 0.35, 0.0)
-    mug = spec.objects[0].pose
-    with World(spec, 0) as world:
-        start = time.perf_counter()
-        for _ in range(trials):
-            run_trial(world, base, mug, "right")
-        reset = (time.perf_counter() - start) / trials
+def _child(command: list[str]) -> tuple[float, float, float]:
+    """(wall s, CPU s, simulated s) of one child process that prints '... X s simulated'."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    for _ in range(trials):
-        with World(spec, 0) as fresh:
-            run_trial(fresh, base, mug, "right")
-    return reset, (time.perf_counter() - start) / trials
+    out = subprocess.run(command, capture_output=True, text=True, check=True, cwd=ROOT).stdout
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    simulated = float(out.split(" s simulated")[0].split()[-1])
+    return wall, cpu, simulated
 
 
-def two_cups_from_one_base(separation: float, turn: float, base: tuple[float, float, float]) -> str:
-    """Pick cup-1 (left) then cup-2 (right) from one base pose, exact beliefs; 'OK' or the failure."""
-    spec = two_cups(separation, turn)
+def whole_process(repeats: int, seed: int) -> dict[str, list[tuple[float, float, float]]]:
+    """Interleaved whole-process runs of Plan A: `rpl project`, and this module's runner with
+    the fast and the reference world."""
+    rpl = os.path.join(os.path.dirname(sys.executable), "rpl")
+    commands = {
+        "rpl project (current)": [rpl, "project", PLAN_A, "--seed", str(seed)],
+        "current": [sys.executable, __file__, "--run-once", str(seed)],
+        "reference": [sys.executable, __file__, "--run-once", str(seed), "--reference"],
+    }
+    results: dict[str, list] = {k: [] for k in commands}
+    for _ in range(repeats):
+        for name, command in commands.items():
+            results[name].append(_child(command))
+    return results
+
+
+def reused_world(repeats: int, seed: int) -> dict[str, list[tuple[float, float, float]]]:
+    """Interleaved projections of Plan A in already-built worlds, fast and reference."""
+    from projection.world import World
+    from projection.worldfile import load_world, used_world
+    from rpl.program import program_from_forms
+    from rpl.projector import project
+    from rpl.sexp import read_file
+
+    forms = read_file(PLAN_A)
+    program = program_from_forms(forms)
+    spec = load_world(used_world(forms))
+    worlds = {"current": World(spec, seed), "reference": World(spec, seed, fast=False)}
+    results: dict[str, list] = {k: [] for k in worlds}
+    try:
+        for world in worlds.values():
+            project(program, spec, seed, world=world)    # first-use costs (grid, OMPL import)
+        for _ in range(repeats):
+            for name, world in worlds.items():
+                start, cpu = time.perf_counter(), time.process_time()
+                run = project(program, spec, seed, world=world)
+                results[name].append((time.perf_counter() - start, time.process_time() - cpu, run.duration))
+    finally:
+        for world in worlds.values():
+            world.close()
+    return results
+
+
+def _report(title: str, results: dict[str, list[tuple[float, float, float]]]) -> None:
+    print(title)
+    for name, runs in results.items():
+        wall = statistics.median(r[0] for r in runs)
+        cpu = statistics.median(r[1] for r in runs)
+        sim = runs[0][2]
+        print(f"  {name:24s} simulated {sim:5.1f} s, wall {wall:.3f} s ({sim / wall:4.0f}x), "
+              f"CPU {cpu:.3f} s ({sim / cpu:4.0f}x)   [median of {len(runs)}; wall min {min(r[0] for r in runs):.3f}]")
+
+
+# -- success maps ------------------------------------------------------------------------------
+
+def success_maps(solver_iterations: int | None = None) -> dict[tuple[str, float, int, int], str]:
+    """Outcome of a noiseless trial at every base cell, both arms, every Δψ of MAP_PSI (Δx_obj 0.15).
+    The left arm's grid is the mirror image of the right arm's (dy -> -dy)."""
+    from projection.trials import run_trial
+    from projection.world import SOLVER_ITERATIONS, World
+    from projection.worlds import single_mug
+
+    out = {}
+    for dpsi in MAP_PSI:
+        for arm, sign in (("right", 1.0), ("left", -1.0)):
+            spec = single_mug(0.15, dpsi)
+            with World(spec, 0, solver_iterations=solver_iterations or SOLVER_ITERATIONS) as world:
+                mug = spec.objects[0].pose
+                for i, x in enumerate(MAP_X):
+                    for j, y in enumerate(MAP_Y):
+                        outcome = run_trial(world, (x, sign * y, 0.0), mug, arm)
+                        out[(arm, dpsi, i, j)] = outcome.reason or "success"
+    return out
+
+
+def map_report(maps: dict, show: bool) -> None:
+    """Counts per arm and Δψ, and the cells where the left arm is not the mirror of the right."""
+    for arm in ("right", "left"):
+        for dpsi in MAP_PSI:
+            counts: dict[str, int] = {}
+            for i in range(len(MAP_X)):
+                for j in range(len(MAP_Y)):
+                    r = maps[(arm, dpsi, i, j)]
+                    counts[r] = counts.get(r, 0) + 1
+            print(f"  {arm:5s} dpsi {dpsi:+.0f}: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+            if show:
+                for i, x in enumerate(MAP_X):
+                    row = "".join(CODES.get(maps[(arm, dpsi, i, j)], "?") for j in range(len(MAP_Y)))
+                    print(f"      dx={x:+.2f} |{row}|")
+    mismatch: dict[tuple[str, str], int] = {}
+    for dpsi in MAP_PSI:
+        for i in range(len(MAP_X)):
+            for j in range(len(MAP_Y)):
+                a, b = maps[("right", dpsi, i, j)], maps[("left", -dpsi, i, j)]
+                if a != b:
+                    mismatch[(a, b)] = mismatch.get((a, b), 0) + 1
+    total = len(MAP_PSI) * len(MAP_X) * len(MAP_Y)
+    print(f"  left/right mirror mismatch: {sum(mismatch.values())} of {total} cells "
+          f"({', '.join(f'{a} right / {b} left: {n}' for (a, b), n in sorted(mismatch.items())) or 'none'})")
+
+
+# -- two grasps from one base pose -----------------------------------------------------------------
+
+def two_grasps(separation: float, show: bool) -> dict[str, int]:
+    """Left arm picks cup-1, then the right arm cup-2, from each base cell (handles facing the
+    robot, exact beliefs); counts of 'both' and of the first failure by arm and reason."""
+    from projection import navigation
+    from projection.manipulation import LIFTED_HEIGHT
+    from projection.world import World
+    from projection.worlds import two_cups
+
+    spec = two_cups(separation, 0.0)
+    counts: dict[str, int] = {}
     with World(spec, 0) as world:
-        reset_world(world)
-        from projection import navigation
+        for x in PAIR_X:
+            row = ""
+            for y in PAIR_Y:
+                world.reset()
+                base = (0.6 + x, y, 0.0)
+                navigation.teleport(world, base)
+                world.robot_belief = base
+                result = "both"
+                for cup, arm in (("cup-1", "left"), ("cup-2", "right")):
+                    outcome = world.pick_up(cup, arm, spec.object(cup).pose)
+                    if not outcome.success:
+                        result = f"{arm} {outcome.reason}"
+                        break
+                if result == "both" and world.object_height_above_table("cup-1") <= LIFTED_HEIGHT:
+                    result = "left dropped"
+                counts[result] = counts.get(result, 0) + 1
+                row += "#" if result == "both" else CODES.get(result.split()[1], "?")
+            if show:
+                print(f"      dx={x:+.2f} |{row}|")
+    return counts
 
-        navigation.teleport(world, base)
-        world.robot_belief = base
-        for cup, arm in (("cup-1", "left"), ("cup-2", "right")):
-            pose = spec.object(cup).pose
-            outcome = world.pick_up(cup, arm, pose)
-            if not outcome.success:
-                return f"{arm}:{outcome.reason}"
-        if world.object_height_above_table("cup-1") <= manipulation.LIFTED_HEIGHT:
-            return "cup-1 dropped"
-        return "OK"
 
+# -- example plans over seeds ----------------------------------------------------------------------
 
-def determinism(seed_a: int, seed_b: int) -> tuple[bool, bool]:
-    """(same seed gives identical logs, different seeds give different perception noise)."""
-    def run(seed: int) -> list:
-        spec = two_cups()
-        with World(spec, seed) as world:
-            for cup, arm in (("cup-1", "left"), ("cup-2", "right")):
-                seen = world.perceive(cup)
-                world.navigate(fixed_base_pose(spec, seen.belief.mean, arm, "table-1"))
-                world.pick_up(cup, arm)
-            return [(r.time, r.kind, r.data) for r in world.log]
+def seeds(plan_file: str, n: int) -> None:
+    """Project a plan for seeds 0..n-1: how many are done, and each failure."""
+    from projection.worldfile import load_world, used_world
+    from rpl.program import program_from_forms
+    from rpl.projector import project
+    from rpl.sexp import read_file
 
-    a1, a2, b = run(seed_a), run(seed_a), run(seed_b)
-    return a1 == a2, a1 != b
+    forms = read_file(plan_file)
+    program = program_from_forms(forms)
+    spec = load_world(used_world(forms))
+    done, failures = 0, []
+    for seed in range(n):
+        with project(program, spec, seed) as run:
+            if run.result.success:
+                done += 1
+            else:
+                failures.append(f"seed {seed}: {run.result.failure.kind}: {run.result.failure.message}")
+    print(f"  {os.path.relpath(plan_file, ROOT)}, seeds 0-{n - 1}: {done} of {n} done")
+    for f in failures:
+        print(f"    {f}")
 
 
 def main() -> None:
-    """Run the benchmark and print its numbers."""
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--trials", type=int, default=1000, help="trials for the memory test")
-    parser.add_argument("--map", action="store_true", help="print the 11 x 17 success map")
-    parser.add_argument("--two-cups", action="store_true", help="check the two-cup base pose")
+    """Run the chosen parts of the benchmark and print their numbers."""
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeats", type=int, default=5, help="interleaved repeats of each speed measurement")
+    parser.add_argument("--map", action="store_true", help="success maps of both arms and their mirror mismatch")
+    parser.add_argument("--solver-iterations", type=int, help="physics solver iterations for --map")
+    parser.add_argument("--two-grasps", action="store_true", help="two grasps from one base, mugs 0.1-0.4 m apart")
+    parser.add_argument("--seeds", type=int, metavar="N", help="project the example plans for seeds 0..N-1")
+    parser.add_argument("--show", action="store_true", help="print the maps as ASCII")
+    parser.add_argument("--run-once", type=int, metavar="SEED", help=argparse.SUPPRESS)
+    parser.add_argument("--reference", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
-
-    world = World(single_mug(0.15, 0.0), 0)
-    print(f"physics step, robot idle: {step_cost_us(world):.0f} us")
-    rows, stats = success_map(world)
+    if args.run_once is not None:
+        run_once(PLAN_A, args.run_once, fast=not args.reference)
+        return
     if args.map:
-        print("success map, right arm, mug at dx_obj=0.15 m, dpsi_obj=0 (handle to the robot);")
-        print("rows: base dx_rob -1.05..-0.25 m, columns: base dy_rob -0.80..+1.20 m (0.125 m)")
-        print("'#' success, 'C' collision, '.' unreachable (no IK), 'b' blocked (IK only in collision)")
-        print("\n".join(rows))
-    print("grid trials: " + ", ".join(f"{k}={v:.1f}" if isinstance(v, float) else f"{k}={v}"
-                                      for k, v in stats.items()))
-    growth, rate, mean_ms = memory_growth(world, args.trials)
-    print(f"{args.trials} trials: {rate:.1f} trials/s on one core ({mean_ms:.1f} ms each), "
-          f"RSS growth {growth:.1f} MB, peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3:.0f} MB")
-    world.close()
-    with World(single_mug(0.15, 0.0), 0, solver_iterations=20) as fast:
-        _, fast_stats = success_map(fast)
-        print(f"grid trials with solver_iterations=20: {fast_stats['wall_per_trial_ms']:.1f} ms each, "
-              f"success={fast_stats.get('success', 0)}")
-
-    for seed in (0, 3):
-        sim, wall, steps = plan_a(seed)
-        done = ", ".join(f"{name} {'ok' if ok else reason}" for name, ok, reason in steps)
-        print(f"Plan A seed {seed}: simulated {sim:.1f} s, wall {wall:.2f} s, ratio {sim / wall:.0f}x ({done})")
-
-    for seed in (0, 3):
-        sim, wall, total, ok = plan_a_interpreted(seed)
-        print(f"Plan A through the interpreter (examples/two-cups.rpl) seed {seed}: "
-              f"{'done' if ok else 'failed'}, simulated {sim:.1f} s, wall {wall:.2f} s, ratio {sim / wall:.0f}x; "
-              f"with building the world {total:.2f} s, ratio {sim / total:.0f}x")
-
-    reset, reload = reset_versus_reload(20)
-    print(f"trial with saveState/restoreState {reset * 1e3:.0f} ms, with a fresh world (baseline) "
-          f"{reload * 1e3:.0f} ms: {reload / reset:.1f}x faster")
-
-    same, different = determinism(0, 1)
-    print(f"determinism: same seed identical log {same}, different seeds differ {different}")
-    if args.two_cups:
-        for sep in (0.3, 0.4, 0.5):
-            print(f"two cups {sep} m apart, handles turned 0.5 rad, base {TWO_CUPS_BASE}: "
-                  f"{two_cups_from_one_base(sep, 0.5, TWO_CUPS_BASE)}")
+        start = time.perf_counter()
+        maps = success_maps(args.solver_iterations)
+        print(f"success maps, dx_obj 0.15, base dx_rob {MAP_X[0]}..{MAP_X[-1]} x dy_rob {MAP_Y[0]}..{MAP_Y[-1]} "
+              f"(mirrored for the left arm), {len(maps)} trials in {time.perf_counter() - start:.0f} s:")
+        map_report(maps, args.show)
+    if args.two_grasps:
+        print(f"two grasps from one base (left then right), handles facing the robot, "
+              f"{len(PAIR_X)} x {len(PAIR_Y)} base cells:")
+        for separation in (0.1, 0.2, 0.3, 0.4):
+            counts = two_grasps(separation, args.show)
+            print(f"  {separation:.1f} m apart: both grasps in {counts.get('both', 0)} cells; "
+                  + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()) if k != "both"))
+    if args.seeds:
+        print("example plans over seeds:")
+        seeds(PLAN_A, args.seeds)
+        seeds(HOLD_AND_PLACE, args.seeds)
+    if not (args.map or args.two_grasps or args.seeds):
+        _report("Plan A (examples/two-cups.rpl), whole process:", whole_process(args.repeats, 0))
+        _report("Plan A in an already-built world (what the planner does per candidate):",
+                reused_world(args.repeats, 0))
 
 
 if __name__ == "__main__":

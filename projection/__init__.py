@@ -5,10 +5,16 @@ Public API (imported lazily, so `import projection` does not load pybullet or nu
 - World description (`projection.specs`, re-exported by `projection.world`):
   `TableSpec`, `ObjectSpec`, `RobotSpec`, `NoiseSpec`, `WorldSpec` (`.validate()` raises
   ValueError), `ROBOT_RADIUS`.
-- Simulation (`projection.world`): `World(spec, seed)` with `.navigate(goal)`,
+- Simulation (`projection.world`): `World(spec, seed, fast=True)` with `.navigate(goal)`,
   `.perceive(name)`, `.pick_up(name, arm, believed_pose=None)`, `.put_down(name, arm, target)`
-  returning `Outcome`; `.time` (simulated s), `.log` (list of `LogRecord`), `.beliefs`
-  (name -> `Belief`), `.robot_belief`, `.robot_pose()`, `.object_pose(name)`, `.close()`.
+  returning `Outcome` (`projection.outcome`; a failure's `reason` is one of
+  `projection.operation.REASONS`); `.reset(seed)` (a reset world projects as a fresh one);
+  `.time` (simulated s), `.log` (list of `LogRecord`), `.beliefs` (the belief store: name ->
+  `Belief`), `.robot_belief`, `.head` (camera pan, tilt), `.robot_pose()`,
+  `.object_pose(name)`, `.close()`. `fast=False` is the slower reference implementation.
+- Beliefs (`projection.belief`): `Belief(name, mean, cov)`, `ZERO_COV`.
+- Sensing (`projection.camera`): the head camera's field of view, range and occlusion.
+- Arm motion planning (`projection.joint_paths`): `straight`, `plan`, `rrt_connect` (OMPL).
 - Records (`projection.log`): `LogRecord(time, kind, data)`, `RECORD_KINDS`.
 - Locations (`projection.locations`): `Edge`, `nearest_edge`, `object_features`,
   `object_pose_from_features`, `base_features`, `base_pose_from_features`, `fixed_base_pose`.
@@ -25,7 +31,8 @@ _EXPORTS = {
     "TableSpec": "projection.specs", "ObjectSpec": "projection.specs",
     "RobotSpec": "projection.specs", "NoiseSpec": "projection.specs",
     "WorldSpec": "projection.specs", "ROBOT_RADIUS": "projection.specs",
-    "World": "projection.world", "Outcome": "projection.world", "Belief": "projection.world",
+    "World": "projection.world", "Outcome": "projection.outcome", "Belief": "projection.belief",
+    "ZERO_COV": "projection.belief", "REASONS": "projection.operation",
     "LogRecord": "projection.log", "RECORD_KINDS": "projection.log",
     "Edge": "projection.locations", "nearest_edge": "projection.locations",
     "object_features": "projection.locations",

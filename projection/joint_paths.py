@@ -63,7 +63,11 @@ def rrt_connect(scene: "PlanningScene", arm: str, q0: np.ndarray, q1: np.ndarray
                 ignore: frozenset[str] = frozenset(), budget: int = PLANNING_BUDGET) -> list[np.ndarray] | None:
     """An RRT-Connect path q0 -> q1 in the planning scene, rope-shortcut; None if none within
     `budget` validity checks, or if q0 or q1 collides."""
-    from ompl import base as ob, geometric as og
+    try:
+        from ompl import base as ob, geometric as og
+    except ImportError:
+        raise RuntimeError("arm motion planning needs OMPL's Python bindings (the `ompl` package, "
+                           "2.x); install it into this environment") from None
 
     if scene.collides(arm, q1, ignore) or scene.collides(arm, q0, ignore):
         scene.stats["no-path"] += 1
