@@ -35,7 +35,8 @@ SETTLE_TIME = 1.0        # s at arrival (physics is stepped for SETTLE_STEPPED o
 SETTLE_STEPPED = 0.25
 CLEARANCE = 0.15         # extra free space kept around the base while driving
 PATH_CHECK_SPACING = 0.1
-GOAL_TOLERANCE = 0.01
+GOAL_TOLERANCE = 0.01    # m: a goal this close to the start (and GOAL_YAW_TOLERANCE in yaw) is reached
+GOAL_YAW_TOLERANCE = 0.02
 FAILED_SEARCH_TIME = 0.5  # simulated seconds charged for a path search that found nothing
 MAP_REACH = 10.0         # goals farther than this from every table and wall are off the map (m)
 
@@ -64,7 +65,8 @@ def backed_off(grid: FloorGrid, pose: Pose2D, radius: float, limit: float = 1.0)
 
 def plan_path(grid: FloorGrid, start: Pose2D, goal: Pose2D) -> Path | None:
     """Back away, drive a free path, turn to the goal heading, approach; None if no path."""
-    if math.dist(start[:2], goal[:2]) < GOAL_TOLERANCE and abs(wrap_angle(goal[2] - start[2])) < 0.02:
+    if (math.dist(start[:2], goal[:2]) < GOAL_TOLERANCE
+            and abs(wrap_angle(goal[2] - start[2])) < GOAL_YAW_TOLERANCE):
         return Path((start, goal), 0.0, 0.0)
     radius = ROBOT_RADIUS + CLEARANCE
     away, before = backed_off(grid, start, radius), backed_off(grid, goal, radius)
