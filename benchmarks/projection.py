@@ -122,7 +122,8 @@ def _report(title: str, results: dict[str, list[tuple[float, float, float]]]) ->
         cpu = statistics.median(r[1] for r in runs)
         sim = runs[0][2]
         print(f"  {name:24s} simulated {sim:5.1f} s, wall {wall:.3f} s ({sim / wall:4.0f}x), "
-              f"CPU {cpu:.3f} s ({sim / cpu:4.0f}x)   [median of {len(runs)}; wall min {min(r[0] for r in runs):.3f}]")
+              f"CPU {cpu:.3f} s ({sim / cpu:4.0f}x)   "
+              f"[median of {len(runs)}; wall min {min(r[0] for r in runs):.3f}]")
 
 
 # -- success maps ------------------------------------------------------------------------------
@@ -234,11 +235,15 @@ def seeds(plan_file: str, n: int) -> None:
 
 def main() -> None:
     """Run the chosen parts of the benchmark and print their numbers."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--repeats", type=int, default=5, help="interleaved repeats of each speed measurement")
-    parser.add_argument("--map", action="store_true", help="success maps of both arms and their mirror mismatch")
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="interleaved repeats of each speed measurement")
+    parser.add_argument("--map", action="store_true",
+                        help="success maps of both arms and their mirror mismatch")
     parser.add_argument("--solver-iterations", type=int, help="physics solver iterations for --map")
-    parser.add_argument("--two-grasps", action="store_true", help="two grasps from one base, mugs 0.1-0.4 m apart")
+    parser.add_argument("--two-grasps", action="store_true",
+                        help="two grasps from one base, mugs 0.1-0.4 m apart")
     parser.add_argument("--seeds", type=int, metavar="N", help="project the example plans for seeds 0..N-1")
     parser.add_argument("--show", action="store_true", help="print the maps as ASCII")
     parser.add_argument("--run-once", type=int, metavar="SEED", help=argparse.SUPPRESS)
@@ -251,7 +256,8 @@ def main() -> None:
     if args.map:
         start = time.perf_counter()
         maps = success_maps(args.solver_iterations)
-        print(f"success maps, dx_obj 0.15, base dx_rob {MAP_X[0]}..{MAP_X[-1]} x dy_rob {MAP_Y[0]}..{MAP_Y[-1]} "
+        print(f"success maps, dx_obj 0.15, base dx_rob {MAP_X[0]}..{MAP_X[-1]} "
+              f"x dy_rob {MAP_Y[0]}..{MAP_Y[-1]} "
               f"(mirrored for the left arm), {len(maps)} trials in {time.perf_counter() - start:.0f} s:")
         map_report(maps, args.show)
     if args.two_grasps:

@@ -210,8 +210,8 @@ class FloorGrid:
         near = sorted(((i + di, j + dj) for di in range(-2, 3) for dj in range(-2, 3)
                        if 0 <= i + di < self.nx and 0 <= j + dj < self.ny),
                       key=lambda c: math.dist(self.point(c), point))
-        return next((c for c in near if self.free(c, radius) and self.line_free(point, self.point(c), radius)),
-                    None)
+        return next((c for c in near
+                     if self.free(c, radius) and self.line_free(point, self.point(c), radius)), None)
 
     def _shortcut(self, points: list[tuple[float, float]], radius: float) -> list[tuple[float, float]]:
         """The path through the farthest point in sight at each step (found by doubling, then

@@ -60,7 +60,8 @@ def plan(scene: "PlanningScene", arm: str, q0: np.ndarray, q1: np.ndarray, seed:
 
 
 def rrt_connect(scene: "PlanningScene", arm: str, q0: np.ndarray, q1: np.ndarray, seed: int,
-                ignore: frozenset[str] = frozenset(), budget: int = PLANNING_BUDGET) -> list[np.ndarray] | None:
+                ignore: frozenset[str] = frozenset(),
+                budget: int = PLANNING_BUDGET) -> list[np.ndarray] | None:
     """An RRT-Connect path q0 -> q1 in the planning scene, rope-shortcut; None if none within
     `budget` validity checks, or if q0 or q1 collides."""
     try:

@@ -229,7 +229,8 @@ def arm_overlaps(world: "World", arm: str, allow: Allowance) -> list[tuple[str, 
                 if mover == body and name == allow.obj and allow.arm == arm and (
                         allow.whole_arm or cp[3] in FINGER_LINKS):
                     continue
-                link = world.robot.link_names.get((body, cp[3]), f"{arm}_arm") if mover == body else mover_name
+                link = (world.robot.link_names.get((body, cp[3]), f"{arm}_arm") if mover == body
+                        else mover_name)
                 found.append((link, name, -cp[8]))
                 break
     return found

@@ -316,7 +316,8 @@ def _validate_extent(spec: WorldSpec) -> None:
             coords.append(("a corner", float(corners.flat[np.argmax(np.abs(corners))])))
         parts.append(("table", t.name, coords, t.yaw))
     for w in spec.walls:
-        parts.append(("wall", w.name, [("from x", w.x0), ("from y", w.y0), ("to x", w.x1), ("to y", w.y1)], 0.0))
+        ends = [("from x", w.x0), ("from y", w.y0), ("to x", w.x1), ("to y", w.y1)]
+        parts.append(("wall", w.name, ends, 0.0))
     for o in spec.objects:
         parts.append(("object", o.name, [("x", o.x), ("y", o.y)], o.yaw))
     parts.append(("robot", "robot", [("x", spec.robot.x), ("y", spec.robot.y)], spec.robot.yaw))
@@ -328,7 +329,8 @@ def _validate_extent(spec: WorldSpec) -> None:
                 raise SpecError(f"world {spec.name}: {label} {what} outside ±{WORLD_LIMIT:g} m "
                                 "(world coordinates are bounded)", name)
         if not abs(yaw) <= YAW_LIMIT:
-            raise SpecError(f"world {spec.name}: {label} yaw {yaw:g} rad is outside ±{YAW_LIMIT:g} rad", name)
+            raise SpecError(f"world {spec.name}: {label} yaw {yaw:g} rad is outside "
+                            f"±{YAW_LIMIT:g} rad", name)
 
 
 def _validate_table(world: str, t: TableSpec) -> None:
@@ -377,7 +379,8 @@ def _validate_wall(world: str, w: WallSpec) -> None:
     if not w.length >= MIN_WALL_LENGTH:
         raise SpecError(f"world {world}: wall {w.name} is {w.length:g} m long, shorter than "
                         f"{MIN_WALL_LENGTH:g} m", w.name)
-    for what, v, (lo, hi) in (("thickness", w.thickness, WALL_THICKNESSES), ("height", w.height, WALL_HEIGHTS)):
+    for what, v, (lo, hi) in (("thickness", w.thickness, WALL_THICKNESSES),
+                              ("height", w.height, WALL_HEIGHTS)):
         if not lo <= v <= hi:
             raise SpecError(f"world {world}: wall {w.name} {what} {v:g} m is outside {lo:g}-{hi:g} m", w.name)
 

@@ -1,13 +1,15 @@
 """The simulated kitchen: one pybullet DIRECT client per World, a simulated clock, and a log.
 
-`World(spec, seed)` builds floor, solid tables, mugs and the two-armed robot, and offers the
-process-module operations (navigate, perceive, pick_up, put_down). The robot decides on its
-beliefs (its believed base pose, perceived object poses); outcomes come from the physics.
+`World(spec, seed)` builds floor, solid tables, mugs and the two-armed robot with its head
+camera, and offers the process-module operations (navigate, perceive, pick_up, put_down). The
+robot decides on its beliefs (its believed base pose, perceived object poses); outcomes come
+from the physics.
 """
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,6 +19,9 @@ from projection.geometry import Pose2D
 from projection.log import LogRecord, plain
 from projection.outcome import Outcome
 from projection.specs import NoiseSpec, TableSpec, WorldSpec
+
+if TYPE_CHECKING:
+    from projection.perception import View
 
 SOLVER_ITERATIONS = 50
 """Constraint solver iterations per step (Bullet's default). 20 steps 1.5x faster and gave the
@@ -41,7 +46,13 @@ def check_seed(seed: int) -> None:
 
 
 class World:
-    """A pybullet simulation of a WorldSpec with its own client, clock, beliefs and log."""
+    """A pybullet simulation of a WorldSpec with its own client, clock, beliefs and log.
+
+    `fast=False` runs the slower reference implementation of the same projection (the robot's
+    visual meshes loaded, the floor grid of the whole map rebuilt cell by cell, free-space arm
+    motions and every navigation settle stepped in the physics): the baseline of
+    benchmarks/projection.py.
+    """
 
     def __init__(self, spec: WorldSpec, seed: int = 0, *,
                  solver_iterations: int = SOLVER_ITERATIONS, fast: bool = True) -> None:
@@ -78,7 +89,7 @@ class World:
         self.log: list[LogRecord] = []
         self.robot_belief: Pose2D = spec.robot.pose
         self.beliefs: dict[str, Belief] = {}
-        self.views: dict[str, object] = {}  # perception's View of each object at its stand
+        self.views: dict[str, "View"] = {}  # perception's estimate of each object at its stand
         self.stand = 0
         self.head = HEAD_REST
         self.held: dict[str, object] = {}

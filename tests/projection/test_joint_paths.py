@@ -36,9 +36,10 @@ def test_a_transit_blocked_for_straight_paths_is_planned_around_the_held_mug(hol
     assert plan.ok and len(plan.transit) >= 2
     path = [w.commanded["right"], *plan.transit]
     ps = w.planning
-    assert not any(ps.path_collides("right", a, b, ignore=frozenset({"cup-2"})) for a, b in zip(path, path[1:]))
-    model_lower, model_upper = grasping.kin.panda_model().lower, grasping.kin.panda_model().upper
-    assert all(np.all(q >= model_lower - 1e-9) and np.all(q <= model_upper + 1e-9) for q in plan.transit)
+    ignore = frozenset({"cup-2"})
+    assert not any(ps.path_collides("right", a, b, ignore=ignore) for a, b in zip(path, path[1:]))
+    model = grasping.kin.panda_model()
+    assert all(np.all(q >= model.lower - 1e-9) and np.all(q <= model.upper + 1e-9) for q in plan.transit)
 
 
 def test_the_planner_is_deterministic_in_its_seed(holding_left):
