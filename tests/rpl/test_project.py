@@ -110,9 +110,10 @@ def test_a_plan_without_world_is_an_error(tmp_path, capsys):
 
 def test_the_robot_drives_around_a_wall(tmp_path, capsys):
     world = tmp_path / "walled.rpl"
+    # 1 m high: the base has to go around it, the head camera (1.4 m) sees the cups over it
     world.write_text("""(def-world walled
   (table table-1 :x 1.1 :y 0.0 :size (1.0 2.4) :height 0.75)
-  (wall middle :from (-0.5 -0.2) :to (-0.5 2.0) :thickness 0.15)
+  (wall middle :from (-0.5 -0.2) :to (-0.5 2.0) :thickness 0.15 :height 1.0)
   (object cup-1 :type cup :on table-1 :x 0.75 :y 0.2 :yaw 1.0708)
   (object cup-2 :type cup :on table-1 :x 0.75 :y -0.2 :yaw 2.0708)
   (robot :x -1.8 :y 1.0 :yaw 0.0))""")
@@ -147,3 +148,25 @@ def test_pick_and_place_example(tmp_path, capsys):
     [s] = engine.query("(and (task-ended-at 1 ?t) (holds (loc cup-2 (pose ?x ?y ?z ?yaw)) (at ?t)))")
     assert abs(s["?x"] - 0.8) < 0.03 and abs(s["?y"] + 0.6) < 0.03
     assert list(engine.query("(and (task-ended-at 1 ?t) (holds (object-in-hand ?o ?a) (at ?t)))")) == []
+
+
+def test_a_reused_world_gives_the_trace_of_a_fresh_one(tmp_path):
+    from projection.world import World
+    from projection.worldfile import load_world
+    from rpl.program import load_program
+    from rpl.projector import project as run
+
+    program, spec = load_program([PLAN]), load_world(WORLD)
+
+    def text(projection, name):
+        path = tmp_path / name
+        projection.trace.save(path)
+        return path.read_text()
+
+    with run(program, spec, 2) as fresh:
+        expected = text(fresh, "fresh.jsonl")
+    with World(spec, seed=5) as world:
+        first = text(run(program, spec, 2, world=world), "first.jsonl")
+        run(program, spec, 7, world=world)
+        again = text(run(program, spec, 2, world=world), "again.jsonl")
+    assert first == expected and again == expected

@@ -219,7 +219,7 @@ def test_a_pipe_accumulates_lines_and_goes_on_after_errors(env):
     assert proc.stdout == "?x = 1 ;\n?x = 2.\n?x = 1.\n"
     assert proc.stderr.splitlines() == [
         "error: undefined predicate frob/0 called as (frob)",
-        "error: unknown command :nope (commands: :help :load :project :tasks :hy :quit)",
+        "error: unknown command :nope (commands: :help :load :project :tasks :hy :flaws :transform :place :quit)",
         "error: <query>:1:1: unbalanced '(': no ')' closes it (end of input)"]
     assert proc.returncode == 1  # some input gave an error
 
@@ -257,7 +257,7 @@ def test_trace_file_and_rules_at_start(env, tmp_path, rules):
         "?t = 1,", "?g = (achieve (entity-picked-up cup-1)).", "?x = bob."]
     assert '   1  failed     0.0     2.5  (achieve (entity-picked-up cup-1))  ! (grasp-failed "slipped")' \
         in proc.stdout
-    assert "flaws and transformation rules are skipped" in proc.stderr
+    assert proc.stderr.strip().endswith("rules.rpl: 3 clauses, 1 flaw")
 
 
 def test_bad_command_line_is_one_line(env):
@@ -312,9 +312,9 @@ def test_session_names_for_completion(rules):
 def test_commands_report_bad_input():
     session = Session()
     out = io.StringIO()
-    with pytest.raises(InputError, match=r"unknown command :place \(commands: :help :load "
-                                         r":project :tasks :hy :quit\)"):
-        find_command("place")
+    with pytest.raises(InputError, match=r"unknown command :nonsense \(commands: :help :load "
+                                         r":project :tasks :hy :flaws :transform :place :quit\)"):
+        find_command("nonsense")
     for text, message in [(":project", "no plan is loaded"), (":project --seed x", "invalid int"),
                           (":tasks now", "takes no arguments"), (":load a b", "takes one file")]:
         with pytest.raises(InputError, match=message):

@@ -110,8 +110,8 @@ def test_the_output_is_checked_before_any_projection(capsys):
 
 def test_cups_too_far_apart_are_not_merged_and_the_explanation_says_why(tmp_path, capsys):
     out = tmp_path / "same.rpl"
-    code = main(["transform", "--json", str(EXAMPLES / "two-cups.rpl"), "--seeds", "1", "--set", "cup-1.y=1.15",
-                 "--set", "cup-2.y=-1.15", "--set", "robot.y=0.1", "-o", str(out)])
+    code = main(["transform", "--json", str(EXAMPLES / "two-cups.rpl"), "--seeds", "1", "--set", "cup-1.y=0.9",
+                 "--set", "cup-2.y=-0.9", "--set", "robot.y=0.1", "-o", str(out)])
     report = json.loads(capsys.readouterr().out)
     assert code == 0 and report["applied"] == [] and "replace-task-code" not in report["diff"]
     [note] = report["notes"]
