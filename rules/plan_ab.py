@@ -92,9 +92,8 @@ def run_distance(plan_file: str, distance: float, handles: str, seeds: Sequence[
 
     program = load_program([plan_file])
     spec = world(distance, handles, seeds[0])
-    projector = WorldProjector(program, spec, None, "arplace", model_path, threshold)
-    rules = load_rules()
-    result = Planner(program, rules, projector, seeds, max_iterations=2).run()
+    with WorldProjector(program, spec, None, "arplace", model_path, threshold) as projector:
+        result = Planner(program, load_rules(), projector, seeds, max_iterations=2).run()
     merged = [e.probability for e in result.evaluations if e.probability is not None]
     rejected = "; ".join(s.why for s in result.steps if not s.accepted and s.outcome is not None)
     if not result.applied and not rejected:

@@ -117,17 +117,33 @@ class WorldProjector:
         self.program, self.spec, self.plan = program, spec, plan
         self.strategy, self.model_path, self.threshold = strategy, model_path, threshold
         self._model = None
+        self._world = None
 
     def __call__(self, replacements: dict[Term, Term], seed: int) -> Run:
-        """The plan with `replacements` projected with `seed`."""
+        """The plan with `replacements` projected with `seed` (in one world, reset each time)."""
+        from projection.world import World
         from rpl.projector import location_strategy, project
 
+        if self._world is None:
+            self._world = World(self.spec, seed)
         resolvers = location_strategy(self.strategy, self.model_path)
-        with project(self.program, self.spec, seed, self.plan, resolvers=resolvers,
+        with project(self.program, self.spec, seed, self.plan, world=self._world, resolvers=resolvers,
                      replacements=replacements) as projection:
             result = projection.result
             return Run(projection.trace, result.success, projection.duration,
                        "" if result.success else _failure_text(result))
+
+    def close(self) -> None:
+        """Close the world the projections ran in."""
+        if self._world is not None:
+            self._world.close()
+            self._world = None
+
+    def __enter__(self) -> "WorldProjector":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
     def places(self, trace: "Trace") -> PlaceReasoner:
         """The ARPlace predicates for a trace of this world."""

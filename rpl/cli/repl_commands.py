@@ -245,9 +245,9 @@ def transform(session: Session, text: str, out: TextIO) -> None:
         raise InputError(":transform: --seeds must be at least 1")
     program = session.plan.program
     main = program.main_plan()
-    projector = WorldProjector(program, session.world_spec(), main.name.name, threshold=session.threshold)
     seeds = range(session.seed, session.seed + args.seeds)
-    result = Planner(program, session.rules(), projector, seeds).run()
+    with WorldProjector(program, session.world_spec(), main.name.name, threshold=session.threshold) as projector:
+        result = Planner(program, session.rules(), projector, seeds).run()
     out.write(f"before: {result.before.summary()}\n")
     for step in result.steps:
         if step.outcome is not None or step.match.why_not:

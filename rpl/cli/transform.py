@@ -65,9 +65,8 @@ def run(args: argparse.Namespace) -> int:
     check_outputs([args.plan_file, path, args.model, *args.rules], {"-o": out}, {"-o": ".rpl"})
     seeds = range(args.seed, args.seed + args.seeds)
     try:
-        projector = WorldProjector(program, spec, plan.name.name, args.strategy, args.model, args.threshold)
-        planner = Planner(program, rule_set, projector, seeds, max_iterations=args.iterations)
-        result = planner.run()
+        with WorldProjector(program, spec, plan.name.name, args.strategy, args.model, args.threshold) as projector:
+            result = Planner(program, rule_set, projector, seeds, max_iterations=args.iterations).run()
     except ValueError as e:  # a model file that does not load
         raise InputError(str(e)) from None
     with open(args.plan_file, encoding="utf-8") as f:
