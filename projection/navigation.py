@@ -55,6 +55,23 @@ class Path:
         return self.length / LINEAR_SPEED + self.turning / ANGULAR_SPEED + SETTLE_TIME
 
 
+def truncated(path: Path, length: float) -> Path:
+    """The first `length` metres of a path (its turns on the way kept); the end faces the way
+    it was driving."""
+    poses, done = [path.waypoints[0]], 0.0
+    for a, b in zip(path.waypoints, path.waypoints[1:]):
+        step = math.dist(a[:2], b[:2])
+        if done + step >= length and step > 0:
+            f = (length - done) / step
+            poses.append((a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f, math.atan2(b[1] - a[1], b[0] - a[0])))
+            break
+        poses.append(b)
+        done += step
+    total = sum(math.dist(a[:2], b[:2]) for a, b in zip(poses, poses[1:]))
+    turning = sum(abs(wrap_angle(b[2] - a[2])) for a, b in zip(poses, poses[1:]))
+    return Path(tuple(poses), total, turning)
+
+
 def backed_off(grid: FloorGrid, pose: Pose2D, radius: float, limit: float = 1.0) -> Pose2D:
     """The pose moved straight backwards until it has `radius` clearance (at most `limit` m)."""
     d = 0.0
@@ -172,11 +189,13 @@ def goal_problem(world: "World", goal: Pose2D) -> str:
     return ""
 
 
-def navigate(world: "World", goal: Pose2D) -> Outcome:
+def navigate(world: "World", goal: Pose2D, stop_before: float = 0.0) -> Outcome:
     """Drive to `goal` (x, y, yaw); the belief becomes the goal, the truth carries Σ_rob error.
 
-    A goal inside a table or wall, or off the map, fails at once; one that leaves the base
-    overlapping a table is driven to, and the collision is what fails.
+    With `stop_before` the base stops that many metres of path before the goal (facing the way
+    it drove), if the path is longer: to look at the scene on the way. A goal inside a table or
+    wall, or off the map, fails at once; one that leaves the base overlapping a table is driven
+    to, and the collision is what fails.
     """
     goal = (float(goal[0]), float(goal[1]), float(goal[2]))
     problem = goal_problem(world, goal)
@@ -186,6 +205,9 @@ def navigate(world: "World", goal: Pose2D) -> Outcome:
     if path is None:
         world.advance(FAILED_SEARCH_TIME)
         return op.fail(problem or "no-path")
+    if stop_before > 0 and path.length > stop_before:
+        path = truncated(path, path.length - stop_before)
+        goal = path.waypoints[-1]
     collisions = motion.CollisionLog(world)
     stow_arms(world, collisions)
     offset = _belief_to_truth(world)

@@ -298,11 +298,12 @@ class World:
 
     # -- process modules ---------------------------------------------------------------------
 
-    def navigate(self, goal: Pose2D) -> Outcome:
-        """Drive the base to a goal pose (x, y, yaw) around the tables; see projection.navigation."""
+    def navigate(self, goal: Pose2D, stop_before: float = 0.0) -> Outcome:
+        """Drive the base to a goal pose (x, y, yaw) around the tables, or stop `stop_before`
+        metres of path before it; see projection.navigation."""
         from projection.navigation import navigate
 
-        return navigate(self, goal)
+        return navigate(self, goal, stop_before)
 
     def perceive(self, name: str) -> Outcome:
         """Estimate an object's pose; the belief is in the outcome; see projection.perception."""

@@ -9,13 +9,14 @@ never becomes Python recursion). `rpl check` and the interpreter both read this 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable
 
 from reasoning.unify import match
 from rpl.designators import Designator, is_designator_form, to_term
 from rpl.failures import PlanError, PlanFailure, is_a
-from rpl.process import pose_term, within
+from rpl.process import numbers, pose_term, within
 from rpl.sexp import NIL, List, Span, Symbol, Term, Var, read, to_text
 
 if TYPE_CHECKING:
@@ -26,6 +27,13 @@ Run = Callable[["Interpreter", List, "Env", "Task | None"], Any]
 """A form's meaning: a generator the interpreter drives, or a plain function for forms that
 need no sub-computation."""
 NAVIGATE = read("(achieve (loc robot ?location))", "<rpl>")
+APPROACH = read("(perform (an action (type navigate) (goal ?location) (stop-before ?distance)))", "<rpl>")
+LOOK_FROM = 3.0
+"""An at-location whose place is farther than this (m) stops on the way to look again."""
+LOOK_AHEAD = 1.0
+"""How far (m of path) before the place the robot stops to look at the location's objects."""
+REDIRECT_TOLERANCE = 0.10
+"""A place that moved by more than this (m) when resolved again redirects the navigation."""
 
 
 class ShapeError(PlanError):
@@ -268,6 +276,8 @@ def at_location(interp: "Interpreter", form: List, env: "Env", task: "Task | Non
         for obj in unseen_objects(interp, location):
             yield look_at(interp, obj, t)
         pose = interp.resolve(location, t).pose
+        if location_objects(location) and _distance(interp.pm.robot_pose(), pose) > LOOK_FROM:
+            pose = yield approach_and_look(interp, location, pose, t)
         if not within(interp.pm.robot_pose(), pose, *interp.tolerance):
             yield achieve(interp, NAVIGATE, {Var("location"): pose_term(pose)}, t)
             if not within(interp.pm.robot_pose(), pose, *interp.tolerance):
@@ -276,10 +286,36 @@ def at_location(interp: "Interpreter", form: List, env: "Env", task: "Task | Non
     return (yield interp.run_task("at-location", goal, form, label, task, body, original))
 
 
+def location_objects(location: Designator) -> list[Designator]:
+    """The object designators a location names."""
+    return [o for o in location.get_all("object") if isinstance(o, Designator)]
+
+
+def _distance(a, b) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+def approach_and_look(interp: "Interpreter", location: Designator, pose, task: "Task"):
+    """Least commitment on the way: drive until LOOK_AHEAD before the place, look at the
+    location's objects again (closer, so better), resolve the location again, and if its place
+    moved by more than REDIRECT_TOLERANCE record `(location-redirected TASK FROM TO P)`. The
+    place to go to now."""
+    held = set(interp.pm.holding().values())
+    yield perform(interp, APPROACH, {Var("location"): pose_term(pose), Var("distance"): LOOK_AHEAD}, task)
+    for obj in location_objects(location):
+        if obj.name not in held:
+            yield look_at(interp, obj, task)
+    resolution = interp.resolve(location, task)
+    if _distance(resolution.pose, pose) > REDIRECT_TOLERANCE:
+        p = Symbol("unknown") if resolution.probability is None else numbers([resolution.probability])[0]
+        interp.tree.event(task, List((Symbol("location-redirected"), task.id, pose_term(pose),
+                                      pose_term(resolution.pose), p)))
+    return resolution.pose
+
+
 def unseen_objects(interp: "Interpreter", location: Designator) -> list[Designator]:
     """The object designators of a location the robot has no belief about yet."""
-    return [o for o in location.get_all("object")
-            if isinstance(o, Designator) and interp.pm.known_belief(o) is None]
+    return [o for o in location_objects(location) if interp.pm.known_belief(o) is None]
 
 
 def look_at(interp: "Interpreter", obj: Designator, parent: "Task"):

@@ -50,7 +50,7 @@ def name_of(value: Any) -> str:
 
 
 ACTIONS: dict[str, tuple[str, ...]] = {
-    "navigate": ("goal",),
+    "navigate": ("goal",),  # and (stop-before D) to stop D metres of the way before the goal
     "pick-up": ("object",),
     "put-down": ("object", "location"),
 }
@@ -78,8 +78,8 @@ class ProcessModules:
         """Find the object `designator` describes and estimate its pose."""
         raise NotImplementedError
 
-    def navigate(self, pose: Pose2D) -> None:
-        """Drive the base to `pose`."""
+    def navigate(self, pose: Pose2D, stop_before: float = 0.0) -> None:
+        """Drive the base to `pose`, or stop `stop_before` metres of the way before it."""
         raise NotImplementedError
 
     def pick_up(self, obj: Designator, arm: str) -> None:
@@ -117,7 +117,11 @@ class ProcessModules:
         """Run the primitive that action designator `action` describes."""
         kind = check_action(action)
         if kind == "navigate":
-            return self.navigate(pose_of(action.get("goal"), action.span))
+            stop = action.get("stop-before")
+            if stop is not None and not (isinstance(stop, (int, float)) and not isinstance(stop, bool)
+                                         and 0 <= stop < 100):
+                raise PlanError(f"action {action}: (stop-before D) takes a distance in metres", action.span)
+            return self.navigate(pose_of(action.get("goal"), action.span), float(stop or 0.0))
         obj = action.get("object")
         if not isinstance(obj, Designator) or obj.kind is not Symbol("object"):
             raise PlanError(f"action {action}: (object O) must hold an object designator", action.span)

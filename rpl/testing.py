@@ -82,9 +82,15 @@ class InMemoryProcessModules(ProcessModules):
         self._act("perceive", designator)
         raise PlanFailure("object-not-found", f"no object matches {designator}")
 
-    def navigate(self, pose: Pose2D) -> None:
-        """Move the robot to `pose` (plus `arrival_error`) after the navigate duration."""
+    def navigate(self, pose: Pose2D, stop_before: float = 0.0) -> None:
+        """Move the robot to `pose` (plus `arrival_error`) after the navigate duration; with
+        `stop_before`, to the point that far before it on the straight line."""
         self._act("navigate", pose)
+        d = math.hypot(pose[0] - self.pose[0], pose[1] - self.pose[1])
+        if stop_before > 0 and d > stop_before:
+            f = 1 - stop_before / d
+            pose = (self.pose[0] + (pose[0] - self.pose[0]) * f, self.pose[1] + (pose[1] - self.pose[1]) * f,
+                    math.atan2(pose[1] - self.pose[1], pose[0] - self.pose[0]))
         e = self.arrival_error
         self.pose = pose
         if self.trace is not None:

@@ -127,9 +127,9 @@ class WorldProcessModules(ProcessModules):
         name = self.object_for(designator)
         return self._outcome("perceive", self.world.perceive(name), name).belief
 
-    def navigate(self, pose: Pose2D) -> None:
-        """Drive to `pose` around the tables."""
-        self._outcome("navigate", self.world.navigate(pose), f"to {to_text(pose_term(pose))}")
+    def navigate(self, pose: Pose2D, stop_before: float = 0.0) -> None:
+        """Drive to `pose` around the tables (or stop `stop_before` metres of path before it)."""
+        self._outcome("navigate", self.world.navigate(pose, stop_before), f"to {to_text(pose_term(pose))}")
 
     def pick_up(self, obj: Designator, arm: str) -> None:
         """Grasp the object by its handle and lift it."""
