@@ -34,10 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the ARPlace model of the ARPlace predicates (default: the shipped model)")
     parser.add_argument("--threshold", type=probability, default=0.85, metavar="P",
                         help="merged probability optimized-action-location needs (default 0.85)")
-    parser.add_argument("--ignore", action="append", metavar="FORM",
-                        default=["def-plan", "def-goal", "def-world", "use-world", "def-flaw",
-                                 "def-tr-rule"],
-                        help="skip top-level forms with this head in the files (repeatable)")
+    parser.add_argument("--ignore", action="append", metavar="FORM", default=[],
+                        help="also skip top-level forms with this head in the files (repeatable; "
+                             "plans, goals, worlds and rules are always left to their readers)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -48,11 +47,14 @@ def run(args: argparse.Namespace) -> int:
     from reasoning import Engine, ReasoningError, Trace, UndefinedFunction, UndefinedPredicate
     from reasoning.extensions import load_extension
 
+    from rpl import toplevel
+
+    others = frozenset(h.name for h in toplevel.heads_not_of("reasoning"))
     engine = Engine(step_limit=args.step_limit)
     for path in args.extension:
         load_extension(engine, path)
     for path in args.file:
-        engine.consult_forms(_read(path), file=path, ignore=frozenset(args.ignore))
+        engine.consult_forms(_read(path), file=path, ignore=others | frozenset(args.ignore))
     trace = Trace.load(args.trace) if args.trace else None
     if trace is not None:
         engine.use_trace(trace)
