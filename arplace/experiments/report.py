@@ -1,0 +1,141 @@
+"""What an experiment writes: its run's provenance, markdown tables, and the files of `--out DIR`.
+
+Each experiment's result has `as_dict()` (the JSON), `table()` (markdown) and
+`fragment(pictures)` (a markdown section for DIR/report.md: our numbers next to the paper's, the
+exact command, the model's data hashes). `write_outputs` puts, for an experiment NAME,
+DIR/NAME.md (the table), DIR/NAME.json, DIR/NAME-fragment.md and its pictures (DIR/NAME*.png)
+into DIR, each file atomically; `fragment_of(result)` returns the fragment that links them.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from typing import Callable, Protocol, Sequence
+
+from arplace.files import atomic_path
+from arplace.model import Model
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """How a result was made: the command, the model (`model_info`), the seed, the executor,
+    the wall time (s) and the physical trials run."""
+
+    command: str
+    model: dict
+    seed: int
+    executor: str
+    wall: float = 0.0
+    trials: int = 0
+    extra: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        """Plain data."""
+        return {"command": self.command, "model": self.model, "seed": self.seed,
+                "executor": self.executor, "wall_s": round(self.wall, 3), "physical_trials": self.trials,
+                **self.extra}
+
+    def lines(self) -> list[str]:
+        """Markdown lines: the command and the model."""
+        hashes = ", ".join(f"{arm} `{h[:16]}`" for arm, h in sorted(self.model["data_hash"].items()))
+        return [f"Command: `{self.command}`  ",
+                f"Model: `{self.model['path']}` (made by `{self.model['command']}`; data SHA-256 "
+                f"{hashes})  ",
+                f"{self.trials} physical trials on {self.executor}, {self.wall:.0f} s wall."]
+
+
+def merged(*parts: dict) -> dict:
+    """The union of dicts whose keys must not collide (a collision is a ValueError)."""
+    out: dict = {}
+    for part in parts:
+        clash = set(out) & set(part)
+        if clash:
+            raise ValueError(f"keys given twice: {', '.join(sorted(clash))}")
+        out.update(part)
+    return out
+
+
+def model_info(model: Model) -> dict:
+    """The model's provenance: its file, the command that made it, each arm's data hash."""
+    return {"path": str(model.metadata.get("path") or "(in memory)"),
+            "command": model.metadata.get("command") or "unknown",
+            "package_version": model.metadata.get("package_version"),
+            "data_hash": {arm: m.data_hash for arm, m in model.arms.items()}}
+
+
+def plain(value: object) -> object:
+    """JSON-able data: NaN becomes None, numpy scalars and arrays plain Python, tuples lists."""
+    import numpy as np
+
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return plain(value.tolist())
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return None if math.isnan(value) else float(value)
+    return value
+
+
+def markdown_table(headers: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
+    """A markdown table; floats are printed as given (format them before)."""
+    line = lambda cells: "| " + " | ".join(str(c) for c in cells) + " |"  # noqa: E731
+    return "\n".join([line(headers), line(["---"] * len(headers))] + [line(r) for r in rows])
+
+
+def number(value: float | None, digits: int = 2) -> str:
+    """A number for a table: fixed digits, '—' for None or NaN."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "—"
+    return f"{value:.{digits}f}"
+
+
+def p_text(p: float) -> str:
+    """A p-value for a table: 3 significant digits, '< 0.001' below."""
+    return "< 0.001" if p < 0.001 else f"{p:.3g}"
+
+
+class Result(Protocol):
+    """What `write_outputs` needs of an experiment's result."""
+
+    name: str
+    info: RunInfo
+
+    def as_dict(self) -> dict: ...
+    def table(self) -> str: ...
+    def fragment(self, pictures: Sequence[str] = ()) -> str: ...
+
+
+def fragment_of(result: Result, pictures: Sequence[str] = ()) -> str:
+    """The markdown fragment of DIR/report.md for a result (pictures: file names in DIR)."""
+    return result.fragment(pictures)
+
+
+def write_outputs(result: Result, folder: str | os.PathLike,
+                  pictures: dict[str, Callable[[str], None]]) -> list[str]:
+    """Write the table, JSON, pictures and fragment of a result into `folder` (created if
+    missing); `pictures` maps file names to functions that draw into a path. The paths written."""
+    folder = os.fspath(folder)
+    os.makedirs(folder, exist_ok=True)
+    written = []
+    for name, draw in pictures.items():
+        path = os.path.join(folder, name)
+        draw(path)
+        written.append(path)
+    texts = {f"{result.name}.md": result.table() + "\n",
+             f"{result.name}.json": json.dumps(plain(result.as_dict()), indent=2, allow_nan=False) + "\n",
+             f"{result.name}-fragment.md": fragment_of(result, list(pictures)) + "\n"}
+    for name, text in texts.items():
+        path = os.path.join(folder, name)
+        with atomic_path(path) as tmp:
+            tmp.write_text(text, encoding="utf-8")
+        written.append(path)
+    return written

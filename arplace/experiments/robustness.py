@@ -1,0 +1,217 @@
+"""Robustness of ARPLACE against FIXED under state-estimation uncertainty (section 6.2, figure 19).
+
+Each trial draws a true object pose uniformly from the model's learned range of (Δx_obj, Δψ_obj)
+(the intersection over its arms) and y uniformly in Y_RANGE along the edge, then a perceived pose
+and an arrival error (`arplace.experiments.decisions`). Both strategies decide on the same
+perceived pose with the same arm and meet the same arrival error (common random numbers); the
+physics decides each outcome.
+
+Uncertainty levels: σ applies to every axis of the object belief, σ_Δx = σ_y = σ (m) and
+σ_Δψ = σ (rad), as the paper varies σ_ΔxΔx and σ_ΔψΔψ together (it names no unit change between
+them); y is included because an object's place along the edge is perceived as badly as its
+distance from it, and it is the only perceived value that moves FIXED. The robot's σ applies to
+both axes, σ_Δx_rob = σ_Δy_rob. Three panels: σ_obj over SIGMAS with σ_rob = 0.05; σ_rob over
+SIGMAS with σ_obj = 0.05; both together. A (σ_obj, σ_rob) pair that appears in several panels
+(0.05, 0.05) is run once and reported in each.
+
+Rows {vary, sigma, arplace, fixed, p_value}: success ratios and the p-value of the χ² test on
+the 2x2 table of successes and failures (scipy `chi2_contingency`), as the paper's figure.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from typing import Sequence
+
+import numpy as np
+
+from arplace.cells import TrialConditions
+from arplace.executors import ExecutorChoice
+from arplace.experiments import stats
+from arplace.experiments.decisions import Uncertainty, physical_trial, sample_decision
+from arplace.experiments.report import RunInfo, markdown_table, merged, model_info, number, p_text
+from arplace.experiments.strategies import SAMPLES, STRATEGIES, choose_arm, decide
+from arplace.experiments.trials import run_trials, trial_rng
+from arplace.model import Model
+
+EXPERIMENT = "robustness"
+"""The experiment's name in seeds and file names."""
+
+PANELS = ("object", "robot", "both")
+"""What each panel varies: σ_obj, σ_rob, or both together."""
+
+SIGMAS = (0.0, 0.05, 0.10, 0.15, 0.20)
+"""The paper's uncertainty levels (m for positions, rad for Δψ)."""
+
+OTHER_SIGMA = 0.05
+"""The fixed σ of the uncertainty a panel does not vary."""
+
+Y_RANGE = (-0.25, 0.25)
+"""Where the true object stands along the edge (m); the table is 3 m long."""
+
+DONE_WHEN_SIGMA = 0.10
+"""Issue 12: ARPLACE at least as good as FIXED wherever σ_obj is at least this."""
+
+PAPER = {"object": "ARPLACE > FIXED, significant at every σ_obj",
+         "robot": "ARPLACE > FIXED; not significant for σ_rob > 0.10",
+         "both": "ARPLACE > FIXED, significant for σ < 0.15; both < 0.5 for σ > 0.15"}
+"""The paper's findings per panel (section 6.2; figure 19 gives no numbers in the text)."""
+
+
+def condition_key(obj_sigma: float, rob_sigma: float) -> str:
+    """The name of an uncertainty condition in the trial seeds."""
+    return f"obj={obj_sigma:.6g},rob={rob_sigma:.6g}"
+
+
+def panel_conditions(sigmas: Sequence[float] = SIGMAS,
+                     other: float = OTHER_SIGMA) -> list[tuple[str, float, float, float]]:
+    """(vary, sigma, σ_obj, σ_rob) of every bar pair, panel by panel."""
+    out = []
+    for vary in PANELS:
+        for s in sigmas:
+            s = float(s)
+            obj, rob = {"object": (s, other), "robot": (other, s), "both": (s, s)}[vary]
+            out.append((vary, s, obj, rob))
+    return out
+
+
+def learned_range(model: Model) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The object poses ((Δx lo, hi), (Δψ lo, hi)) inside every arm's learned range."""
+    ranges = [m.object_range for m in model.arms.values()]
+    (xlo, xhi) = (max(r[0][0] for r in ranges), min(r[0][1] for r in ranges))
+    (plo, phi) = (max(r[1][0] for r in ranges), min(r[1][1] for r in ranges))
+    if xlo > xhi or plo > phi:
+        raise ValueError("the model's arms have no object poses in common")
+    return (xlo, xhi), (plo, phi)
+
+
+@dataclass(frozen=True)
+class RobustnessRow:
+    """One pair of bars: success ratios, their χ² p-value, counts, the model's mean predicted
+    success at the cells each strategy chose, the share of ARPlace samples held at the edge of
+    the learned range (`clamped`), and the failure reasons per strategy."""
+
+    vary: str
+    sigma: float
+    arplace: float
+    fixed: float
+    p_value: float
+    trials: int
+    arplace_successes: int
+    fixed_successes: int
+    arplace_predicted: float
+    fixed_predicted: float
+    obj_sigma: float
+    rob_sigma: float
+    clamped: float
+    arplace_failures: dict
+    fixed_failures: dict
+
+
+@dataclass(frozen=True)
+class RobustnessResult:
+    """The rows of the three panels and how they were made."""
+
+    rows: tuple[RobustnessRow, ...]
+    trials: int
+    grasp_belief: str
+    info: RunInfo
+    name: str = EXPERIMENT
+
+    def shortfalls(self) -> list[RobustnessRow]:
+        """Rows with σ_obj >= 0.10 where ARPLACE did worse than FIXED (issue 12's "Done when")."""
+        return [r for r in self.rows if r.obj_sigma >= DONE_WHEN_SIGMA - 1e-12
+                and r.arplace < r.fixed]
+
+    def as_dict(self) -> dict:
+        """Plain data: the rows and the run."""
+        return merged({"experiment": self.name, "trials": self.trials,
+                       "grasp_belief": self.grasp_belief, "rows": [asdict(r) for r in self.rows]},
+                      self.info.as_dict())
+
+    def table(self) -> str:
+        """The rows as a markdown table."""
+        return markdown_table(
+            ["vary", "σ", "ARPLACE", "FIXED", "p (χ²)", "P model, ARPLACE", "P model, FIXED"],
+            [[r.vary, number(r.sigma), number(r.arplace), number(r.fixed), p_text(r.p_value),
+              number(r.arplace_predicted), number(r.fixed_predicted)] for r in self.rows])
+
+    def fragment(self, pictures: Sequence[str] = ()) -> str:
+        """The section of DIR/report.md: table, pictures, the paper's findings, the verdict."""
+        lines = ["## Robustness: ARPLACE against FIXED (section 6.2, figure 19)", "",
+                 f"{self.trials} trials per bar; σ_obj applies to Δx_obj, y (m) and Δψ_obj (rad), "
+                 f"σ_rob to both base axes; the other uncertainty is {OTHER_SIGMA}. Grasp belief: "
+                 f"{self.grasp_belief}. \"P model\": the model's mean success probability at the "
+                 "cells each strategy chose.", "", self.table(), ""]
+        lines += [f"![figure 19]({p})" for p in pictures] + ([""] if pictures else [])
+        lines += ["Paper (section 6.2; figure 19 gives its bars without numbers in the text):", ""]
+        lines += [f"- {panel}: {text}" for panel, text in PAPER.items()]
+        short = self.shortfalls()
+        lines += ["", "Issue 12 (ARPLACE at least as good as FIXED wherever σ_obj >= 0.10): "
+                  + ("met." if not short else "not met at " + ", ".join(
+                      f"{r.vary} σ {r.sigma:.2f} ({r.arplace:.2f} vs {r.fixed:.2f}, "
+                      f"p {p_text(r.p_value)})" for r in short) + ".")]
+        lines += [""] + self.info.lines()
+        return "\n".join(lines)
+
+
+def _failures(results, strategy_index: int) -> dict:
+    counts: dict[str, int] = {}
+    for r in results[strategy_index::len(STRATEGIES)]:
+        if not r.success:
+            counts[r.reason] = counts.get(r.reason, 0) + 1
+    return dict(sorted(counts.items()))
+
+
+def run_robustness(model: Model, trials: int = 100, *, sigmas: Sequence[float] = SIGMAS,
+                   other_sigma: float = OTHER_SIGMA, seed: int = 0,
+                   choice: ExecutorChoice = ExecutorChoice(), progress: bool | None = None,
+                   grasp_belief: str = "reperceived", samples: int = SAMPLES,
+                   command: str = "") -> RobustnessResult:
+    """Run the three panels: `trials` decision trials per uncertainty condition and strategy."""
+    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
+        raise ValueError(f"trials must be a positive integer, got {trials!r}")
+    start = time.perf_counter()
+    conditions = TrialConditions()
+    spec, edge = conditions.spec(), conditions.edge()
+    (xlo, xhi), (plo, phi) = learned_range(model)
+    bars = panel_conditions(sigmas, other_sigma)
+    pairs = list(dict.fromkeys((obj, rob) for _, _, obj, rob in bars))
+    physical, predicted, clamped = [], [], {}
+    for obj, rob in pairs:
+        uncertainty = Uncertainty((obj, obj, obj), rob)
+        key = condition_key(obj, rob)
+        for i in range(trials):
+            rng = trial_rng(seed, EXPERIMENT, key, i)
+            truth = (rng.uniform(xlo, xhi), rng.uniform(*Y_RANGE), rng.uniform(plo, phi))
+            decision = sample_decision(rng, truth, uncertainty)
+            arm = choose_arm(decision.perceived[2])
+            chosen = decide(model, decision.perceived, uncertainty, arm, decision.seed, spec, edge,
+                            samples)
+            clamped[(obj, rob)] = clamped.get((obj, rob), 0) + chosen["arplace"].clamped
+            for s in STRATEGIES:
+                physical.append(physical_trial(decision, arm, chosen[s].base, edge, grasp_belief))
+                predicted.append(chosen[s].predicted)
+    results = run_trials(physical, choice, conditions=conditions, progress=progress,
+                         desc=EXPERIMENT)
+    per_pair = trials * len(STRATEGIES)
+    by_pair = {}
+    for k, pair in enumerate(pairs):
+        res = results[k * per_pair:(k + 1) * per_pair]
+        pred = np.array(predicted[k * per_pair:(k + 1) * per_pair]).reshape(trials, len(STRATEGIES))
+        wins = [sum(r.success for r in res[j::len(STRATEGIES)]) for j in range(len(STRATEGIES))]
+        by_pair[pair] = (wins, pred.mean(axis=0), [_failures(res, j) for j in range(len(STRATEGIES))])
+    rows = []
+    for vary, sigma, obj, rob in bars:
+        (a, f), pred, (fa, ff) = by_pair[(obj, rob)]
+        rows.append(RobustnessRow(vary, sigma, a / trials, f / trials,
+                                  stats.chi2_p(a, trials, f, trials), trials, a, f,
+                                  float(pred[0]), float(pred[1]), obj, rob,
+                                  clamped[(obj, rob)] / (trials * samples), fa, ff))
+    info = RunInfo(command, model_info(model), seed, choice.describe(),
+                   time.perf_counter() - start, len(physical),
+                   {"sigmas": [float(s) for s in sigmas], "other_sigma": float(other_sigma),
+                    "samples": samples, "y_range": list(Y_RANGE),
+                    "object_range": [[xlo, xhi], [plo, phi]]})
+    return RobustnessResult(tuple(rows), trials, grasp_belief, info)
