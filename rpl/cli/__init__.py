@@ -23,6 +23,7 @@ COMMANDS = {
     "transform": "find flaws in a plan's projection and repair them with transformation rules",
     "learn": "learn the ARPlace model from grasp trials in the projection",
     "place": "compute the ARPlace of an object pose belief: where to stand to grasp it",
+    "evaluate": "run the paper's experiments: robustness, accuracy, calibration",
     "repl": "the interactive reasoning REPL: load, project and query plans",
 }
 

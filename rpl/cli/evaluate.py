@@ -1,0 +1,273 @@
+"""Run the paper's experiments (section 6) and the calibration test on this project's robot and model.
+
+  rpl evaluate robustness    ARPLACE against FIXED under growing uncertainty (figure 19)
+  rpl evaluate accuracy      SVM accuracy against training-set size, with and without the
+                             capability map (figure 18)
+  rpl evaluate calibration   promised against delivered success of ARPlaces off the training grid
+
+Each prints its table, the paper's numbers next to ours and the exact command (JSON with
+--json). `--out DIR` also writes, per experiment NAME, DIR/NAME.md (the table), DIR/NAME.json,
+its pictures DIR/NAME*.png and DIR/NAME-fragment.md, a section for DIR/report.md. Trials run on
+local worker processes (--workers) or a dask.distributed cluster (--scheduler); the same --seed
+gives the same results whatever the number of workers. A progress bar shows on a terminal.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shlex
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Callable
+
+from rpl.cli import EXIT_OK, Parser, RunFailed, say
+from rpl.cli.arguments import check_outputs, positive, seed
+from rpl.sexp import InputError
+
+if TYPE_CHECKING:
+    from arplace.executors import ExecutorChoice
+    from arplace.experiments.report import Result
+    from arplace.model import Model
+
+
+def numbers(count: int | None = None, minimum: float | None = None):
+    """An option type: comma-separated finite numbers (`count` of them if given, each at least
+    `minimum` if given)."""
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            values = ()
+        if not values or (count is not None and len(values) != count) \
+                or not all(math.isfinite(v) for v in values):
+            want = f"{count} comma-separated numbers" if count else "comma-separated numbers"
+            raise argparse.ArgumentTypeError(f"expected {want}, not {text!r}")
+        if minimum is not None and min(values) < minimum:
+            raise argparse.ArgumentTypeError(f"values must be at least {minimum}, not {text!r}")
+        return values
+    return parse
+
+
+def non_negative(text: str) -> float:
+    """An option type: a finite number >= 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not (math.isfinite(v) and v >= 0):
+        raise argparse.ArgumentTypeError(f"expected a non-negative number, not {text!r}")
+    return v
+
+
+# -- the experiments -----------------------------------------------------------------------
+
+
+def _grasp_belief(parser: argparse.ArgumentParser) -> None:
+    from_module = ("reperceived", "true", "decision")   # arplace.experiments.decisions.GRASP_BELIEFS
+    parser.add_argument("--grasp-belief", choices=from_module, default="reperceived",
+                        help="what the robot believes when it plans the grasp: it looks again "
+                             "from where it stands (default), knows the true poses, or keeps "
+                             "the perceived object pose it decided on")
+
+
+def robustness_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of `rpl evaluate robustness`."""
+    parser.add_argument("--trials", type=positive, default=100,
+                        help="trials per bar and strategy (default 100, the paper's)")
+    parser.add_argument("--sigmas", type=numbers(minimum=0.0), default=(0.0, 0.05, 0.10, 0.15, 0.20),
+                        metavar="S,S,...", help="uncertainty levels (default 0,0.05,0.1,0.15,0.2)")
+    _grasp_belief(parser)
+
+
+def run_robustness(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
+                   command: str) -> Result:
+    """ARPLACE against FIXED."""
+    from arplace.experiments.robustness import run_robustness as run
+
+    return run(model, args.trials, sigmas=args.sigmas, seed=args.seed, choice=choice,
+               grasp_belief=args.grasp_belief, command=command)
+
+
+def robustness_pictures(result: Result) -> dict[str, Callable[[str], None]]:
+    """Figure 19."""
+    from arplace.experiments.figures import plot_robustness
+
+    return {"robustness.png": lambda p: plot_robustness(result, p)}
+
+
+def accuracy_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of `rpl evaluate accuracy`."""
+    parser.add_argument("--object", type=numbers(2), default=(0.2, 1.5), metavar="DX,DPSI",
+                        help="the object pose (default 0.2,1.5: the paper's example)")
+    parser.add_argument("--arm", choices=("right", "left"), default="right")
+    parser.add_argument("--train", type=positive, default=1000,
+                        help="random training positions (default 1000)")
+    parser.add_argument("--test", type=positive, default=150,
+                        help="random test positions (default 150, the paper's)")
+    parser.add_argument("--repeats", type=positive, default=20,
+                        help="training sets per size (default 20)")
+    parser.add_argument("--sizes", type=numbers(minimum=1.0), metavar="N,N,...",
+                        help="training-set sizes (default 10,20,...,1000)")
+
+
+def run_accuracy(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
+                 command: str) -> Result:
+    """The learning curve."""
+    from arplace.experiments.accuracy_curve import run_accuracy as run
+
+    sizes = None if args.sizes is None else [int(s) for s in args.sizes]
+    return run(model, tuple(args.object), args.arm, train=args.train, test=args.test,
+               repeats=args.repeats, sizes=sizes, seed=args.seed, choice=choice, command=command)
+
+
+def accuracy_pictures(result: Result) -> dict[str, Callable[[str], None]]:
+    """Figure 18."""
+    from arplace.experiments.figures import plot_accuracy_curve
+
+    return {"accuracy.png": lambda p: plot_accuracy_curve(result, p)}
+
+
+def calibration_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of `rpl evaluate calibration`."""
+    parser.add_argument("--poses", type=positive, default=30,
+                        help="object poses off the training grid (default 30)")
+    parser.add_argument("--trials-per-pose", type=positive, default=20,
+                        help="trials from each pose's best cell (default 20)")
+    parser.add_argument("--obj-sigma", type=numbers(3, 0.0), default=(0.03, 0.03, 0.30),
+                        metavar="SX,SY,SPSI",
+                        help="object belief standard deviations (default 0.03,0.03,0.3: the paper's)")
+    parser.add_argument("--rob-sigma", type=non_negative, default=0.05, metavar="S",
+                        help="robot position standard deviation (default 0.05)")
+    _grasp_belief(parser)
+
+
+def run_calibration(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
+                    command: str) -> Result:
+    """The reliability table."""
+    from arplace.experiments.calibration import run_calibration as run
+    from arplace.experiments.decisions import Uncertainty
+
+    return run(model, args.poses, args.trials_per_pose,
+               uncertainty=Uncertainty(tuple(args.obj_sigma), args.rob_sigma), seed=args.seed,
+               choice=choice, grasp_belief=args.grasp_belief, command=command)
+
+
+def calibration_pictures(result: Result) -> dict[str, Callable[[str], None]]:
+    """The reliability diagram."""
+    from arplace.experiments.figures import plot_reliability
+
+    return {"calibration.png": lambda p: plot_reliability(result, p)}
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One `rpl evaluate` subcommand: its help, its options, how it runs, what it draws."""
+
+    help: str
+    add_arguments: Callable[[argparse.ArgumentParser], None]
+    run: Callable[..., object]
+    pictures: Callable[[object], dict[str, Callable[[str], None]]]
+    uses_model: bool = True
+
+
+EXPERIMENTS = {
+    "robustness": Experiment("ARPLACE against FIXED under growing uncertainty (figure 19)",
+                             robustness_arguments, run_robustness, robustness_pictures),
+    "accuracy": Experiment("SVM accuracy against training-set size (figure 18)",
+                           accuracy_arguments, run_accuracy, accuracy_pictures),
+    "calibration": Experiment("predicted against observed success of ARPlaces (issue 10)",
+                              calibration_arguments, run_calibration, calibration_pictures),
+}
+"""The experiments by name; a new one is a row here."""
+
+NOT_IN_COMMAND = {"json", "help"}
+"""Options that change how results are shown, not what they are."""
+
+
+# -- the subcommand ------------------------------------------------------------------------
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The sub-subcommands of `rpl evaluate`, one per experiment, with the shared options."""
+    sub = parser.add_subparsers(dest="experiment", metavar="EXPERIMENT", required=True,
+                                parser_class=Parser)
+    for name, experiment in EXPERIMENTS.items():
+        p = sub.add_parser(name, help=experiment.help, description=experiment.help)
+        p.add_argument("--json", action="store_true", default=argparse.SUPPRESS,
+                       help="print machine-readable JSON")
+        p.add_argument("--workers", type=positive, metavar="N",
+                       help="local worker processes (default: the number of CPUs)")
+        p.add_argument("--scheduler", metavar="ADDR",
+                       help="run trials on a dask.distributed scheduler, e.g. tcp://host:8786")
+        p.add_argument("--seed", type=seed, default=0, help="seed of every random choice (default 0)")
+        if experiment.uses_model:
+            p.add_argument("--model", metavar="M.npz", help="model file (default: the shipped model)")
+        p.add_argument("--out", metavar="DIR",
+                       help="write the table, JSON, pictures and report fragment into DIR")
+        experiment.add_arguments(p)
+        options = [(next(s for s in a.option_strings if s.startswith("--")), a.dest)
+                   for a in p._actions if a.option_strings and a.dest not in NOT_IN_COMMAND]
+        p.set_defaults(command_options=options)
+
+
+def command_line(args: argparse.Namespace) -> str:
+    """The complete command that reproduces this run (every option with its value)."""
+    words = ["rpl", "evaluate", args.experiment]
+    for flag, dest in args.command_options:
+        value = getattr(args, dest, None)
+        if value is None or value is False:
+            continue
+        if value is True:
+            words.append(flag)
+        elif isinstance(value, (tuple, list)):
+            words += [flag, ",".join(f"{v:g}" if isinstance(v, float) else str(v) for v in value)]
+        else:
+            words += [flag, str(value)]
+    return shlex.join(words)
+
+
+def _check_out(args: argparse.Namespace, pictures: list[str]) -> None:
+    if not args.out:
+        return
+    if os.path.exists(args.out) and not os.path.isdir(args.out):
+        raise InputError(f"--out {args.out}: not a directory")
+    parent = os.path.dirname(os.path.abspath(args.out))
+    if not os.path.isdir(parent):
+        raise InputError(f"--out {args.out}: no such directory {parent}")
+    if os.path.isdir(args.out):
+        names = pictures + [f"{args.experiment}{s}" for s in (".md", ".json", "-fragment.md")]
+        check_outputs([getattr(args, "model", None)],
+                      {f"--out {n}": os.path.join(args.out, n) for n in names})
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run one experiment, print it, write --out."""
+    from arplace.executors import ExecutorChoice
+    from arplace.experiments.report import plain, write_outputs
+    from arplace.experiments.trials import ExperimentError
+    from arplace.modelfile import load_model
+
+    experiment = EXPERIMENTS[args.experiment]
+    _check_out(args, [f"{args.experiment}.png"])
+    choice = ExecutorChoice(args.workers, args.scheduler)
+    try:
+        model = load_model(getattr(args, "model", None))
+    except ValueError as e:
+        raise InputError(str(e)) from None
+    try:
+        result = experiment.run(args, model, choice, command_line(args))
+    except ExperimentError as e:
+        raise RunFailed(str(e)) from None
+    except ValueError as e:
+        raise InputError(str(e)) from None
+    written = write_outputs(result, args.out, experiment.pictures(result)) if args.out else []
+    if getattr(args, "json", False):
+        say(json.dumps({"ok": True, **plain(result.as_dict()), "outputs": written}, indent=2,
+                       allow_nan=False))
+        return EXIT_OK
+    say(result.fragment())
+    for path in written:
+        say(f"wrote: {path}")
+    return EXIT_OK

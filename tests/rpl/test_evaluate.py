@@ -1,0 +1,96 @@
+"""`rpl evaluate`: one-line errors, the JSON of each experiment, --out DIR, the exact command."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from rpl.cli import build_parser, main
+from rpl.cli.evaluate import EXPERIMENTS, command_line
+
+
+@pytest.mark.parametrize("args, message", [
+    ([], "required: EXPERIMENT"),
+    (["nonsense"], "invalid choice"),
+    (["robustness", "--trials", "0"], "not a positive number"),
+    (["robustness", "--sigmas", "0.1,x"], "comma-separated numbers"),
+    (["robustness", "--sigmas", "0.1,-0.2"], "at least 0"),
+    (["robustness", "--grasp-belief", "psychic"], "invalid choice"),
+    (["robustness", "--workers", "2", "--scheduler", "tcp://h:1"], "not both"),
+    (["robustness", "--model", "/no/such/model.npz"], "no such model file"),
+    (["calibration", "--obj-sigma", "0.1,0.2"], "3 comma-separated numbers"),
+    (["calibration", "--rob-sigma", "-1"], "non-negative"),
+    (["accuracy", "--object", "0.01,0.0", "--workers", "1"], "not fully on table"),
+    (["accuracy", "--seed", "-3"], "seed"),
+])
+def test_bad_input_is_one_line(capsys, args, message):
+    assert main(["evaluate", *args]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_out_must_be_a_directory(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert main(["evaluate", "robustness", "--out", str(f)]) == 2
+    assert "not a directory" in capsys.readouterr().err
+    assert main(["evaluate", "calibration", "--out", str(tmp_path / "a" / "b")]) == 2
+    assert "no such directory" in capsys.readouterr().err
+
+
+def test_json_error_with_the_flag_after_the_experiment(capsys):
+    assert main(["evaluate", "robustness", "--json", "--trials", "0"]) == 2
+    out = json.loads(capsys.readouterr().out)
+    assert out["ok"] is False and "--trials" in out["error"]
+
+
+def test_robustness_json_and_out(tmp_path, capsys):
+    out_dir = tmp_path / "report"
+    args = ["evaluate", "robustness", "--trials", "1", "--sigmas", "0.1", "--workers", "1",
+            "--seed", "3", "--out", str(out_dir), "--json"]
+    assert main(args) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["ok"] and data["experiment"] == "robustness" and data["trials"] == 1
+    assert [r["vary"] for r in data["rows"]] == ["object", "robot", "both"]
+    assert {"vary", "sigma", "arplace", "fixed", "p_value"} <= set(data["rows"][0])
+    assert set(data["model"]["data_hash"]) == {"left", "right"}
+    assert data["command"].startswith("rpl evaluate robustness ") and "--seed 3" in data["command"]
+    assert sorted(p.name for p in out_dir.iterdir()) == [
+        "robustness-fragment.md", "robustness.json", "robustness.md", "robustness.png"]
+    assert sorted(data["outputs"]) == sorted(str(p) for p in out_dir.iterdir())
+    fragment = (out_dir / "robustness-fragment.md").read_text()
+    assert f"Command: `{data['command']}`" in fragment
+    assert json.loads((out_dir / "robustness.json").read_text())["rows"] == data["rows"]
+
+
+def test_accuracy_text_output(tmp_path, capsys):
+    args = ["evaluate", "accuracy", "--train", "12", "--test", "6", "--repeats", "2", "--sizes",
+            "4,12", "--workers", "1"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "## SVM accuracy against training-set size" in out and "| 12 |" in out
+    assert "levels off, with the map" in out and "about 300" in out
+
+
+def test_the_command_line_reproduces_the_arguments():
+    parser = build_parser()
+    args = parser.parse_args(["evaluate", "calibration", "--poses", "3", "--obj-sigma",
+                              "0.05,0.05,0.5", "--seed", "9"])
+    line = command_line(args)
+    assert line.startswith("rpl evaluate calibration ") and "--obj-sigma 0.05,0.05,0.5" in line
+    again = parser.parse_args(line.split()[1:])
+    keep = lambda ns: {k: v for k, v in vars(ns).items() if k not in ("run", "command_options")}  # noqa: E731
+    assert keep(again) == keep(args)
+
+
+def test_grasp_beliefs_match_the_experiments():
+    from arplace.experiments.decisions import GRASP_BELIEFS
+
+    parser = build_parser()
+    for name in ("robustness", "calibration"):
+        with pytest.raises(Exception):
+            parser.parse_args(["evaluate", name, "--grasp-belief", "x"])
+        for belief in GRASP_BELIEFS:
+            assert parser.parse_args(["evaluate", name, "--grasp-belief", belief]).grasp_belief == belief
+    assert set(EXPERIMENTS) == {"robustness", "accuracy", "calibration"}
