@@ -54,6 +54,9 @@ BINS = (0.0, 0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 1.0)
 CHECK_SAMPLES = 4000
 """Monte Carlo samples of the ARPlace that re-evaluates the chosen cell."""
 
+DEPTHS = (0.0, 0.05, 0.10, 0.20)
+"""Bands of depth inside the model's boundary (m) for the failure-by-depth diagnostic."""
+
 DX_MIN = 0.15
 """Smallest mean Δx_obj (m) of a test pose: 2σ from the poses the world rejects (about 0.09 m)."""
 
@@ -83,13 +86,15 @@ class PoseOutcome:
 class TrialRecord:
     """One trial: its pose's index, the true object pose (Δx_obj, y, Δψ_obj), the arrival error,
     whether the true pose lies in the learned range, the model's verdict on the true poses
-    (`inside`), and the outcome."""
+    (`inside`: the true base lies inside the boundary predicted for the true object pose;
+    `depth`: its distance from that boundary in m, negative outside), and the outcome."""
 
     pose: int
     truth: tuple[float, float, float]
     arrival_error: tuple[float, float]
     in_range: bool
     inside: bool
+    depth: float
     success: bool
     reason: str
 
@@ -136,6 +141,18 @@ class CalibrationResult:
             out[f"{name}_success"] = sum(r.success for r in sel)
         return out
 
+    def failures_by_depth(self) -> list[tuple[str, int, int]]:
+        """(band, trials, failures) of the trials inside the model's boundary with a true pose in
+        the learned range, by depth of the true base inside the boundary (DEPTHS): failures near
+        the boundary mean a misplaced boundary, failures deep inside mean holes in the region."""
+        out = []
+        edges = list(DEPTHS) + [math.inf]
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            sel = [r for r in self.records if r.in_range and r.inside and lo <= r.depth < hi]
+            band = f"{lo * 100:.0f}-{hi * 100:.0f} cm" if hi < math.inf else f">= {lo * 100:.0f} cm"
+            out.append((band, len(sel), sum(not r.success for r in sel)))
+        return out
+
     def miscalibrated(self) -> list[stats.ReliabilityBin]:
         """Bins whose mean prediction lies outside the observed rate's interval."""
         return [b for b in self.bins if not b.inside]
@@ -150,6 +167,8 @@ class CalibrationResult:
                 "brier": self.brier, "brier_check": self.brier_check,
                 "brier_reference": self.brier_reference, "observed": self.observed,
                 "mean_predicted": self.mean_predicted, "model_verdicts": self.model_verdicts,
+                "failures_by_depth": [{"band": b, "trials": n, "failures": k}
+                                      for b, n, k in self.failures_by_depth()],
                 "min_grid_distance": self.min_grid_distance,
                 "poses": [asdict(p) for p in self.poses],
                 "records": [asdict(r) for r in self.records]}, self.info.as_dict())
@@ -198,6 +217,9 @@ class CalibrationResult:
                   f"success {_rate(v['in_range_success'], v['in_range'])}; outside it (the model "
                   f"holds them at its edge): {v['out_of_range']}, success "
                   f"{_rate(v['out_of_range_success'], v['out_of_range'])};",
+                  "- failures by depth of the true base inside the model's boundary (true poses "
+                  "in range): " + "; ".join(f"{b}: {k} of {n} ({_rate(k, n)})"
+                                            for b, n, k in self.failures_by_depth()) + ";",
                   f"- controls without any error failed at {controls} of {len(self.poses)} poses;",
                   f"- mean share of belief samples outside the learned range (clamped): "
                   f"{np.mean([p.clamped for p in self.poses]):.3f};",
@@ -251,17 +273,28 @@ def sample_truth(rng: np.random.Generator, mean: tuple[float, float, float],
 
 
 def model_verdict(model: Model, arm: str, truth: tuple,
-                  base: tuple[float, float]) -> tuple[bool, bool]:
+                  base: tuple[float, float]) -> tuple[bool, bool, float]:
     """The model's verdict on one trial's true poses: (is the true object pose in the learned
-    range, is the true base inside the boundary predicted for it, held at the range's edge as
-    the ARPlace's samples are)."""
+    range, is the true base inside the boundary predicted for it (held at the range's edge as
+    the ARPlace's samples are), the base's distance from that boundary, negative outside)."""
     m = model.arm(arm)
     (xlo, xhi), (plo, phi) = m.object_range
     psi = math.remainder(truth[2], 2 * math.pi)
     in_range = xlo <= truth[0] <= xhi and plo <= psi <= phi
     dx, dpsi = min(max(truth[0], xlo), xhi), min(max(psi, plo), phi)
-    rel = np.array([[base[0], base[1] - truth[1]]])
-    return in_range, bool(m.contains(dx, dpsi, rel)[0])
+    rel = np.array([base[0], base[1] - truth[1]])
+    inside = bool(m.contains(dx, dpsi, rel[None])[0])
+    depth = _distance(m.boundary(dx, dpsi), rel)
+    return in_range, inside, depth if inside else -depth
+
+
+def _distance(polygon: np.ndarray, point: np.ndarray) -> float:
+    """The distance of a point from a closed polygon's edges."""
+    a, b = polygon, np.roll(polygon, -1, axis=0)
+    d = b - a
+    t = np.clip(np.einsum("ij,ij->i", point - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-18),
+                0.0, 1.0)
+    return float(np.min(np.hypot(*(a + t[:, None] * d - point).T)))
 
 
 def run_calibration(model: Model, poses: int = 30, trials_per_pose: int = 20, *,

@@ -164,6 +164,31 @@ def _failures(results, strategy_index: int) -> dict:
     return dict(sorted(counts.items()))
 
 
+def _plan(model: Model, pairs: list[tuple[float, float]], trials: int, seed: int, samples: int,
+          grasp_belief: str, conditions: TrialConditions) -> tuple[list, list, dict]:
+    """The physical trials of every (σ_obj, σ_rob) pair, pair by pair, trial by trial, one per
+    strategy; the model's predictions at the chosen cells; clamped samples per pair."""
+    spec, edge = conditions.spec(), conditions.edge()
+    (xlo, xhi), (plo, phi) = learned_range(model)
+    physical, predicted, clamped = [], [], {}
+    for obj, rob in pairs:
+        uncertainty = Uncertainty((obj, obj, obj), rob)
+        key = condition_key(obj, rob)
+        clamped[(obj, rob)] = 0
+        for i in range(trials):
+            rng = trial_rng(seed, EXPERIMENT, key, i)
+            truth = (rng.uniform(xlo, xhi), rng.uniform(*Y_RANGE), rng.uniform(plo, phi))
+            decision = sample_decision(rng, truth, uncertainty)
+            arm = choose_arm(decision.perceived[2])
+            chosen = decide(model, decision.perceived, uncertainty, arm, decision.seed, spec, edge,
+                            samples)
+            clamped[(obj, rob)] += chosen["arplace"].clamped
+            for s in STRATEGIES:
+                physical.append(physical_trial(decision, arm, chosen[s].base, edge, grasp_belief))
+                predicted.append(chosen[s].predicted)
+    return physical, predicted, clamped
+
+
 def run_robustness(model: Model, trials: int = 100, *, sigmas: Sequence[float] = SIGMAS,
                    other_sigma: float = OTHER_SIGMA, seed: int = 0,
                    choice: ExecutorChoice = ExecutorChoice(), progress: bool | None = None,
@@ -172,36 +197,23 @@ def run_robustness(model: Model, trials: int = 100, *, sigmas: Sequence[float] =
     """Run the three panels: `trials` decision trials per uncertainty condition and strategy."""
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
         raise ValueError(f"trials must be a positive integer, got {trials!r}")
+    if len(sigmas) == 0:
+        raise ValueError("no uncertainty level (sigmas) to run")
     start = time.perf_counter()
     conditions = TrialConditions()
-    spec, edge = conditions.spec(), conditions.edge()
-    (xlo, xhi), (plo, phi) = learned_range(model)
     bars = panel_conditions(sigmas, other_sigma)
     pairs = list(dict.fromkeys((obj, rob) for _, _, obj, rob in bars))
-    physical, predicted, clamped = [], [], {}
-    for obj, rob in pairs:
-        uncertainty = Uncertainty((obj, obj, obj), rob)
-        key = condition_key(obj, rob)
-        for i in range(trials):
-            rng = trial_rng(seed, EXPERIMENT, key, i)
-            truth = (rng.uniform(xlo, xhi), rng.uniform(*Y_RANGE), rng.uniform(plo, phi))
-            decision = sample_decision(rng, truth, uncertainty)
-            arm = choose_arm(decision.perceived[2])
-            chosen = decide(model, decision.perceived, uncertainty, arm, decision.seed, spec, edge,
-                            samples)
-            clamped[(obj, rob)] = clamped.get((obj, rob), 0) + chosen["arplace"].clamped
-            for s in STRATEGIES:
-                physical.append(physical_trial(decision, arm, chosen[s].base, edge, grasp_belief))
-                predicted.append(chosen[s].predicted)
+    physical, predicted, clamped = _plan(model, pairs, trials, seed, samples, grasp_belief,
+                                         conditions)
     results = run_trials(physical, choice, conditions=conditions, progress=progress,
                          desc=EXPERIMENT)
-    per_pair = trials * len(STRATEGIES)
+    n = len(STRATEGIES)
     by_pair = {}
     for k, pair in enumerate(pairs):
-        res = results[k * per_pair:(k + 1) * per_pair]
-        pred = np.array(predicted[k * per_pair:(k + 1) * per_pair]).reshape(trials, len(STRATEGIES))
-        wins = [sum(r.success for r in res[j::len(STRATEGIES)]) for j in range(len(STRATEGIES))]
-        by_pair[pair] = (wins, pred.mean(axis=0), [_failures(res, j) for j in range(len(STRATEGIES))])
+        res = results[k * trials * n:(k + 1) * trials * n]
+        pred = np.array(predicted[k * trials * n:(k + 1) * trials * n]).reshape(trials, n)
+        by_pair[pair] = ([sum(r.success for r in res[j::n]) for j in range(n)], pred.mean(axis=0),
+                         [_failures(res, j) for j in range(n)])
     rows = []
     for vary, sigma, obj, rob in bars:
         (a, f), pred, (fa, ff) = by_pair[(obj, rob)]
@@ -209,6 +221,7 @@ def run_robustness(model: Model, trials: int = 100, *, sigmas: Sequence[float] =
                                   stats.chi2_p(a, trials, f, trials), trials, a, f,
                                   float(pred[0]), float(pred[1]), obj, rob,
                                   clamped[(obj, rob)] / (trials * samples), fa, ff))
+    (xlo, xhi), (plo, phi) = learned_range(model)
     info = RunInfo(command, model_info(model), seed, choice.describe(),
                    time.perf_counter() - start, len(physical),
                    {"sigmas": [float(s) for s in sigmas], "other_sigma": float(other_sigma),

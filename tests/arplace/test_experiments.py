@@ -234,3 +234,15 @@ def test_calibration_poses_are_off_the_grid_and_in_range(shipped):
     assert poses[:, 0].min() >= 0.15 and poses[:, 0].max() <= 0.4
     assert poses[:, 1].min() >= -1.5 and poses[:, 1].max() <= 1.5
     assert grid_distance(shipped, poses) > 0.005
+
+
+def test_depth_is_the_signed_distance_from_the_model_boundary(shipped):
+    from arplace.experiments.calibration import model_verdict
+
+    poly = shipped.arm("right").boundary(0.25, 0.5)
+    centre = poly.mean(axis=0)
+    in_range, inside, depth = model_verdict(shipped, "right", (0.25, 0.1, 0.5),
+                                            (centre[0], centre[1] + 0.1))
+    assert in_range and inside and depth > 0.05
+    far = model_verdict(shipped, "right", (0.25, 0.0, 2.0), (-3.0, 0.0))
+    assert not far[0] and not far[1] and far[2] < -1.0
