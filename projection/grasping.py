@@ -33,6 +33,10 @@ of the clean grasps, so that the grasp holds for belief errors along the handle 
 (slips from +3.5, misses from +4). At 0.070 it slipped from +2 cm, and 5-7 of 40 noisy Plan-A
 runs missed a grasp on that side."""
 GRASP_HEIGHT = 0.065      # TCP above the mug's bottom
+GRASP_HEIGHTS = (GRASP_HEIGHT, GRASP_HEIGHT - 0.01, GRASP_HEIGHT + 0.01)
+"""Heights of the grasp (TCP above the mug's bottom, m) in the order they are tried: the grasp
+holds from 4 to 7.5 cm, and where the arm cannot reach the nominal height exactly (near its
+joint limits) a centimetre up or down often can, as a grasp planner's set of grasps would."""
 PRE_GRASP_OFFSET = 0.06   # pre-grasp stand-off back along the handle
 APPROACH_WAYPOINTS = 5
 LIFT_HEIGHT = 0.15
@@ -56,12 +60,13 @@ def hand_rotations() -> tuple[np.ndarray, np.ndarray]:
 
 
 def grasp_frames(mug_pose: tuple[float, float, float], table_height: float,
-                 rotation: np.ndarray, yaw: float = 0.0) -> dict[str, list[np.ndarray]]:
-    """World TCP targets (4x4) for one hand orientation and approach direction `yaw` (about the
-    vertical through the grasp point): approach (pre-grasp first) and lift."""
+                 rotation: np.ndarray, yaw: float = 0.0,
+                 height: float = GRASP_HEIGHT) -> dict[str, list[np.ndarray]]:
+    """World TCP targets (4x4) for one hand orientation, approach direction `yaw` (about the
+    vertical through the grasp point) and grasp height: approach (pre-grasp first) and lift."""
     mug = planar_transform(mug_pose, table_height)
     turn = rot_z(yaw)
-    grasp_point = np.array([0.0, GRASP_DEPTH, GRASP_HEIGHT])
+    grasp_point = np.array([0.0, GRASP_DEPTH, height])
     approach = []
     for k in range(APPROACH_WAYPOINTS + 1):
         back = PRE_GRASP_OFFSET * (1 - k / APPROACH_WAYPOINTS)
@@ -236,14 +241,15 @@ def _plan_from_key(model: kin.ArmModel, scene: PlanningScene, arm: str, current:
 
 def pick_tasks(object_name: str, mug_pose: tuple[float, float, float],
                table_height: float) -> list[CartesianTask]:
-    """Side-grasp tasks (every approach yaw of GRASP_YAWS, both hand rolls) for a mug believed
-    at `mug_pose`, in the order they are tried."""
+    """Side-grasp tasks (every height of GRASP_HEIGHTS, approach yaw of GRASP_YAWS and hand roll)
+    for a mug believed at `mug_pose`, in the order they are tried."""
     tasks = []
-    for yaw in GRASP_YAWS:
-        for rotation in hand_rotations():
-            frames = grasp_frames(mug_pose, table_height, rotation, yaw)
-            tasks.append(CartesianTask(frames["approach"], frames["lift"],
-                                       ignore_post=frozenset({object_name})))
+    for height in GRASP_HEIGHTS:
+        for yaw in GRASP_YAWS:
+            for rotation in hand_rotations():
+                frames = grasp_frames(mug_pose, table_height, rotation, yaw, height)
+                tasks.append(CartesianTask(frames["approach"], frames["lift"],
+                                           ignore_post=frozenset({object_name})))
     return tasks
 
 
