@@ -121,3 +121,36 @@ def markdown(found: list[Decision]) -> str:
         lines.append(f"| {d.time:.1f} | {d.task} | {pose} | {p} | {'yes' if d.redirected else 'no'} | "
                      f"{os.path.basename(d.picture) if d.picture else '-'} |")
     return "\n".join(lines)
+
+
+@dataclass
+class LeastCommitmentResult:
+    """The least-commitment experiment as `rpl evaluate` reports it."""
+
+    decisions: list[Decision]
+    info: object
+    success: bool
+    name: str = "least-commitment"
+
+    def as_dict(self) -> dict:
+        """Plain data."""
+        return {**self.info.as_dict(), "success": self.success,
+                "decisions": [{"time": d.time, "task": d.task, "pose": list(d.pose),
+                               "probability": d.probability, "redirected": d.redirected,
+                               "picture": os.path.basename(d.picture) if d.picture else None}
+                              for d in self.decisions]}
+
+    def table(self) -> str:
+        """The decisions as markdown."""
+        return markdown(self.decisions)
+
+    def fragment(self, pictures=()) -> str:
+        """The report section, with the ARPlace picture of every decision."""
+        lines = ["## Least commitment (section 1.1, figure 2)", "",
+                 "Where the robot decided to stand in examples/least-commitment.rpl, and the ARPlace "
+                 "of what it knew then. The paper: a wide belief from afar, the place sharpening as "
+                 "the robot sees the cup better on its way.", "", self.table(), ""]
+        lines += [f"![{os.path.basename(d.picture)}]({os.path.basename(d.picture)})"
+                  for d in self.decisions if d.picture]
+        lines += ["", *self.info.lines()]
+        return "\n".join(lines)

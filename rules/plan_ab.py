@@ -218,3 +218,29 @@ def markdown(rows: Sequence[Row], test: dict) -> str:
     if test.get("p_value") is not None:
         lines.append(f"Paired t-test over {test['pairs']} seed pairs: t = {test['t']:.2f}, p = {test['p_value']:.2g}.")
     return "\n".join(lines)
+
+
+@dataclass
+class PlanABResult:
+    """The Plan A/B experiment as `rpl evaluate` reports it (see arplace.experiments.report)."""
+
+    rows: list[Row]
+    test: dict
+    info: object
+    name: str = "plan-ab"
+
+    def as_dict(self) -> dict:
+        """Plain data."""
+        return {**self.info.as_dict(), "rows": [as_dict(r) for r in self.rows], "t_test": self.test,
+                "largest_merged_m": largest_merged(self.rows), "paper": PAPER}
+
+    def table(self) -> str:
+        """The rows as markdown."""
+        return markdown(self.rows, self.test)
+
+    def fragment(self, pictures: Sequence[str] = ()) -> str:
+        """The report section."""
+        lines = ["## Plan A against Plan B (section 6.3)", "", self.table(), ""]
+        lines += [f"![{p}]({p})" for p in pictures]
+        lines += ["", *self.info.lines()]
+        return "\n".join(lines)

@@ -4,10 +4,13 @@
   rpl evaluate accuracy      SVM accuracy against training-set size, with and without the
                              capability map (figure 18)
   rpl evaluate calibration   promised against delivered success of ARPlaces off the training grid
+  rpl evaluate plan-ab       Plan A against Plan B over the distance between two cups (6.3)
+  rpl evaluate least-commitment   the ARPlace of each decision of the least-commitment example
 
 Each prints its table, the paper's numbers next to ours and the exact command (JSON with
 --json). `--out DIR` also writes, per experiment NAME, DIR/NAME.md (the table), DIR/NAME.json,
-its pictures DIR/NAME*.png and DIR/NAME-fragment.md, a section for DIR/report.md. Trials run on
+its pictures DIR/NAME*.png and DIR/NAME-fragment.md, and DIR/report.md gathers every section
+written into DIR so far. Trials run on
 local worker processes (--workers) or a dask.distributed cluster (--scheduler); the same --seed
 gives the same results whatever the number of workers. A progress bar shows on a terminal.
 """
@@ -161,6 +164,75 @@ def calibration_pictures(result: Result) -> dict[str, Callable[[str], None]]:
     return {"calibration.png": lambda p: plot_reliability(result, p)}
 
 
+def plan_ab_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of `rpl evaluate plan-ab`."""
+    parser.add_argument("--plan-file", default=default_example("two-cups.rpl"), metavar="PLAN",
+                        help="Plan A (default: examples/two-cups.rpl)")
+    parser.add_argument("--distances", metavar="FROM:TO:STEP",
+                        help="distances between the cups (m; default 0.1:2.0:0.1)")
+    parser.add_argument("--handles", choices=("facing", "apart", "random"), default="apart",
+                        help="the cups' handles: both facing the robot, turned 0.5 rad apart "
+                             "(default), or random within ±1 rad")
+    parser.add_argument("--seeds", type=positive, default=3, help="seeds per distance (default 3)")
+    parser.add_argument("--threshold", type=_probability, default=0.85, metavar="P",
+                        help="merged probability that merges two locations (default 0.85)")
+
+
+def default_example(name: str) -> str:
+    """The path of an example plan of the repository (run from its top folder)."""
+    return os.path.join("examples", name)
+
+
+def _probability(text: str) -> float:
+    from rpl.cli.query import probability
+
+    return probability(text)
+
+
+def run_plan_ab(args: argparse.Namespace, model: Model, choice: ExecutorChoice, command: str) -> Result:
+    """Plan A and Plan B over the distances."""
+    import time
+
+    from arplace.experiments.report import RunInfo, model_info
+    from rules.plan_ab import PlanABResult, distances, evaluate, paired_test
+
+    started = time.perf_counter()
+    rows = evaluate(args.plan_file, distances(args.distances), args.handles,
+                    range(args.seed, args.seed + args.seeds), workers=args.workers,
+                    model_path=getattr(args, "model", None), threshold=args.threshold)
+    info = RunInfo(command, model_info(model), args.seed, choice.describe(), time.perf_counter() - started,
+                   sum(2 * args.seeds for r in rows))
+    return PlanABResult(rows, paired_test(rows), info)
+
+
+def plan_ab_pictures(result) -> dict[str, Callable[[str], None]]:
+    """Durations against distance, the merged probability on a second axis."""
+    from rules.plan_ab import plot
+
+    return {"plan-ab.png": lambda p: plot(result.rows, p)}
+
+
+def least_commitment_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of `rpl evaluate least-commitment`."""
+    parser.add_argument("--plan-file", default=default_example("least-commitment.rpl"), metavar="PLAN",
+                        help="the plan (default: examples/least-commitment.rpl)")
+
+
+def run_least_commitment(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
+                         command: str) -> Result:
+    """Project the plan and draw each decision's ARPlace into --out."""
+    import time
+
+    from arplace.experiments.report import RunInfo, model_info
+    from rpl.least_commitment import LeastCommitmentResult, run
+
+    started = time.perf_counter()
+    found, trace = run(args.plan_file, args.seed, args.out, getattr(args, "model", None))
+    success = all(t.statuses[-1][0] == "done" for t in trace.tasks.values() if t.parent is None)
+    info = RunInfo(command, model_info(model), args.seed, "this process", time.perf_counter() - started, 0)
+    return LeastCommitmentResult(found, info, success)
+
+
 @dataclass(frozen=True)
 class Experiment:
     """One `rpl evaluate` subcommand: its help, its options, how it runs, what it draws."""
@@ -179,6 +251,11 @@ EXPERIMENTS = {
                            accuracy_arguments, run_accuracy, accuracy_pictures),
     "calibration": Experiment("predicted against observed success of ARPlaces (issue 10)",
                               calibration_arguments, run_calibration, calibration_pictures),
+    "plan-ab": Experiment("Plan A against Plan B over the distance between two cups (section 6.3)",
+                          plan_ab_arguments, run_plan_ab, plan_ab_pictures),
+    "least-commitment": Experiment("where the robot decides to stand, look by look (section 1.1)",
+                                   least_commitment_arguments, run_least_commitment,
+                                   lambda result: {}),
 }
 """The experiments by name; a new one is a row here."""
 
@@ -242,6 +319,27 @@ def _check_out(args: argparse.Namespace, pictures: list[str]) -> None:
                       {f"--out {n}": os.path.join(args.out, n) for n in names})
 
 
+REPORT_ORDER = ("plan-ab", "robustness", "accuracy", "calibration", "least-commitment")
+
+
+def assemble_report(folder: str) -> str:
+    """DIR/report.md: the fragments of every experiment written into DIR, in the paper's order."""
+    from arplace.files import atomic_path
+
+    parts = ["# rpl-planner: the paper's experiments on this project's robot", "",
+             "Each section gives our numbers next to the paper's (Stulp et al., JAIR 2012, "
+             "section 6) and the exact command and model that produced them.", ""]
+    for name in REPORT_ORDER:
+        path = os.path.join(folder, f"{name}-fragment.md")
+        if os.path.exists(path):
+            with open(path, encoding="utf-8") as f:
+                parts += [f.read().rstrip("\n"), ""]
+    out = os.path.join(folder, "report.md")
+    with atomic_path(out) as tmp:
+        tmp.write_text("\n".join(parts), encoding="utf-8")
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     """Run one experiment, print it, write --out."""
     from arplace.executors import ExecutorChoice
@@ -263,6 +361,8 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as e:
         raise InputError(str(e)) from None
     written = write_outputs(result, args.out, experiment.pictures(result)) if args.out else []
+    if args.out:
+        written.append(assemble_report(args.out))
     if getattr(args, "json", False):
         say(json.dumps({"ok": True, **plain(result.as_dict()), "outputs": written}, indent=2,
                        allow_nan=False))

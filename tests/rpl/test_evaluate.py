@@ -57,7 +57,7 @@ def test_robustness_json_and_out(tmp_path, capsys):
     assert set(data["model"]["data_hash"]) == {"left", "right"}
     assert data["command"].startswith("rpl evaluate robustness ") and "--seed 3" in data["command"]
     assert sorted(p.name for p in out_dir.iterdir()) == [
-        "robustness-fragment.md", "robustness.json", "robustness.md", "robustness.png"]
+        "report.md", "robustness-fragment.md", "robustness.json", "robustness.md", "robustness.png"]
     assert sorted(data["outputs"]) == sorted(str(p) for p in out_dir.iterdir())
     fragment = (out_dir / "robustness-fragment.md").read_text()
     assert f"Command: `{data['command']}`" in fragment
@@ -93,4 +93,34 @@ def test_grasp_beliefs_match_the_experiments():
             parser.parse_args(["evaluate", name, "--grasp-belief", "x"])
         for belief in GRASP_BELIEFS:
             assert parser.parse_args(["evaluate", name, "--grasp-belief", belief]).grasp_belief == belief
-    assert set(EXPERIMENTS) == {"robustness", "accuracy", "calibration"}
+    assert set(EXPERIMENTS) == {"robustness", "accuracy", "calibration", "plan-ab", "least-commitment"}
+
+
+def test_plan_ab_merges_near_cups_and_not_far_ones(tmp_path, capsys):
+    from tests.conftest import EXAMPLES
+
+    args = ["evaluate", "plan-ab", "--json", "--plan-file", str(EXAMPLES / "two-cups.rpl"),
+            "--distances", "0.4:2.0:1.6", "--seeds", "1", "--workers", "1", "--out", str(tmp_path)]
+    assert main(args) == 0
+    report = json.loads(capsys.readouterr().out)
+    near, far = report["rows"]
+    assert near["distance_m"] == 0.4 and near["transformed"] and near["after_s"] < near["before_s"]
+    assert far["distance_m"] == 2.0 and not far["transformed"] and "not merged" in far["rejected_why"]
+    assert report["largest_merged_m"] == 0.4
+    text = (tmp_path / "report.md").read_text()
+    assert "## Plan A against Plan B" in text and "![plan-ab.png](plan-ab.png)" in text
+    assert (tmp_path / "plan-ab.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_least_commitment_draws_each_decision(tmp_path, capsys):
+    from tests.conftest import EXAMPLES
+
+    args = ["evaluate", "least-commitment", "--json", "--plan-file", str(EXAMPLES / "least-commitment.rpl"),
+            "--out", str(tmp_path)]
+    assert main(args) == 0
+    report = json.loads(capsys.readouterr().out)
+    decisions = report["decisions"]
+    assert len(decisions) >= 2 and decisions[0]["time"] < decisions[-1]["time"]
+    assert any(d["redirected"] for d in decisions)
+    assert all((tmp_path / d["picture"]).exists() for d in decisions)
+    assert "## Least commitment" in (tmp_path / "report.md").read_text()
