@@ -3,15 +3,18 @@
 from __future__ import annotations
 
 import weakref
-from dataclasses import dataclass
-from typing import Iterable, Union
+from array import array
+from typing import Iterable, NamedTuple, Union
 
 from rpl.sexp.syntax import float_text, integer_text, is_plain_name, escaped, symbol_text
 
 
-@dataclass(frozen=True, slots=True)
-class Span:
-    """Where a node starts in its source: file, 1-based line and column."""
+class Span(NamedTuple):
+    """Where a node starts in its source: file, 1-based line and column.
+
+    A named tuple, because the reader makes one per node: cheaper to build and to keep than
+    an object with attributes.
+    """
 
     file: str
     line: int
@@ -107,6 +110,53 @@ class Var(_Interned):
         return self.name == "_"
 
 
+class SpanTable:
+    """The spans of a list's items, all in one file, packed two integers (line, column) to an
+    item, (0, 0) for an unknown span: what the reader gives each list it reads.
+
+    A sequence of `Span | None` like the tuple that `List(..., spans=...)` also takes, at a
+    tenth of its memory.
+    """
+
+    __slots__ = ("file", "positions")
+
+    def __init__(self, file: str, positions: "array[int]"):
+        self.file = file
+        self.positions = positions
+
+    def __len__(self) -> int:
+        return len(self.positions) >> 1
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            start, stop, step = index.indices(len(self))
+            if step != 1:
+                return tuple(self)[index]
+            return SpanTable(self.file, self.positions[2 * start:2 * max(start, stop)])
+        n = len(self)
+        if index < 0:
+            index += n
+        if not 0 <= index < n:
+            raise IndexError("span index out of range")
+        line = self.positions[2 * index]
+        return Span(self.file, line, self.positions[2 * index + 1]) if line else None
+
+    def __iter__(self):
+        for i in range(len(self)):
+            yield self[i]
+
+    def __add__(self, other):
+        if isinstance(other, SpanTable) and other.file == self.file:
+            return SpanTable(self.file, self.positions + other.positions)
+        return tuple(self) + tuple(other)
+
+    def __radd__(self, other):
+        return tuple(other) + tuple(self)
+
+    def __repr__(self) -> str:
+        return f"SpanTable({self.file!r}, {list(self.positions)!r})"
+
+
 Atom = Union[Symbol, Keyword, Var, int, float, str]
 Term = Union[Atom, "List"]
 
@@ -115,7 +165,8 @@ class List(tuple):
     """A list `(a b c)` or a dotted list `(a b . ?rest)`; the empty list is `NIL`.
 
     A List is a tuple of its items with a `tail` (NIL unless dotted), the span of its opening
-    parenthesis and the spans of its items. Spans never take part in equality.
+    parenthesis and the spans of its items (a sequence of `Span | None`: a tuple, or the
+    reader's `SpanTable`). Spans never take part in equality.
     """
 
     def __new__(
@@ -123,7 +174,7 @@ class List(tuple):
         items: Iterable[Term] = (),
         tail: Term | None = None,
         span: Span | None = None,
-        spans: tuple[Span | None, ...] | None = None,
+        spans: "tuple[Span | None, ...] | SpanTable | None" = None,
     ) -> "List":
         items = tuple(items)
         if tail is None:

@@ -2,6 +2,8 @@
 
 import math
 import pickle
+import time
+import tracemalloc
 
 import pytest
 from hypothesis import given, settings
@@ -9,6 +11,7 @@ from hypothesis import strategies as st
 
 from rpl.sexp import NIL, InputError, Keyword, List, ReadError, Span, Symbol, Var, lst, read, read_all, read_file, sym, to_text
 from rpl.sexp.reader import decode
+from rpl.sexp.terms import SpanTable
 
 
 def test_atoms():
@@ -230,3 +233,82 @@ def test_arbitrary_bytes_raise_only_read_error(data):
         read_all(decode(data, "f"))
     except ReadError as e:
         assert 1 <= e.line <= data.count(b"\n") + 1 and e.column >= 1 and "\n" not in str(e)
+
+
+# -- scale: time and memory linear in the text (issue 8: a 20 MB plan took 98 s and 3.7 GB) --
+
+def _plan_text(n: int) -> str:
+    return "".join(
+        f"(def-plan plan-{i} (?a)\n  ;; plan {i}\n  (with-designators ((?c (an object (type cup)"
+        f" (name cup-{i}))))\n    (seq (achieve (entity-picked-up ?c left))\n"
+        f"         (if (== ?a {i}) (perform (an action (goal (pose {i}.5 -1.25 0.0)))) (seq))"
+        f"\n         (let ((?x \"text {i}\")) '(a . b)))))\n" for i in range(n))
+
+
+def _cpu_seconds(f) -> float:
+    best = math.inf
+    for _ in range(3):
+        start = time.process_time()
+        f()
+        best = min(best, time.process_time() - start)
+    return best
+
+
+def test_reading_time_is_linear_in_the_text():
+    small, large = _plan_text(150), _plan_text(600)
+    ratio = _cpu_seconds(lambda: read_all(large)) / _cpu_seconds(lambda: read_all(small))
+    assert ratio < 5.5, ratio  # 4 for linear time; the lark tree and the collector gave 7
+    strings = ['"' + "x" * 200_000 + '"', '"' + "x" * 800_000 + '"']
+    short, long = (_cpu_seconds(lambda s=s: read(s)) for s in strings)
+    assert long < 0.5 and long / max(short, 1e-4) < 8
+
+
+def test_reading_memory_is_a_small_factor_of_the_text():
+    text = _plan_text(300)
+    read_all(text)
+    tracemalloc.start()
+    try:
+        forms = read_all(text)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert len(forms) == 300
+    assert peak < 50 * len(text), peak / len(text)  # 125 times the text before
+
+
+def test_spans_are_packed_and_behave_like_a_tuple():
+    x = read("(a (b c)\n \"d\")", "f.rpl")
+    assert isinstance(x.spans, SpanTable) and len(x.spans) == 3
+    assert list(x.spans) == [Span("f.rpl", 1, 2), Span("f.rpl", 1, 4), Span("f.rpl", 2, 2)]
+    assert x.spans[-1] == Span("f.rpl", 2, 2) and x.spans[1:].file == "f.rpl"
+    assert x.rest(1).span_at(1) == Span("f.rpl", 2, 2)
+    y = List([1], x)  # a list tail is flattened: spans of both parts are kept
+    assert y.span_at(2) == Span("f.rpl", 1, 4) and y.spans[0] is None
+    assert read("(a . (b c))", "g").span_at(2) == Span("g", 1, 9)
+
+
+def test_text_can_start_on_a_later_line():
+    x = read("(a\n (b))", "t.jsonl", 7)
+    assert x.span == Span("t.jsonl", 7, 1) and x[1].span == Span("t.jsonl", 8, 2)
+    with pytest.raises(ReadError) as e:
+        read("(a\n (b", "t.jsonl", 7)
+    assert (e.value.line, e.value.column) == (8, 2)
+    with pytest.raises(ReadError) as e:
+        read('(a\n "\\q")', "t.jsonl", 7)
+    assert (e.value.line, e.value.column) == (8, 3)
+
+
+def test_readers_in_threads_keep_their_own_files():
+    import threading
+
+    results: dict = {}
+
+    def work(name: str) -> None:
+        results[name] = all(read_all(_plan_text(20), name).span_at(i).file == name
+                            for i in range(20))
+    threads = [threading.Thread(target=work, args=(f"file-{k}",)) for k in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert results == {f"file-{k}": True for k in range(4)}
