@@ -6,7 +6,7 @@ The plan interpreter and the projection record into a `Trace`; the trace predica
 Read API:
 - `trace.tasks`: dict id -> `TaskRecord` (id, parent, path, goal, code, statuses [(status, time)],
   result, error, children), in the order the tasks were added.
-- `trace.events`: list of `Event` (term, time), in the order recorded.
+- `trace.events`: list of `Event` (term, time), in the order recorded (which is time order).
 - `trace.intervals()`: list of `Interval` (fluent, start, end): a valued fluent `key` with value
   v is the fluent `(key... v)`, e.g. key `(loc robot)` and value `(pose 1 2 0)` give
   `(loc robot (pose 1 2 0))`; `end` is None while it still holds.
@@ -16,9 +16,22 @@ Read API:
 Time semantics (CRAM's): a fluent holds on [start, end); one still holding when the trace ends
 holds up to and including the end time (a trace not yet ended: forever).
 
-File format: line 1 is `{"format": "rpl-trace", "version": 1, "meta": {...}}`, then one JSON
-object per recorded call (`"op"`: task, status, result, error, value, assert, retract, event,
-end), terms as canonical s-expression text; loading replays the calls.
+Consistency (checked when recording, so also when loading, where a violation is an error at its
+line): a task's statuses go `created`, then optionally `running`, then `done` or `failed`, at
+non-decreasing times, and nothing follows the end; a result belongs to a done task, an error to
+a failed one, each set once; a task is not added under, and does not change below, a parent
+that has ended; events come in time order, and so do the changes of each fluent; `end` comes
+last, no earlier than any time recorded before it.
+
+File format (version 1): line 1 is `{"format": "rpl-trace", "version": 1, "meta": {...}}`, then
+one JSON object per recorded call (`"op"`: task, status, result, error, value, assert, retract,
+event, end), terms as s-expression text; loading replays the calls. A `task` record may carry
+`"spans"`: for its `goal` and `code` fields, where in the source files each node of the term
+was written (see `encode_spans`), so that loaded task code keeps positions like
+`examples/two-cups.rpl:16:3`; terms without recorded spans point at their record's line.
+Readers ignore fields they do not know, so an optional field whose loss costs only extra
+information (like `spans`) stays within a version; anything an older reader would misread
+needs a new version.
 """
 
 from __future__ import annotations
@@ -29,7 +42,7 @@ import os
 import stat
 from dataclasses import dataclass, field
 
-from rpl.sexp import InputError, List, ReadError, Span, Term, read, to_text
+from rpl.sexp import NIL, InputError, List, ReadError, Span, Term, read, to_text
 
 FORMAT, VERSION = "rpl-trace", 1
 STATUSES = ("created", "running", "done", "failed")
@@ -89,6 +102,12 @@ def _check_time(time) -> None:
         raise ValueError(f"a trace time is a finite number, not {time!r}")
 
 
+ENDED = ("done", "failed")
+NEXT_STATUS = {None: ("created",), "created": ("running", "done", "failed"),
+               "running": ("done", "failed"), "done": (), "failed": ()}
+"""The statuses a task may enter after its latest one (None: a task with no status yet)."""
+
+
 class Trace:
     """Tasks, fluents and events of one execution, with times in simulated seconds."""
 
@@ -109,12 +128,22 @@ class Trace:
         self._fluent_times: dict[tuple[str, Term], float] = {}  # last change of each fluent
         self.version = 0  # bumped by every change, so query-side caches know when to rebuild
         self._log: list[dict] = []
+        self._replaying: dict | None = None  # the record `load` replays: its texts are kept
 
     # -- recording
 
+    def _check_open(self) -> None:
+        if self.end_time is not None:
+            raise ValueError(f"the trace ended at {self.end_time!r}: nothing can be recorded "
+                             "after its end")
+
+    def _text(self, key: str, term: Term) -> str:
+        """The text of `term` for field `key` of the record being made (as read, on load)."""
+        replaying = self._replaying
+        return replaying[key] if replaying is not None else to_text(term)
+
     def _record(self, op: str, time: float | None = _UNTIMED, **fields) -> None:
         if time is not _UNTIMED:
-            _check_time(time)
             self.last_time = max(self.last_time, time)
             fields["time"] = time
         self.version += 1
@@ -123,23 +152,46 @@ class Trace:
     def _fluent_change(self, kind: str, key: Term, time: float) -> None:
         """Check that fluent `key` changes no earlier than its last change; remember `time`."""
         _check_time(time)
+        self._check_open()
         last = self._fluent_times.get((kind, key))
         if last is not None and time < last:
             raise ValueError(f"time {time!r} of fluent {to_text(key)} is before its last change "
                              f"at {last!r}")
         self._fluent_times[(kind, key)] = time
 
+    def _check_parent_open(self, task: TaskRecord, what: str) -> None:
+        """Raise ValueError if `task`'s parent has ended (a task does not outlive its parent)."""
+        if task.parent is None:
+            return
+        parent = self.tasks[task.parent]
+        if parent.statuses and parent.statuses[-1][0] in ENDED:
+            raise ValueError(f"{what}: its parent task {parent.id} is {parent.statuses[-1][0]} "
+                             f"since {parent.statuses[-1][1]!r}")
+
     def add_task(self, id: int, parent: int | None, path: Term, goal: Term, code: Term) -> None:
         """Add task `id` under `parent` (None for the root) with its path, goal and code."""
+        self._check_open()
         if not _is_id(id) or id in self.tasks:
             raise ValueError(f"task id {id!r} is not a new integer")
         if parent is not None and (not _is_id(parent) or parent not in self.tasks):
             raise ValueError(f"parent task {parent!r} of task {id} is unknown")
-        self.tasks[id] = TaskRecord(id, parent, path, goal, code)
+        task = TaskRecord(id, parent, path, goal, code)
+        self._check_parent_open(task, f"task {id} cannot be added")
+        fields = {"id": id, "parent": parent, "path": self._text("path", path),
+                  "goal": self._text("goal", goal), "code": self._text("code", code)}
+        spans = self._spans({"goal": goal, "code": code})
+        if spans:
+            fields["spans"] = spans
+        self.tasks[id] = task
         if parent is not None:
             self.tasks[parent].children.append(id)
-        self._record("task", id=id, parent=parent, path=to_text(path), goal=to_text(goal),
-                     code=to_text(code))
+        self._record("task", **fields)
+
+    def _spans(self, terms: dict[str, Term]) -> dict | None:
+        """The `spans` field of a task record: where the terms' nodes were written."""
+        if self._replaying is not None:
+            return self._replaying.get("spans")
+        return encode_spans(terms)
 
     def _task(self, id: int) -> TaskRecord:
         task = self.tasks.get(id) if _is_id(id) else None
@@ -151,51 +203,89 @@ class Trace:
         """Append `status` (created, running, done, failed) at `time` to task `id`'s history."""
         if status not in STATUSES:
             raise ValueError(f"task status {status!r} is not one of {', '.join(STATUSES)}")
+        _check_time(time)
+        self._check_open()
         task = self._task(id)
+        last, last_time = task.statuses[-1] if task.statuses else (None, None)
+        if status not in NEXT_STATUS[last]:
+            raise ValueError(f"task {id} cannot become {status} "
+                             + (f"after {last} (at {last_time!r})" if last else "before created")
+                             + (": a task ends once" if last in ENDED else ""))
+        if last_time is not None and time < last_time:
+            raise ValueError(f"task {id} cannot become {status} at {time!r}: it became {last} "
+                             f"later, at {last_time!r}")
+        self._check_parent_open(task, f"task {id} cannot become {status}")
         self._record("status", time, id=id, status=status)
         task.statuses.append((status, time))
 
+    def _check_outcome(self, task: TaskRecord, what: str, status: str) -> None:
+        self._check_open()
+        last = task.statuses[-1][0] if task.statuses else None
+        if last != status:
+            raise ValueError(f"task {task.id} cannot have a {what}: it is {last or 'not created'}, "
+                             f"not {status}")
+        if task.result is not None or task.error is not None:
+            raise ValueError(f"task {task.id} has its {what} already")
+
     def set_result(self, id: int, result: Term) -> None:
-        """Record the result of task `id`."""
-        self._task(id).result = result
-        self._record("result", id=id, result=to_text(result))
+        """Record the result of task `id`, which is done."""
+        task = self._task(id)
+        self._check_outcome(task, "result", "done")
+        self._record("result", id=id, result=self._text("result", result))
+        task.result = result
 
     def set_error(self, id: int, error: Term) -> None:
         """Record the error that made task `id` fail."""
-        self._task(id).error = error
-        self._record("error", id=id, error=to_text(error))
+        task = self._task(id)
+        self._check_outcome(task, "error", "failed")
+        self._record("error", id=id, error=self._text("error", error))
+        task.error = error
 
     def set_value(self, key: Term, value: Term, time: float) -> None:
         """From `time` on, the fluent `(key... value)` holds (until the next value of `key`)."""
         _as_list(key)
+        key_text, value_text = self._text("key", key), self._text("value", value)
         self._fluent_change("value", key, time)
-        self._record("value", time, key=to_text(key), value=to_text(value))
+        self._record("value", time, key=key_text, value=value_text)
         self.values.setdefault(key, []).append((time, value))
 
     def assert_fluent(self, term: Term, time: float) -> None:
         """`term` starts to hold at `time` (no change if it holds already)."""
         _as_list(term)
+        text = self._text("term", term)
         self._fluent_change("asserted", term, time)
-        self._record("assert", time, term=to_text(term))
+        self._record("assert", time, term=text)
         spans = self.asserted.setdefault(term, [])
         if not spans or spans[-1][1] is not None:
             spans.append([time, None])
 
     def retract_fluent(self, term: Term, time: float) -> None:
         """`term` stops holding at `time` (no change if it does not hold)."""
+        text = self._text("term", term)
         self._fluent_change("asserted", term, time)
-        self._record("retract", time, term=to_text(term))
+        self._record("retract", time, term=text)
         spans = self.asserted.get(term)
         if spans and spans[-1][1] is None:
             spans[-1][1] = time
 
     def add_event(self, term: Term, time: float) -> None:
-        """Event `term` occurs at `time`."""
-        self._record("event", time, term=to_text(term))
+        """Event `term` occurs at `time`, no earlier than the events before it."""
+        _check_time(time)
+        self._check_open()
+        if self.events and time < self.events[-1].time:
+            raise ValueError(f"event at {time!r} comes after an event at "
+                             f"{self.events[-1].time!r}: events are recorded in time order")
+        self._record("event", time, term=self._text("term", term))
         self.events.append(Event(term, time))
 
     def end(self, time: float) -> None:
-        """The trace ends at `time`: fluents still holding hold until then."""
+        """The trace ends at `time`, no earlier than anything recorded: fluents still holding
+        hold until then, and nothing can be recorded after."""
+        _check_time(time)
+        self._check_open()
+        if time < self.last_time:
+            raise ValueError(f"the end at {time!r} is before the last recorded time "
+                             f"{self.last_time!r}")
         self._record("end", time)
         self.end_time = time
 
@@ -289,9 +379,7 @@ class Trace:
         header = _json_line(name, 1, lines[0])
         if not isinstance(header, dict) or header.get("format") != FORMAT:
             raise InputError("not an rpl trace (no rpl-trace header)", Span(name, 1, 1))
-        if header.get("version") != VERSION or type(header.get("version")) is not int:
-            raise InputError(f"trace format version {header.get('version')!r} is not supported "
-                             f"(this is version {VERSION})", Span(name, 1, 1))
+        _check_version(header, Span(name, 1, 1))
         meta = header.get("meta", {})
         if not isinstance(meta, dict):
             raise InputError(f"the header's meta is a JSON {_json_kind(meta)}, not an object",
@@ -300,6 +388,31 @@ class Trace:
         for number, line in enumerate(lines[1:-1], start=2):
             _replay(trace, _json_line(name, number, line), Span(name, number, 1))
         return trace
+
+
+def _check_version(header: dict, span: Span) -> None:
+    """Raise InputError unless the header's version is the integer VERSION."""
+    if "version" not in header:
+        raise InputError(f'the trace header has no version (expected "version": {VERSION})', span)
+    version = header["version"]
+    if type(version) is int:
+        if version != VERSION:
+            raise InputError(f"trace format version {version} is not supported (this reader "
+                             f"reads version {VERSION})", span)
+        return
+    raise InputError(f"trace format version is {_json_value(version)}, expected the number "
+                     f"{VERSION}", span)
+
+
+def _json_value(value) -> str:
+    """A decoded JSON value for a message: its kind and (shortened) text."""
+    text = json.dumps(value)
+    text = text if len(text) <= 40 else text[:37] + "..."
+    if value is None:
+        return "null"
+    if type(value) is float and value == int(value):
+        return f"the number {text} (not an integer)"
+    return f"the {_json_kind(value)} {text}"
 
 
 def _create_beside(folder: str, base: str) -> tuple[int, str]:
@@ -369,7 +482,7 @@ def _field(record: dict, key: str, kind: str, span: Span):
             raise InputError(f"malformed trace record: field {key!r} is a JSON "
                              f"{_json_kind(value)}, not a string of s-expression text", span)
         try:
-            return read(value, span.file)
+            return read(value, span.file, span.line)
         except ReadError as e:
             raise InputError(f"bad term in field {key!r}: {e.message}", span) from None
     if kind == "id" or (kind == "parent" and value is not None):
@@ -401,7 +514,174 @@ def _replay(trace: Trace, record, span: Span) -> None:
         what = "no 'op' field" if "op" not in record else f"unknown op {json.dumps(op)[:40]}"
         raise InputError(f"malformed trace record: {what} (one of {', '.join(RECORDS)})", span)
     f = {key: _field(record, key, kind, span) for key, kind in fields.items()}
+    if op == "task" and "spans" in record:
+        spans = _spans_field(record["spans"], span)
+        for key in SPANNED:
+            if key not in spans:
+                continue
+            try:
+                f[key] = decode_spans(f[key], spans[key], spans["files"])
+            except ValueError as e:
+                raise InputError(f"malformed trace record: the spans of field {key!r}: {e}",
+                                 span) from None
+    trace._replaying = record
     try:
         getattr(trace, REPLAY[op])(*f.values())
     except ValueError as e:
         raise InputError(f"inconsistent trace record: {e}", span) from None
+    finally:
+        trace._replaying = None
+
+
+def _spans_field(value, span: Span) -> dict:
+    """The `spans` field of a task record, checked: {"files": [NAME...], FIELD: TEXT...}."""
+    def bad(why: str):
+        raise InputError(f"malformed trace record: field 'spans' {why}", span)
+    if not isinstance(value, dict):
+        bad(f"is a JSON {_json_kind(value)}, not an object")
+    files = value.get("files")
+    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
+        bad("has no 'files' list of file names")
+    for key, text in value.items():
+        if key != "files" and key not in SPANNED:
+            bad(f"names field {json.dumps(key)[:40]}, not one of {', '.join(SPANNED)}")
+        if key != "files" and not isinstance(text, str):
+            bad(f"of {key!r} is a JSON {_json_kind(text)}, not a string")
+    return value
+
+
+# -- spans of recorded terms
+
+SPANNED = ("goal", "code")
+"""The fields of a task record whose spans are saved."""
+
+
+def encode_spans(terms: dict[str, Term]) -> dict | None:
+    """Where each node of each term in `terms` (field name -> term) was written, compactly:
+    `{"files": [NAME...], FIELD: TEXT...}`, fields without any span left out, or None.
+
+    A field's TEXT lists spans in pre-order: a list's own span (where its parenthesis is),
+    then for each item its span in the list, followed, for an item that is a list, by that
+    list's own span and its items' (the two differ where a value replaced a variable). Items
+    are separated by spaces: `@K` makes `files[K]` the current file (line 0), `D:C` is column
+    C on the line D lines below the previous span's (D may be negative), `C` is column C on
+    the previous span's line, and `-` is no span. Spans in text that is no file (`<string>`,
+    `<query>`) count as none. `(a (b c))` read from line 1 of plan.rpl is `@0 1:1 2 4 4 5 7`.
+    """
+    files: dict[str, int] = {}
+    out: dict = {}
+    for key, term in terms.items():
+        text = _encode_term(term, files)
+        if text is not None:
+            out[key] = text
+    return {"files": list(files), **out} if out else None
+
+
+def _encode_term(term: Term, files: dict[str, int]) -> str | None:
+    parts: list[str] = []
+    state = [-1, 0]  # current file index, current line
+    known = False
+
+    def node(span: Span | None) -> None:
+        nonlocal known
+        if span is None or span.file.startswith("<"):
+            parts.append("-")
+            return
+        known = True
+        index = files.setdefault(span.file, len(files))
+        if index != state[0]:
+            parts.append(f"@{index}")
+            state[0], state[1] = index, 0
+        if span.line == state[1]:
+            parts.append(str(span.column))
+        else:
+            parts.append(f"{span.line - state[1]}:{span.column}")
+            state[1] = span.line
+
+    node(term.span if isinstance(term, List) else None)
+    stack = [(term, 0)] if isinstance(term, List) and term is not NIL else []
+    while stack:  # pre-order: each frame is a list and the index of its next item
+        lst, i = stack[-1]
+        if i == len(lst):
+            stack.pop()
+            continue
+        stack[-1] = (lst, i + 1)
+        item = tuple.__getitem__(lst, i)
+        node(lst.spans[i] if lst.spans is not None else None)
+        if isinstance(item, List) and item is not NIL:
+            node(item.span)
+            stack.append((item, 0))
+    return " ".join(parts) if known else None
+
+
+def _decode_positions(text: str, files: list[str]) -> list[Span | None]:
+    """The spans that `_encode_term` wrote as `text`, in its order."""
+    out: list[Span | None] = []
+    file, line = None, 0
+    for part in text.split():
+        try:
+            if part == "-":
+                out.append(None)
+                continue
+            if part.startswith("@"):
+                index = int(part[1:])
+                if not 0 <= index < len(files):
+                    raise ValueError(f"file @{index} is not one of the {len(files)} files")
+                file, line = files[index], 0
+                continue
+            down, _, column = part.rpartition(":")
+            line += int(down) if down else 0
+            col = int(column)
+        except ValueError as e:
+            raise ValueError(f"{part[:20]!r} is not a span ({e})"
+                             if "not one of" not in str(e) else str(e)) from None
+        if file is None or line < 1 or col < 1:
+            raise ValueError(f"{part[:20]!r} is before any file (@K), or before line or "
+                             "column 1")
+        out.append(Span(file, line, col))
+    return out
+
+
+def decode_spans(term: Term, text: str, files: list[str]) -> Term:
+    """`term` with the spans that `encode_spans` gave it (field text `text`, the record's
+    `files`) restored: each list its own span and its items' spans. A number of spans that
+    does not fit `term` is a ValueError."""
+    spans = _decode_positions(text, files)
+    it = iter(spans)
+    missing = object()
+
+    def take() -> Span | None:
+        span = next(it, missing)
+        if span is missing:
+            raise ValueError(f"{len(spans)} spans for a term with more nodes")
+        return span
+    own = take()
+    if not isinstance(term, List) or term is NIL:
+        result = term
+    else:
+        # Each frame: the list, its own span, its items and their spans rebuilt so far.
+        stack = [(term, own, [], [])]
+        result = None
+        while stack:
+            lst, span, items, item_spans = stack[-1]
+            i = len(items)
+            if i == len(lst):
+                stack.pop()
+                built = List(items, lst.tail, span, tuple(item_spans))
+                if not stack:
+                    result = built
+                else:
+                    stack[-1][2].append(built)
+                continue
+            item = tuple.__getitem__(lst, i)
+            item_span = take()
+            if isinstance(item, List) and item is not NIL:
+                item_spans.append(item_span)
+                stack.append((item, take(), [], []))
+            else:
+                items.append(item)
+                item_spans.append(item_span)
+    if next(it, missing) is not missing:
+        raise ValueError(f"{len(spans)} spans for a term with fewer nodes")
+    return result
+

@@ -196,7 +196,15 @@ def test_malformed_trace_records_are_input_errors(tmp_path, lines, message):
 @pytest.mark.parametrize("header,message", [
     ('{"format": "rpl-trace", "version": 1, "meta": [1]}', "meta is a JSON array, not an object"),
     ('{"format": "rpl-trace", "version": 1, "meta": "x"}', "meta is a JSON string"),
-    ('{"format": "rpl-trace", "version": true, "meta": {}}', "version True is not supported"),
+    ('{"format": "rpl-trace", "version": true, "meta": {}}',
+     "version is the boolean true, expected the number 1"),
+    ('{"format": "rpl-trace", "version": "1", "meta": {}}',
+     'version is the string "1", expected the number 1'),
+    ('{"format": "rpl-trace", "version": 1.0, "meta": {}}',
+     "version is the number 1.0 \\(not an integer\\), expected the number 1"),
+    ('{"format": "rpl-trace", "meta": {}}', 'has no version \\(expected "version": 1\\)'),
+    ('{"format": "rpl-trace", "version": 2, "meta": {}}',
+     "version 2 is not supported \\(this reader reads version 1\\)"),
 ])
 def test_bad_trace_headers_are_input_errors(tmp_path, header, message):
     path = tmp_path / "t.jsonl"

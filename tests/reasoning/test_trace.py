@@ -5,7 +5,7 @@ import json
 import pytest
 
 from reasoning import Engine, ReasoningError, Trace
-from rpl.sexp import InputError, read, to_text
+from rpl.sexp import InputError, List, read, to_text
 
 
 def R(text):
@@ -32,8 +32,8 @@ def small_trace():
     t.assert_fluent(R("(object-in-hand cup-1 left)"), 5.0)
     t.retract_fluent(R("(object-in-hand cup-1 left)"), 7.0)
     t.assert_fluent(R("(object-in-hand cup-1 left)"), 8.0)
-    t.add_event(R("(collision robot table-1)"), 3.0)
     t.add_event(R("(object-perceived cup-1 (pose 1 2 0) ((0.01 0) (0 0.01)))"), 2.0)
+    t.add_event(R("(collision robot table-1)"), 3.0)
     t.set_status(1, "failed", 9.0)
     t.set_error(1, R("(manipulation-failed cup-1)"))
     t.end(10.0)
@@ -52,7 +52,7 @@ def test_task_records_and_read_api():
     assert task.parent == 1 and t.tasks[1].children == [2]
     assert task.statuses == [("created", 0.0), ("running", 1.0), ("done", 4.0)]
     assert to_text(task.result) == "(pose 1 2.2 0)"
-    assert [to_text(e.term) for e in t.events][0] == "(collision robot table-1)"
+    assert [to_text(e.term) for e in t.events][1] == "(collision robot table-1)"
     spans = [(to_text(i.fluent), i.start, i.end) for i in t.intervals()]
     assert spans == [("(loc robot (pose 0 0 0))", 0.0, 4.0), ("(loc robot (pose 1 2.2 0))", 4.0, None),
                      ("(object-in-hand cup-1 left)", 5.0, 7.0),
@@ -196,3 +196,177 @@ def test_trace_predicates_need_a_trace_and_follow_changes():
     assert list(e.query("(task ?t)")) == []
     t.add_task(7, None, R("()"), R("(g)"), R("()"))
     assert [s["?t"] for s in e.query("(task ?t)")] == [7]
+
+
+# -- consistency: an inconsistent trace is rejected at the line that breaks it (issue 8) --
+
+HEADER = '{"format": "rpl-trace", "version": 1, "meta": {}}'
+
+
+def _task(i, parent="null"):
+    return (f'{{"op": "task", "id": {i}, "parent": {parent}, "path": "()", "goal": "(g {i})", '
+            '"code": "()"}')
+
+
+def _status(i, status, time):
+    return f'{{"op": "status", "id": {i}, "status": "{status}", "time": {time}}}'
+
+
+RUN = [_task(1), _status(1, "created", 0), _status(1, "running", 1)]
+
+
+@pytest.mark.parametrize("lines,message", [
+    (RUN + [_status(1, "done", 2), _status(1, "running", 3)],
+     "task 1 cannot become running after done (at 2): a task ends once"),
+    ([_task(1), _status(1, "created", 0), _status(1, "done", 1), _status(1, "running", 2)],
+     "cannot become running after done"),
+    (RUN + [_status(1, "done", 0.5)], "task 1 cannot become done at 0.5: it became running later"),
+    ([_task(1), _status(1, "running", 0)], "task 1 cannot become running before created"),
+    (RUN + [_status(1, "created", 2)], "cannot become created after running"),
+    (RUN + [_status(1, "done", 2), _status(1, "failed", 2)], "a task ends once"),
+    (['{"op": "event", "term": "(a)", "time": 5}', '{"op": "event", "term": "(b)", "time": 4}'],
+     "event at 4 comes after an event at 5"),
+    (['{"op": "end", "time": 5}', '{"op": "event", "term": "(b)", "time": 6}'],
+     "the trace ended at 5: nothing can be recorded after its end"),
+    (RUN + ['{"op": "end", "time": 5}', '{"op": "result", "id": 1, "result": "x"}'],
+     "the trace ended at 5"),
+    (['{"op": "end", "time": 5}', '{"op": "end", "time": 6}'], "the trace ended at 5"),
+    (['{"op": "end", "time": 5}', _task(1)], "the trace ended at 5"),
+    (RUN + ['{"op": "end", "time": 0.5}'], "the end at 0.5 is before the last recorded time 1"),
+    (['{"op": "value", "key": "(loc r)", "value": "1", "time": 7}', '{"op": "end", "time": 3}'],
+     "the end at 3 is before the last recorded time 7"),
+    (RUN + ['{"op": "result", "id": 1, "result": "x"}'],
+     "task 1 cannot have a result: it is running, not done"),
+    (RUN + [_status(1, "failed", 2), '{"op": "result", "id": 1, "result": "x"}'],
+     "cannot have a result: it is failed, not done"),
+    (RUN + [_status(1, "done", 2), '{"op": "error", "id": 1, "error": "(oops)"}'],
+     "cannot have a error: it is done, not failed"),
+    (RUN + [_status(1, "done", 2), '{"op": "result", "id": 1, "result": "x"}',
+            '{"op": "result", "id": 1, "result": "y"}'], "task 1 has its result already"),
+    (RUN + [_status(1, "done", 2), _task(2, 1)],
+     "task 2 cannot be added: its parent task 1 is done since 2"),
+    (RUN + [_task(2, 1), _status(2, "created", 1), _status(1, "failed", 2),
+            _status(2, "running", 3)], "task 2 cannot become running: its parent task 1 is failed"),
+])
+def test_inconsistent_traces_are_rejected_at_their_line(tmp_path, lines, message):
+    path = tmp_path / "t.jsonl"
+    path.write_text("\n".join([HEADER] + lines) + "\n")
+    with pytest.raises(InputError) as err:
+        Trace.load(path)
+    assert str(err.value).startswith(f"{path}:{len(lines) + 1}:1: inconsistent trace record: ")
+    assert message in str(err.value)
+
+
+def test_a_consistent_trace_with_records_of_one_time_loads(tmp_path):
+    path = tmp_path / "t.jsonl"
+    lines = RUN + [_task(2, 1), _status(2, "created", 1), _status(2, "failed", 1),
+                   '{"op": "error", "id": 2, "error": "(oops)"}', _status(1, "done", 1),
+                   '{"op": "result", "id": 1, "result": "()"}',
+                   '{"op": "event", "term": "(a)", "time": 0}', '{"op": "end", "time": 1}']
+    path.write_text("\n".join([HEADER] + lines) + "\n")
+    t = Trace.load(path)
+    assert t.tasks[2].statuses == [("created", 1), ("failed", 1)] and t.end_time == 1
+
+
+# -- source positions survive save and load (issue 9) --
+
+def _all_spans(term):
+    """Every span of `term`: each list's own and each item's, in one order."""
+    out, stack = [], [term]
+    while stack:
+        t = stack.pop()
+        if isinstance(t, List) and t:
+            out.append(t.span)
+            for i in range(len(t)):
+                out.append(t.span_at(i))
+                stack.append(t[i])
+    return out
+
+
+def test_task_code_keeps_its_source_spans_through_save_and_load(run_plan_a, examples, tmp_path):
+    trace = Trace()
+    run_plan_a(trace)
+    path = tmp_path / "run.jsonl"
+    trace.save(path)
+    loaded = Trace.load(path)
+    two_cups = str(examples / "two-cups.rpl")
+    restored = 0
+    for i, task in trace.tasks.items():
+        for field in ("code", "goal"):
+            before = [s if s and not s.file.startswith("<") else None  # <rpl>: no file
+                      for s in _all_spans(getattr(task, field))]
+            after = _all_spans(getattr(loaded.tasks[i], field))
+            if any(before):  # every span restored, unknown ones stay unknown
+                assert after == before, (i, field)
+                restored += 1
+            else:  # no span recorded: the term points at its record in the trace
+                assert all(s.file == str(path) for s in after), (i, field)
+    assert restored >= len(trace.tasks)
+    spans = {str(t.code.span) for t in loaded.tasks.values() if isinstance(t.code, List)}
+    assert f"{two_cups}:16:3" in spans  # (at-location ...) in the def-goal
+    loaded.save(path)  # a loaded trace saves its spans again
+    again = Trace.load(path)
+    assert all(_all_spans(again.tasks[i].code) == _all_spans(t.code) for i, t in loaded.tasks.items()
+               if isinstance(t.code, List) and t.code.span and t.code.span.file == two_cups)
+
+
+def test_terms_without_recorded_spans_point_at_their_record(tmp_path):
+    path = tmp_path / "t.jsonl"
+    path.write_text("\n".join([HEADER, _task(1), '{"op": "event", "term": "(a (b))", "time": 0}'])
+                    + "\n")
+    t = Trace.load(path)
+    assert str(t.tasks[1].goal.span) == f"{path}:2:1"
+    assert str(t.events[0].term[1].span) == f"{path}:3:4"
+
+
+def test_spans_that_do_not_fit_their_term_are_rejected(tmp_path):
+    t = Trace()
+    t.add_task(1, None, R("()"), R("(g)"), read("(a (b c))", "plan.rpl"))
+    path = tmp_path / "t.jsonl"
+    t.save(path)
+    record = json.loads(path.read_text().splitlines()[1])
+    assert record["spans"] == {"files": ["plan.rpl"], "code": "@0 1:1 2 4 4 5 7"}
+    for spans, message in [
+        ({"files": ["plan.rpl"], "code": "@0 1:1"}, "the spans of field 'code': 1 spans for a term"),
+        ({"files": ["plan.rpl"], "code": "@0 1:1 2 4 4 5 7 9"}, "7 spans for a term with fewer"),
+        ({"files": [], "code": "@0 1:1"}, "file @0 is not one of the 0 files"),
+        ({"files": ["p"], "code": "1:1"}, "'1:1' is before any file"),
+        ({"files": ["p"], "code": "@0 x:1"}, "'x:1' is not a span"),
+        ({"files": ["p"], "code": "@0 0:1"}, "before line or column 1"),
+        ({"files": ["p"], "code": [1]}, "of 'code' is a JSON array, not a string"),
+        ({"code": "@0 1:1"}, "has no 'files' list"),
+        ({"files": ["p"], "path": ""}, "names field \"path\""),
+        ([], "is a JSON array, not an object"),
+    ]:
+        record["spans"] = spans
+        path.write_text(HEADER + "\n" + json.dumps(record) + "\n")
+        with pytest.raises(InputError, match=f"t.jsonl:2:1: malformed trace record: .*{message}"):
+            Trace.load(path)
+
+
+def test_old_readers_ignore_spans_and_new_readers_load_traces_without_them(tmp_path):
+    path = tmp_path / "t.jsonl"
+    path.write_text("\n".join([HEADER, _task(1)]) + "\n")
+    assert Trace.load(path).tasks[1].code == R("()")
+    record = json.loads(_task(1))
+    record["spans"] = {"files": ["p.rpl"], "code": "-"}
+    record["future-field"] = 1  # fields a reader does not know are ignored
+    path.write_text("\n".join([HEADER, json.dumps(record)]) + "\n")
+    assert Trace.load(path).tasks[1].code == R("()")
+
+
+def test_loading_time_is_linear_in_the_length_of_a_line(tmp_path):
+    import time
+
+    def seconds(n):
+        value = "(" + " ".join(f"{i * 0.001:.3f}" for i in range(n)) + ")"
+        path = tmp_path / f"t{n}.jsonl"
+        path.write_text("\n".join([HEADER, json.dumps(
+            {"op": "value", "key": "(cloud)", "value": value, "time": 0})]) + "\n")
+        best = float("inf")
+        for _ in range(3):
+            start = time.process_time()
+            Trace.load(path)
+            best = min(best, time.process_time() - start)
+        return best
+    assert seconds(60_000) / seconds(15_000) < 5.5
