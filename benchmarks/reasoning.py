@@ -119,6 +119,7 @@ def trace_of(n_tasks: int) -> Trace:
         t.add_task(loc, pick, read("((goal-context (at-location)))"),
                    read(f"(at-location ((a location (to pick-up) (the object cup-{i}))) (perform x))"),
                    read("(perform x)"))
+        t.set_status(pick, "created", float(i))
         t.set_status(pick, "running", float(i))
         t.set_status(pick, "done" if i % 7 else "failed", i + 0.5)
     t.end(n_tasks + 1.0)

@@ -33,6 +33,14 @@ PRELUDE = """(def-fact-group %prelude ()
 """
 
 
+MEMBER = Symbol("member")
+
+
+def show_prelude(db) -> None:
+    """Make the prelude's helper predicates show in messages as the goals they stand for."""
+    # (%member ?ys ?x ?y) looks for ?x in (?y . ?ys): the user asked (member ?x (?y . ?ys)).
+    db.lookup(Symbol("%member"), 3).show = lambda g: (MEMBER, (g[2], ((g[3], g[1]), NIL)))
+
 
 # -- unification and type tests
 
@@ -200,7 +208,7 @@ def between(m: Machine, g, rest):
         return rest if low <= x <= top else False
     if type(x) is not LVar:
         raise ArgumentError(f"{m.goal_text(g)}: X must be an integer")
-    return m.count_from(x, low, top, rest) if low <= top else False
+    return m.count_from(x, low, top, rest, g) if low <= top else False
 
 
 # -- all solutions
@@ -211,7 +219,7 @@ def findall(m: Machine, g, rest):
 
     def finish(m: Machine, results: list, rest):
         return rest if m.unify(cons_list(results), result, m.trail) else False
-    return m.collect(g[2], g[1], finish, rest)
+    return m.collect(g[2], g[1], finish, rest, g)
 
 
 def forall(m: Machine, g, rest):
@@ -323,7 +331,7 @@ def all_solutions(sort: bool):
                     groups.append((w, [t]))
             solutions = ((w, cons_list(_dedup_sorted(ts, ages) if sort else ts)) for w, ts in groups)
             return m.alternatives(g, solutions, (witness, result), rest)
-        return m.collect(goal, (witness, template), finish, rest)
+        return m.collect(goal, (witness, template), finish, rest, g)
     bag.__doc__ = ("`(setof T G L)`: bagof, each group sorted, duplicates removed." if sort else
                    "`(bagof T G L)`: the solutions of G grouped by its free variables.")
     return bag

@@ -61,6 +61,10 @@ def _check_one_goal(goal: Term, span: Span | None) -> list:
         raise QueryError(f"goal {to_text(goal)} does not start with a predicate name", span)
     if goal.tail is not NIL:
         raise QueryError(f"goal {to_text(goal)} has a dotted tail", span)
+    if head in CLAUSE_FORMS:
+        raise QueryError(f"({head.name} ...) is a top-level form of clause files, not a goal: "
+                         "put it in a file and consult that (rpl query -f FILE, "
+                         "engine.consult)", span)
     n = len(goal) - 1
     name = head.name
     allowed = ARITIES.get(name)

@@ -30,10 +30,12 @@ class Pred:
     """A predicate: a name, an arity (None: any) and either clauses or a built-in `fn`."""
 
     __slots__ = ("name", "arity", "fn", "clauses", "dynamic", "index", "on_cons", "on_var",
-                 "on_other", "owner", "extendable")
+                 "on_other", "owner", "extendable", "show")
 
-    def __init__(self, name: Symbol, arity: int | None, fn: Callable | None = None):
+    def __init__(self, name: Symbol, arity: int | None, fn: Callable | None = None,
+                 show: Callable | None = None):
         self.name, self.arity, self.fn = name, arity, fn
+        self.show = show  # goal tuple -> the user's goal it stands for (internal predicates)
         self.clauses: list[Clause] = []
         self.dynamic = False
         self.owner: str | None = None      # the fact group that defines it

@@ -1,6 +1,6 @@
 """The engine: a clause database, registries of Python callables, and queries over them.
 
-    e = Engine()
+    e = Engine()         # Engine(step_limit=None, occurs_check=False, memory_limit="default")
     e.consult("(<- (parent tom bob)) (<- (parent bob ann))")
     for s in e.query("(parent ?x ?y)"):
         print(s["?x"], s["?y"])
@@ -20,7 +20,7 @@ from typing import Callable, Iterator
 
 from rpl.sexp import NIL, List, Span, Symbol, Term, Var, read, read_all, read_file
 
-from reasoning import builtins, tracepreds
+from reasoning import builtins, limits, tracepreds
 from reasoning.check import (CLAUSE, DYNAMIC, FACT_GROUP, LOAD_EXTENSION, check_clause,
                              check_fact_group, check_goal, dynamic_indicators, extension_path)
 from reasoning.compiler import Control, compile_clause
@@ -37,8 +37,11 @@ PRELUDE_GROUP = "group:%prelude"  # the fact group of member/append (builtins.PR
 class Engine:
     """A Prolog engine over s-expressions: clauses, built-ins, Python callables, a trace."""
 
-    def __init__(self, step_limit: int | None = None, occurs_check: bool = False):
+    def __init__(self, step_limit: int | None = None, occurs_check: bool = False,
+                 memory_limit: int | None | str = "default"):
         self.step_limit = step_limit
+        self.memory_limit = (limits.default_memory_limit() if memory_limit == "default"
+                             else memory_limit)  # bytes a query may grow the process by
         self.occurs_check = occurs_check
         self.unify = unify_oc if occurs_check else unify
         self.db = Database()
@@ -51,6 +54,7 @@ class Engine:
         builtins.install(self.db)
         tracepreds.install(self)
         self.consult_forms(read_all(builtins.PRELUDE, "<prelude>"), file="<prelude>")
+        builtins.show_prelude(self.db)
 
     # -- loading
 
@@ -153,7 +157,7 @@ class Engine:
 
     def _solve(self, internal, names: list[Var], env: dict,
                step_limit: int | None) -> Iterator[dict[str, Term]]:
-        m = Machine(self, step_limit)
+        m = Machine(self, step_limit, self.memory_limit)
         m.names = query_naming(names, env)
         for _ in m.run(m.to_cont(internal, 0, None)):
             yield answer(names, env)

@@ -29,6 +29,10 @@ class StepLimitExceeded(ReasoningError):
     """A query ran more inference steps than the engine's `step_limit`."""
 
 
+class MemoryLimitExceeded(ReasoningError):
+    """A query grew the process by more than the engine's `memory_limit` (a runaway)."""
+
+
 class InstantiationError(ReasoningError):
     """A built-in needed a bound argument and got an unbound variable."""
 

@@ -10,6 +10,14 @@ Choice points are tuples `(kind, trail mark, ...)`; backtracking pops one, undoe
 its mark and resumes it. Cut is `del choices[cb:]`, with `cb` the stack height when the clause's
 predicate was called; `not`, `call`, `findall` and the condition of `->` start a new barrier.
 Compiled clauses trail a binding only while some choice point exists (nothing else undoes).
+
+Guards: every goal run and every choice point resumed (another clause, the next solution of a
+generator such as `between`) is a step; `check` runs every CHECK_EVERY steps and stops the
+query at its step limit or when the process has grown by more than its memory limit since
+the query started (`reasoning.limits`). The cyclic collector is paused while the loop runs;
+when a query ends early (an error, Ctrl-C, an abandoned iterator) its choice points, trail
+and continuation are released *before* the collector resumes, so that the collector never
+walks a huge dead structure (which made Ctrl-C take seconds to stop a runaway query).
 """
 
 from __future__ import annotations
@@ -17,38 +25,25 @@ from __future__ import annotations
 import gc
 from typing import Callable, Iterator
 
-from rpl.sexp import NIL, Symbol, to_text
+from rpl.sexp import NIL, Symbol
 
+from reasoning import limits
 from reasoning.database import Pred
-from reasoning.errors import ArgumentError, CyclicTermError, InstantiationError, StepLimitExceeded, UndefinedPredicate
+from reasoning.errors import (ArgumentError, CyclicTermError, InstantiationError,
+                              MemoryLimitExceeded, ReasoningError, StepLimitExceeded,
+                              UndefinedPredicate)
+from reasoning.check import CLAUSE_FORMS
+from reasoning.show import goal_term, goal_text, shown, term_text
 from reasoning.symbols import AND, ARROW, CUT, OR, TRUE
-from reasoning.unify import LVar, cons_list, copy_term, deref, list_items, to_sexp
+from reasoning.unify import LVar, cons_list, copy_term, deref, list_items
 
 CLAUSES, RESUME, ORELSE, LAZY, GEN, COLLECT, COUNT = range(7)
-CHECK_EVERY = 1 << 16  # steps between step-limit checks and trail trimming
-
-def goal_text(goal: tuple, names: dict | None = None) -> str:
-    """The s-expression text of goal tuple `goal`, for error messages.
-
-    `names` (LVar -> Var) names the variables that are still the query's own (`Machine.names`);
-    any other unbound variable shows as `?_gN`.
-    """
-    pred = goal[0]
-    args = goal[1:]
-    if pred.arity is not None:
-        args = args[:pred.arity]
-    elif args == (None,):
-        args = ()
-    try:
-        return to_text(to_sexp(cons_list((pred.name,) + tuple(args)), dict(names or ())))
-    except (CyclicTermError, RecursionError):
-        return f"({pred.name.name} ...)"
-
+CHECK_EVERY = 1 << 16  # steps between checks of the limits and trail trimming
 
 class Machine:
     """The state of one running query: trail, choice points, step count and the engine's tables."""
 
-    def __init__(self, engine, step_limit: int | None):
+    def __init__(self, engine, step_limit: int | None, memory_limit: int | None = None):
         self.engine = engine
         self.db = engine.db
         self.ctl = engine.ctl
@@ -57,6 +52,8 @@ class Machine:
         self.choices: list = []
         self.steps = 0
         self.step_limit = step_limit
+        self.memory_limit = memory_limit  # bytes the process may grow by while the query runs
+        self.memory_start = 0  # the process's size when the query started (`run`)
         self.names: dict = {}  # LVar -> Var of the query's variables, for messages (Engine sets it)
         self.next_check = min(CHECK_EVERY, step_limit + 1) if step_limit is not None else CHECK_EVERY
 
@@ -64,10 +61,22 @@ class Machine:
 
     def run(self, cont) -> Iterator[None]:
         """Run continuation `cont`, yielding at each solution (bindings live until the next)."""
+        if self.memory_limit is not None:
+            self.memory_start = limits.memory_in_use()
         gc_enabled = gc.isenabled()
         gc.disable()  # the loop allocates many short-lived tuples; see Machine.check
         try:
             yield from self._loop(cont, gc_enabled)
+        except BaseException as e:
+            # Drop everything the query built while the collector is still paused: the
+            # choice points and trail here, the continuation with the loop's frame, which the
+            # traceback would keep alive (and the collector walk) until the caller is done.
+            self.choices.clear()
+            self.trail.clear()
+            cont = None
+            if isinstance(e, (ReasoningError, KeyboardInterrupt, MemoryError, GeneratorExit)):
+                raise e.with_traceback(None)
+            raise
         finally:
             if gc_enabled:
                 gc.enable()
@@ -129,8 +138,7 @@ class Machine:
                         if cont is not False:
                             continue
                     elif not pred.clauses and not pred.dynamic:
-                        raise UndefinedPredicate(f"undefined predicate {pred.indicator} called as "
-                                                 f"{goal_text(goal, self.names)}")
+                        raise UndefinedPredicate(self.undefined(pred, goal))
             # 5. backtrack
             while True:
                 if not choices:
@@ -142,12 +150,17 @@ class Machine:
                     for v in trail[mark:]:
                         v.ref = None
                     del trail[mark:]
-                if cp[0] == CLAUSES:
-                    cont = self.try_clauses(cp[2], cp[3], cp[4], cp[5], mark)
-                elif cp[0] == RESUME:
+                kind = cp[0]
+                if kind == RESUME:
                     cont = cp[2]
-                else:
-                    cont = self.resume(cp)
+                else:  # another clause, another solution: a step
+                    steps += 1
+                    if steps >= next_check:
+                        next_check = self.check(steps, self.choice_goal(cp))
+                    if kind == CLAUSES:
+                        cont = self.try_clauses(cp[2], cp[3], cp[4], cp[5], mark)
+                    else:
+                        cont = self.resume(cp)
                 if cont is not False:
                     break
 
@@ -173,10 +186,20 @@ class Machine:
         return False
 
     def check(self, steps: int, goal) -> int:
-        """Every CHECK_EVERY steps: enforce the step limit, drop a trail nothing can undo."""
+        """Every CHECK_EVERY steps: enforce the step and memory limits, drop a trail nothing
+        can undo. `goal` is the goal being run, for the message."""
         limit = self.step_limit
         if limit is not None and steps > limit:
-            raise StepLimitExceeded(f"step limit of {limit} exceeded at {goal_text(goal, self.names)}")
+            raise StepLimitExceeded(f"step limit of {limit} exceeded at {self.goal_text(goal)} "
+                                    "(raise it with --step-limit N or Engine(step_limit=N))")
+        if self.memory_limit is not None:
+            grown = limits.memory_in_use() - self.memory_start
+            if grown > self.memory_limit:
+                raise MemoryLimitExceeded(
+                    f"memory limit of {limits.megabytes(self.memory_limit)} exceeded at "
+                    f"{self.goal_text(goal)}: the query grew the process by "
+                    f"{limits.megabytes(grown)} (a runaway recursion? raise the limit with "
+                    "--memory-limit MB or Engine(memory_limit=BYTES), None for no limit)")
         if not self.choices:
             self.trail.clear()
         if self.collect_garbage:
@@ -186,14 +209,39 @@ class Machine:
             self.next_check = min(self.next_check, limit + 1)
         return self.next_check
 
+    def choice_goal(self, cp: tuple):
+        """The goal whose alternatives choice point `cp` holds, for messages."""
+        kind = cp[0]
+        if kind == CLAUSES:
+            return cp[2]
+        if kind == GEN:
+            return cp[5]
+        if kind == COUNT:
+            return cp[6]
+        if kind == ORELSE:
+            return (self.ctl.or_, cp[2], cp[3])
+        if kind == LAZY:
+            return shown(cp[2])
+        if kind == COLLECT:
+            return cp[5]
+        return shown(TRUE)
+
+    def undefined(self, pred: Pred, goal) -> str:
+        """The message for a call of `pred`, which is undefined, as `goal`."""
+        message = f"undefined predicate {pred.indicator} called as {self.goal_text(goal)}"
+        if pred.name in CLAUSE_FORMS:
+            message += (f": ({pred.name.name} ...) is a top-level form of clause files, not a "
+                        "goal (consult it: rpl query -f FILE, engine.consult)")
+        return message
+
     def resume(self, cp: tuple):
         """Resume a choice point of a kind other than CLAUSES and RESUME."""
         kind = cp[0]
         if kind == GEN:
             return self.next_solution(cp[2], cp[3], cp[4], cp[1], cp[5])
         if kind == COUNT:
-            _, mark, var, i, high, rest = cp
-            return self.count_from(var, i, high, rest)
+            _, mark, var, i, high, rest, goal = cp
+            return self.count_from(var, i, high, rest, goal)
         if kind == ORELSE:
             _, mark, branches, cb, rest = cp
             first, more = deref(branches[0]), deref(branches[1])
@@ -204,7 +252,7 @@ class Machine:
             _, mark, term, cb, rest = cp
             return self.to_cont(term, cb, rest)
         if kind == COLLECT:
-            _, mark, results, finish, rest = cp
+            _, mark, results, finish, rest, goal = cp
             return finish(self, results, rest)
         raise AssertionError(f"unknown choice point {cp!r}")
 
@@ -228,10 +276,13 @@ class Machine:
                 del trail[mark:]
         return False
 
-    def count_from(self, var: LVar, i: int, high: float, rest):
-        """Bind unbound `var` to integer `i`, leaving i+1...high as a choice point."""
+    def count_from(self, var: LVar, i: int, high: float, rest, goal):
+        """Bind unbound `var` to integer `i`, leaving i+1...high as a choice point (of `goal`)."""
+        if i > limits.LARGEST_INTEGER:
+            raise ArgumentError(f"{self.goal_text(goal)}: counted past the largest integer that "
+                                f"is a term ({limits.MAX_INTEGER_DIGITS} digits)")
         if i < high:
-            self.choices.append((COUNT, len(self.trail), var, i + 1, high, rest))
+            self.choices.append((COUNT, len(self.trail), var, i + 1, high, rest, goal))
         var.ref = i
         self.trail.append(var)
         return rest
@@ -240,12 +291,13 @@ class Machine:
         """Solutions from iterator `it` of value tuples, each unified with `args` in turn."""
         return self.next_solution(it, args, rest, len(self.trail), goal)
 
-    def collect(self, goal_term, template, finish: Callable, rest):
-        """Run `goal_term` to exhaustion, collecting copies of `template`; then `finish(...)`."""
+    def collect(self, term, template, finish: Callable, rest, goal):
+        """Run goal `term` to exhaustion, collecting copies of `template`; then `finish(...)`.
+        `goal` is the findall, bagof or setof goal that collects (for messages)."""
         results: list = []
-        self.choices.append((COLLECT, len(self.trail), results, finish, rest))
-        tail = ((self.ctl.collect, template, results), None)
-        return self.to_cont(goal_term, len(self.choices), tail)
+        self.choices.append((COLLECT, len(self.trail), results, finish, rest, goal))
+        tail = ((self.ctl.collect, template, results, goal), None)
+        return self.to_cont(term, len(self.choices), tail)
 
     def to_cont(self, term, cb: int, rest):
         """The continuation that runs goal `term` (with cut barrier `cb`) and then `rest`.
@@ -291,17 +343,15 @@ class Machine:
         return rest
 
     def goal_text(self, goal: tuple) -> str:
-        """The text of goal tuple `goal` for a message, query variables by their names."""
+        """The text of goal tuple `goal` for a message (the user's goal an internal one stands
+        for, bounded in length), query variables by their names."""
         return goal_text(goal, self.names)
 
     def show(self, term) -> str:
-        """Canonical text of internal `term`, for messages (query variables by their names)."""
+        """Text of internal `term` for messages, bounded in length, query variables by name."""
         if term is None:  # the padding of a goal with no arguments: the argument is missing
             return "nothing"
-        try:
-            return to_text(to_sexp(term, dict(self.names)))
-        except (CyclicTermError, RecursionError):
-            return "<cyclic term>"
+        return term_text(term, dict(self.names))
 
 
 # -- control built-ins: each is fn(machine, goal, rest) -> continuation or False
@@ -343,7 +393,7 @@ def not_(m: Machine, g, rest):
     """`(not G)`: succeed, binding nothing, if G has no solution."""
     h = len(m.choices)
     m.choices.append((RESUME, len(m.trail), rest))
-    return m.to_cont(g[1], h + 1, ((m.ctl.not_fail, h), None))
+    return m.to_cont(g[1], h + 1, ((m.ctl.not_fail, h, g), None))
 
 
 def not_fail(m: Machine, g, rest):
@@ -402,18 +452,25 @@ class Controls:
     def __init__(self, db) -> None:
         add = db.add_builtin
 
-        def internal(name: str, arity: int, fn) -> Pred:
-            return Pred(Symbol(name), arity, fn)
-        self.cut = internal("%cut", 1, cut)       # (pred, cut barrier): written (cut)
-        self.or_ = internal("%or", 2, or_)        # (pred, branches, cut barrier): (or G...)
-        self.ite = internal("%ite", 4, ite)       # (pred, C, THEN, ELSE, barrier): (-> ...)
-        self.commit = internal("%commit", 3, commit)    # (pred, choice height, THEN, barrier)
-        self.not_fail = internal("%not-fail", 1, not_fail)  # (pred, choice height)
-        self.collect = internal("%collect", 2, collect)     # (pred, template, results)
-        self.body = internal("%body", 2, body)    # (pred, goals, cut barrier)
+        def internal(name: str, arity: int, fn, show) -> Pred:
+            return Pred(Symbol(name), arity, fn, show)
+        # Each shows in messages as the user's goal it stands for (see reasoning.show).
+        self.cut = internal("%cut", 1, cut, lambda g: CUT)  # (pred, cut barrier): (cut)
+        self.or_ = internal("%or", 2, or_,                  # (pred, branches, barrier)
+                            lambda g: (OR, g[1]))
+        self.ite = internal("%ite", 4, ite, lambda g: (     # (pred, C, THEN, ELSE, barrier)
+            ARROW, cons_list([g[1], g[2]] + ([g[3]] if g[3] is not None else []))))
+        self.commit = internal("%commit", 3, commit,        # (pred, height, THEN, barrier)
+                               lambda g: g[2])
+        self.not_fail = internal("%not-fail", 1, not_fail,  # (pred, height, the not goal)
+                                 lambda g: goal_term(g[2]))
+        self.collect = internal("%collect", 2, collect,     # (pred, template, results, goal)
+                                lambda g: goal_term(g[3]))
+        self.body = internal("%body", 2, body,              # (pred, goals, barrier)
+                             lambda g: (AND, g[1]))
         self.call = add("call", None, call)
+        self.true = add("true", 0, true)
         add("not", 1, not_)
         add("thnot", 1, not_)
-        add("true", 0, true)
         add("fail", 0, fail)
         add("false", 0, fail)

@@ -3,7 +3,8 @@
 `to_term` is the one conversion: True is the symbol `t`, None and False are `()`, lists and
 tuples become lists, numpy scalars their numbers, and an object that knows its own term (a
 plan's designator) gives it through an `as_term()` method. Anything else, and NaN, is
-`NotATerm`. Iterative, so data nests as deep as memory allows.
+`NotATerm`, and so is an integer of more than 4300 digits (no text reads back as it).
+Iterative, so data nests as deep as memory allows.
 """
 
 from __future__ import annotations
@@ -11,6 +12,8 @@ from __future__ import annotations
 import math
 
 from rpl.sexp import NIL, Keyword, List, Symbol, Term, Var
+
+from reasoning.limits import LARGEST_INTEGER, MAX_INTEGER_DIGITS
 
 T = Symbol("t")
 
@@ -28,6 +31,9 @@ def _atom(value) -> Term:
     if isinstance(value, (Symbol, Keyword, Var, str)):
         return value
     if isinstance(value, int):
+        if not -LARGEST_INTEGER <= value <= LARGEST_INTEGER:
+            raise NotATerm(f"an integer of more than {MAX_INTEGER_DIGITS} digits, which is not a "
+                           "term (it could not be printed or read back)")
         return int(value)
     if isinstance(value, float):
         if math.isnan(value):

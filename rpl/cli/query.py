@@ -25,6 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="print at most N solutions (N >= 1)")
     parser.add_argument("--step-limit", type=_count, metavar="N",
                         help="stop the query after N inference steps")
+    parser.add_argument("--memory-limit", type=_megabytes, default="default", metavar="MB",
+                        help="stop the query when it has grown the process by MB megabytes "
+                             "(default: a quarter of the memory, at most 2048; none: no limit)")
     parser.add_argument("--ignore", action="append", metavar="FORM",
                         default=["def-plan", "def-goal", "def-world", "use-world", "def-flaw",
                                  "def-tr-rule"],
@@ -39,6 +42,15 @@ def _count(text: str) -> int:
     if n < 0:
         raise argparse.ArgumentTypeError(f"{text} is negative")
     return n
+
+
+def _megabytes(text: str) -> int | str | None:
+    if text in ("default", "none"):
+        return None if text == "none" else text
+    n = _count(text)
+    if n == 0:
+        raise argparse.ArgumentTypeError("0 MB is no memory at all (none: no limit)")
+    return n << 20
 
 
 def _positive(text: str) -> int:
@@ -56,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     from reasoning import Engine, ReasoningError, Trace, UndefinedFunction, UndefinedPredicate
     from reasoning.extensions import load_extension
 
-    engine = Engine(step_limit=args.step_limit)
+    engine = Engine(step_limit=args.step_limit, memory_limit=args.memory_limit)
     for path in args.extension:
         load_extension(engine, path)
     for path in args.file:
