@@ -106,7 +106,7 @@ def _callable(m: Machine, g):
     name = f.name if type(f) is Symbol else f if type(f) is str else None
     fn = m.engine.functions.get(name) if name is not None else None
     if fn is None:
-        raise UndefinedFunction(f"{m.goal_text(g)}: no function named {name or m.show(f)} is "
+        raise UndefinedFunction(f"{m.goal_text(g)}: no function named {m.show(f)} is "
                                 "registered")
     return fn
 
@@ -185,6 +185,7 @@ def length(m: Machine, g, rest):
             raise ArgumentError(f"{m.goal_text(g)}: the length is negative")
         if n < len(items):
             return False
+        m.reserve(n - len(items), g)
         extra = cons_list([LVar() for _ in range(n - len(items))])
         return rest if m.unify(tail, extra, m.trail) else False
 

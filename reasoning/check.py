@@ -154,7 +154,7 @@ def check_fact_group(form: List, span: Span | None) -> tuple[Symbol, frozenset]:
     for i in range(3, len(form)):
         clause = form[i]
         if not (isinstance(clause, List) and clause and clause[0] is CLAUSE):
-            raise QueryError(f"def-fact-group {name.name} holds only (<- ...) clauses, not "
+            raise QueryError(f"def-fact-group {to_text(name)} holds only (<- ...) clauses, not "
                              f"{to_text(clause)[:60]}", form.span_at(i))
         check_clause(clause, form.span_at(i), builtin_ok=name.name == "%prelude")
     return name, frozenset(extendable)

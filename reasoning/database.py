@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable
 
-from rpl.sexp import Symbol, Term
+from rpl.sexp import Symbol, Term, to_text
 
 from reasoning.errors import QueryError
 from reasoning.unify import LVar, deref
@@ -45,7 +45,7 @@ class Pred:
     @property
     def indicator(self) -> str:
         """`name/arity`, as error messages name a predicate."""
-        return f"{self.name.name}/{'N' if self.arity is None else self.arity}"
+        return f"{to_text(self.name)}/{'N' if self.arity is None else self.arity}"
 
     @property
     def defined(self) -> bool:
@@ -95,6 +95,14 @@ def first_arg_key(head) -> object:
     if type(a0) is LVar:
         return ANY
     return CONS if type(a0) is tuple else a0
+
+
+def group_text(group: str) -> str:
+    """A clause group's name for messages: `fact group NAME` or `file PATH`, escaped."""
+    kind, _, name = group.partition(":")
+    if kind == "group":
+        return f"fact group {to_text(Symbol(name))}"
+    return f"the top level of {to_text(name)}" if kind == "file" else to_text(group)
 
 
 class Database:
@@ -157,8 +165,8 @@ class Database:
             return
         if pred.name in extendable:
             return
-        raise QueryError(f"{pred.indicator} is defined by fact group {pred.owner} and not declared "
-                         "extendable there", span)
+        raise QueryError(f"{pred.indicator} is defined by {group_text(pred.owner)} and not "
+                         "declared extendable there", span)
 
     def add_clause(self, pred: Pred, clause: Clause, group: str | None, fact_group: bool,
                    extendable: frozenset) -> None:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import os
 from typing import Callable, Iterator
 
-from rpl.sexp import NIL, List, Span, Symbol, Term, Var, read, read_all, read_file
+from rpl.sexp import NIL, List, Span, Symbol, Term, Var, read, read_all, read_file, to_text
 
 from reasoning import builtins, limits, tracepreds
 from reasoning.check import (CLAUSE, DYNAMIC, FACT_GROUP, LOAD_EXTENSION, check_clause,
@@ -94,7 +94,7 @@ class Engine:
             for name, arity in dynamic_indicators(form, span):
                 self.declare_dynamic(name, arity)
         elif not (type(head) is Symbol and (head in ignore or head.name in ignore)):
-            what = head.name if type(head) is Symbol else "this form"
+            what = to_text(head) if type(head) is Symbol else "this form"
             raise QueryError(f"{what} is not a clause, def-fact-group, load-extension or "
                              "dynamic form", span)
 

@@ -17,6 +17,9 @@ from rpl.sexp.syntax import MAX_INTEGER_DIGITS
 LARGEST_INTEGER = 10 ** MAX_INTEGER_DIGITS - 1
 """The largest integer the reader reads and the printer prints (MAX_INTEGER_DIGITS digits)."""
 
+CELL_BYTES = 96
+"""Bytes of one cell of a list of fresh variables (a pair and a variable), as measured."""
+
 _PAGE = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
 
 

@@ -209,6 +209,17 @@ class Machine:
             self.next_check = min(self.next_check, limit + 1)
         return self.next_check
 
+    def reserve(self, items: int, goal) -> None:
+        """Raise MemoryLimitExceeded if a built-in that is about to make `items` list cells in
+        one step (as `(length ?l N)` does) would need more than the memory limit."""
+        limit = self.memory_limit
+        if limit is not None and items * limits.CELL_BYTES > limit:
+            raise MemoryLimitExceeded(
+                f"memory limit of {limits.megabytes(limit)} exceeded at {self.goal_text(goal)}: "
+                f"a list of {items} elements needs about "
+                f"{limits.megabytes(items * limits.CELL_BYTES)} (raise the limit with "
+                "--memory-limit MB or Engine(memory_limit=BYTES), None for no limit)")
+
     def choice_goal(self, cp: tuple):
         """The goal whose alternatives choice point `cp` holds, for messages."""
         kind = cp[0]

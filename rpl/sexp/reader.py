@@ -171,8 +171,14 @@ class _Builder:
             if code is None or code > 0x10FFFF or 0xD800 <= code <= 0xDFFF:
                 line = token.line + self.line0 + body.count("\n", 0, i)
                 col = (i - body.rfind("\n", 0, i)) if "\n" in body[:i] else token.column + 1 + i
-                cause = (f"unknown escape '\\{nxt}' in {what}" if nxt != "x" else
-                         f"bad escape in {what}: \\x is followed by hex digits and ';', e.g. \\x1b;")
+                if nxt == "x":
+                    cause = (f"bad escape in {what}: \\x is followed by hex digits and ';', "
+                             "e.g. \\x1b;")
+                elif nxt.isprintable():
+                    cause = f"unknown escape '\\{nxt}' in {what}"
+                else:  # never print the raw character (a terminal would obey it)
+                    cause = (f"unknown escape in {what}: a backslash before the character "
+                             f"\\x{ord(nxt):x};")
                 self.fail(cause, Span(self.file, line, col))
             out.append(chr(code))
             i = hexa.end()

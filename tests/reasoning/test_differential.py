@@ -43,3 +43,18 @@ def test_same_solutions_as_swipl(name, clauses, queries, tmp_path):
     for query, want, have in zip(queries, expected, got):
         assert have == want, f"{name}: {query}"
     assert len(got) == len(expected) == len(queries)
+
+
+def test_a_missing_swipl_is_reported_in_the_summary(tmp_path):
+    """Without swipl on the PATH the run says so in one line at the end, not only as skips."""
+    import os
+    import subprocess
+    import sys
+
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    env = dict(os.environ, PATH=str(tmp_path))  # no swipl there
+    out = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                          "tests/reasoning/test_differential.py", "-k", "at_least_40 or and_"],
+                         cwd=root, env=env, capture_output=True, text=True, timeout=300).stdout
+    warning = [line for line in out.splitlines() if "SWI-Prolog (swipl) is not installed" in line]
+    assert len(warning) == 1 and "differential tests" in warning[0], out[-2000:]

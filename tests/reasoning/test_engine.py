@@ -63,7 +63,7 @@ def test_fact_group_redefinition_replaces_the_group():
 def test_adding_to_another_groups_predicate_needs_extendable():
     e = Engine()
     e.consult("(def-fact-group a () (<- (p 1)))")
-    with pytest.raises(QueryError, match="defined by fact group group:a"):
+    with pytest.raises(QueryError, match="defined by fact group a and"):
         e.consult("(def-fact-group b () (<- (p 2)))")
     e.consult("(def-fact-group c (q) (<- (q 1)))")
     e.consult("(def-fact-group d () (<- (q 2)))")

@@ -183,3 +183,9 @@ def test_clauses_given_as_queries_say_where_clauses_go(goal, capsys):
 def test_a_clause_called_as_a_goal_at_run_time_says_so():
     with pytest.raises(Exception, match="undefined predicate <-/2 .*top-level form of clause"):
         list(Engine().query("(and (== ?g (<- (p) (p))) (call ?g))"))
+
+
+def test_one_step_that_would_allocate_past_the_limit_is_refused():
+    with pytest.raises(MemoryLimitExceeded, match="a list of 100000000000 elements needs about"):
+        list(Engine().query("(length ?l 100000000000)"))
+    assert len(next(iter(Engine().query("(length ?l 1000)")))["?l"]) == 1000
