@@ -12,7 +12,7 @@ import math
 import operator
 from typing import Callable, Iterable
 
-from rpl.sexp import NIL, Symbol, Term
+from rpl.sexp import NIL, Symbol, Term, to_text
 
 from reasoning.check import strip_carets
 from reasoning.errors import (ArgumentError, CallError, CyclicTermError, InstantiationError,
@@ -106,7 +106,8 @@ def _callable(m: Machine, g):
     name = f.name if type(f) is Symbol else f if type(f) is str else None
     fn = m.engine.functions.get(name) if name is not None else None
     if fn is None:
-        raise UndefinedFunction(f"{m.goal_text(g)}: no function named {m.show(f)} is "
+        shown = to_text(Symbol(name)) if name is not None else m.show(f)
+        raise UndefinedFunction(f"{m.goal_text(g)}: no function named {shown} is "
                                 "registered")
     return fn
 
