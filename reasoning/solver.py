@@ -28,17 +28,18 @@ from typing import Callable, Iterator
 from rpl.sexp import NIL, Symbol
 
 from reasoning import limits
+from reasoning.check import CLAUSE_FORMS
 from reasoning.database import Pred
 from reasoning.errors import (ArgumentError, CyclicTermError, InstantiationError,
                               MemoryLimitExceeded, ReasoningError, StepLimitExceeded,
                               UndefinedPredicate)
-from reasoning.check import CLAUSE_FORMS
 from reasoning.show import goal_term, goal_text, shown, term_text
 from reasoning.symbols import AND, ARROW, CUT, OR, TRUE
 from reasoning.unify import LVar, cons_list, copy_term, deref, list_items
 
 CLAUSES, RESUME, ORELSE, LAZY, GEN, COLLECT, COUNT = range(7)
 CHECK_EVERY = 1 << 16  # steps between checks of the limits and trail trimming
+
 
 class Machine:
     """The state of one running query: trail, choice points, step count and the engine's tables."""
@@ -73,7 +74,6 @@ class Machine:
             # traceback would keep alive (and the collector walk) until the caller is done.
             self.choices.clear()
             self.trail.clear()
-            cont = None
             if isinstance(e, (ReasoningError, KeyboardInterrupt, MemoryError, GeneratorExit)):
                 raise e.with_traceback(None)
             raise

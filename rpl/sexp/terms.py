@@ -128,18 +128,17 @@ class SpanTable:
         return len(self.positions) >> 1
 
     def __getitem__(self, index):
-        if isinstance(index, slice):
-            start, stop, step = index.indices(len(self))
-            if step != 1:
-                return tuple(self)[index]
-            return SpanTable(self.file, self.positions[2 * start:2 * max(start, stop)])
-        n = len(self)
-        if index < 0:
-            index += n
-        if not 0 <= index < n:
-            raise IndexError("span index out of range")
-        line = self.positions[2 * index]
-        return Span(self.file, line, self.positions[2 * index + 1]) if line else None
+        positions = self.positions
+        if type(index) is int:
+            k = 2 * index if index >= 0 else 2 * index + len(positions)
+            if k < 0:
+                raise IndexError("span index out of range")
+            line = positions[k]  # an IndexError past the end
+            return Span(self.file, line, positions[k + 1]) if line else None
+        start, stop, step = index.indices(len(positions) >> 1)
+        if step != 1:
+            return tuple(self)[index]
+        return SpanTable(self.file, positions[2 * start:2 * max(start, stop)])
 
     def __iter__(self):
         for i in range(len(self)):
@@ -202,8 +201,11 @@ class List(tuple):
 
     def span_at(self, index: int) -> Span | None:
         """Where item `index` starts (the list's own span if unknown)."""
-        if self.spans is not None and 0 <= index < len(self.spans) and self.spans[index]:
-            return self.spans[index]
+        spans = self.spans
+        if spans is not None and 0 <= index < len(spans):
+            span = spans[index]
+            if span is not None:
+                return span
         return self.span
 
     def rest(self, start: int = 1) -> Term:
