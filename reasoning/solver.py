@@ -33,6 +33,7 @@ from reasoning.database import Pred
 from reasoning.errors import (ArgumentError, CyclicTermError, InstantiationError,
                               MemoryLimitExceeded, ReasoningError, StepLimitExceeded,
                               UndefinedPredicate)
+from reasoning.limits import LARGEST_INTEGER
 from reasoning.show import goal_term, goal_text, shown, term_text
 from reasoning.symbols import AND, ARROW, CUT, OR, TRUE
 from reasoning.unify import LVar, cons_list, copy_term, deref, list_items
@@ -289,7 +290,7 @@ class Machine:
 
     def count_from(self, var: LVar, i: int, high: float, rest, goal):
         """Bind unbound `var` to integer `i`, leaving i+1...high as a choice point (of `goal`)."""
-        if i > limits.LARGEST_INTEGER:
+        if i > LARGEST_INTEGER:
             raise ArgumentError(f"{self.goal_text(goal)}: counted past the largest integer that "
                                 f"is a term ({limits.MAX_INTEGER_DIGITS} digits)")
         if i < high:

@@ -54,6 +54,8 @@ def _is_sequence(value) -> bool:
 
 def to_term(value) -> Term:
     """The term of a Python value (see the module docstring); spans of Lists are kept."""
+    if type(value) is int and -LARGEST_INTEGER <= value <= LARGEST_INTEGER:
+        return value  # the common case of arithmetic, first
     if not _is_sequence(value):
         return _atom(value)
     # Post-order over an explicit stack: each frame is (value, converted items so far).
