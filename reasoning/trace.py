@@ -542,6 +542,8 @@ def _spans_field(value, span: Span) -> dict:
     files = value.get("files")
     if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
         bad("has no 'files' list of file names")
+    if not all(f.isprintable() for f in files):  # messages print them: no control bytes
+        bad("names a file with a character that is not printable")
     for key, text in value.items():
         if key != "files" and key not in SPANNED:
             bad(f"names field {json.dumps(key)[:40]}, not one of {', '.join(SPANNED)}")

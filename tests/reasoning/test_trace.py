@@ -335,6 +335,7 @@ def test_spans_that_do_not_fit_their_term_are_rejected(tmp_path):
         ({"files": ["p"], "code": "@0 0:1"}, "before line or column 1"),
         ({"files": ["p"], "code": [1]}, "of 'code' is a JSON array, not a string"),
         ({"code": "@0 1:1"}, "has no 'files' list"),
+        ({"files": ["\x1b[2J.rpl"], "code": "@0 1:1"}, "a character that is not printable"),
         ({"files": ["p"], "path": ""}, "names field \"path\""),
         ([], "is a JSON array, not an object"),
     ]:
