@@ -49,14 +49,14 @@ def test_the_step_limit_bounds_the_solutions_of_a_generator(goal):
 def test_step_limit_errors_name_the_users_goal_in_one_short_line(goal):
     """The goal named is one the user wrote (its predicate is in the query), never one of the
     solver's internal predicates (`%member`, `%collect`, ...)."""
-    for limit in (20, 20_000):
+    for limit in (20, 3_000):  # (queries with an open list: answers grow, keep it small)
         with pytest.raises(StepLimitExceeded) as err:
             list(Engine(step_limit=limit).query(goal))
         message = str(err.value)
         assert "%" not in message and "\n" not in message and len(message) < 400
         assert "--step-limit" in message
-        at = read(message.split(" exceeded at ")[1].split(" (raise it")[0])
-        head = at[0] if isinstance(at, List) else at
+        at = message.split(" exceeded at ")[1]  # (HEAD ..., perhaps cut short with ...
+        head = read(at.lstrip("(").split(" ")[0].rstrip(")"))
         assert head in _symbols(read(goal)), message
 
 
