@@ -19,7 +19,7 @@ from rpl.sexp import read, to_text
 
 CONTROL = {chr(c) for c in range(32) if c != 10} | {chr(c) for c in range(0x7f, 0xa0)}
 LIMITS = ["--step-limit", "3000", "--limit", "5", "--memory-limit", "256"]
-FUZZ = settings(max_examples=120, deadline=timedelta(seconds=10), derandomize=True,
+FUZZ = settings(max_examples=250, deadline=timedelta(seconds=10), derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
