@@ -12,7 +12,7 @@ import math
 import operator
 from typing import Callable, Iterable
 
-from rpl.sexp import NIL, Symbol, Term
+from rpl.sexp import NIL, Symbol, Term, to_text
 
 from reasoning.check import strip_carets
 from reasoning.errors import (ArgumentError, CallError, CyclicTermError, InstantiationError,
@@ -32,6 +32,14 @@ PRELUDE = """(def-fact-group %prelude ()
 (<- (append (?h . ?t) ?l (?h . ?r)) (append ?t ?l ?r)))
 """
 
+
+MEMBER = Symbol("member")
+
+
+def show_prelude(db) -> None:
+    """Make the prelude's helper predicates show in messages as the goals they stand for."""
+    # (%member ?ys ?x ?y) looks for ?x in (?y . ?ys): the user asked (member ?x (?y . ?ys)).
+    db.lookup(Symbol("%member"), 3).show = lambda g: (MEMBER, (g[2], ((g[3], g[1]), NIL)))
 
 
 # -- unification and type tests
@@ -98,7 +106,8 @@ def _callable(m: Machine, g):
     name = f.name if type(f) is Symbol else f if type(f) is str else None
     fn = m.engine.functions.get(name) if name is not None else None
     if fn is None:
-        raise UndefinedFunction(f"{m.goal_text(g)}: no function named {name or m.show(f)} is "
+        shown = to_text(Symbol(name)) if name is not None else m.show(f)
+        raise UndefinedFunction(f"{m.goal_text(g)}: no function named {shown} is "
                                 "registered")
     return fn
 
@@ -177,6 +186,7 @@ def length(m: Machine, g, rest):
             raise ArgumentError(f"{m.goal_text(g)}: the length is negative")
         if n < len(items):
             return False
+        m.reserve(n - len(items), g)
         extra = cons_list([LVar() for _ in range(n - len(items))])
         return rest if m.unify(tail, extra, m.trail) else False
 
@@ -200,7 +210,7 @@ def between(m: Machine, g, rest):
         return rest if low <= x <= top else False
     if type(x) is not LVar:
         raise ArgumentError(f"{m.goal_text(g)}: X must be an integer")
-    return m.count_from(x, low, top, rest) if low <= top else False
+    return m.count_from(x, low, top, rest, g) if low <= top else False
 
 
 # -- all solutions
@@ -211,7 +221,7 @@ def findall(m: Machine, g, rest):
 
     def finish(m: Machine, results: list, rest):
         return rest if m.unify(cons_list(results), result, m.trail) else False
-    return m.collect(g[2], g[1], finish, rest)
+    return m.collect(g[2], g[1], finish, rest, g)
 
 
 def forall(m: Machine, g, rest):
@@ -323,7 +333,7 @@ def all_solutions(sort: bool):
                     groups.append((w, [t]))
             solutions = ((w, cons_list(_dedup_sorted(ts, ages) if sort else ts)) for w, ts in groups)
             return m.alternatives(g, solutions, (witness, result), rest)
-        return m.collect(goal, (witness, template), finish, rest)
+        return m.collect(goal, (witness, template), finish, rest, g)
     bag.__doc__ = ("`(setof T G L)`: bagof, each group sorted, duplicates removed." if sort else
                    "`(bagof T G L)`: the solutions of G grouped by its free variables.")
     return bag

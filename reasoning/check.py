@@ -61,6 +61,10 @@ def _check_one_goal(goal: Term, span: Span | None) -> list:
         raise QueryError(f"goal {to_text(goal)} does not start with a predicate name", span)
     if goal.tail is not NIL:
         raise QueryError(f"goal {to_text(goal)} has a dotted tail", span)
+    if head in CLAUSE_FORMS:
+        raise QueryError(f"({head.name} ...) is a top-level form of clause files, not a goal: "
+                         "put it in a file and consult that (rpl query -f FILE, "
+                         "engine.consult)", span)
     n = len(goal) - 1
     name = head.name
     allowed = ARITIES.get(name)
@@ -150,7 +154,7 @@ def check_fact_group(form: List, span: Span | None) -> tuple[Symbol, frozenset]:
     for i in range(3, len(form)):
         clause = form[i]
         if not (isinstance(clause, List) and clause and clause[0] is CLAUSE):
-            raise QueryError(f"def-fact-group {name.name} holds only (<- ...) clauses, not "
+            raise QueryError(f"def-fact-group {to_text(name)} holds only (<- ...) clauses, not "
                              f"{to_text(clause)[:60]}", form.span_at(i))
         check_clause(clause, form.span_at(i), builtin_ok=name.name == "%prelude")
     return name, frozenset(extendable)

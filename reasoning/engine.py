@@ -1,6 +1,6 @@
 """The engine: a clause database, registries of Python callables, and queries over them.
 
-    e = Engine()
+    e = Engine()         # Engine(step_limit=None, occurs_check=False, memory_limit="default")
     e.consult("(<- (parent tom bob)) (<- (parent bob ann))")
     for s in e.query("(parent ?x ?y)"):
         print(s["?x"], s["?y"])
@@ -18,9 +18,9 @@ from __future__ import annotations
 import os
 from typing import Callable, Iterator, Mapping
 
-from rpl.sexp import NIL, List, Span, Symbol, Term, Var, read, read_all, read_file
+from rpl.sexp import NIL, List, Span, Symbol, Term, Var, read, read_all, read_file, to_text
 
-from reasoning import builtins, tracepreds
+from reasoning import builtins, limits, tracepreds
 from reasoning.check import (CLAUSE, DYNAMIC, FACT_GROUP, LOAD_EXTENSION, check_clause,
                              check_fact_group, check_goal, dynamic_indicators, extension_path)
 from reasoning.compiler import Control, compile_clause
@@ -37,8 +37,11 @@ PRELUDE_GROUP = "group:%prelude"  # the fact group of member/append (builtins.PR
 class Engine:
     """A Prolog engine over s-expressions: clauses, built-ins, Python callables, a trace."""
 
-    def __init__(self, step_limit: int | None = None, occurs_check: bool = False):
+    def __init__(self, step_limit: int | None = None, occurs_check: bool = False,
+                 memory_limit: int | None | str = "default"):
         self.step_limit = step_limit
+        self.memory_limit = (limits.default_memory_limit() if memory_limit == "default"
+                             else memory_limit)  # bytes a query may grow the process by
         self.occurs_check = occurs_check
         self.unify = unify_oc if occurs_check else unify
         self.db = Database()
@@ -51,6 +54,7 @@ class Engine:
         builtins.install(self.db)
         tracepreds.install(self)
         self.consult_forms(read_all(builtins.PRELUDE, "<prelude>"), file="<prelude>")
+        builtins.show_prelude(self.db)
 
     # -- loading
 
@@ -90,7 +94,7 @@ class Engine:
             for name, arity in dynamic_indicators(form, span):
                 self.declare_dynamic(name, arity)
         elif not (type(head) is Symbol and (head in ignore or head.name in ignore)):
-            what = head.name if type(head) is Symbol else "this form"
+            what = to_text(head) if type(head) is Symbol else "this form"
             raise QueryError(f"{what} is not a clause, def-fact-group, load-extension or "
                              "dynamic form", span)
 
@@ -161,7 +165,7 @@ class Engine:
 
     def _solve(self, internal, names: list[Var], env: dict,
                step_limit: int | None) -> Iterator[dict[str, Term]]:
-        m = Machine(self, step_limit)
+        m = Machine(self, step_limit, self.memory_limit)
         m.names = query_naming(names, env)
         for _ in m.run(m.to_cont(internal, 0, None)):
             yield answer(names, env)

@@ -37,6 +37,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ignore", action="append", metavar="FORM", default=[],
                         help="also skip top-level forms with this head in the files (repeatable; "
                              "plans, goals, worlds and rules are always left to their readers)")
+    parser.add_argument("--memory-limit", type=megabytes, default="default", metavar="MB",
+                        help="stop the query when it has grown the process by MB megabytes "
+                             "(default: a quarter of the memory, at most 2048; none: no limit)")
+
+
+def megabytes(text: str) -> int | str | None:
+    """A memory limit: MB megabytes (as bytes), `default`, or `none` for no limit."""
+    if text in ("default", "none"):
+        return None if text == "none" else text
+    n = count(text)
+    if n == 0:
+        raise argparse.ArgumentTypeError("0 MB is no memory at all (none: no limit)")
+    return n << 20
 
 
 def run(args: argparse.Namespace) -> int:
@@ -50,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     from rpl import toplevel
 
     others = frozenset(h.name for h in toplevel.heads_not_of("reasoning"))
-    engine = Engine(step_limit=args.step_limit)
+    engine = Engine(step_limit=args.step_limit, memory_limit=args.memory_limit)
     for path in args.extension:
         load_extension(engine, path)
     for path in args.file:

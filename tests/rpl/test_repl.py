@@ -247,6 +247,7 @@ def test_load_project_tasks_in_a_pipe(env):
 def test_trace_file_and_rules_at_start(env, tmp_path, rules):
     t = Trace()
     t.add_task(1, None, read("()"), read("(achieve (entity-picked-up cup-1))"), read("()"))
+    t.set_status(1, "created", 0.0)
     t.set_status(1, "running", 0.0)
     t.set_status(1, "failed", 2.5)
     t.set_error(1, read('(grasp-failed "slipped")'))
@@ -325,6 +326,7 @@ def test_task_table_indents_by_depth():
     t = Trace()
     t.add_task(1, None, read("()"), read("(plan p)"), read("()"))
     t.add_task(2, 1, read("()"), read("(achieve (g 1))"), read("()"))
+    t.set_status(1, "created", 0.0)
     t.set_status(1, "running", 0.0)
     t.set_status(2, "created", 0.5)
     assert task_table(t, 80).splitlines()[1:] == [
