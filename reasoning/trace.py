@@ -17,7 +17,8 @@ Time semantics (CRAM's): a fluent holds on [start, end); one still holding when 
 holds up to and including the end time (a trace not yet ended: forever).
 
 Consistency (checked when recording, so also when loading, where a violation is an error at its
-line): a task's statuses go `created`, then optionally `running`, then `done` or `failed`, at
+line): a task's statuses go `created`, then optionally `running`, then `done`, `failed` or
+`evaporated` (left by a handler's retry or return: it did not fail), at
 non-decreasing times, and nothing follows the end; a result belongs to a done task, an error to
 a failed one, each set once; a task is not added under, and does not change below, a parent
 that has ended; events come in time order, and so do the changes of each fluent; `end` comes
@@ -45,7 +46,7 @@ from dataclasses import dataclass, field
 from rpl.sexp import NIL, InputError, List, ReadError, Span, Term, read, to_text
 
 FORMAT, VERSION = "rpl-trace", 1
-STATUSES = ("created", "running", "done", "failed")
+STATUSES = ("created", "running", "done", "failed", "evaporated")
 
 
 @dataclass
@@ -61,6 +62,8 @@ class TaskRecord:
     result: Term | None = None
     error: Term | None = None
     children: list[int] = field(default_factory=list)
+    original: Term | None = None
+    """The plan's own code at this task's place when `code` is a replacement that ran instead."""
 
 
 @dataclass(frozen=True)
@@ -102,9 +105,9 @@ def _check_time(time) -> None:
         raise ValueError(f"a trace time is a finite number, not {time!r}")
 
 
-ENDED = ("done", "failed")
-NEXT_STATUS = {None: ("created",), "created": ("running", "done", "failed"),
-               "running": ("done", "failed"), "done": (), "failed": ()}
+ENDED = ("done", "failed", "evaporated")
+NEXT_STATUS = {None: ("created",), "created": ("running", *ENDED), "running": ENDED,
+               "done": (), "failed": (), "evaporated": ()}
 """The statuses a task may enter after its latest one (None: a task with no status yet)."""
 
 
@@ -168,18 +171,24 @@ class Trace:
             raise ValueError(f"{what}: its parent task {parent.id} is {parent.statuses[-1][0]} "
                              f"since {parent.statuses[-1][1]!r}")
 
-    def add_task(self, id: int, parent: int | None, path: Term, goal: Term, code: Term) -> None:
-        """Add task `id` under `parent` (None for the root) with its path, goal and code."""
+    def add_task(self, id: int, parent: int | None, path: Term, goal: Term, code: Term,
+                 original: Term | None = None) -> None:
+        """Add task `id` under `parent` (None for the root) with its path, goal and code (and
+        the `original` code of its place when `code` replaced it)."""
         self._check_open()
         if not _is_id(id) or id in self.tasks:
             raise ValueError(f"task id {id!r} is not a new integer")
         if parent is not None and (not _is_id(parent) or parent not in self.tasks):
             raise ValueError(f"parent task {parent!r} of task {id} is unknown")
-        task = TaskRecord(id, parent, path, goal, code)
+        task = TaskRecord(id, parent, path, goal, code, original=original)
         self._check_parent_open(task, f"task {id} cannot be added")
         fields = {"id": id, "parent": parent, "path": self._text("path", path),
                   "goal": self._text("goal", goal), "code": self._text("code", code)}
-        spans = self._spans({"goal": goal, "code": code})
+        terms = {"goal": goal, "code": code}
+        if original is not None:
+            fields["original"] = self._text("original", original)
+            terms["original"] = original
+        spans = self._spans(terms)
         if spans:
             fields["spans"] = spans
         self.tasks[id] = task
@@ -465,6 +474,9 @@ RECORDS: dict[str, dict[str, str]] = {
 }
 
 
+OPTIONAL: dict[str, dict[str, str]] = {"task": {"original": "term"}}
+"""Fields a record may leave out (replayed as None, after the RECORDS fields)."""
+
 REPLAY = {"task": "add_task", "status": "set_status", "result": "set_result", "error": "set_error",
           "value": "set_value", "assert": "assert_fluent", "retract": "retract_fluent",
           "event": "add_event", "end": "end"}
@@ -514,6 +526,8 @@ def _replay(trace: Trace, record, span: Span) -> None:
         what = "no 'op' field" if "op" not in record else f"unknown op {json.dumps(op)[:40]}"
         raise InputError(f"malformed trace record: {what} (one of {', '.join(RECORDS)})", span)
     f = {key: _field(record, key, kind, span) for key, kind in fields.items()}
+    for key, kind in OPTIONAL.get(op, {}).items():
+        f[key] = _field(record, key, kind, span) if key in record else None
     if op == "task" and "spans" in record:
         spans = _spans_field(record["spans"], span)
         for key in SPANNED:
@@ -554,7 +568,7 @@ def _spans_field(value, span: Span) -> dict:
 
 # -- spans of recorded terms
 
-SPANNED = ("goal", "code")
+SPANNED = ("goal", "code", "original")
 """The fields of a task record whose spans are saved."""
 
 

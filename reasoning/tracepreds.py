@@ -4,6 +4,7 @@
     (parent-task ?t ?parent) (sub-task ?t ?ancestor)        ; transitive
     (task-status ?t ?status ?time) (task-created-at ?t ?time) (task-started-at ?t ?time)
     (task-ended-at ?t ?time) (task-outcome ?t ?o) (task-result ?t ?r) (task-error ?t ?e)
+    (task-kind ?t ?kind) (task-original-code ?t ?code)     ; kind: achieve, perceive, ...
     (holds FLUENT (at ?t)) (holds FLUENT (throughout ?a ?b)) (holds FLUENT (during ?a ?b))
     (occurs EVENT ?t)
 
@@ -16,7 +17,7 @@ from __future__ import annotations
 
 import math
 
-from rpl.sexp import Symbol
+from rpl.sexp import List, Symbol
 
 from reasoning.errors import ArgumentError, ReasoningError
 from reasoning.solver import Machine
@@ -30,7 +31,8 @@ STATUS = {s: Symbol(s) for s in STATUSES}
 class TaskView:
     """A task's fields in internal form."""
 
-    __slots__ = ("id", "parent", "goal", "code", "path", "statuses", "result", "error", "children")
+    __slots__ = ("id", "parent", "goal", "code", "path", "statuses", "result", "error", "children",
+                 "kind", "original")
 
     def __init__(self, task):
         self.id, self.parent, self.children = task.id, task.parent, task.children
@@ -38,6 +40,16 @@ class TaskView:
         self.statuses = [(STATUS[s], t) for s, t in task.statuses]
         self.result = None if task.result is None else from_sexp(task.result)
         self.error = None if task.error is None else from_sexp(task.error)
+        self.original = None if task.original is None else from_sexp(task.original)
+        self.kind = _kind(task.path)
+
+
+def _kind(path):
+    """The kind of a task from its path's innermost part `(KIND LABEL N)`, else None."""
+    if isinstance(path, List) and path and isinstance(path[0], List) and path[0] \
+            and isinstance(path[0][0], Symbol):
+        return path[0][0]
+    return None
 
 
 def _atom(t):
@@ -183,7 +195,7 @@ def task_status(m: Machine, g, rest):
 def task_time(which: str):
     """`(task-created-at ?t ?time)`, `(task-started-at ...)` or `(task-ended-at ...)`."""
     wanted = {"created": (STATUS["created"],), "started": (STATUS["running"],),
-              "ended": (STATUS["done"], STATUS["failed"])}[which]
+              "ended": (STATUS["done"], STATUS["failed"], STATUS["evaporated"])}[which]
 
     def pred(m: Machine, g, rest):
         tv = view(m, g)
@@ -200,7 +212,7 @@ def task_time(which: str):
 def task_outcome(m: Machine, g, rest):
     """`(task-outcome ?t ?o)`: done or failed, for a task that ended."""
     tv = view(m, g)
-    ends = (STATUS["done"], STATUS["failed"])
+    ends = (STATUS["done"], STATUS["failed"], STATUS["evaporated"])
     rows = ((t.id, t.statuses[-1][0]) for t in _tasks(tv, g[1])
             if t.statuses and t.statuses[-1][0] in ends)
     return m.alternatives(g, rows, g[1:3], rest)
@@ -267,5 +279,7 @@ def install(engine) -> None:
     for which in ("created", "started", "ended"):
         add(f"task-{which}-at", 2, task_time(which))
     add("task-outcome", 2, task_outcome)
+    add("task-kind", 2, task_field("kind"))
+    add("task-original-code", 2, task_field("original"))
     add("holds", 2, holds)
     add("occurs", 2, occurs)

@@ -172,7 +172,7 @@ class Interpreter:
             self.tree.finish(task, error=List((Symbol("plan-error"), error.message)))
             raise
         except (Retry, Return) as leave:
-            self.tree.finish(task, error=List((Symbol("left-by"), Symbol(leave.form))))
+            self.tree.finish(task, error=List((Symbol("left-by"), Symbol(leave.form))), evaporated=True)
             raise
         except BaseException as interruption:
             self.tree.finish(task, error=List((Symbol("interrupted"), type(interruption).__name__)))

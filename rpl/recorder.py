@@ -36,7 +36,7 @@ class TraceRecorder:
     def task_created(self, task: Task) -> None:
         """Add the task to the trace."""
         parent = task.parent.id if task.parent else None
-        self.trace.add_task(task.id, parent, task.path, task.goal, task.code)
+        self.trace.add_task(task.id, parent, task.path, task.goal, task.code, task.original)
 
     def task_status(self, task: Task, status: str, time: float) -> None:
         """Record the status change."""
@@ -44,6 +44,8 @@ class TraceRecorder:
 
     def task_finished(self, task: Task) -> None:
         """Record the result or error; assert an achieved goal."""
+        if task.status == "evaporated":
+            return
         if task.error is not None:
             self.trace.set_error(task.id, task.error)
             return

@@ -115,10 +115,12 @@ class TaskTree:
         for listener in self.listeners:
             listener.task_status(task, status, time)
 
-    def finish(self, task: Task, result: Any = None, error: Term | None = None) -> None:
-        """Mark `task` done with `result`, or failed with `error`."""
+    def finish(self, task: Task, result: Any = None, error: Term | None = None,
+               evaporated: bool = False) -> None:
+        """Mark `task` done with `result`, failed with `error`, or evaporated (left by a
+        handler's retry or return: it did not fail; `error` then says how it was left)."""
         task.result, task.error = result, error
-        self.set_status(task, "failed" if error is not None else "done")
+        self.set_status(task, "evaporated" if evaporated else "failed" if error is not None else "done")
         for listener in self.listeners:
             listener.task_finished(task)
 

@@ -151,9 +151,10 @@ def human(report: dict) -> str:
              f"seed {report['seed']}, world {report['world']}"]
     depth: dict[int | None, int] = {None: -1}
     culprits = failed_leaves(report["tasks"])
+    width = max([6] + [len(t["status"]) for t in report["tasks"]])
     for t in report["tasks"]:
         depth[t["id"]] = depth[t["parent"]] + 1
-        line = (f"{t['status']:>6} {t['started_at']:7.1f} {t['ended_at']:7.1f}  "
+        line = (f"{t['status']:>{width}} {t['started_at']:7.1f} {t['ended_at']:7.1f}  "
                 f"{'  ' * depth[t['id']]}{shorten(t['goal'])}")
         if t["id"] in culprits:
             line += f"  <- {shorten(t['error'], 80)}"

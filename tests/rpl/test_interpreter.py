@@ -255,7 +255,7 @@ def test_return_from_inside_a_task_leaves_the_task_cleanly(run_text):
     (fail grasp-failed)))""")
     assert result.success and result.value == 5
     [at_location] = result.tree.roots[0].children
-    assert at_location.status == "failed" and to_text(at_location.error) == "(left-by return)"
+    assert at_location.status == "evaporated" and to_text(at_location.error) == "(left-by return)"
 
 
 def test_plan_arguments_are_evaluated_like_code():

@@ -104,3 +104,23 @@ def test_achieved_goals_hold_afterwards_and_failures_are_recorded(recorded_plan_
     assert len(failed) == 1
     errors = solutions(engine, "(and (task-outcome ?t failed) (task-error ?t ?e) (task ?t))")
     assert {s["?e"].split(" ")[0] for s in errors} == {"(grasp-failed"}
+
+
+def test_tasks_a_failure_passed_through_fail_and_tasks_left_by_return_evaporate(run_text):
+    trace = Trace()
+    result, _ = run_text("""
+(def-plan p ()
+  (with-failure-handling ((grasp-failed ?e (retry 1)))
+    (at-location ((a location (pose 0 0 0)))
+      (fail grasp-failed "no"))))""", trace=trace)
+    engine = Engine()
+    engine.use_trace(trace)
+    outcomes = [(to_text(s["?k"]), to_text(s["?o"])) for s in engine.query("(and (task-kind ?t ?k) (task-outcome ?t ?o))")]
+    assert outcomes == [("plan", "failed"), ("at-location", "failed"), ("at-location", "failed")]
+    result, _ = run_text("""
+(def-plan p ()
+  (with-failure-handling ((grasp-failed ?e (at-location ((a location (pose 0 0 0))) (return 1))))
+    (fail grasp-failed "no")))""", trace=(trace := Trace()))
+    engine.use_trace(trace)
+    outcomes = [to_text(s["?o"]) for s in engine.query("(and (task-kind ?t at-location) (task-outcome ?t ?o))")]
+    assert outcomes == ["evaporated"] and result.success

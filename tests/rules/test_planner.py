@@ -117,3 +117,21 @@ def test_cups_too_far_apart_are_not_merged_and_the_explanation_says_why(tmp_path
     assert note.startswith("cup-1 (left arm) and cup-2 (right arm): merged ARPlace best P ")
     assert "<= threshold 0.85: not merged" in note
     assert main(["check", str(out)]) == 0
+
+
+def test_a_replaced_task_keeps_its_path_and_its_original_code_in_the_trace(tmp_path):
+    from reasoning import Engine
+
+    program = program_from_forms(read_all(PICK, "pick.rpl"))
+    result = Planner(program, load_rules(), ScriptedProjector(program), seeds=(0,)).run()
+    trace = result.after.traces[0]
+    trace.save(tmp_path / "b.jsonl")
+    engine = Engine()
+    engine.use_trace(Trace.load(tmp_path / "b.jsonl"))
+    [s] = engine.query("(and (task-original-code ?t ?old) (task-code ?t ?new) (task-kind ?t ?kind))")
+    assert to_text(s["?kind"]) == "at-location"
+    assert to_text(s["?old"]).startswith("(at-location ((a location (to pick-up) (the object ?obj)")
+    assert "with-failure-handling" in to_text(s["?new"])
+    # the grasp that failed and was retried is failed; the retried body's tasks are not "evaporated"
+    picks = "(and (task-kind ?t perform) (task-goal ?t (perform (an action (type pick-up) . ?_))) (task-outcome ?t ?o))"
+    assert [to_text(x["?o"]) for x in engine.query(picks)] == ["failed", "done"]
