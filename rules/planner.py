@@ -51,10 +51,11 @@ class Outcome:
         return sum(self.successes) / len(self.successes)
 
     def better_than(self, other: "Outcome") -> bool:
-        """True if it succeeds more often, or as often and is faster on average."""
+        """True if it succeeds more often, or as often (and at all) and is faster on average: a
+        plan that fails faster is not better."""
         if self.success != other.success:
             return self.success > other.success
-        return self.duration < other.duration
+        return self.success > 0 and self.duration < other.duration
 
     def summary(self) -> str:
         """`26.3 s simulated on average, 3/3 succeeded`."""

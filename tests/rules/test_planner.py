@@ -135,3 +135,18 @@ def test_a_replaced_task_keeps_its_path_and_its_original_code_in_the_trace(tmp_p
     # the grasp that failed and was retried is failed; the retried body's tasks are not "evaporated"
     picks = "(and (task-kind ?t perform) (task-goal ?t (perform (an action (type pick-up) . ?_))) (task-outcome ?t ?o))"
     assert [to_text(x["?o"]) for x in engine.query(picks)] == ["failed", "done"]
+
+
+def test_of_three_cups_only_the_close_pair_is_merged(tmp_path, capsys):
+    out = tmp_path / "three-b.rpl"
+    args = ["transform", "--json", str(EXAMPLES / "three-cups.rpl"), "--seed", "1", "--seeds", "2", "-o", str(out)]
+    assert main(args) == 0
+    report = json.loads(capsys.readouterr().out)
+    [applied] = report["applied"]
+    location = applied["bindings"]["?optimized-location"]
+    assert "cup-1" in location and "cup-2" in location and "cup-3" not in location
+    assert any(n.startswith("cup-1 (left arm) and cup-3 (right arm)") and "one place serves both" not in n
+               for n in report["notes"])
+    assert report["after"]["duration_s"] < report["before"]["duration_s"]
+    assert report["after"]["success"] == report["before"]["success"] == 1.0
+    assert main(["check", str(out)]) == 0
