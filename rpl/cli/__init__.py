@@ -78,9 +78,9 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = argparse.Namespace(command=None, json="--json" in argv)
     try:
+        args = build_parser().parse_args(argv)
         import rules  # noqa: F401 (registers the rule files' top-level forms with rpl.toplevel)
 
-        args = build_parser().parse_args(argv)
         return args.run(args)
     except SystemExit as e:  # --help and --version
         return e.code if isinstance(e.code, int) else EXIT_OK
