@@ -242,6 +242,7 @@ class Planner:
             engine = reasoner(trace, places, self.rules, self.goal_tolerance)
             for instance in find_flaws(engine, self.rules):
                 if instance.key in seen:
+                    _retry_unmatched(candidates, engine, instance)
                     continue
                 seen.add(instance.key)
                 rules = self.rules.rules_for(instance.flaw.name)
@@ -254,6 +255,16 @@ class Planner:
                     notes.append(evaluation.describe())
                     evaluations.append(evaluation)
         return candidates, diagnoses, notes, evaluations
+
+
+def _retry_unmatched(candidates: list, engine, instance: FlawInstance) -> None:
+    """A flaw seen in an earlier trace whose input schema did not match there (a task of it
+    failed before its location was asked for) is matched again on this trace."""
+    for i, (seen_instance, match, note) in enumerate(candidates):
+        if seen_instance.key == instance.key and match.why_not:
+            again = apply_rule(engine, match.rule, instance)
+            if not again.why_not:
+                candidates[i] = (instance, again, note)
 
 
 def verdict(candidate: Outcome, current: Outcome) -> tuple[bool, str]:

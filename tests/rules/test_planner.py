@@ -150,3 +150,20 @@ def test_of_three_cups_only_the_close_pair_is_merged(tmp_path, capsys):
     assert report["after"]["duration_s"] < report["before"]["duration_s"]
     assert report["after"]["success"] == report["before"]["success"] == 1.0
     assert main(["check", str(out)]) == 0
+
+
+
+def test_a_flaw_whose_tasks_did_not_all_run_on_one_seed_is_matched_on_another():
+    from rpl.program import load_program
+    from rules import plan_ab
+    from rules.planner import WorldProjector
+
+    # cups 10 cm apart, handles facing the robot: on seed 0 cup-1 hides cup-2 from the camera,
+    # so cup-2's pick-up fails before its location is asked for and the rule's input schema
+    # has no solution on that trace; on seed 1 it has
+    program = load_program([str(EXAMPLES / "two-cups.rpl")])
+    with WorldProjector(program, plan_ab.world(0.1, "facing")) as projector:
+        result = Planner(program, load_rules(), projector, seeds=(0, 1), max_iterations=1).run()
+    assert result.before.successes == (False, True) and "occluded" in result.before.failures[0]
+    merges = [s for s in result.steps if s.match.rule.name.name == "fix-unoptimized-locations"]
+    assert any(not s.match.why_not and s.outcome is not None for s in merges)
