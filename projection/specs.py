@@ -112,6 +112,19 @@ class TableSpec:
             return best_out
         return self._inside_depth(px, py)
 
+    def gaps(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """Distance (m) from each world point to the table's footprint, 0 on or inside it: the
+        vectorised non-negative part of `distance`."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        dx0, dy0 = np.asarray(xs, float) - self.x, np.asarray(ys, float) - self.y
+        px, py = c * dx0 + s * dy0, -s * dx0 + c * dy0
+        gap = np.full(px.shape, np.inf)
+        for cx, cy, sx, sy in self.rects():
+            dx = np.maximum(np.abs(px - cx) - sx / 2.0, 0.0)
+            dy = np.maximum(np.abs(py - cy) - sy / 2.0, 0.0)
+            gap = np.minimum(gap, np.hypot(dx, dy))
+        return gap
+
     def _inside_depth(self, px: float, py: float) -> float:
         return -min(math.hypot(px - qx, py - qy) for qx, qy in
                     (_closest_on_segment(px, py, s) for s in self.boundary_segments()))

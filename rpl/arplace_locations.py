@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Sequence
 
 from projection.belief import Belief
-from projection.geometry import compose, relative, wrap_angle
+from projection.geometry import relative, wrap_angle
 from rpl.designators import Designator
 from rpl.failures import PlanFailure
 from rpl.locations import FixedLocation, Resolution, is_pick_up_location
@@ -153,11 +153,16 @@ def without_obstacles(place: "ARPlace", spec: "WorldSpec", edge: "Edge") -> "ARP
     from projection.specs import ROBOT_RADIUS
 
     prob = place.probabilities.copy()
-    need = ROBOT_RADIUS + CLEARANCE_MARGIN
-    for i, j in zip(*np.nonzero(prob > 0)):
-        x, y, _ = compose(edge.frame, (float(place.xs[i]), float(place.ys[j]), 0.0))
-        if min(t.distance(x, y) for t in spec.obstacles()) < need:
-            prob[i, j] = 0.0
+    i, j = np.nonzero(prob > 0)
+    fx, fy, fyaw = edge.frame
+    c, s = math.cos(fyaw), math.sin(fyaw)
+    ex, ey = np.asarray(place.xs)[i], np.asarray(place.ys)[j]
+    xs, ys = fx + c * ex - s * ey, fy + s * ex + c * ey
+    gaps = np.full(xs.shape, np.inf)
+    for obstacle in spec.obstacles():
+        gaps = np.minimum(gaps, obstacle.gaps(xs, ys))
+    blocked = gaps < ROBOT_RADIUS + CLEARANCE_MARGIN
+    prob[i[blocked], j[blocked]] = 0.0
     return dataclasses.replace(place, probabilities=prob)
 
 

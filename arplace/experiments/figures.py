@@ -65,9 +65,10 @@ def plot_robustness(result: RobustnessResult, path: str | os.PathLike) -> None:
         ax.set_title(TITLES.get(panel, panel), fontsize=9)
         if k == 0:
             ax.set_ylabel(f"success ratio ({result.trials} trials per bar)")
-            ax.legend(fontsize=8, loc="upper right", ncol=2)
+            handles, labels = ax.get_legend_handles_labels()
         ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
+    fig.legend(handles, labels, fontsize=8, loc="lower center", ncol=2, frameon=False)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     _save(fig, path)
 
 

@@ -57,3 +57,14 @@ def test_object_on_l_table_inner_corner_floor_is_rejected():
     spec = WorldSpec("w", (t,), (ObjectSpec("cup-1", "l", 1.5, 1.2),), RobotSpec(3.0, 3.0, 0.0))
     with pytest.raises(ValueError, match="not fully on table"):
         spec.validate()
+
+
+def test_gaps_are_the_outside_part_of_the_signed_distance_for_many_points_at_once():
+    import numpy as np
+
+    table = TableSpec("t", 1.0, 0.5, 0.7, (1.0, 2.0), 0.75, ((0.6, 0.8, 0.4, 0.5),))
+    rng = np.random.default_rng(0)
+    xs, ys = rng.uniform(-2, 4, 500), rng.uniform(-2, 3, 500)
+    expected = [max(table.distance(x, y), 0.0) for x, y in zip(xs, ys)]
+    assert np.allclose(table.gaps(xs, ys), expected)
+    assert (table.gaps(xs, ys) == 0).any() and (table.gaps(xs, ys) > 0).any()
