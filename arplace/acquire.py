@@ -20,7 +20,6 @@ import json
 import logging
 import os
 import resource
-import sys
 import time
 from collections import Counter
 from concurrent.futures import as_completed
@@ -32,7 +31,7 @@ import numpy as np
 from arplace import prefilter
 from arplace.cells import Cell, CellResult, TrialConditions, evaluate_cells
 from arplace.dataset import Dataset
-from arplace.executors import ExecutorChoice
+from arplace.executors import ExecutorChoice, progress_bar
 from arplace.grid import ARMS, SkippedPose, TrialGrid, check_arms, plan_cells
 from arplace.store import TrialStore
 from rpl.sexp import InputError
@@ -210,20 +209,6 @@ def _summaries(store: TrialStore, config: str, arms: Sequence[str], cells: list[
 # -- running -------------------------------------------------------------------------------
 
 
-def _progress(total: int, enabled: bool | None):  # -> tqdm | None
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled or total == 0:
-        return None
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        log.warning("no progress bar: tqdm is not installed")
-        return None
-    return tqdm(total=total, unit="cell", desc="acquisition", file=sys.stderr, smoothing=0.05,
-                dynamic_ncols=True)
-
-
 def run_cells(cells: Sequence[Cell], conditions: TrialConditions, choice: ExecutorChoice,
               on_result: Callable[[CellResult], None], force_trial: bool = False,
               batch: int | None = None) -> None:
@@ -312,7 +297,7 @@ def acquire(grid: TrialGrid = TrialGrid(), arms: str | Iterable[str] = ARMS, *,
         log.info("acquisition %s: %d cells, %d finished before, %d to evaluate on %s",
                  config, len(cells), len(cells) - len(todo), len(todo), choice.describe())
         session = store.start_session(config, arms, choice.describe())
-        bar = _progress(len(todo), progress)
+        bar = progress_bar(len(todo), "acquisition", "cell", progress)
 
         def record(result: CellResult) -> None:
             store.add(config, session, result)
@@ -403,7 +388,7 @@ def check_prefilter(db: str | os.PathLike[str], arms: str | Iterable[str] = ARMS
     outcomes: Counter = Counter()
     negatives: list[Cell] = []
     cpu = [0.0]
-    bar = _progress(len(cells), progress)
+    bar = progress_bar(len(cells), "acquisition", "cell", progress)
     start = time.perf_counter()
 
     def record(result: CellResult) -> None:

@@ -8,9 +8,11 @@ which stops cleanly), or the executor of a dask `Client` connected to a schedule
 from __future__ import annotations
 
 import contextlib
+import logging
 import multiprocessing
 import os
 import signal
+import sys
 from concurrent.futures import Executor
 from dataclasses import dataclass
 from typing import Iterator
@@ -19,6 +21,23 @@ from rpl.sexp import InputError
 
 CONNECT_TIMEOUT = 20.0
 """Seconds to wait for a dask scheduler."""
+
+log = logging.getLogger(__name__)
+
+
+def progress_bar(total: int, desc: str, unit: str = "trial", enabled: bool | None = None):  # -> tqdm | None
+    """A tqdm bar on stderr for `total` units of work when stderr is a terminal (or when
+    `enabled`), else None."""
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled or total == 0:
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        log.warning("no progress bar: tqdm is not installed")
+        return None
+    return tqdm(total=total, unit=unit, desc=desc, file=sys.stderr, smoothing=0.05, dynamic_ncols=True)
 
 
 def _ignore_sigint() -> None:

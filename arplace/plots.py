@@ -29,7 +29,9 @@ MUG_RADIUS = 0.04
 HANDLE = 0.07
 
 
-def _figure(cols: int, rows: int, size: tuple[float, float]):
+def new_figure(cols: int, rows: int, size: tuple[float, float]):  # -> matplotlib Figure
+    """A figure of `cols` x `rows` panels of `size` inches each, on its own Agg canvas (no
+    pyplot state)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -38,7 +40,8 @@ def _figure(cols: int, rows: int, size: tuple[float, float]):
     return fig
 
 
-def _save(fig, path: str | os.PathLike) -> None:
+def save_figure(fig, path: str | os.PathLike) -> None:
+    """Write a figure as PNG, atomically."""
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
 
@@ -94,23 +97,23 @@ def _heat(ax, place: ARPlace, title: str | None = None, colorbar: bool = True) -
 
 def plot_arplace(place: ARPlace, path: str | os.PathLike, title: str | None = None) -> None:
     """The heat map of one ARPlace (figure 1)."""
-    fig = _figure(1, 1, (5.0, 6.0))
+    fig = new_figure(1, 1, (5.0, 6.0))
     _heat(fig.add_subplot(1, 1, 1), place, title)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_merge(places: list[ARPlace], merged: ARPlace, path: str | os.PathLike) -> None:
     """The places and their merge side by side (figure 12)."""
     panels = list(places) + [merged]
-    fig = _figure(len(panels), 1, (4.0, 5.5))
+    fig = new_figure(len(panels), 1, (4.0, 5.5))
     for k, p in enumerate(panels):
         label = "merged: " if k == len(panels) - 1 else ""
         x, y, prob = p.best()
         _heat(fig.add_subplot(1, len(panels), k + 1), p,
               f"{label}{p.arm}, best P {prob:.2f}", colorbar=k == len(panels) - 1)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_data_map(model: ArmModel, data: Dataset, path: str | os.PathLike) -> None:
@@ -123,7 +126,7 @@ def plot_data_map(model: ArmModel, data: Dataset, path: str | os.PathLike) -> No
     poses = model.object_poses
     xs_obj, psis = np.unique(poses[:, 0]), np.unique(poses[:, 1])
     rows, cols = len(xs_obj), len(psis)
-    fig = _figure(cols, rows, (2.6, 3.0))
+    fig = new_figure(cols, rows, (2.6, 3.0))
     x0, x1, y0, y1 = model.rect
     for k, (dx, dpsi) in enumerate(poses):
         r, c = int(np.searchsorted(xs_obj, dx)), int(np.searchsorted(psis, dpsi))
@@ -147,7 +150,7 @@ def plot_data_map(model: ArmModel, data: Dataset, path: str | os.PathLike) -> No
         ax.tick_params(labelsize=6)
     fig.suptitle(f"{model.arm} arm: trials and boundaries", fontsize=10)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_modes(model: ArmModel, path: str | os.PathLike, modes: int = 3, steps: int = 5) -> None:
@@ -156,7 +159,7 @@ def plot_modes(model: ArmModel, path: str | os.PathLike, modes: int = 3, steps: 
     modes = min(modes, weights.shape[1])
     if modes == 0:
         raise ValueError("the PDM has no modes to draw")
-    fig = _figure(modes, 1, (3.2, 4.2))
+    fig = new_figure(modes, 1, (3.2, 4.2))
     from matplotlib import colormaps
 
     cmap = colormaps["viridis"]
@@ -174,13 +177,13 @@ def plot_modes(model: ArmModel, path: str | os.PathLike, modes: int = 3, steps: 
         ax.set_xlabel("Δx_rob (m)")
         ax.set_ylabel("Δy_rob (m)")
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_learning_curve(curve: LearningCurve, path: str | os.PathLike, title: str | None = None
                         ) -> None:
     """Held-out accuracy against training-set size, with and without pre-filtering (figure 18)."""
-    fig = _figure(1, 1, (5.5, 4.0))
+    fig = new_figure(1, 1, (5.5, 4.0))
     ax = fig.add_subplot(1, 1, 1)
     ax.errorbar(curve.sizes, curve.all_mean, yerr=curve.all_std, marker="o", ms=3, capsize=2,
                 label="all trials drawn")
@@ -195,4 +198,4 @@ def plot_learning_curve(curve: LearningCurve, path: str | os.PathLike, title: st
     ax.set_title(title or f"accuracy on {curve.test_trials} held-out trials over {curve.poses} "
                           "object poses", fontsize=9)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)

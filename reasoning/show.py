@@ -13,7 +13,7 @@ from __future__ import annotations
 from rpl.sexp import NIL, Symbol, Var
 from rpl.sexp.terms import atom_text
 
-from reasoning.unify import LVar, cons_list
+from reasoning.unify import LVar, cons_list, deref as _deref
 
 LIMIT = 200
 """Characters of a term that a message shows; longer terms end in `...`."""
@@ -71,15 +71,6 @@ def _push_items(stack: list, pair: tuple) -> None:
         stack.append(items[i])
         if i:
             stack.append(_SPACE)
-
-
-def _deref(t):
-    while type(t) is LVar:
-        r = t.ref
-        if r is None:
-            return t
-        t = r
-    return t
 
 
 def _atom(x, names: dict) -> str:

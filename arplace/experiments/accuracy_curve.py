@@ -29,7 +29,8 @@ import numpy as np
 from arplace.cells import Cell, CellResult, TrialConditions
 from arplace.executors import ExecutorChoice
 from arplace.experiments.report import RunInfo, markdown_table, merged, model_info, number
-from arplace.experiments.trials import progress_bar, trial_rng
+from arplace.executors import progress_bar
+from arplace.experiments.trials import trial_rng
 from arplace.model import Model
 from arplace.svm import SVMParams, fit_classifier
 

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from arplace.files import atomic_path
+from arplace.plots import new_figure, save_figure
 
 if TYPE_CHECKING:
     from arplace.experiments.accuracy_curve import AccuracyResult
@@ -28,26 +28,12 @@ TITLES = {"object": "object uncertainty σ_obj (σ_rob 0.05)",
           "robot": "robot uncertainty σ_rob (σ_obj 0.05)", "both": "both: σ_obj = σ_rob"}
 
 
-def _figure(cols: int, rows: int, size: tuple[float, float]):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(size[0] * cols, size[1] * rows), dpi=100)
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _save(fig, path: str | os.PathLike) -> None:
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
-
-
 def plot_robustness(result: RobustnessResult, path: str | os.PathLike) -> None:
     """Success ratios of ARPLACE and FIXED per σ in three panels, χ² p-values above (figure 19)."""
     from arplace.experiments.report import p_text
 
     panels = list(dict.fromkeys(r.vary for r in result.rows))
-    fig = _figure(len(panels), 1, (4.2, 3.6))
+    fig = new_figure(len(panels), 1, (4.2, 3.6))
     for k, panel in enumerate(panels):
         ax = fig.add_subplot(1, len(panels), k + 1)
         rows = [r for r in result.rows if r.vary == panel]
@@ -69,12 +55,12 @@ def plot_robustness(result: RobustnessResult, path: str | os.PathLike) -> None:
         ax.grid(axis="y", alpha=0.3)
     fig.legend(handles, labels, fontsize=8, loc="lower center", ncol=2, frameon=False)
     fig.tight_layout(rect=(0, 0.07, 1, 1))
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_accuracy_curve(result: AccuracyResult, path: str | os.PathLike) -> None:
     """Held-out accuracy against training-set size, with and without the capability map."""
-    fig = _figure(1, 1, (5.5, 4.0))
+    fig = new_figure(1, 1, (5.5, 4.0))
     ax = fig.add_subplot(1, 1, 1)
     for curve, label, marker in ((result.without_filter, "without the capability map", "o"),
                                  (result.with_filter, "with the capability map", "s")):
@@ -95,12 +81,12 @@ def plot_accuracy_curve(result: AccuracyResult, path: str | os.PathLike) -> None
     dx, dpsi = result.pose
     ax.set_title(f"{result.arm} arm, object at Δx_obj {dx:.2f} m, Δψ_obj {dpsi:+.2f} rad", fontsize=9)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_reliability(result: CalibrationResult, path: str | os.PathLike) -> None:
     """Observed success rate against mean predicted probability per bin, with intervals."""
-    fig = _figure(1, 1, (4.6, 4.4))
+    fig = new_figure(1, 1, (4.6, 4.4))
     ax = fig.add_subplot(1, 1, 1)
     ax.plot([0, 1], [0, 1], color="black", lw=0.8, ls=":")
     bins = result.bins
@@ -124,4 +110,4 @@ def plot_reliability(result: CalibrationResult, path: str | os.PathLike) -> None
     ax.legend(fontsize=8, loc="upper left")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)

@@ -17,7 +17,6 @@ a generator seeded from those four values alone, never from a worker's state.
 from __future__ import annotations
 
 import logging
-import sys
 import time
 import zlib
 from concurrent.futures import as_completed
@@ -27,7 +26,7 @@ from typing import Sequence
 import numpy as np
 
 from arplace.cells import TrialConditions, worker_world
-from arplace.executors import ExecutorChoice
+from arplace.executors import ExecutorChoice, progress_bar
 from projection.geometry import Pose2D
 
 log = logging.getLogger(__name__)
@@ -83,21 +82,6 @@ def run_batch(trials: Sequence[PhysicalTrial], conditions: TrialConditions) -> l
         out.append(TrialResult(bool(o.success), o.reason, float(o.duration),
                                time.thread_time() - cpu0))
     return out
-
-
-def progress_bar(total: int, desc: str, enabled: bool | None = None):  # -> tqdm | None
-    """A tqdm bar on stderr when it is a terminal (or when `enabled`), else None."""
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled or total == 0:
-        return None
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        log.warning("no progress bar: tqdm is not installed")
-        return None
-    return tqdm(total=total, unit="trial", desc=desc, file=sys.stderr, smoothing=0.05,
-                dynamic_ncols=True)
 
 
 def run_trials(trials: Sequence[PhysicalTrial], choice: ExecutorChoice = ExecutorChoice(), *,

@@ -14,10 +14,16 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from rpl.cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, say
 from rpl.cli.arguments import check_outputs, seed
 from rpl.sexp import InputError, ReadError
+
+if TYPE_CHECKING:
+    from projection.specs import WorldSpec
+    from rpl.program import PlanDef, Program
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -51,6 +57,30 @@ def world_path(args: argparse.Namespace, forms) -> str:
     return path
 
 
+@dataclass(frozen=True)
+class PlanInWorld:
+    """A plan file read and checked for a run: its forms, program, plan, world file and spec."""
+
+    forms: list
+    program: "Program"
+    plan: "PlanDef"
+    world_file: str
+    spec: "WorldSpec"
+
+
+def load_plan_in_world(args: argparse.Namespace) -> PlanInWorld:
+    """The plan file of `args` (`plan_file`, `plan`, `world`, `overrides`) and its world."""
+    from projection.worldfile import load_world
+    from rpl.program import program_from_forms
+    from rpl.sexp import read_file
+
+    forms = read_file(args.plan_file)
+    program = program_from_forms(forms)
+    plan = program.plan(args.plan) if args.plan is not None else program.main_plan()
+    path = world_path(args, forms)
+    return PlanInWorld(forms, program, plan, path, load_world(path, args.overrides))
+
+
 def plan_arguments(texts: list[str]) -> list:
     """The terms of the --arg values, in order; a bad one names its --arg."""
     from rpl.sexp import read
@@ -66,16 +96,10 @@ def plan_arguments(texts: list[str]) -> list:
 
 def run(args: argparse.Namespace) -> int:
     """Project the plan and print what happened."""
-    from projection.worldfile import load_world
-    from rpl.program import program_from_forms
     from rpl.projector import location_strategy, project
-    from rpl.sexp import read_file
 
-    forms = read_file(args.plan_file)
-    program = program_from_forms(forms)
-    plan = program.plan(args.plan) if args.plan is not None else program.main_plan()
-    path = world_path(args, forms)
-    spec = load_world(path, args.overrides)
+    loaded = load_plan_in_world(args)
+    program, plan, path, spec = loaded.program, loaded.plan, loaded.world_file, loaded.spec
     plan_args = plan_arguments(args.args)
     if len(plan_args) != len(plan.params):
         raise InputError(f"plan '{plan.name.name}' takes {len(plan.params)} argument(s) "

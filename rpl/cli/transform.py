@@ -47,19 +47,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Transform the plan and explain what happened."""
     import rules  # noqa: F401 (registers def-flaw and def-tr-rule)
-    from projection.worldfile import load_world
-    from rpl.cli.project import world_path
-    from rpl.program import program_from_forms
-    from rpl.sexp import read_file
+    from rpl.cli.project import load_plan_in_world
     from rules.planner import Planner, WorldProjector
     from rules.loading import load_rules
     from rules.writer import diff, transformed_text
 
-    forms = read_file(args.plan_file)
-    program = program_from_forms(forms)
-    plan = program.plan(args.plan) if args.plan is not None else program.main_plan()
-    path = world_path(args, forms)
-    spec = load_world(path, args.overrides)
+    loaded = load_plan_in_world(args)
+    forms, program, plan, path, spec = (loaded.forms, loaded.program, loaded.plan,
+                                        loaded.world_file, loaded.spec)
     rule_set = load_rules(args.rules, library=not args.no_library, extra=[forms])
     out = args.out or os.path.splitext(os.path.basename(args.plan_file))[0] + "-transformed.rpl"
     check_outputs([args.plan_file, path, args.model, *args.rules], {"-o": out}, {"-o": ".rpl"})

@@ -9,7 +9,8 @@ import time
 import numpy as np
 import pytest
 
-from arplace.acquire import _progress, acquire, check_prefilter, load_dataset
+from arplace.acquire import acquire, check_prefilter, load_dataset
+from arplace.executors import progress_bar
 from arplace.grid import TrialGrid, check_arms, object_pose_problem, parse_size, plan_cells
 from arplace.cells import Cell, TrialConditions, evaluate_cell
 from arplace.dataset import Dataset
@@ -122,9 +123,9 @@ def test_the_capability_map_rules_out_far_bases_only():
 
 
 def test_no_progress_bar_when_stderr_is_not_a_terminal():
-    assert _progress(10, None) is None          # pytest captures stderr: not a terminal
-    assert _progress(10, False) is None
-    bar = _progress(10, True)
+    assert progress_bar(10, "test", enabled=None) is None          # pytest captures stderr: not a terminal
+    assert progress_bar(10, "test", enabled=False) is None
+    bar = progress_bar(10, "test", enabled=True)
     assert bar is not None
     bar.close()
 
