@@ -96,7 +96,7 @@ def run_distance(plan_file: str, distance: float, handles: str, seeds: Sequence[
         result = Planner(program, load_rules(), projector, seeds, max_iterations=2).run()
     merged = [e.probability for e in result.evaluations if e.probability is not None]
     rejected = "; ".join(dict.fromkeys(s.why for s in result.steps
-                                       if not s.accepted and not s.why.startswith("not tried")))
+                                       if not s.accepted and (s.outcome is not None or s.match.why_not)))
     if not result.applied and not rejected:
         rejected = "; ".join(e.describe().split(": ", 1)[1] for e in result.evaluations) or "no flaw"
     return Row(distance, handles, bool(result.applied), max(merged) if merged else None,
