@@ -7,7 +7,10 @@ piecewise constant over its cells), not samples of the density, so a σ below th
 still right; it is truncated at 4σ and renormalised. A diagonal Σ_rob uses two 1-D kernels from
 differences of the normal CDF; a correlated one a 2-D kernel integrated by 7 x 7 sub-samples per
 cell (a singular correlated one is widened by (cell/10)² to have a density). Cells outside the
-map count as probability 0 (the map's margin is sized so that this loses nothing).
+map count as probability 0 (the map's margin is sized so that this loses nothing). The
+correlations are numpy's sliding windows times the kernel, what `scipy.ndimage.correlate` (and
+`correlate1d`) with mode "constant" computes for these odd-sized kernels: importing
+`scipy.ndimage` would cost every `rpl project` 0.15 s, a sixth of its run.
 """
 
 from __future__ import annotations
@@ -27,8 +30,6 @@ def kernel_radius(cov: np.ndarray, cell: float) -> tuple[int, int]:
 
 def condition_on_robot(prob: np.ndarray, cell: float, cov: np.ndarray) -> np.ndarray:
     """The map (nx, ny) conditioned on a robot position covariance (2x2, edge frame)."""
-    from scipy import ndimage
-
     if not np.any(cov):
         return prob
     if cov[0, 1] == 0.0:
@@ -36,10 +37,18 @@ def condition_on_robot(prob: np.ndarray, cell: float, cov: np.ndarray) -> np.nda
         for axis in (0, 1):
             kernel = _kernel_1d(math.sqrt(cov[axis, axis]), cell)
             if len(kernel) > 1:
-                out = ndimage.correlate1d(out, kernel, axis=axis, mode="constant", cval=0.0)
+                out = correlate(out, kernel[:, None] if axis == 0 else kernel[None, :])
         return np.clip(out, 0.0, 1.0)
-    kernel = _kernel_2d(cov, cell)
-    return np.clip(ndimage.correlate(prob, kernel, mode="constant", cval=0.0), 0.0, 1.0)
+    return np.clip(correlate(prob, _kernel_2d(cov, cell)), 0.0, 1.0)
+
+
+def correlate(image: np.ndarray, kernel: np.ndarray) -> np.ndarray:
+    """The correlation of a 2-D image with an odd-sized kernel centred on each cell, cells
+    outside the image counting as 0 (scipy.ndimage.correlate, mode "constant")."""
+    rx, ry = kernel.shape[0] // 2, kernel.shape[1] // 2
+    padded = np.pad(image, ((rx, rx), (ry, ry)))
+    windows = np.lib.stride_tricks.sliding_window_view(padded, kernel.shape)
+    return np.einsum("ijkl,kl->ij", windows, kernel)
 
 
 def _kernel_1d(sigma: float, cell: float) -> np.ndarray:

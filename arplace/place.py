@@ -27,6 +27,30 @@ from projection.geometry import Pose2D, compose, wrap_angle
 
 TIE = 1e-9
 """Probabilities closer than this to the maximum count as equally best."""
+DEPTH_CHUNK = 4096
+"""Cells of a region whose distances to its border are computed at once (bounds the memory)."""
+
+
+def depth_inside(region: np.ndarray) -> np.ndarray:
+    """For each cell of a boolean region, the Euclidean distance (in cells) to the nearest cell
+    outside it; 0 outside (scipy.ndimage.distance_transform_edt, whose import would cost every
+    `rpl project` 0.15 s). The nearest outside cell always touches the region (a step from it
+    towards the inside cell comes closer), so only those are measured against."""
+    h, w = region.shape
+    padded = np.pad(region, 1)
+    grown = np.zeros_like(region)
+    for di in (0, 1, 2):
+        for dj in (0, 1, 2):
+            grown |= padded[di:di + h, dj:dj + w]
+    inside, border = np.argwhere(region), np.argwhere(grown & ~region)
+    depth = np.zeros(region.shape)
+    if len(inside) and not len(border):
+        raise ValueError("a region that fills its grid has no cells outside it to measure to")
+    for k in range(0, len(inside), DEPTH_CHUNK):
+        cells = inside[k:k + DEPTH_CHUNK]
+        d2 = ((cells[:, None, :] - border[None, :, :]) ** 2).sum(axis=2).min(axis=1)
+        depth[tuple(cells.T)] = np.sqrt(d2)
+    return depth
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,9 +107,7 @@ class ARPlace:
         if top.sum() == 1:
             i, j = np.unravel_index(int(np.argmax(p)), self.shape)
             return int(i), int(j)
-        from scipy.ndimage import distance_transform_edt
-
-        depth = distance_transform_edt(np.pad(top, 1))[1:-1, 1:-1]
+        depth = depth_inside(np.pad(top, 1))[1:-1, 1:-1]
         deepest = np.argwhere(depth >= depth.max() - TIE)
         centre = deepest.mean(axis=0)
         i, j = deepest[int(np.argmin(np.hypot(*(deepest - centre).T)))]

@@ -46,8 +46,12 @@ def _stderr_silenced() -> Iterator[None]:
 with _stderr_silenced():
     import pybullet
 
-TIME_STEP = 1.0 / 240.0
-"""Physics step (s) of every simulation client."""
+TIME_STEP = 1.0 / 120.0
+"""Physics step (s) of a simulation. Twice Bullet's default 1/240 s (REFERENCE_TIME_STEP): the
+1,122 trials of the success maps (benchmarks/projection.py --map) and the 5,984 cells of an
+ARPlace acquisition end alike trial by trial at both, and a projection takes half the steps."""
+REFERENCE_TIME_STEP = 1.0 / 240.0
+"""Bullet's default step, which the reference implementation (`World(fast=False)`) keeps."""
 
 
 def connect_direct() -> int:

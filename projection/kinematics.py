@@ -110,8 +110,8 @@ def fk(model: ArmModel, q: np.ndarray) -> np.ndarray:
 def _errors(tcp: np.ndarray, target: np.ndarray, rot_weight: float) -> np.ndarray:
     ep = target[:3, 3] - tcp[:, :3, 3]
     rc, rt = tcp[:, :3, :3], target[:3, :3]
-    er = 0.5 * (np.cross(rc[:, :, 0], rt[:, 0]) + np.cross(rc[:, :, 1], rt[:, 1])
-                + np.cross(rc[:, :, 2], rt[:, 2]))
+    er = 0.5 * (_cross(rc[:, :, 0], rt[:, 0]) + _cross(rc[:, :, 1], rt[:, 1])
+                + _cross(rc[:, :, 2], rt[:, 2]))
     return np.concatenate([ep, rot_weight * er], axis=1)
 
 
@@ -161,7 +161,7 @@ def solve_ik(model: ArmModel, target: np.ndarray, starts: np.ndarray,
             break
         z = frames[:, :, :3, 2]
         p = frames[:, :, :3, 3]
-        jv = np.cross(z, tcp[:, None, :3, 3] - p)
+        jv = _cross(z, tcp[:, None, :3, 3] - p)
         jac = np.concatenate([jv, settings.rot_weight * z], axis=2).transpose(0, 2, 1)  # (K,6,7)
         jjt = jac @ jac.transpose(0, 2, 1) + lam2 * eye6
         dq = (jac.transpose(0, 2, 1) @ np.linalg.solve(jjt, err[:, :, None]))[:, :, 0]
@@ -169,6 +169,14 @@ def solve_ik(model: ArmModel, target: np.ndarray, starts: np.ndarray,
         q[idx] = np.clip(q[idx] + dq / scale[:, None], model.lower, model.upper)
     pos, rot = pose_error(model, q, target)
     return q[(pos < settings.pos_tol) & (rot < settings.rot_tol)]
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products along the last axis (np.cross's arithmetic without its axis handling,
+    which costs more than the products for these small arrays)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def unique_configs(q: np.ndarray, tol: float = 0.05) -> np.ndarray:

@@ -5,7 +5,8 @@ Record kinds and the keys of their `data` (all values are str, int, float, bool 
 - `robot-pose`: `pose` (x, y, yaw) true pose, `belief` (x, y, yaw) the robot's own estimate.
 - `object-pose`: `object`, `pose` (x, y, z, yaw) of the object's frame (z of its bottom).
 - `object-in-hand`: `object`, `arm`.
-- `object-released`: `object`, `arm`.
+- `object-released`: `object`, `arm`, `height` (m of the object's bottom above the table top when
+  the hand opens).
 - `object-lifted`: `object`, `arm`, `height` (m of the object's bottom above the table top).
 - `object-dropped`: `object`, `arm` (was in hand and is no longer held).
 - `collision`: `a` ("robot"), `b` (table or object name, or "left-arm"/"right-arm" for the

@@ -3,9 +3,9 @@
 Pick-up: side grasp of the handle (pre-grasp, approach, close, lift 15 cm, hold); it succeeds
 iff the object's bottom is more than LIFTED_HEIGHT above the table top at the end. A failed
 pick-up opens the hand, backs the arm out along the way it came, and costs a reposition.
-Put-down: lower the held object onto the table at the target, open, retreat, return to the idle
-pose; it succeeds iff the object stands upright on the table within PLACE_TOLERANCE of the
-target. Transits between the Cartesian parts are straight joint paths, or planned paths where
+Put-down: lower the held object to PLACE_CLEARANCE above the table at the target (planned), then
+on until it stands on the table (a guarded set-down), open, retreat, return to the idle pose; it
+succeeds iff the object stands upright on the table within PLACE_TOLERANCE of the target. Transits between the Cartesian parts are straight joint paths, or planned paths where
 those collide (`projection.joint_paths`), seeded from the world's planning stream.
 """
 
@@ -33,7 +33,10 @@ ARM_PLANNING_TIME = 0.5  # simulated seconds charged for planning an arm motion
 REPOSITION_TIME = 5.0    # simulated seconds charged after a failed grasp (the paper's cost)
 CLOSE_TIME = 0.25        # s for the fingers to close (or open)
 HOLD_TIME = 0.25         # s the lifted object is held before the grasp is judged
-PLACE_CLEARANCE = 0.015  # object bottom above the table top when released
+PLACE_CLEARANCE = 0.015  # object bottom above the table top at the end of the planned descent
+SET_DOWN_STEP = 0.0025   # m: the guarded set-down lowers the hand in steps this long
+SET_DOWN_SPEED = 0.05    # m/s of the guarded set-down
+SET_DOWN_DEPTH = 0.01    # m: how far below the planned release the set-down may go
 PRE_PLACE_HEIGHT = 0.10  # the placing descent starts this far above the release pose
 RETREAT = 0.08           # the hand backs off this far along its approach after releasing
 PLACE_TOLERANCE = 0.05   # m: a placed object farther than this from the target is misplaced
@@ -166,7 +169,7 @@ def put_down(world: "World", name: str, arm: str, target: Pose2D) -> Outcome:
     world.advance(ARM_PLANNING_TIME)
     if not plan.ok:
         return op.fail(plan.reason)
-    return _execute_place(world, op, name, arm, plan, target, table.height)
+    return _execute_place(world, op, name, arm, plan, target, table.name)
 
 
 def _plan_place(world: "World", arm: str, held: Held, target: Pose2D,
@@ -199,15 +202,18 @@ def _plan_place(world: "World", arm: str, held: Held, target: Pose2D,
 
 
 def _execute_place(world: "World", op: Operation, name: str, arm: str, plan: grasping.ArmPlan,
-                   target: Pose2D, height: float) -> Outcome:
+                   target: Pose2D, table: str) -> Outcome:
     collisions = motion.CollisionLog(world)
     holding = motion.Allowance(arm, name, whole_arm=True)
+    height = world.table_height(table)
     ok = motion.transit(world, arm, plan.transit, holding, collisions)
     ok = ok and motion.move_arm(world, arm, plan.main, motion.CARTESIAN_SPEED, holding, collisions)
+    ok = ok and _set_down(world, arm, name, table, holding, collisions)
+    released_at = world.object_pose(name)[2] - height
     world.command_gripper(arm, closed=False)
     motion.wait(world, CLOSE_TIME, holding, collisions)
     world.held.pop(arm, None)
-    world.record("object-released", object=name, arm=arm)
+    world.record("object-released", object=name, arm=arm, height=round(released_at, 4))
     ok = motion.move_arm(world, arm, plan.post, motion.CARTESIAN_SPEED, holding, collisions) and ok
     ok = motion.transit(world, arm, plan.out, holding, collisions) and ok
     _believe_placed(world, name, target)
@@ -219,6 +225,30 @@ def _execute_place(world: "World", op: Operation, name: str, arm: str, plan: gra
         return op.succeed(error=error)
     reason = "collision" if collisions.any else ("fell" if not upright else "misplaced")
     return op.fail(reason, error=error)
+
+
+def _set_down(world: "World", arm: str, name: str, table: str, allow: motion.Allowance,
+              collisions: motion.CollisionLog) -> bool:
+    """Lower the held object from the end of the planned descent until it stands on the table
+    (a guarded move, as a robot sets an object down by feel), at most SET_DOWN_DEPTH below the
+    planned release; False on a collision."""
+    model = kin.panda_model()
+    q = world.commanded[arm]
+    start = kin.fk(model, q[None])[0]
+    table_body = world.static_bodies()[table]
+    for k in range(1, round((PLACE_CLEARANCE + SET_DOWN_DEPTH) / SET_DOWN_STEP) + 1):
+        if world.touching(name, table_body):
+            break
+        target = start.copy()
+        target[2, 3] -= SET_DOWN_STEP * k
+        solutions = kin.solve_ik(model, target, q[None])
+        if not len(solutions):
+            break
+        speed = float(np.abs(solutions[0] - q).max()) * SET_DOWN_SPEED / SET_DOWN_STEP
+        q = solutions[0]
+        if not motion.move_arm(world, arm, [q], max(speed, 1e-3), allow, collisions):
+            return False
+    return True
 
 
 def _believe_placed(world: "World", name: str, target: Pose2D) -> None:

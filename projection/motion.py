@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from projection.bullet import TIME_STEP, pybullet as p
+from projection.bullet import pybullet as p
 
 from projection import scene
 from projection.geometry import quat_from_matrix, transform
@@ -30,9 +30,15 @@ COLLISION_TOLERANCE = 5e-4
 """Penetration (m) below which a touching contact is not a collision."""
 
 CARTESIAN_SPEED = 0.75  # rad/s, approach, lift and place
-CHECK_EVERY = 2         # physics steps between contact checks
+CHECK_INTERVAL = 1.0 / 120.0  # s of physics between contact checks
+SETTLE_LIMIT = 0.2      # s an arm is given to reach its commanded configuration
 KINEMATIC_CHECK_STEP = 0.04  # rad between overlap checks of a kinematic transit
 FINGER_LINKS = frozenset(scene.FINGER_JOINTS)
+
+
+def check_every(world: "World") -> int:
+    """Physics steps between contact checks (CHECK_INTERVAL at the world's step)."""
+    return max(1, round(CHECK_INTERVAL / world.time_step))
 
 
 def joint_speed_limits() -> np.ndarray:
@@ -80,7 +86,7 @@ def robot_collisions(world: "World", allow: Allowance) -> list[tuple[str, str, f
 
 def _allowed(world: "World", body: int, link: int, name: str, allow: Allowance,
              held: dict[str, str]) -> bool:
-    if name in held and world.robot.arms[held[name]] == body:
+    if name in held and world.robot.arms[held[name]] == body and link not in scene.ARM_LINKS:
         return True
     if allow.arm is None or name != allow.obj or world.robot.arms[allow.arm] != body:
         return False
@@ -163,11 +169,11 @@ def _step_through(world: "World", arm: str, targets: list[np.ndarray], duration,
     q = world.commanded[arm].copy()
     for target in targets:
         target = np.asarray(target, dtype=float)
-        n = max(1, math.ceil(duration(q, target) / TIME_STEP))
+        n = max(1, math.ceil(duration(q, target) / world.time_step))
         for k in range(1, n + 1):
             world.command_arm(arm, q + (target - q) * (k / n))
             world.step()
-            if k % CHECK_EVERY == 0 and collisions.add(robot_collisions(world, allow)):
+            if k % check_every(world) == 0 and collisions.add(robot_collisions(world, allow)):
                 if stop_on_collision:
                     world.command_arm(arm, scene.arm_config(world.client, world.robot.arms[arm]))
                     return False
@@ -219,6 +225,8 @@ def arm_overlaps(world: "World", arm: str, allow: Allowance) -> list[tuple[str, 
             if other_arm in held:
                 others.append((world.objects[held[other_arm]], held[other_arm]))
     found = []
+    if arm in held:
+        found += held_touching_arm(world, arm)
     for mover, mover_name in movers:
         for other, name in others:
             for cp in p.getClosestPoints(mover, other, 0.0, physicsClientId=world.client):
@@ -236,11 +244,23 @@ def arm_overlaps(world: "World", arm: str, allow: Allowance) -> list[tuple[str, 
     return found
 
 
+def held_touching_arm(world: "World", arm: str) -> list[tuple[str, str, float]]:
+    """Overlaps of the object an arm holds with that arm's own links other than the hand."""
+    body, name = world.robot.arms[arm], world.held[arm].name
+    deepest: dict[int, float] = {}
+    for cp in p.getClosestPoints(world.objects[name], body, 0.0, physicsClientId=world.client):
+        if cp[4] in scene.ARM_LINKS and cp[8] < -COLLISION_TOLERANCE:
+            deepest[cp[4]] = max(deepest.get(cp[4], 0.0), -cp[8])
+    return [(world.robot.link_names.get((body, link), f"{arm}_arm"), name, depth)
+            for link, depth in sorted(deepest.items())]
+
+
 def settle(world: "World", arm: str, allow: Allowance, collisions: CollisionLog,
-           stop_on_collision: bool = True, max_steps: int = 24, tol: float = 0.01) -> bool:
-    """Step until the arm reaches its commanded configuration (or max_steps); False on collision."""
+           stop_on_collision: bool = True, tol: float = 0.01) -> bool:
+    """Step until the arm reaches its commanded configuration (or SETTLE_LIMIT); False on
+    collision."""
     body = world.robot.arms[arm]
-    for k in range(max_steps):
+    for k in range(round(SETTLE_LIMIT / world.time_step)):
         if np.abs(scene.arm_config(world.client, body) - world.commanded[arm]).max() < tol:
             break
         world.step()
@@ -251,11 +271,11 @@ def settle(world: "World", arm: str, allow: Allowance, collisions: CollisionLog,
 
 def wait(world: "World", seconds: float, allow: Allowance, collisions: CollisionLog) -> bool:
     """Step the physics for a while (gripper closing, holding); False on collision."""
-    steps = max(1, round(seconds / TIME_STEP))
+    steps = max(1, round(seconds / world.time_step))
     ok = True
     for k in range(1, steps + 1):
         world.step()
-        if k % CHECK_EVERY == 0 and collisions.add(robot_collisions(world, allow)):
+        if k % check_every(world) == 0 and collisions.add(robot_collisions(world, allow)):
             ok = False
     return ok
 

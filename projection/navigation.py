@@ -16,7 +16,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from projection import motion, scene
-from projection.bullet import TIME_STEP
 from projection.floor_grid import (CELL, MAX_CELLS, REGION_MARGIN, FloorGrid, contains, footprint_box,
                                    trip_region)
 from projection.geometry import Pose2D, compose, quat_from_matrix, relative, wrap_angle
@@ -244,10 +243,10 @@ def _settle(world: "World", collisions: motion.CollisionLog) -> None:
     if world.fast and not world.held:
         world.advance(SETTLE_STEPPED)
         return
-    steps = round(SETTLE_STEPPED / TIME_STEP)
+    steps = round(SETTLE_STEPPED / world.time_step)
     for k in range(steps):
         world.step()
-        if k % motion.CHECK_EVERY == 0:
+        if k % motion.check_every(world) == 0:
             collisions.add(motion.robot_collisions(world, motion.Allowance()))
 
 

@@ -40,7 +40,8 @@ class PlanningScene:
                         for o in spec.objects}
         self.robot = scene.build_robot(self.client, spec.robot.pose, visual=False, base_height=0.49)
         self.held: dict[str, Held] = {}
-        self._aabb_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._aabb_cache: dict[int, scene.Box] = {}  # static bodies and objects, until the next sync
+        self._arm_boxes: dict[int, scene.Box] = {}   # arms, until they move
         self.checks = 0
         self.stats = {"straight": 0, "planned": 0, "no-path": 0, "guard": 0, "planner_checks": 0}
 
@@ -68,13 +69,16 @@ class PlanningScene:
                 x, y, z, yaw = pose
                 scene.set_frame_pose(self.client, body, (x, y, z), (0, 0, np.sin(yaw / 2), np.cos(yaw / 2)))
         self._aabb_cache.clear()
+        self._arm_boxes.clear()
         for arm in held:
             self._move_held(arm)
 
     def set_config(self, arm: str, q: np.ndarray) -> None:
         """Put one arm (and what it holds) into configuration q."""
-        p.resetJointStatesMultiDof(self.robot.arms[arm], list(scene.ARM_JOINTS), [[float(v)] for v in q],
+        body = self.robot.arms[arm]
+        p.resetJointStatesMultiDof(body, list(scene.ARM_JOINTS), [[float(v)] for v in q],
                                    physicsClientId=self.client)
+        self._arm_boxes.pop(body, None)
         if arm in self.held:
             self._move_held(arm)
 
@@ -89,45 +93,46 @@ class PlanningScene:
         """World transform (4x4) of an arm's TCP in its current planning configuration."""
         return scene.tcp_transform(self.client, self.robot, arm)
 
-    def _aabb(self, body: int) -> tuple[np.ndarray, np.ndarray]:
+    def _aabb(self, body: int) -> scene.Box:
         if body not in self._aabb_cache:
-            lo, hi = p.getAABB(body, -1, physicsClientId=self.client)
-            lo, hi = np.array(lo), np.array(hi)
-            for j in range(p.getNumJoints(body, physicsClientId=self.client)):
-                a, b = p.getAABB(body, j, physicsClientId=self.client)
-                lo, hi = np.minimum(lo, a), np.maximum(hi, b)
-            self._aabb_cache[body] = (lo, hi)
+            self._aabb_cache[body] = scene.body_box(self.client, body)
         return self._aabb_cache[body]
 
-    def _arm_aabb(self, body: int) -> tuple[np.ndarray, np.ndarray]:
-        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-        for j in range(1, p.getNumJoints(body, physicsClientId=self.client)):
-            a, b = p.getAABB(body, j, physicsClientId=self.client)
-            lo, hi = np.minimum(lo, a), np.maximum(hi, b)
-        return lo, hi
+    def _arm_aabb(self, body: int) -> scene.Box:
+        """The box around an arm's links (not link0, which stands on the base)."""
+        if body not in self._arm_boxes:
+            self._arm_boxes[body] = scene.body_box(self.client, body, first_link=1)
+        return self._arm_boxes[body]
 
     def collides(self, arm: str, q: np.ndarray, ignore: frozenset[str] = frozenset()) -> bool:
-        """Whether arm at q comes within the margin of anything but the objects in `ignore`."""
+        """Whether arm at q (or what it holds) comes within the margin of anything but the
+        objects in `ignore` (a held object may touch its own hand, not the rest of its arm)."""
         self.set_config(arm, q)
         self.checks += 1
         body = self.robot.arms[arm]
-        lo, hi = self._arm_aabb(body)
+        box = self._arm_aabb(body)
         movers = [body]
         if arm in self.held:
             held_body = self.objects[self.held[arm].name]
             movers.append(held_body)
-            a, b = p.getAABB(held_body, -1, physicsClientId=self.client)
-            lo, hi = np.minimum(lo, a), np.maximum(hi, b)
+            box = scene.union_box((box, p.getAABB(held_body, -1, physicsClientId=self.client)))
             ignore = ignore | {self.held[arm].name}
-        lo, hi = lo - self.margin, hi + self.margin
+        if len(movers) > 1 and self._touches_own_arm(movers[1], body):
+            return True
+        arms = self.robot.arms.values()
         for other in self._obstacles(arm, ignore):
-            olo, ohi = self._aabb(other) if other not in self.robot.arms.values() else self._arm_aabb(other)
-            if np.any(olo > hi) or np.any(ohi < lo):
+            other_box = self._arm_aabb(other) if other in arms else self._aabb(other)
+            if not scene.boxes_overlap(box, other_box, self.margin):
                 continue
             for mover in movers:
                 if p.getClosestPoints(mover, other, self.margin, physicsClientId=self.client):
                     return True
         return False
+
+    def _touches_own_arm(self, held_body: int, arm_body: int) -> bool:
+        """Whether a held object comes within the margin of its arm's links (not its hand)."""
+        return any(cp[4] in scene.ARM_LINKS for cp in
+                   p.getClosestPoints(held_body, arm_body, self.margin, physicsClientId=self.client))
 
     def _obstacles(self, arm: str, ignore: frozenset[str]) -> list[int]:
         others = list(self.static.values())

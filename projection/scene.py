@@ -31,6 +31,8 @@ ARM_JOINTS = tuple(range(7))
 FINGER_JOINTS = (9, 10)
 TCP_LINK_INDEX = 11
 FINGER_OPEN = 0.04
+ARM_LINKS = (-1, *range(7))
+"""The Panda links a held object must not touch: link0 to link7 (the hand and fingers may)."""
 
 IDLE_POSES = {"left": (0.0, -1.76, 0.0, -3.0, 0.0, 1.4, 0.785),
               "right": (0.0, -1.76, 0.0, -3.0, 0.0, 1.4, 0.785)}
@@ -46,6 +48,32 @@ CARRY_TCP = {"left": (0.30, 0.28, 1.05), "right": (0.30, -0.28, 1.05)}
 
 TABLE_FRICTION = 0.6
 FINGER_FRICTION = 1.0
+
+
+Box = tuple[tuple[float, float, float], tuple[float, float, float]]
+"""An axis-aligned box: (low corner, high corner)."""
+
+
+def union_box(boxes) -> Box:
+    """The axis-aligned box around boxes."""
+    (x0, y0, z0), (x1, y1, z1) = (math.inf,) * 3, (-math.inf,) * 3
+    for (ax, ay, az), (bx, by, bz) in boxes:
+        x0, y0, z0 = min(x0, ax), min(y0, ay), min(z0, az)
+        x1, y1, z1 = max(x1, bx), max(y1, by), max(z1, bz)
+    return (x0, y0, z0), (x1, y1, z1)
+
+
+def body_box(client: int, body: int, first_link: int = -1) -> Box:
+    """The box around a body's links from `first_link` on (Bullet's boxes, margins included:
+    bodies whose boxes are apart cannot touch)."""
+    links = range(first_link, p.getNumJoints(body, physicsClientId=client))
+    return union_box(p.getAABB(body, j, physicsClientId=client) for j in links)
+
+
+def boxes_overlap(a: Box, b: Box, margin: float = 0.0) -> bool:
+    """Whether two boxes come within `margin` of each other."""
+    (alo, ahi), (blo, bhi) = a, b
+    return all(blo[i] <= ahi[i] + margin and alo[i] <= bhi[i] + margin for i in range(3))
 
 
 @dataclass

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from projection.belief import Belief
-from projection.bullet import TIME_STEP
+from projection.bullet import REFERENCE_TIME_STEP, TIME_STEP
 from projection.geometry import Pose2D
 from projection.log import LogRecord, plain
 from projection.outcome import Outcome
@@ -50,8 +50,8 @@ class World:
 
     `fast=False` runs the slower reference implementation of the same projection (the robot's
     visual meshes loaded, the floor grid of the whole map rebuilt cell by cell, free-space arm
-    motions and every navigation settle stepped in the physics): the baseline of
-    benchmarks/projection.py.
+    motions and every navigation settle stepped in the physics, at Bullet's default step of
+    1/240 s): the baseline of benchmarks/projection.py.
     """
 
     def __init__(self, spec: WorldSpec, seed: int = 0, *,
@@ -68,7 +68,8 @@ class World:
         self._p = p
         self.client = connect_direct()
         p.setGravity(0, 0, -9.81, physicsClientId=self.client)
-        p.setTimeStep(TIME_STEP, physicsClientId=self.client)
+        self.time_step = TIME_STEP if fast else REFERENCE_TIME_STEP
+        p.setTimeStep(self.time_step, physicsClientId=self.client)
         p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, numSolverIterations=solver_iterations,
                                     physicsClientId=self.client)
         self.floor = scene.build_floor(self.client)
@@ -188,6 +189,11 @@ class World:
         """The bodies that never move, tables and walls, by name."""
         return {**self.tables, **self.walls}
 
+    def touching(self, name: str, body: int, within: float = 1e-3) -> bool:
+        """Whether an object is in contact with a body (closer than `within`, m)."""
+        return any(cp[8] < within for cp in
+                   self._p.getContactPoints(self.objects[name], body, physicsClientId=self.client))
+
     def table_height(self, table: str) -> float:
         """Height of a table's top (m)."""
         return self.spec.table(table).height
@@ -253,7 +259,7 @@ class World:
         """Advance the physics n steps and the clock with it."""
         for _ in range(n):
             self._p.stepSimulation(physicsClientId=self.client)
-        self.time += n * TIME_STEP
+        self.time += n * self.time_step
         self.profile["steps"] += n
 
     def advance(self, seconds: float) -> None:

@@ -111,6 +111,22 @@ NEXT_STATUS = {None: ("created",), "created": ("running", *ENDED), "running": EN
 """The statuses a task may enter after its latest one (None: a task with no status yet)."""
 
 
+
+class _Deferred:
+    """A term in a record, printed when the record is written (most traces never are)."""
+
+    __slots__ = ("term",)
+
+    def __init__(self, term: Term) -> None:
+        self.term = term
+
+
+def _deferred_text(value: object) -> str:
+    """json's fallback for record fields: the text of a deferred term."""
+    if isinstance(value, _Deferred):
+        return to_text(value.term)
+    raise TypeError(f"{type(value).__name__} is not a trace field")
+
 class Trace:
     """Tasks, fluents and events of one execution, with times in simulated seconds."""
 
@@ -140,10 +156,11 @@ class Trace:
             raise ValueError(f"the trace ended at {self.end_time!r}: nothing can be recorded "
                              "after its end")
 
-    def _text(self, key: str, term: Term) -> str:
-        """The text of `term` for field `key` of the record being made (as read, on load)."""
+    def _text(self, key: str, term: Term) -> "str | _Deferred":
+        """The text of `term` for field `key` of the record being made (as read, on load);
+        printed only when the trace is written."""
         replaying = self._replaying
-        return replaying[key] if replaying is not None else to_text(term)
+        return replaying[key] if replaying is not None else _Deferred(term)
 
     def _record(self, op: str, time: float | None = _UNTIMED, **fields) -> None:
         if time is not _UNTIMED:
@@ -331,6 +348,12 @@ class Trace:
 
     # -- files
 
+    def json_lines(self):
+        """The trace as JSON Lines, as `save` writes them: the header, then one line per call."""
+        yield json.dumps({"format": FORMAT, "version": VERSION, "meta": self.meta}, allow_nan=False)
+        for record in self._log:
+            yield json.dumps(record, allow_nan=False, default=_deferred_text)
+
     def save(self, path: str | os.PathLike) -> None:
         """Write the trace to `path` as JSON Lines (header line, then one line per call).
 
@@ -351,10 +374,8 @@ class Trace:
         try:
             fd, tmp = _create_beside(folder, os.path.basename(name))
             with os.fdopen(fd, "w", encoding="utf-8") as f:
-                f.write(json.dumps({"format": FORMAT, "version": VERSION, "meta": self.meta},
-                                   allow_nan=False) + "\n")
-                for record in self._log:
-                    f.write(json.dumps(record, allow_nan=False) + "\n")
+                for line in self.json_lines():
+                    f.write(line + "\n")
                 f.flush()
                 os.fsync(f.fileno())
             if mode is not None:

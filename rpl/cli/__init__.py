@@ -55,13 +55,26 @@ def version() -> str:
         return "unknown (not installed)"
 
 
+class _VersionAction(argparse.Action):
+    """`--version`: print the installed version and exit (looked up only when asked for: the
+    package metadata costs every other command 25 ms)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show program's version number and exit"):
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"rpl {version()}")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of `rpl` with every subcommand."""
     parser = Parser(
         prog="rpl",
         description="Plan, project, query and transform robot plans written in RPL.",
     )
-    parser.add_argument("--version", action="version", version=f"rpl {version()}")
+    parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=Parser)
     for name, help_text in COMMANDS.items():
         module = importlib.import_module(f"rpl.cli.{name}")
@@ -113,8 +126,18 @@ def report_error(args: argparse.Namespace, message: str, code: int) -> int:
     return code
 
 
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+"""Thread counts of numpy's linear algebra, set to 1 for the command unless the user set them:
+its matrices are 7 x 7 or smaller, where a second thread only adds start-up and spinning (0.1 s
+of CPU of an `rpl project` that takes 0.6 s)."""
+
+
 def entry() -> None:
     """The console script (Ctrl-C while the program starts up is an interruption too)."""
+    import os
+
+    for name in BLAS_THREADS:
+        os.environ.setdefault(name, "1")
     try:
         sys.exit(main())
     except KeyboardInterrupt:

@@ -192,7 +192,7 @@ class _Reader:
         import lark
 
         self.builder = _Builder()
-        self.parser = lark.Lark(GRAMMAR, parser="lalr", lexer="basic", maybe_placeholders=False,
+        self.parser = lark.Lark(GRAMMAR, parser="lalr", lexer="basic", maybe_placeholders=False, cache=True,
                                 transformer=self.builder)
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from tests.arplace.conftest import PAPER_OBJ_COV, PAPER_ROB_COV
 
-from arplace.conditioning import _kernel_1d, _kernel_2d, condition_on_robot
+from arplace.conditioning import _kernel_1d, _kernel_2d, condition_on_robot, correlate
 from arplace.errors import ExtrapolationWarning
 from arplace.montecarlo import gaussian_samples
 from arplace.raster import rasterise
@@ -156,3 +156,14 @@ def test_conditioning_keeps_the_mass_and_spreads_it_by_the_covariance():
     k1 = _kernel_1d(0.05, cell)
     assert np.allclose(k, np.outer(k1, k1), atol=2e-4)
     assert condition_on_robot(delta, cell, np.zeros((2, 2))) is delta
+
+
+@pytest.mark.parametrize("image_shape, kernel_shape", [((30, 20), (5, 9)), ((4, 3), (9, 1)),
+                                                         ((1, 7), (3, 3)), ((12, 12), (1, 1))])
+def test_the_correlation_is_scipys_with_zeros_outside(image_shape, kernel_shape):
+    from scipy import ndimage
+
+    rng = np.random.default_rng(sum(image_shape) + sum(kernel_shape))
+    image, kernel = rng.random(image_shape), rng.random(kernel_shape)
+    expected = ndimage.correlate(image, kernel, mode="constant", cval=0.0)
+    assert np.allclose(correlate(image, kernel), expected, rtol=1e-12, atol=1e-15)

@@ -9,7 +9,7 @@ from tests.arplace.conftest import PAPER_OBJ_COV, PAPER_ROB_COV
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from arplace.place import ARPlace, merge, union, with_cost
+from arplace.place import ARPlace, depth_inside, merge, union, with_cost
 from arplace.raster import centres
 from projection.locations import Edge, object_features
 from projection.specs import TableSpec
@@ -151,3 +151,18 @@ def test_the_best_of_a_plateau_is_its_most_central_cell():
     with pytest.raises(ValueError, match="no world frame"):
         p.best_pose()
     assert p.at(10.0, 10.0) == 0.0
+
+
+@given(st.integers(0, 2**32 - 1), st.integers(1, 30), st.integers(1, 30), st.floats(0.05, 0.95))
+@settings(max_examples=60, deadline=None)
+def test_the_depth_inside_a_region_is_scipys_distance_transform(seed, h, w, fill):
+    from scipy.ndimage import distance_transform_edt
+
+    region = np.pad(np.random.default_rng(seed).random((h, w)) < fill, 1)
+    assert np.allclose(depth_inside(region), distance_transform_edt(region))
+
+
+def test_a_region_filling_its_grid_has_no_depth_and_an_empty_one_is_flat():
+    with pytest.raises(ValueError, match="fills its grid"):
+        depth_inside(np.ones((3, 3), dtype=bool))
+    assert not depth_inside(np.zeros((3, 4), dtype=bool)).any()

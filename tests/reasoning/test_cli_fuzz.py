@@ -133,8 +133,7 @@ def _valid_trace_lines() -> list[str]:
     t.set_status(1, "failed", 4.0)
     t.set_error(1, R("(grasp-failed \"no\")"))
     t.end(5.0)
-    lines = [json.dumps({"format": "rpl-trace", "version": 1, "meta": t.meta})]
-    return lines + [json.dumps(r) for r in t._log]
+    return list(t.json_lines())
 
 
 JSON_VALUES = st.one_of(st.none(), st.booleans(), st.integers(-3, 10**30), st.floats(),

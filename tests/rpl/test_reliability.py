@@ -220,3 +220,9 @@ def test_generated_files_check_cleanly(tmp_path_factory, capsys, text):
     assert "Traceback" not in err and "\x1b" not in out + err and "\x00" not in out + err
     if code == 2:
         assert err.strip() and all(line.startswith(str(path)) for line in err.strip().splitlines())
+
+
+def test_the_version_is_printed_on_stdout_and_exits_zero(capsys):
+    assert main(["--version"]) == 0
+    out, err = capsys.readouterr()
+    assert out.startswith("rpl ") and len(out.splitlines()) == 1 and err == ""

@@ -1,0 +1,79 @@
+"""Holding and placing: a held object is part of its arm's geometry, and a put-down sets it down."""
+
+import math
+
+import numpy as np
+import pytest
+from projection.bullet import pybullet as p
+
+from projection import manipulation, motion, navigation, scene
+from projection.geometry import invert
+from projection.planning import Held
+from projection.specs import NoiseSpec
+from projection.world import World
+from projection.worlds import TWO_CUPS_BASE, two_cups
+
+BASE = (0.05, 0.1, 0.0)
+
+
+@pytest.fixture(scope="module")
+def holding_left():
+    """The left hand holds cup-1, lifted from table-1."""
+    spec = two_cups(0.2, 0.0, NoiseSpec.noiseless())
+    with World(spec, seed=0) as w:
+        navigation.teleport(w, BASE)
+        w.robot_belief = BASE
+        assert w.pick_up("cup-1", "left", spec.object("cup-1").pose).success
+        manipulation._sync_planning(w, {})
+        yield w
+
+
+def _into_forearm(w, client, robot, arm):
+    """A hand-to-object transform that puts the object's frame on the arm's link 4."""
+    link4 = np.eye(4)
+    pos = p.getLinkState(robot.arms[arm], 4, computeForwardKinematics=1, physicsClientId=client)[4]
+    link4[:3, 3] = pos
+    link4[2, 3] -= 0.05
+    return invert(scene.tcp_transform(client, robot, arm)) @ link4
+
+
+def test_the_planning_scene_counts_a_held_object_inside_its_own_arm_as_a_collision(holding_left):
+    w = holding_left
+    ps = w.planning
+    q = w.commanded["left"]
+    assert not ps.collides("left", q)
+    real = ps.held["left"]
+    try:
+        ps.held["left"] = Held(real.name, _into_forearm(w, ps.client, ps.robot, "left"))
+        assert ps.collides("left", q)
+    finally:
+        ps.held["left"] = real
+        ps.set_config("left", q)
+    assert not ps.collides("left", q)
+
+
+def test_a_kinematic_motion_reports_the_held_object_touching_its_own_arm(holding_left):
+    w = holding_left
+    assert motion.held_touching_arm(w, "left") == []
+    pose = scene.get_frame_pose(w.client, w.objects["cup-1"])
+    t = scene.tcp_transform(w.client, w.robot, "left") @ _into_forearm(w, w.client, w.robot, "left")
+    try:
+        scene.set_frame_pose(w.client, w.objects["cup-1"], tuple(t[:3, 3]), pose[1])
+        touching = motion.held_touching_arm(w, "left")
+        assert touching and all(other == "cup-1" and link.startswith("left_panda_link")
+                                for link, other, _ in touching)
+        assert any(other == "cup-1" for _, other, _ in motion.arm_overlaps(w, "left", motion.Allowance()))
+    finally:
+        scene.set_frame_pose(w.client, w.objects["cup-1"], *pose)
+
+
+def test_a_put_down_sets_the_object_on_the_table_before_the_hand_opens():
+    spec = two_cups(noise=NoiseSpec.noiseless())
+    with World(spec, seed=0) as w:
+        assert w.navigate(TWO_CUPS_BASE).success
+        assert w.perceive("cup-1").success and w.pick_up("cup-1", "left").success
+        target = (0.85, 0.35, math.pi / 2)
+        assert w.put_down("cup-1", "left", target).success
+        released = [r.data for r in w.log if r.kind == "object-released"]
+        assert len(released) == 1
+        assert released[0]["height"] < 0.005 < manipulation.PLACE_CLEARANCE   # touching (tilted a little)
