@@ -11,8 +11,8 @@ shared machine), interleaving the current projection with its reference implemen
 (`World(..., fast=False)`: the robot's visual meshes loaded, the floor grid of the whole map
 rebuilt cell by cell, free-space arm motions stepped in the physics, at Bullet's default step of
 1/240 s) in one run. One core. Whole processes run with the project's bytecode compiled first
-(as `pip install .` leaves it, or any earlier run where Python may write its cache), and
-`rpl project` once more with it compiled afresh at every start.
+(as `pip install .` leaves it, or any earlier run where Python may write its cache); compiling
+the project's modules at every start (PYTHONDONTWRITEBYTECODE set, no cache) adds about 0.1 s.
 """
 
 from __future__ import annotations
@@ -63,12 +63,11 @@ def run_once(plan_file: str, seed: int, fast: bool) -> None:
         print(f"{'done' if run.result.success else 'FAILED'}: {run.duration:.1f} s simulated")
 
 
-def _child(command: list[str], env: dict[str, str]) -> tuple[float, float, float]:
+def _child(command: list[str]) -> tuple[float, float, float]:
     """(wall s, CPU s, simulated s) of one child process that prints '... X s simulated'."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    out = subprocess.run(command, capture_output=True, text=True, check=True, cwd=ROOT,
-                         env={**os.environ, **env}).stdout
+    out = subprocess.run(command, capture_output=True, text=True, check=True, cwd=ROOT).stdout
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -80,27 +79,24 @@ PACKAGES = ("rpl", "projection", "reasoning", "arplace", "rules")
 
 
 def whole_process(repeats: int, seed: int) -> dict[str, list[tuple[float, float, float]]]:
-    """Interleaved whole-process runs of Plan A: `rpl project` (with the project's bytecode
-    cached, as after `pip install .` or any earlier run, and compiled afresh at every start),
-    and this module's runner with the fast and the reference world."""
+    """Interleaved whole-process runs of Plan A: `rpl project` and this module's runner with the
+    fast and the reference world, the project's bytecode compiled first (as `pip install .`
+    leaves it, and as any earlier run leaves it where Python may write its cache)."""
     import compileall
-    import tempfile
 
     for package in PACKAGES:
         compileall.compile_dir(os.path.join(ROOT, package), quiet=1)
     rpl = os.path.join(os.path.dirname(sys.executable), "rpl")
     project = [rpl, "project", PLAN_A, "--seed", str(seed)]
     commands = {
-        "rpl project (current)": (project, {}),
-        "  no bytecode cache": (project, {"PYTHONDONTWRITEBYTECODE": "1",
-                                          "PYTHONPYCACHEPREFIX": tempfile.mkdtemp()}),
-        "current": ([sys.executable, __file__, "--run-once", str(seed)], {}),
-        "reference": ([sys.executable, __file__, "--run-once", str(seed), "--reference"], {}),
+        "rpl project (current)": project,
+        "current": [sys.executable, __file__, "--run-once", str(seed)],
+        "reference": [sys.executable, __file__, "--run-once", str(seed), "--reference"],
     }
     results: dict[str, list] = {k: [] for k in commands}
     for _ in range(repeats):
-        for name, (command, env) in commands.items():
-            results[name].append(_child(command, env))
+        for name, command in commands.items():
+            results[name].append(_child(command))
     return results
 
 

@@ -117,6 +117,7 @@ class ArmPlan:
     post: list[np.ndarray] = field(default_factory=list)
     out: list[np.ndarray] = field(default_factory=list)
     ik_solutions: int = 0
+    task: "CartesianTask | None" = None   # the way of doing it that was planned
 
 
 @dataclass(frozen=True)
@@ -236,7 +237,7 @@ def _plan_from_key(model: kin.ArmModel, scene: PlanningScene, arm: str, current:
     transit = connect(current, chain[0], task.ignore_main)
     if transit is None:
         return None
-    return ArmPlan(True, transit=transit, main=chain[1:], post=forward, out=out)
+    return ArmPlan(True, transit=transit, main=chain[1:], post=forward, out=out, task=task)
 
 
 def pick_tasks(object_name: str, mug_pose: tuple[float, float, float],

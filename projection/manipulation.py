@@ -43,6 +43,11 @@ PLACE_TOLERANCE = 0.05   # m: a placed object farther than this from the target 
 ON_TABLE_TOLERANCE = 0.01  # m: a placed object's bottom within this of the table top is on it
 UPRIGHT_TOLERANCE = 0.3  # rad: a placed object tilted more than this has fallen
 UNCHANGED_CONFIG = 0.02  # rad: an arm this close to its stow target is not moved
+PLACE_YAWS = (0.0, 0.3, -0.3, 0.6, -0.6, 1.0, -1.0)
+"""Turns (rad) of the placed object about the vertical from the target's yaw, in the order they
+are tried, as a place planner's set of placements would: a put-down is judged by where the
+object stands, not by its yaw, and where the arm cannot set it down at the target's yaw without
+the held object meeting its own arm, another turn often can."""
 
 
 def planner(world: "World", arm: str) -> Connect:
@@ -165,17 +170,20 @@ def put_down(world: "World", name: str, arm: str, target: Pose2D) -> Outcome:
     if table is None:
         return op.fail("not-on-table")
     _sync_planning(world, {})
-    plan = _plan_place(world, arm, held, target, table.height)
+    placements = [(target[0], target[1], target[2] + turn) for turn in PLACE_YAWS]
+    tasks = [_place_task(held, placed, table.height) for placed in placements]
+    plan = _plan_place(world, arm, held, tasks)
     world.advance(ARM_PLANNING_TIME)
     if not plan.ok:
         return op.fail(plan.reason)
-    return _execute_place(world, op, name, arm, plan, target, table.name)
+    placed = next(p for p, task in zip(placements, tasks) if task is plan.task)
+    return _execute_place(world, op, name, arm, plan, placed, table.name)
 
 
-def _plan_place(world: "World", arm: str, held: Held, target: Pose2D,
-                height: float) -> grasping.ArmPlan:
-    obj = planar_transform(target, height + PLACE_CLEARANCE)
-    key = obj @ invert(held.tcp_to_object)
+def _place_task(held: Held, placed: Pose2D, height: float) -> grasping.CartesianTask:
+    """The TCP frames that set the held object down at `placed` (x, y, yaw) on a table top at
+    `height`: a descent of PRE_PLACE_HEIGHT to PLACE_CLEARANCE above it, then the retreat."""
+    key = planar_transform(placed, height + PLACE_CLEARANCE) @ invert(held.tcp_to_object)
     main = []
     for k in range(grasping.APPROACH_WAYPOINTS + 1):
         t = key.copy()
@@ -186,8 +194,12 @@ def _plan_place(world: "World", arm: str, held: Held, target: Pose2D,
         t = key.copy()
         t[:3, 3] -= key[:3, 2] * RETREAT * k / 4
         post.append(t)
+    return grasping.CartesianTask(main, post, ignore_post=frozenset({held.name}))
+
+
+def _plan_place(world: "World", arm: str, held: Held,
+                tasks: list[grasping.CartesianTask]) -> grasping.ArmPlan:
     planning = world.planning
-    task = grasping.CartesianTask(main, post, ignore_post=frozenset({held.name}))
 
     def release() -> None:
         planning.held.pop(arm, None)
@@ -196,7 +208,7 @@ def _plan_place(world: "World", arm: str, held: Held, target: Pose2D,
         planning.held[arm] = held
 
     return grasping.plan_cartesian(planning, arm, scene.mount_transform(world.robot_belief, arm),
-                                   world.commanded[arm], [task],
+                                   world.commanded[arm], tasks,
                                    rest=np.array(scene.IDLE_POSES[arm]),
                                    before_post=release, after_post=regrasp, planned=planner(world, arm))
 
@@ -263,7 +275,9 @@ def _believe_placed(world: "World", name: str, target: Pose2D) -> None:
 
 def _carry_config(world: "World", arm: str) -> tuple[np.ndarray, list[np.ndarray]] | None:
     """A collision-free configuration holding the hand (same orientation) at CARRY_TCP and the
-    way there, or None."""
+    way there, or None. Of the configurations, those that keep the most room (to the
+    centimetre) between the arm with what it holds and the other arm come first, so that the
+    other arm can still work; the nearest of them first."""
     model = kin.panda_model()
     current = world.commanded[arm]
     target = kin.fk(model, current)[0]
@@ -271,8 +285,10 @@ def _carry_config(world: "World", arm: str) -> tuple[np.ndarray, list[np.ndarray
     cx, cy, cz = scene.CARRY_TCP[arm]
     target[:3, 3] = (cx - mx, cy - my, cz - mz)
     solutions = kin.unique_configs(kin.solve_ik(model, target, grasping.ik_starts(target, current)))
-    free = [q for q in sorted(solutions, key=lambda s: float(np.abs(s - current).max()))
-            if not world.planning.collides(arm, q)]
+    free = [q for q in solutions if not world.planning.collides(arm, q)]
+    room = [round(world.planning.clearance(arm, q), 2) for q in free]
+    order = sorted(range(len(free)), key=lambda i: (-room[i], float(np.abs(free[i] - current).max())))
+    free = [free[i] for i in order]
     for q in free:
         path = joint_paths.straight(world.planning, arm, current, q)
         if path is not None:

@@ -129,6 +129,19 @@ class PlanningScene:
                     return True
         return False
 
+    def clearance(self, arm: str, q: np.ndarray, limit: float = 0.3) -> float:
+        """The distance (m, at most `limit`) between arm at q with what it holds and the other
+        arm with what that holds."""
+        self.set_config(arm, q)
+        mine, theirs = [], []
+        for a, body in self.robot.arms.items():
+            side = mine if a == arm else theirs
+            side.append(body)
+            if a in self.held:
+                side.append(self.objects[self.held[a].name])
+        return min([limit] + [cp[8] for m in mine for t in theirs
+                              for cp in p.getClosestPoints(m, t, limit, physicsClientId=self.client)])
+
     def _touches_own_arm(self, held_body: int, arm_body: int) -> bool:
         """Whether a held object comes within the margin of its arm's links (not its hand)."""
         return any(cp[4] in scene.ARM_LINKS for cp in

@@ -8,6 +8,7 @@ from projection.bullet import pybullet as p
 
 from projection import manipulation, motion, navigation, scene
 from projection.geometry import invert
+from projection.belief import Belief
 from projection.planning import Held
 from projection.specs import NoiseSpec
 from projection.world import World
@@ -77,3 +78,19 @@ def test_a_put_down_sets_the_object_on_the_table_before_the_hand_opens():
         released = [r.data for r in w.log if r.kind == "object-released"]
         assert len(released) == 1
         assert released[0]["height"] < 0.005 < manipulation.PLACE_CLEARANCE   # touching (tilted a little)
+
+
+def test_a_put_down_turns_the_object_when_its_yaw_at_the_target_is_blocked():
+    spec = two_cups(noise=NoiseSpec.noiseless())
+    with World(spec, seed=0) as w:
+        assert w.navigate(TWO_CUPS_BASE).success
+        assert w.perceive("cup-1").success and w.pick_up("cup-1", "left").success
+        target = (0.85, 0.35, math.pi / 2)
+        handle = target[2] + math.pi / 2            # the mug's handle (+y) points this way
+        # the robot believes a mug stands where the hand would be at the target's yaw
+        w.beliefs["cup-2"] = Belief("cup-2", (target[0] + 0.20 * math.cos(handle),
+                                              target[1] + 0.20 * math.sin(handle), 0.0))
+        placed = w.put_down("cup-1", "left", target)
+        assert placed.success, placed
+        turn = w.beliefs["cup-1"].mean[2] - target[2]
+        assert turn != 0.0 and any(math.isclose(turn, t) for t in manipulation.PLACE_YAWS)

@@ -167,3 +167,18 @@ def test_a_flaw_whose_tasks_did_not_all_run_on_one_seed_is_matched_on_another():
     assert result.before.successes == (False, True) and "occluded" in result.before.failures[0]
     merges = [s for s in result.steps if s.match.rule.name.name == "fix-unoptimized-locations"]
     assert any(not s.match.why_not and s.outcome is not None for s in merges)
+
+
+def test_three_cups_merges_the_counter_pick_ups_the_carrying_arm_leaving_the_other_room():
+    from projection.worldfile import load_world
+    from rpl.program import load_program
+    from rules.planner import WorldProjector
+
+    # Plan B picks cup-1 (left) and cup-2 (right) from one base, then puts cup-2 down: where
+    # the left arm carries cup-1 decides whether the right arm can still reach the side table
+    program = load_program([str(EXAMPLES / "three-cups.rpl")])
+    with WorldProjector(program, load_world(str(EXAMPLES / "worlds" / "three-cups.rpl"))) as projector:
+        result = Planner(program, load_rules(), projector, seeds=(0,), max_iterations=1).run()
+    merges = [s for s in result.steps if s.match.rule.name.name == "fix-unoptimized-locations"]
+    assert any(s.accepted for s in merges), [s.why for s in merges]
+    assert result.after.successes == (True,) and result.after.duration < result.before.duration
