@@ -3,31 +3,15 @@
 import math
 
 import numpy as np
-import pytest
 from projection.bullet import pybullet as p
 
-from projection import manipulation, motion, navigation, scene
+from projection import manipulation, motion, scene
 from projection.geometry import invert
 from projection.belief import Belief
 from projection.planning import Held
 from projection.specs import NoiseSpec
 from projection.world import World
 from projection.worlds import TWO_CUPS_BASE, two_cups
-
-BASE = (0.05, 0.1, 0.0)
-
-
-@pytest.fixture(scope="module")
-def holding_left():
-    """The left hand holds cup-1, lifted from table-1."""
-    spec = two_cups(0.2, 0.0, NoiseSpec.noiseless())
-    with World(spec, seed=0) as w:
-        navigation.teleport(w, BASE)
-        w.robot_belief = BASE
-        assert w.pick_up("cup-1", "left", spec.object("cup-1").pose).success
-        manipulation._sync_planning(w, {})
-        yield w
-
 
 def _into_forearm(w, client, robot, arm):
     """A hand-to-object transform that puts the object's frame on the arm's link 4."""
@@ -68,12 +52,18 @@ def test_a_kinematic_motion_reports_the_held_object_touching_its_own_arm(holding
         scene.set_frame_pose(w.client, w.objects["cup-1"], *pose)
 
 
+TARGET = (0.85, 0.35, math.pi / 2)   # on table-2
+
+
+def _fetch_cup_1(w: World) -> None:
+    assert w.navigate(TWO_CUPS_BASE).success
+    assert w.perceive("cup-1").success and w.pick_up("cup-1", "left").success
+
+
 def test_a_put_down_sets_the_object_on_the_table_before_the_hand_opens():
-    spec = two_cups(noise=NoiseSpec.noiseless())
-    with World(spec, seed=0) as w:
-        assert w.navigate(TWO_CUPS_BASE).success
-        assert w.perceive("cup-1").success and w.pick_up("cup-1", "left").success
-        target = (0.85, 0.35, math.pi / 2)
+    with World(two_cups(noise=NoiseSpec.noiseless()), seed=0) as w:
+        _fetch_cup_1(w)
+        target = TARGET
         assert w.put_down("cup-1", "left", target).success
         released = [r.data for r in w.log if r.kind == "object-released"]
         assert len(released) == 1
@@ -81,11 +71,9 @@ def test_a_put_down_sets_the_object_on_the_table_before_the_hand_opens():
 
 
 def test_a_put_down_turns_the_object_when_its_yaw_at_the_target_is_blocked():
-    spec = two_cups(noise=NoiseSpec.noiseless())
-    with World(spec, seed=0) as w:
-        assert w.navigate(TWO_CUPS_BASE).success
-        assert w.perceive("cup-1").success and w.pick_up("cup-1", "left").success
-        target = (0.85, 0.35, math.pi / 2)
+    with World(two_cups(noise=NoiseSpec.noiseless()), seed=0) as w:
+        _fetch_cup_1(w)
+        target = TARGET
         handle = target[2] + math.pi / 2            # the mug's handle (+y) points this way
         # the robot believes a mug stands where the hand would be at the target's yaw
         w.beliefs["cup-2"] = Belief("cup-2", (target[0] + 0.20 * math.cos(handle),
