@@ -93,10 +93,20 @@ def _allowed(world: "World", body: int, link: int, name: str, allow: Allowance,
     return allow.whole_arm or link in FINGER_LINKS
 
 
-def base_collisions(world: "World") -> list[tuple[str, str, float]]:
-    """Overlaps of the (kinematic) base with tables, walls and objects, by closest-point query."""
+def near_bodies(world: "World", bodies: list[int]) -> set[int]:
+    """The bodies whose boxes overlap the box around `bodies` (one broadphase query): only they
+    can touch them, so only they need a closest-point query."""
+    box = scene.union_box(scene.body_box(world.client, b) for b in bodies)
+    return {hit[0] for hit in p.getOverlappingObjects(*box, physicsClientId=world.client) or ()}
+
+
+def base_collisions(world: "World", near: set[int] | None = None) -> list[tuple[str, str, float]]:
+    """Overlaps of the (kinematic) base with tables, walls and objects, by closest-point query
+    (of the bodies in `near`, if given)."""
     found = []
     for name, body in list(world.static_bodies().items()) + list(world.objects.items()):
+        if near is not None and body not in near:
+            continue
         for cp in p.getClosestPoints(world.robot.base, body, 0.0, physicsClientId=world.client):
             if cp[8] < -COLLISION_TOLERANCE:
                 found.append(("base", name, -cp[8]))
@@ -109,13 +119,14 @@ def kinematic_collisions(world: "World") -> list[tuple[str, str, float]]:
 
     Used for kinematic (teleported) motions, where the solver produces no contacts.
     """
-    found = base_collisions(world)
     held = {h.name for h in world.held.values()}
     movers = [(world.robot.arms[a], f"{a}_arm") for a in scene.ARMS]
     movers += [(world.objects[n], n) for n in held]
+    near = near_bodies(world, [world.robot.base] + [body for body, _ in movers])
+    found = base_collisions(world, near)
     for body, label in movers:
         for name, other in list(world.static_bodies().items()) + list(world.objects.items()):
-            if name in held or other == body:
+            if name in held or other == body or other not in near:
                 continue
             for cp in p.getClosestPoints(body, other, 0.0, physicsClientId=world.client):
                 if cp[8] < -COLLISION_TOLERANCE:
@@ -228,7 +239,10 @@ def arm_overlaps(world: "World", arm: str, allow: Allowance) -> list[tuple[str, 
     if arm in held:
         found += held_touching_arm(world, arm)
     for mover, mover_name in movers:
+        near = near_bodies(world, [mover])
         for other, name in others:
+            if other not in near:
+                continue
             for cp in p.getClosestPoints(mover, other, 0.0, physicsClientId=world.client):
                 if cp[8] >= -COLLISION_TOLERANCE:
                     continue
