@@ -5,8 +5,9 @@ iff the object's bottom is more than LIFTED_HEIGHT above the table top at the en
 pick-up opens the hand, backs the arm out along the way it came, and costs a reposition.
 Put-down: lower the held object to PLACE_CLEARANCE above the table at the target (planned), then
 on until it stands on the table (a guarded set-down), open, retreat, return to the idle pose; it
-succeeds iff the object stands upright on the table within PLACE_TOLERANCE of the target. Transits between the Cartesian parts are straight joint paths, or planned paths where
-those collide (`projection.joint_paths`), seeded from the world's planning stream.
+succeeds iff the object stands upright on the table within PLACE_TOLERANCE of the target.
+Transits between the Cartesian parts are straight joint paths, or planned paths where those
+collide (`projection.joint_paths`), seeded from the world's planning stream.
 """
 
 from __future__ import annotations
