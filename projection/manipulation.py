@@ -317,7 +317,6 @@ def stow_arms(world: "World", collisions: motion.CollisionLog) -> None:
             if np.abs(target - current).max() >= UNCHANGED_CONFIG:
                 path = planner(world, arm)(current, target, frozenset())
                 found = (target, path) if path is not None else None
-        if found is None or np.abs(found[0] - current).max() < UNCHANGED_CONFIG:
-            continue
-        motion.transit(world, arm, found[1], allow, collisions, stop_on_collision=False)
-        world.planning.set_config(arm, found[0])
+        if found is not None and np.abs(found[0] - current).max() >= UNCHANGED_CONFIG:
+            motion.transit(world, arm, found[1], allow, collisions, stop_on_collision=False)
+        world.planning.set_config(arm, world.commanded[arm])  # not a configuration tried
