@@ -178,13 +178,14 @@ def transit(world: "World", arm: str, targets: list[np.ndarray], allow: Allowanc
 def _step_through(world: "World", arm: str, targets: list[np.ndarray], duration, allow: Allowance,
                   collisions: CollisionLog, stop_on_collision: bool) -> bool:
     q = world.commanded[arm].copy()
+    every = check_every(world)
     for target in targets:
         target = np.asarray(target, dtype=float)
         n = max(1, math.ceil(duration(q, target) / world.time_step))
         for k in range(1, n + 1):
             world.command_arm(arm, q + (target - q) * (k / n))
             world.step()
-            if k % check_every(world) == 0 and collisions.add(robot_collisions(world, allow)):
+            if k % every == 0 and collisions.add(robot_collisions(world, allow)):
                 if stop_on_collision:
                     world.command_arm(arm, scene.arm_config(world.client, world.robot.arms[arm]))
                     return False
@@ -262,8 +263,8 @@ def held_touching_arm(world: "World", arm: str) -> list[tuple[str, str, float]]:
     """Overlaps of the object an arm holds with that arm's own links other than the hand."""
     body, name = world.robot.arms[arm], world.held[arm].name
     deepest: dict[int, float] = {}
-    for cp in p.getClosestPoints(world.objects[name], body, 0.0, physicsClientId=world.client):
-        if cp[4] in scene.ARM_LINKS and cp[8] < -COLLISION_TOLERANCE:
+    for cp in scene.arm_link_points(world.client, world.objects[name], body, 0.0):
+        if cp[8] < -COLLISION_TOLERANCE:
             deepest[cp[4]] = max(deepest.get(cp[4], 0.0), -cp[8])
     return [(world.robot.link_names.get((body, link), f"{arm}_arm"), name, depth)
             for link, depth in sorted(deepest.items())]
@@ -285,11 +286,11 @@ def settle(world: "World", arm: str, allow: Allowance, collisions: CollisionLog,
 
 def wait(world: "World", seconds: float, allow: Allowance, collisions: CollisionLog) -> bool:
     """Step the physics for a while (gripper closing, holding); False on collision."""
-    steps = max(1, round(seconds / world.time_step))
+    steps, every = max(1, round(seconds / world.time_step)), check_every(world)
     ok = True
     for k in range(1, steps + 1):
         world.step()
-        if k % check_every(world) == 0 and collisions.add(robot_collisions(world, allow)):
+        if k % every == 0 and collisions.add(robot_collisions(world, allow)):
             ok = False
     return ok
 

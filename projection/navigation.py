@@ -243,10 +243,10 @@ def _settle(world: "World", collisions: motion.CollisionLog) -> None:
     if world.fast and not world.held:
         world.advance(SETTLE_STEPPED)
         return
-    steps = round(SETTLE_STEPPED / world.time_step)
+    steps, every = round(SETTLE_STEPPED / world.time_step), motion.check_every(world)
     for k in range(steps):
         world.step()
-        if k % motion.check_every(world) == 0:
+        if k % every == 0:
             collisions.add(motion.robot_collisions(world, motion.Allowance()))
 
 

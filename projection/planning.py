@@ -117,8 +117,8 @@ class PlanningScene:
             movers.append(held_body)
             box = scene.union_box((box, p.getAABB(held_body, -1, physicsClientId=self.client)))
             ignore = ignore | {self.held[arm].name}
-        if len(movers) > 1 and self._touches_own_arm(movers[1], body):
-            return True
+            if scene.arm_link_points(self.client, held_body, body, self.margin):
+                return True
         arms = self.robot.arms.values()
         for other in self._obstacles(arm, ignore):
             other_box = self._arm_aabb(other) if other in arms else self._aabb(other)
@@ -141,11 +141,6 @@ class PlanningScene:
                 side.append(self.objects[self.held[a].name])
         return min([limit] + [cp[8] for m in mine for t in theirs
                               for cp in p.getClosestPoints(m, t, limit, physicsClientId=self.client)])
-
-    def _touches_own_arm(self, held_body: int, arm_body: int) -> bool:
-        """Whether a held object comes within the margin of its arm's links (not its hand)."""
-        return any(cp[4] in scene.ARM_LINKS for cp in
-                   p.getClosestPoints(held_body, arm_body, self.margin, physicsClientId=self.client))
 
     def _obstacles(self, arm: str, ignore: frozenset[str]) -> list[int]:
         others = list(self.static.values())

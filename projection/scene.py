@@ -50,6 +50,13 @@ TABLE_FRICTION = 0.6
 FINGER_FRICTION = 1.0
 
 
+def arm_link_points(client: int, held: int, arm: int, distance: float) -> list:
+    """Closest points (within `distance`) of a held object to the links of its arm it must not
+    touch (ARM_LINKS: all but the hand)."""
+    return [cp for cp in p.getClosestPoints(held, arm, distance, physicsClientId=client)
+            if cp[4] in ARM_LINKS]
+
+
 Box = tuple[tuple[float, float, float], tuple[float, float, float]]
 """An axis-aligned box: (low corner, high corner)."""
 
