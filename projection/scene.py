@@ -53,8 +53,10 @@ FINGER_FRICTION = 1.0
 def arm_link_points(client: int, held: int, arm: int, distance: float) -> list:
     """Closest points (within `distance`) of a held object to the links of its arm it must not
     touch (ARM_LINKS: all but the hand)."""
-    return [cp for cp in p.getClosestPoints(held, arm, distance, physicsClientId=client)
-            if cp[4] in ARM_LINKS]
+    held_box = p.getAABB(held, -1, physicsClientId=client)
+    return [cp for link in ARM_LINKS
+            if boxes_overlap(held_box, p.getAABB(arm, link, physicsClientId=client), distance)
+            for cp in p.getClosestPoints(held, arm, distance, linkIndexB=link, physicsClientId=client)]
 
 
 Box = tuple[tuple[float, float, float], tuple[float, float, float]]
@@ -63,11 +65,8 @@ Box = tuple[tuple[float, float, float], tuple[float, float, float]]
 
 def union_box(boxes) -> Box:
     """The axis-aligned box around boxes."""
-    (x0, y0, z0), (x1, y1, z1) = (math.inf,) * 3, (-math.inf,) * 3
-    for (ax, ay, az), (bx, by, bz) in boxes:
-        x0, y0, z0 = min(x0, ax), min(y0, ay), min(z0, az)
-        x1, y1, z1 = max(x1, bx), max(y1, by), max(z1, bz)
-    return (x0, y0, z0), (x1, y1, z1)
+    lows, highs = zip(*boxes)
+    return tuple(map(min, zip(*lows))), tuple(map(max, zip(*highs)))
 
 
 def body_box(client: int, body: int, first_link: int = -1) -> Box:
