@@ -1,5 +1,6 @@
-"""The packages import each other one way, as DESIGN.md draws them, and no module imports
-itself through others (imports only made for type checkers do not count)."""
+"""The packages import each other one way, as the design card draws them, and no module imports
+itself through others. Every import counts: at module level, inside functions, and under
+`TYPE_CHECKING`."""
 
 from __future__ import annotations
 
@@ -10,7 +11,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("rpl", "reasoning", "projection", "arplace", "rules")
-LAYERS = ("rpl.sexp", "reasoning", "projection", "arplace", "rpl", "rules", "rpl.cli")
+LAYERS = ("rpl.sexp", "reasoning", "projection", "arplace", "rpl", "rules", "rpl.evaluation",
+          "rpl.cli")
 """From the bottom up: a module may import its own layer and the layers below it."""
 
 
@@ -30,23 +32,13 @@ def module_name(path: Path) -> str:
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-def _type_checking_block(node: ast.AST) -> bool:
-    test = getattr(node, "test", None)
-    return isinstance(node, ast.If) and (
-        (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING")
-        or (isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"))
-
-
 def imports(source: str, module: str) -> set[str]:
-    """The project modules a module's source imports at run time (at any depth of its code)."""
+    """The project modules a module's source imports (at any depth of its code, for any reason)."""
     found: set[str] = set()
     package = module if source_is_package(module) else module.rpartition(".")[0]
     stack: list[ast.AST] = [ast.parse(source)]
     while stack:
         node = stack.pop()
-        if _type_checking_block(node):
-            stack.extend(node.orelse)
-            continue
         if isinstance(node, ast.Import):
             found.update(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom):
@@ -135,6 +127,17 @@ def test_no_module_imports_itself_through_others():
 ])
 def test_the_check_catches_an_import_up_the_layers(module, bad):
     assert layering_violations(import_graph(MODULES, {module: {bad}})) == [f"{module} imports {bad}"]
+
+
+def test_the_check_counts_an_import_inside_a_function():
+    source = "def f():\n    from rpl.interpreter import Interpreter\n"
+    assert imports(source, "projection.world") == {"rpl.interpreter"}
+
+
+def test_the_check_counts_an_import_for_type_checkers():
+    source = ("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
+              "    from projection.world import World\n")
+    assert imports(source, "reasoning.trace") == {"projection.world"}
 
 
 def test_the_check_catches_a_cycle():
