@@ -5,9 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Iterator
 
-from projection.belief import Belief
-from projection.geometry import Pose2D
 from reasoning.values import to_term
+from rpl.poses import Belief, Pose2D
 from rpl.sexp import List, Span, Symbol, Term, to_text
 
 QUANTIFIERS = frozenset({Symbol("a"), Symbol("an"), Symbol("the")})

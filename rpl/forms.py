@@ -11,19 +11,61 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable
+from typing import Any, Callable, Generator, Protocol
 
-from reasoning.unify import match
-from rpl.designators import Designator, is_designator_form, to_term
+from rpl.designators import Designator, to_term
 from rpl.failures import PlanError, PlanFailure, is_a
-from rpl.process import numbers, pose_term, within
+from rpl.locations import Resolution
+from rpl.process import ProcessModules, numbers, pose_term, within
 from rpl.sexp import NIL, List, Span, Symbol, Term, Var, read, to_text
+from rpl.tasks import Task, TaskTree
 
-if TYPE_CHECKING:
-    from rpl.interpreter import Env, Interpreter
-    from rpl.tasks import Task
+Env = dict[Var, Any]
+"""Variable bindings: the lexical environment plan code runs in."""
+Step = Generator[Any, Any, Any]
+"""A computation the interpreter drives: it yields the sub-computations whose values it needs."""
 
-Run = Callable[["Interpreter", List, "Env", "Task | None"], Any]
+
+class Evaluator(Protocol):
+    """What the meaning of a form asks of the interpreter running it (`rpl.interpreter`)."""
+
+    pm: ProcessModules
+    tree: TaskTree
+    tolerance: tuple[float, float]
+
+    def replaced(self, form: List, kind: str, label: Term, parent: Task | None) -> tuple[List, List | None]:
+        """The form to run and the original form (None unless the task's code is replaced)."""
+
+    def run_task(self, kind: str, goal: Term, code: Term, label: Term, parent: Task | None,
+                 body: Callable[[Task], Any], original: Term | None = None) -> Step:
+        """Run `body` as a new task under `parent`."""
+
+    def goal_for(self, pattern: Term) -> tuple[Term, Env] | None:
+        """The body of the first def-goal matching `pattern`, and the bindings of the match."""
+
+    def body(self, forms: Term, env: Env, task: Task | None) -> Step:
+        """Run `forms` in order; the value of the last."""
+
+    def execute(self, form: Term, env: Env, task: Task | None) -> Step:
+        """Run a statement."""
+
+    def evaluate(self, form: Term, env: Env, task: Task | None) -> Step:
+        """The value of an expression."""
+
+    def data(self, form: Term, env: Env, task: Task | None) -> Step:
+        """`form` as data: variables replaced by their values, designators built."""
+
+    def designator(self, form: List, env: Env, task: Task | None, kind: str | None = None) -> Step:
+        """The designator a designator form describes."""
+
+    def designator_arg(self, form: Term, env: Env, task: Task | None, kind: str) -> Step:
+        """A `kind` designator written in place or held by a variable."""
+
+    def resolve(self, location: Designator, task: Task) -> Resolution:
+        """The resolution of `location` now, for `task`."""
+
+
+Run = Callable[[Evaluator, List, Env, Task | None], Any]
 """A form's meaning: a generator the interpreter drives, or a plain function for forms that
 need no sub-computation."""
 NAVIGATE = read("(achieve (loc robot ?location))", "<rpl>")
@@ -208,7 +250,7 @@ class Return(Exception):
 
 
 @special_form("(achieve GOAL-PATTERN)", (1, 1), _achieve_shape)
-def achieve(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
+def achieve(interp: Evaluator, form: List, env: Env, task: Task | None):
     """`(achieve PATTERN)`: run the first def-goal whose pattern unifies with PATTERN."""
     label = form[1]
     form, original = interp.replaced(form, "achieve", label, task)
@@ -216,24 +258,23 @@ def achieve(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
     pattern = yield interp.data(pattern_code, env, task)
     goal = List((form[0], to_term(pattern)))
 
-    def body(t: "Task"):
-        for definition in interp.program.goals:
-            bindings = match(definition.pattern, pattern)
-            if bindings is not None:
-                return (yield interp.body(definition.body, bindings, t))
-        raise PlanError(f"no def-goal matches {to_text(goal)}", form.span_at(1))
+    def body(t: Task):
+        found = interp.goal_for(pattern)
+        if found is None:
+            raise PlanError(f"no def-goal matches {to_text(goal)}", form.span_at(1))
+        return (yield interp.body(*found, t))
     return (yield interp.run_task("achieve", goal, form, label, task, body, original))
 
 
 @special_form("(perceive OBJECT-DESIGNATOR)", (1, 1), _designator_shape("object"))
-def perceive(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
+def perceive(interp: Evaluator, form: List, env: Env, task: Task | None):
     """`(perceive OBJECT)`: find the object; its designator now carries the belief."""
     label = form[1]
     form, original = interp.replaced(form, "perceive", label, task)
     _, obj_code = form
     obj = yield interp.designator_arg(obj_code, env, task, "object")
 
-    def body(t: "Task"):
+    def body(t: Task):
         obj.belief = interp.pm.perceive(obj)
         return obj
     goal = List((form[0], obj.description()))
@@ -241,14 +282,14 @@ def perceive(interp: "Interpreter", form: List, env: "Env", task: "Task | None")
 
 
 @special_form("(perform ACTION-DESIGNATOR)", (1, 1), _designator_shape("action"))
-def perform(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
+def perform(interp: Evaluator, form: List, env: Env, task: Task | None):
     """`(perform ACTION)`: run a primitive action through the process modules."""
     label = form[1]
     form, original = interp.replaced(form, "perform", label, task)
     _, action_code = form
     action = yield interp.designator_arg(action_code, env, task, "action")
 
-    def body(t: "Task"):
+    def body(t: Task):
         for _, values in action.properties:
             for v in values:
                 if isinstance(v, Designator) and v.kind is Symbol("location") and v.pose is None:
@@ -259,7 +300,7 @@ def perform(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
 
 
 @special_form("(at-location (LOCATION-DESIGNATOR) BODY...)", (1, None), _at_location_shape)
-def at_location(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
+def at_location(interp: Evaluator, form: List, env: Env, task: Task | None):
     """`(at-location (LOCATION) BODY...)`: resolve LOCATION now, go there unless the robot is
     there already, run BODY there. A robot standing where the same location was resolved to
     before stays (one location designator for two tasks: Plan B's merged place)."""
@@ -270,7 +311,7 @@ def at_location(interp: "Interpreter", form: List, env: "Env", task: "Task | Non
     code = form.rest(2)
     goal = List((form[0], List((location.description(),))), code)
 
-    def body(t: "Task"):
+    def body(t: Task):
         if location.pose is not None and within(interp.pm.robot_pose(), location.pose, *interp.tolerance):
             return (yield interp.body(code, env, t))  # where this location was resolved before
         for obj in unseen_objects(interp, location):
@@ -295,7 +336,7 @@ def _distance(a, b) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
 
 
-def approach_and_look(interp: "Interpreter", location: Designator, pose, task: "Task"):
+def approach_and_look(interp: Evaluator, location: Designator, pose, task: Task):
     """Least commitment on the way: drive until LOOK_AHEAD before the place, look at the
     location's objects again (closer, so better), resolve the location again, and if its place
     moved by more than REDIRECT_TOLERANCE record `(location-redirected TASK FROM TO P)`. The
@@ -313,14 +354,14 @@ def approach_and_look(interp: "Interpreter", location: Designator, pose, task: "
     return resolution.pose
 
 
-def unseen_objects(interp: "Interpreter", location: Designator) -> list[Designator]:
+def unseen_objects(interp: Evaluator, location: Designator) -> list[Designator]:
     """The object designators of a location the robot has no belief about yet."""
     return [o for o in location_objects(location) if interp.pm.known_belief(o) is None]
 
 
-def look_at(interp: "Interpreter", obj: Designator, parent: "Task"):
+def look_at(interp: Evaluator, obj: Designator, parent: Task):
     """A perceive task for an object a location needs and the robot has not seen yet."""
-    def body(t: "Task"):
+    def body(t: Task):
         obj.belief = interp.pm.perceive(obj)
         return obj
     goal = List((Symbol("perceive"), obj.description()))
@@ -329,7 +370,7 @@ def look_at(interp: "Interpreter", obj: Designator, parent: "Task"):
 
 @special_form("(with-designators ((?VAR DESIGNATOR)...) BODY...)", (1, None),
               _bindings_shape("designator-form"))
-def with_designators(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
+def with_designators(interp: Evaluator, form: List, env: Env, task: Task | None):
     """`(with-designators ((?VAR DESIGNATOR)...) BODY...)`: bind designators, run BODY."""
     inner = dict(env)
     for var, spec in form[1]:
@@ -338,7 +379,7 @@ def with_designators(interp: "Interpreter", form: List, env: "Env", task: "Task 
 
 
 @special_form("(let ((?VAR VALUE)...) BODY...)", (1, None), _bindings_shape("value"))
-def let(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
+def let(interp: Evaluator, form: List, env: Env, task: Task | None):
     """`(let ((?VAR VALUE)...) BODY...)`: bind values in order (as Lisp's let*), run BODY."""
     inner = dict(env)
     for var, expr in form[1]:
@@ -347,20 +388,20 @@ def let(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
 
 
 @special_form("(seq FORM...)", (0, None), _body_shape)
-def seq(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
+def seq(interp: Evaluator, form: List, env: Env, task: Task | None):
     """`(seq FORM...)`: run the forms in order; the value of the last."""
     return (yield interp.body(form.rest(1), env, task))
 
 
 @special_form("(par FORM...)", (0, None), _body_shape)
-def par(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
+def par(interp: Evaluator, form: List, env: Env, task: Task | None):
     """`(par FORM...)`: the branches in written order (projection has one timeline); the first
     failure fails the par."""
     return (yield interp.body(form.rest(1), env, task))
 
 
 @special_form("(if CONDITION THEN [ELSE])", (2, 3), _if_shape)
-def if_(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
+def if_(interp: Evaluator, form: List, env: Env, task: Task | None):
     """`(if CONDITION THEN [ELSE])`: THEN unless CONDITION's value is false (`()`)."""
     _, condition, then, *otherwise = form
     value = yield interp.evaluate(condition, env, task)
@@ -371,7 +412,7 @@ def if_(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
 
 @special_form("(with-failure-handling ((FAILURE ?e HANDLER...)...) BODY...)", (1, None),
               _handling_shape)
-def with_failure_handling(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
+def with_failure_handling(interp: Evaluator, form: List, env: Env, task: Task | None):
     """`(with-failure-handling ((CLASS ?e HANDLER...)...) BODY...)`: run BODY; a failure of
     CLASS or below runs its HANDLER, which may retry the body or return a value."""
     clauses, body = form[1], form.rest(2)
@@ -397,20 +438,20 @@ def with_failure_handling(interp: "Interpreter", form: List, env: "Env", task: "
 
 
 @special_form("(retry [MAX-RETRIES])", (0, 1), _retry_shape, needs_handler=True)
-def retry(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
+def retry(interp: Evaluator, form: List, env: Env, task: Task | None):
     """`(retry [N])`: run the handled body again, at most N times in all (default 1)."""
     raise Retry(form[1] if len(form) > 1 else 1)
 
 
 @special_form("(return [VALUE])", (0, 1), _return_shape, needs_handler=True)
-def return_(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
+def return_(interp: Evaluator, form: List, env: Env, task: Task | None):
     """`(return [VALUE])`: leave the handled body with VALUE (default `()`)."""
     value = (yield interp.evaluate(form[1], env, task)) if len(form) > 1 else NIL
     raise Return(value)
 
 
 @special_form("(fail FAILURE-CLASS [MESSAGE])", (1, 2), _fail_shape)
-def fail(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
+def fail(interp: Evaluator, form: List, env: Env, task: Task | None):
     """`(fail CLASS ["message"])`, or `(fail ?e)` to raise a caught failure again."""
     _, class_code, *message_code = form
     kind = yield interp.evaluate(class_code, env, task)
@@ -423,8 +464,3 @@ def fail(interp: "Interpreter", form: List, env: "Env", task: "Task | None"):
     message = (yield interp.evaluate(message_code[0], env, task)) if message_code else ""
     raise PlanFailure(kind.name, message if isinstance(message, str) else to_text(to_term(message)))
 
-
-def is_special_form(form: Term) -> bool:
-    """True for a list whose head names a special form (not a designator)."""
-    return isinstance(form, List) and form is not NIL and form[0] in FORMS \
-        and not is_designator_form(form)

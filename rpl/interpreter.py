@@ -11,20 +11,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from types import GeneratorType
-from typing import Any, Callable, Generator, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
+from reasoning.unify import match
 from rpl.designators import Designator, is_designator_form, to_term
 from rpl.failures import PlanError, PlanFailure
-from rpl.forms import FORMS, Retry, Return
+from rpl.forms import FORMS, Env, Retry, Return, Step
 from rpl.locations import ExplicitPose, LocationResolver, Resolution, ResolverChain
 from rpl.process import ProcessModules, numbers, pose_term
 from rpl.program import PlanDef, Program
 from rpl.sexp import NIL, List, Symbol, Term, Var, to_text
 from rpl.tasks import Task, TaskListener, TaskTree
 
-Env = dict[Var, Any]
 LOCATION = Symbol("location")
-Step = Generator[Any, Any, Any]
 
 MAX_TASK_DEPTH = 10_000
 """Deepest nesting of tasks a plan run may reach (a plan or goal calling itself without end
@@ -186,6 +185,15 @@ class Interpreter:
         goal = List((definition.name, *map(to_term, args)))
         return self.run_task("plan", goal, code, definition.name, parent,
                              lambda task: self.body(definition.body, env, task))
+
+    def goal_for(self, pattern: Term) -> tuple[Term, Env] | None:
+        """The body of the program's first def-goal whose pattern matches `pattern`, and the
+        bindings of the match; None if no def-goal matches."""
+        for definition in self.program.goals:
+            bindings = match(definition.pattern, pattern)
+            if bindings is not None:
+                return definition.body, bindings
+        return None
 
     # -- evaluation ----------------------------------------------------------------------
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol, Sequence
 
-from projection.geometry import Pose2D
 from rpl.designators import Designator
 from rpl.failures import PlanFailure
+from rpl.poses import Pose2D
 from rpl.process import ProcessModules, pose_of
 from rpl.sexp import List, Symbol
 

@@ -5,11 +5,10 @@ from __future__ import annotations
 import math
 from typing import Any, Sequence
 
-from projection.belief import Belief
-from projection.geometry import Pose2D
 from rpl.clock import Clock
 from rpl.designators import Designator, to_term
 from rpl.failures import PlanError, PlanFailure
+from rpl.poses import Belief, Pose2D, wrap_angle
 from rpl.sexp import List, Span, Symbol, to_text
 
 
@@ -153,5 +152,4 @@ def check_action(action: Designator) -> str:
 
 def within(a: Pose2D, b: Pose2D, distance: float, angle: float) -> bool:
     """True if pose `a` is within `distance` metres and `angle` radians of pose `b`."""
-    dyaw = (a[2] - b[2] + math.pi) % (2 * math.pi) - math.pi
-    return math.hypot(a[0] - b[0], a[1] - b[1]) <= distance and abs(dyaw) <= angle
+    return math.hypot(a[0] - b[0], a[1] - b[1]) <= distance and abs(wrap_angle(a[2] - b[2])) <= angle
