@@ -52,14 +52,14 @@ def run_once(plan_file: str, seed: int, fast: bool) -> None:
     from projection.world import World
     from projection.worldfile import load_world, used_world
     from rpl.program import program_from_forms
-    from rpl.projector import project
+    from rpl.runs import run_plan
     from rpl.sexp import read_file
 
     forms = read_file(plan_file)
     program = program_from_forms(forms)
     spec = load_world(used_world(forms))
     with World(spec, seed, fast=fast) as world:
-        run = project(program, spec, seed, world=world)
+        run = run_plan(program, spec, seed, world=world)
         print(f"{'done' if run.result.success else 'FAILED'}: {run.duration:.1f} s simulated")
 
 
@@ -105,7 +105,7 @@ def reused_world(repeats: int, seed: int) -> dict[str, list[tuple[float, float, 
     from projection.world import World
     from projection.worldfile import load_world, used_world
     from rpl.program import program_from_forms
-    from rpl.projector import project
+    from rpl.runs import run_plan
     from rpl.sexp import read_file
 
     forms = read_file(PLAN_A)
@@ -115,11 +115,11 @@ def reused_world(repeats: int, seed: int) -> dict[str, list[tuple[float, float, 
     results: dict[str, list] = {k: [] for k in worlds}
     try:
         for world in worlds.values():
-            project(program, spec, seed, world=world)    # first-use costs (grid, OMPL import)
+            run_plan(program, spec, seed, world=world)    # first-use costs (grid, OMPL import)
         for _ in range(repeats):
             for name, world in worlds.items():
                 start, cpu = time.perf_counter(), time.process_time()
-                run = project(program, spec, seed, world=world)
+                run = run_plan(program, spec, seed, world=world)
                 results[name].append((time.perf_counter() - start, time.process_time() - cpu, run.duration))
     finally:
         for world in worlds.values():
@@ -227,7 +227,7 @@ def seeds(plan_file: str, n: int) -> None:
     """Project a plan for seeds 0..n-1: how many are done, and each failure."""
     from projection.worldfile import load_world, used_world
     from rpl.program import program_from_forms
-    from rpl.projector import project
+    from rpl.runs import run_plan
     from rpl.sexp import read_file
 
     forms = read_file(plan_file)
@@ -235,7 +235,7 @@ def seeds(plan_file: str, n: int) -> None:
     spec = load_world(used_world(forms))
     done, failures = 0, []
     for seed in range(n):
-        with project(program, spec, seed) as run:
+        with run_plan(program, spec, seed) as run:
             if run.result.success:
                 done += 1
             else:

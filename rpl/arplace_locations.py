@@ -180,16 +180,15 @@ class ARPlaceLocation:
 
     def resolve(self, location: Designator, pm: ProcessModules) -> Resolution | None:
         """The best base pose of the location's ARPlace and its probability of success."""
-        spec = getattr(pm, "spec", None)
-        if spec is None:
+        if pm.spec is None:
             return None
         grasps = pick_ups(location, pm)
         if grasps is None:
             return None
         if not grasps:  # every object named is in a hand already: nowhere else to go
             return Resolution(pm.robot_pose(), 1.0, strategy="arplace")
-        seed = zlib.crc32(str(location).encode()) ^ (getattr(pm, "seed", 0) & 0xFFFFFFFF)
-        found = merged_place(self.model, spec, grasps, seed, self.samples)
+        seed = zlib.crc32(str(location).encode()) ^ (pm.seed & 0xFFFFFFFF)
+        found = merged_place(self.model, pm.spec, grasps, seed, self.samples)
         if found is None:
             return None
         place, _ = found

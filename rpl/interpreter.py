@@ -46,6 +46,15 @@ class RunResult:
         return (self.failure is None and self.error is None
                 and all(task.status == "done" for task in self.tree.roots))
 
+    def why_failed(self) -> str:
+        """Why the run failed, in one line (`plan error: ...`, `CLASS: message`); "" if it
+        succeeded."""
+        if self.error is not None:
+            return f"plan error: {self.error.message}"
+        if self.failure is not None:
+            return self.failure.kind + (f": {self.failure.message}" if self.failure.message else "")
+        return "" if self.success else "a top-level task did not finish"
+
 
 def drive(root: Step) -> Any:
     """Run generator `root` and the generators it yields, on an explicit stack; its value."""

@@ -65,16 +65,12 @@ def decisions(trace: "Trace") -> list[Decision]:
 def run(plan_file: str, seed: int = 0, out: str | None = None, model_path: str | None = None) -> tuple[list[Decision], "Trace"]:
     """Project the plan and, with `out`, draw the ARPlace of every decision there
     (`arplace-1.png`, ...) and save the trace (`trace.jsonl`)."""
-    from projection.worldfile import load_world, used_world
-    from rpl.program import program_from_forms
-    from rpl.projector import location_strategy, project
-    from rpl.sexp import read_file
+    from rpl.runs import load_plan_in_world, location_strategy, run_plan
 
-    forms = read_file(plan_file)
-    program = program_from_forms(forms)
-    spec = load_world(used_world(forms))
-    with project(program, spec, seed, resolvers=location_strategy("arplace", model_path)) as projection:
-        trace = projection.trace
+    loaded = load_plan_in_world(plan_file)
+    program, spec = loaded.program, loaded.spec
+    with run_plan(program, spec, seed, resolvers=location_strategy("arplace", model_path)) as done:
+        trace = done.trace
     found = decisions(trace)
     if out is not None:
         os.makedirs(out, exist_ok=True)

@@ -64,11 +64,10 @@ class FixedLocation:
         from projection.locations import fixed_base_pose
 
         target = self.target(location)
-        spec = getattr(pm, "spec", None)
-        if target is None or spec is None:
+        if target is None or pm.spec is None:
             return None
         try:
-            pose = fixed_base_pose(spec, target, self.arm(location, pm))
+            pose = fixed_base_pose(pm.spec, target, self.arm(location, pm))
         except ValueError as e:
             raise PlanFailure("location-not-resolved", str(e)) from None
         return Resolution(tuple(pose), strategy="fixed")  # type: ignore[arg-type]

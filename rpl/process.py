@@ -68,6 +68,11 @@ class ProcessModules:
     """
 
     clock: Clock
+    spec: Any = None
+    """The world's map (a `projection.specs.WorldSpec`) for the location strategies that need
+    one (FIXED, ARPlace); None if the process modules have none."""
+    seed: int = 0
+    """Seeds the random choices of location strategies (with the location resolved)."""
 
     def robot_pose(self) -> Pose2D:
         """Where the robot believes it is."""

@@ -7,7 +7,7 @@ import math
 from typing import Any
 
 from projection.belief import Belief
-from projection.geometry import Pose2D
+from rpl.poses import Pose2D
 from reasoning.trace import Trace
 from rpl.clock import SimClock
 from rpl.designators import Designator
@@ -24,7 +24,8 @@ class InMemoryProcessModules(ProcessModules):
     in order: None succeeds, a string fails with that failure class. `durations` gives the
     simulated seconds each action takes. Every call is appended to `log`. Given a `trace`, the
     robot's pose is recorded there as the fluent `(loc robot (pose X Y YAW))`, as a projection
-    records it; `arrival_error` (dx, dy, dyaw) is added to every navigation's goal.
+    records it; `arrival_error` (dx, dy, dyaw) is added to every navigation's goal. `spec` and
+    `seed` are the world map and seed the location strategies see (none, 0).
     """
 
     DURATIONS = {"navigate": 10.0, "perceive": 1.0, "pick-up": 4.0, "put-down": 4.0}
@@ -38,6 +39,8 @@ class InMemoryProcessModules(ProcessModules):
         clock: SimClock | None = None,
         trace: Trace | None = None,
         arrival_error: Pose2D = (0.0, 0.0, 0.0),
+        spec: Any = None,
+        seed: int = 0,
     ):
         self.objects = {name: dict(props) for name, props in objects.items()}
         self.pose = robot_pose
@@ -48,6 +51,7 @@ class InMemoryProcessModules(ProcessModules):
         self.log: list[tuple[float, str, tuple]] = []
         self.trace = trace
         self.arrival_error = arrival_error
+        self.spec, self.seed = spec, seed
         self._record_pose()
 
     def _record_pose(self) -> None:

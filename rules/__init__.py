@@ -1,8 +1,10 @@
 """Flaws, transformation rules and the transformational planner (the paper's section 5).
 
     from rules import Planner, load_rules
-    planner = Planner(program, spec, load_rules(["my-rules.rpl"]))
-    result = planner.run()           # result.applied, result.after, result.replacements
+    from rules.planner import WorldRunner
+    with WorldRunner(program, spec) as runner:
+        result = Planner(program, load_rules(["my-rules.rpl"]), runner).run()
+    # result.applied, result.after, result.replacements
 
 Rule files hold `(def-flaw NAME QUERY)` and `(def-tr-rule NAME :flaw FLAW :input-schema (...)
 [:transformation HY] :output-plan (...))` forms (and helper clauses); the shipped library
@@ -23,7 +25,7 @@ def __getattr__(name: str):
     """Load the planner's public names on first use (they import the projection)."""
     import importlib
 
-    homes = {"Planner": "rules.planner", "Result": "rules.planner", "Outcome": "rules.planner",
+    homes = {"Planner": "rules.planner", "Result": "rules.planner", "RunSummary": "rules.planner",
              "load_rules": "rules.loading", "RuleSet": "rules.ruleset", "Flaw": "rules.ruleset",
              "Rule": "rules.ruleset", "transformed_text": "rules.writer", "diff": "rules.writer"}
     if name not in homes:
@@ -33,4 +35,4 @@ def __getattr__(name: str):
     return value
 
 
-__all__ = ["Flaw", "Outcome", "Planner", "Result", "Rule", "RuleSet", "diff", "load_rules", "transformed_text"]
+__all__ = ["Flaw", "Planner", "Result", "Rule", "RuleSet", "RunSummary", "diff", "load_rules", "transformed_text"]

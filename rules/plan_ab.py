@@ -88,12 +88,12 @@ def run_distance(plan_file: str, distance: float, handles: str, seeds: Sequence[
     """Plan A and, if the planner transforms it, Plan B at one distance."""
     from rpl.program import load_program
     from rules.loading import load_rules
-    from rules.planner import Planner, WorldProjector
+    from rules.planner import Planner, WorldRunner
 
     program = load_program([plan_file])
     spec = world(distance, handles, seeds[0])
-    with WorldProjector(program, spec, None, "arplace", model_path, threshold) as projector:
-        result = Planner(program, load_rules(), projector, seeds, max_iterations=2).run()
+    with WorldRunner(program, spec, None, "arplace", model_path, threshold) as runner:
+        result = Planner(program, load_rules(), runner, seeds, max_iterations=2).run()
     merged = [e.probability for e in result.evaluations if e.probability is not None]
     rejected = "; ".join(dict.fromkeys(s.why for s in result.steps
                                        if not s.accepted and (s.outcome is not None or s.match.why_not)))

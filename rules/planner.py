@@ -1,9 +1,9 @@
-"""The transformational planner: project, criticize, repair, and keep what projects better.
+"""The transformational planner: run, criticize, repair, and keep what runs better.
 
-One iteration projects the current plan on k seeds, finds the flaws in the traces, and for each
-flaw instance not tried before applies the rules that repair its flaw: the code replacements a
-rule makes give a candidate plan, projected on the same seeds. A candidate is kept if it
-succeeds more often, or as often and faster on average (simulated time); the first kept
+One iteration runs the current plan in the simulation on k seeds, finds the flaws in the
+traces, and for each flaw instance not tried before applies the rules that repair its flaw: the
+code replacements a rule makes give a candidate plan, run on the same seeds. A candidate is kept
+if it succeeds more often, or as often and faster on average (simulated time); the first kept
 candidate becomes the current plan and the next iteration starts from its traces. The loop
 ends when no flaw instance is left untried or after `max_iterations`. Flaws no rule repairs are
 diagnoses, reported with their bindings. Every step is explained.
@@ -14,7 +14,7 @@ from __future__ import annotations
 import statistics
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Callable, Sequence
+from typing import TYPE_CHECKING, Protocol, Sequence
 
 from rpl.place_predicates import PlaceReasoner
 from rpl.sexp import Term, to_text
@@ -31,8 +31,8 @@ MAX_ITERATIONS = 5
 
 
 @dataclass(frozen=True)
-class Outcome:
-    """A plan projected on some seeds: per seed its duration, success and trace."""
+class RunSummary:
+    """A plan run on some seeds: per seed its duration, success, trace and why it failed."""
 
     seeds: tuple[int, ...]
     durations: tuple[float, ...]
@@ -50,7 +50,7 @@ class Outcome:
         """Fraction of the seeds on which the plan succeeded."""
         return sum(self.successes) / len(self.successes)
 
-    def better_than(self, other: "Outcome") -> bool:
+    def better_than(self, other: "RunSummary") -> bool:
         """True if it succeeds more often, or as often (and at all) and is faster on average: a
         plan that fails faster is not better."""
         if self.success != other.success:
@@ -69,10 +69,10 @@ class Outcome:
 
 @dataclass
 class Step:
-    """One candidate the planner considered: the match, its projection, the verdict."""
+    """One candidate the planner considered: the match, its runs, the verdict."""
 
     match: Match
-    outcome: Outcome | None = None
+    outcome: RunSummary | None = None
     accepted: bool = False
     why: str = ""
     notes: list[str] = field(default_factory=list)
@@ -80,11 +80,11 @@ class Step:
 
 @dataclass
 class Result:
-    """What the planner did: the outcomes before and after, the plan's replacements, steps,
+    """What the planner did: the runs before and after, the plan's replacements, steps,
     diagnoses, and notes on what was considered and not found flawed."""
 
-    before: Outcome
-    after: Outcome
+    before: RunSummary
+    after: RunSummary
     replacements: dict[Term, Term]
     steps: list[Step]
     diagnoses: list[FlawInstance]
@@ -100,8 +100,9 @@ class Result:
 
 
 @dataclass(frozen=True)
-class Run:
-    """One projection of a plan on one seed: its trace, whether it succeeded, how long it took."""
+class SeedRun:
+    """One run of a plan on one seed: its trace, whether it succeeded, how long it took, and
+    why it failed."""
 
     trace: "Trace"
     success: bool
@@ -109,9 +110,21 @@ class Run:
     failure: str = ""
 
 
-class WorldProjector:
-    """Projects a program's plan in a pybullet world of `spec` (with ARPlace or FIXED
-    locations), and offers the ARPlace predicates for its traces."""
+class Runner(Protocol):
+    """What the planner runs plans with: `runner(replacements, seed)` runs the plan with some
+    code replacements on one seed; `places(trace)` gives the ARPlace predicates for a trace of
+    it, or None if the runner has none."""
+
+    def __call__(self, replacements: dict[Term, Term], seed: int) -> SeedRun:
+        """The plan with `replacements` run with `seed`."""
+
+    def places(self, trace: "Trace") -> PlaceReasoner | None:
+        """The ARPlace predicates for a trace of this runner's world, if it has them."""
+
+
+class WorldRunner:
+    """Runs a program's plan in a pybullet world of `spec` (with ARPlace or FIXED locations),
+    and offers the ARPlace predicates for its traces (a `Runner`)."""
 
     def __init__(self, program: "Program", spec: "WorldSpec", plan: str | None = None,
                  strategy: str = "arplace", model_path: str | None = None, threshold: float = 0.85):
@@ -120,27 +133,25 @@ class WorldProjector:
         self._model = None
         self._world = None
 
-    def __call__(self, replacements: dict[Term, Term], seed: int) -> Run:
-        """The plan with `replacements` projected with `seed` (in one world, reset each time)."""
+    def __call__(self, replacements: dict[Term, Term], seed: int) -> SeedRun:
+        """The plan with `replacements` run with `seed` (in one world, reset each time)."""
         from projection.world import World
-        from rpl.projector import location_strategy, project
+        from rpl.runs import location_strategy, run_plan
 
         if self._world is None:
             self._world = World(self.spec, seed)
         resolvers = location_strategy(self.strategy, self.model_path)
-        with project(self.program, self.spec, seed, self.plan, world=self._world, resolvers=resolvers,
-                     replacements=replacements) as projection:
-            result = projection.result
-            return Run(projection.trace, result.success, projection.duration,
-                       "" if result.success else _failure_text(result))
+        with run_plan(self.program, self.spec, seed, self.plan, world=self._world, resolvers=resolvers,
+                      replacements=replacements) as run:
+            return SeedRun(run.trace, run.result.success, run.duration, run.result.why_failed())
 
     def close(self) -> None:
-        """Close the world the projections ran in."""
+        """Close the world the runs ran in."""
         if self._world is not None:
             self._world.close()
             self._world = None
 
-    def __enter__(self) -> "WorldProjector":
+    def __enter__(self) -> "WorldRunner":
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -161,32 +172,26 @@ class WorldProjector:
 class Planner:
     """Transforms a program's plan with a rule set (see the module docstring).
 
-    `projector(replacements, seed) -> Run` projects the plan with some code replacements
-    (a `WorldProjector` for the pybullet projection); its `places(trace)`, if it has one, gives
-    the ARPlace predicates for the flaw queries.
+    `runner` runs the plan with some code replacements on one seed (a `WorldRunner` in the
+    pybullet simulation); its `places(trace)` gives the ARPlace predicates for the flaw queries.
     """
 
-    def __init__(self, program: "Program", rules: RuleSet, projector: Callable[[dict, int], Run],
+    def __init__(self, program: "Program", rules: RuleSet, runner: Runner,
                  seeds: Sequence[int] = (0, 1, 2), goal_tolerance: tuple[float, float] = GOAL_TOLERANCE,
                  max_iterations: int = MAX_ITERATIONS):
         if not seeds:
             raise ValueError("the planner needs at least one seed")
-        self.program, self.rules, self.projector = program, rules, projector
+        self.program, self.rules, self.runner = program, rules, runner
         self.seeds = tuple(seeds)
         self.goal_tolerance, self.max_iterations = goal_tolerance, max_iterations
 
-    # -- projecting
+    # -- running
 
-    def project(self, replacements: dict[Term, Term]) -> Outcome:
-        """The plan with `replacements` projected on every seed."""
-        runs = [self.projector(replacements, seed) for seed in self.seeds]
-        return Outcome(self.seeds, tuple(r.duration for r in runs), tuple(r.success for r in runs),
+    def run_seeds(self, replacements: dict[Term, Term]) -> RunSummary:
+        """The plan with `replacements` run on every seed."""
+        runs = [self.runner(replacements, seed) for seed in self.seeds]
+        return RunSummary(self.seeds, tuple(r.duration for r in runs), tuple(r.success for r in runs),
                        tuple(r.trace for r in runs), tuple(r.failure for r in runs))
-
-    def places(self, trace: "Trace") -> PlaceReasoner | None:
-        """The ARPlace predicates for a trace, if the projector offers them."""
-        places = getattr(self.projector, "places", None)
-        return places(trace) if places is not None else None
 
     # -- the loop
 
@@ -194,7 +199,7 @@ class Planner:
         """Transform the plan; every step is in the result."""
         started = time.perf_counter()
         current = dict(self.program.replacements)
-        outcome = before = self.project(current)
+        outcome = before = self.run_seeds(current)
         steps: list[Step] = []
         tried_instances: set = set()
         tried_plans = {_plan_key(current)}
@@ -219,7 +224,7 @@ class Planner:
                     step.why = "not tried: it gives a plan already projected"
                     continue
                 tried_plans.add(_plan_key(plan))
-                step.outcome = self.project(plan)
+                step.outcome = self.run_seeds(plan)
                 step.accepted, step.why = verdict(step.outcome, outcome)
                 if step.accepted:
                     kept = (plan, step.outcome)
@@ -231,14 +236,14 @@ class Planner:
         return Result(before, outcome, current, steps, diagnoses, final_notes,
                       time.perf_counter() - started, first_evaluations or [])
 
-    def criticize(self, outcome: Outcome) -> tuple[list[tuple[FlawInstance, Match, list[str]]],
+    def criticize(self, outcome: RunSummary) -> tuple[list[tuple[FlawInstance, Match, list[str]]],
                                                    list[FlawInstance], list[str], list]:
         """The rule matches of the flaws of every trace of `outcome` (each flaw instance once),
         the diagnoses (flaws no rule repairs), notes on locations merged or not, and those
         conclusions themselves (MergeEvaluation)."""
         candidates, diagnoses, notes, seen, evaluations = [], [], [], set(), []
         for trace in outcome.traces:
-            places = self.places(trace)
+            places = self.runner.places(trace)
             engine = reasoner(trace, places, self.rules, self.goal_tolerance)
             for instance in find_flaws(engine, self.rules):
                 if instance.key in seen:
@@ -267,7 +272,7 @@ def _retry_unmatched(candidates: list, engine, instance: FlawInstance) -> None:
                 candidates[i] = (instance, again, note)
 
 
-def verdict(candidate: Outcome, current: Outcome) -> tuple[bool, str]:
+def verdict(candidate: RunSummary, current: RunSummary) -> tuple[bool, str]:
     """Whether a candidate is kept, and why, in numbers."""
     change = (candidate.duration - current.duration) / current.duration * 100 if current.duration else 0.0
     numbers = f"{candidate.summary()} ({change:+.1f} % time)"
@@ -287,10 +292,3 @@ def _plan_key(replacements: dict[Term, Term]) -> tuple:
 def _rules_tried(steps: list[Step], instance: FlawInstance) -> set:
     return {s.match.rule.name for s in steps if s.match.instance.key == instance.key}
 
-
-def _failure_text(result) -> str:
-    if result.error is not None:
-        return f"plan error: {result.error.message}"
-    if result.failure is not None:
-        return f"{result.failure.kind}: {result.failure.message}"
-    return "a top-level task did not finish"

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from rpl.cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, say
@@ -22,8 +21,7 @@ from rpl.cli.arguments import check_outputs, seed
 from rpl.sexp import InputError, ReadError
 
 if TYPE_CHECKING:
-    from projection.specs import WorldSpec
-    from rpl.program import PlanDef, Program
+    from rpl.runs import Run
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -46,41 +44,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--snapshot", metavar="P.png", help="write a PNG picture of the final scene here")
 
 
-def world_path(args: argparse.Namespace, forms) -> str:
-    """The world file to project in."""
-    from projection.worldfile import used_world
-
-    path = args.world or used_world(forms)
-    if path is None:
-        raise InputError(f"{args.plan_file}: no world: give --world FILE or put "
-                         '(use-world "FILE") in the plan file')
-    return path
-
-
-@dataclass(frozen=True)
-class PlanInWorld:
-    """A plan file read and checked for a run: its forms, program, plan, world file and spec."""
-
-    forms: list
-    program: "Program"
-    plan: "PlanDef"
-    world_file: str
-    spec: "WorldSpec"
-
-
-def load_plan_in_world(args: argparse.Namespace) -> PlanInWorld:
-    """The plan file of `args` (`plan_file`, `plan`, `world`, `overrides`) and its world."""
-    from projection.worldfile import load_world
-    from rpl.program import program_from_forms
-    from rpl.sexp import read_file
-
-    forms = read_file(args.plan_file)
-    program = program_from_forms(forms)
-    plan = program.plan(args.plan) if args.plan is not None else program.main_plan()
-    path = world_path(args, forms)
-    return PlanInWorld(forms, program, plan, path, load_world(path, args.overrides))
-
-
 def plan_arguments(texts: list[str]) -> list:
     """The terms of the --arg values, in order; a bad one names its --arg."""
     from rpl.sexp import read
@@ -96,9 +59,9 @@ def plan_arguments(texts: list[str]) -> list:
 
 def run(args: argparse.Namespace) -> int:
     """Project the plan and print what happened."""
-    from rpl.projector import location_strategy, project
+    from rpl.runs import load_plan_in_world, location_strategy, run_plan
 
-    loaded = load_plan_in_world(args)
+    loaded = load_plan_in_world(args.plan_file, args.plan, args.world, args.overrides)
     program, plan, path, spec = loaded.program, loaded.plan, loaded.world_file, loaded.spec
     plan_args = plan_arguments(args.args)
     if len(plan_args) != len(plan.params):
@@ -112,35 +75,35 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(str(e)) from None
     meta = {"plan_file": args.plan_file, "world_file": path, "overrides": list(args.overrides),
             "strategy": args.strategy}
-    with project(program, spec, args.seed, plan.name.name, meta, args=plan_args,
-                 resolvers=resolvers) as projection:
+    with run_plan(program, spec, args.seed, plan.name.name, meta, args=plan_args,
+                  resolvers=resolvers) as done:
         if args.trace_out:
-            projection.trace.save(args.trace_out)
+            done.trace.save(args.trace_out)
         if args.snapshot:
             from projection.render import save_snapshot
 
-            save_snapshot(projection.world, args.snapshot)
-    report = summary(projection, args)
-    say(json.dumps(report, indent=2) if args.json else human(report))
-    if projection.result.error is not None:
+            save_snapshot(done.world, args.snapshot)
+    report = summary(done, args)
+    say(json.dumps(report, indent=2) if args.json else human(report, done.result.why_failed()))
+    if done.result.error is not None:
         return EXIT_BAD_INPUT
     return EXIT_OK if report["success"] else EXIT_FAILED
 
 
-def summary(projection, args: argparse.Namespace) -> dict:
-    """The JSON report of a projection."""
+def summary(run: "Run", args: argparse.Namespace) -> dict:
+    """The JSON report of a plan run."""
     from rpl.recorder import value_term
     from rpl.sexp import to_text
 
-    result = projection.result
+    result = run.result
     failure, error = result.failure, result.error
     return {
         "ok": result.success,
         "success": result.success,
-        "duration_s": round(projection.duration, 6),
-        "wall_time_s": round(projection.wall_time, 3),
+        "duration_s": round(run.duration, 6),
+        "wall_time_s": round(run.wall_time, 3),
         "seed": args.seed,
-        "world": projection.trace.meta.get("world"),
+        "world": run.trace.meta.get("world"),
         "failure": None if failure is None else {"class": failure.kind, "message": failure.message},
         "error": None if error is None else str(error),
         "value": to_text(value_term(result.value)) if result.success else None,
@@ -162,15 +125,14 @@ def task_json(task) -> dict:
             "error": None if task.error is None else to_text(task.error)}
 
 
-def human(report: dict) -> str:
-    """The report as a task table for people."""
-    failure, error = report["failure"], report["error"]
+def human(report: dict, why_failed: str = "") -> str:
+    """The report as a task table for people; `why_failed` heads a failed run's table."""
     if report["success"]:
         head = "done"
-    elif error:
-        head = f"ERROR ({error})"
+    elif report["error"]:
+        head = f"ERROR ({report['error']})"
     else:
-        head = f"FAILED ({failure['class']}{': ' + failure['message'] if failure['message'] else ''})"
+        head = f"FAILED ({why_failed})"
     lines = [f"{head}: {report['duration_s']:.1f} s simulated, {report['wall_time_s']:.1f} s wall, "
              f"seed {report['seed']}, world {report['world']}"]
     depth: dict[int | None, int] = {None: -1}

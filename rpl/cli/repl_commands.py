@@ -234,7 +234,7 @@ def flaws(session: Session, text: str, out: TextIO) -> None:
          "run the planner on the loaded plan: explanation, diff; Plan B becomes the loaded plan")
 def transform(session: Session, text: str, out: TextIO) -> None:
     """Transform the loaded plan and make the result the loaded plan."""
-    from rules.planner import Planner, WorldProjector
+    from rules.planner import Planner, WorldRunner
 
     options = _Options(prog="transform", add_help=False)
     options.add_argument("--seeds", type=int, default=3)
@@ -246,8 +246,8 @@ def transform(session: Session, text: str, out: TextIO) -> None:
     program = session.plan.program
     main = program.main_plan()
     seeds = range(session.seed, session.seed + args.seeds)
-    with WorldProjector(program, session.world_spec(), main.name.name, threshold=session.threshold) as projector:
-        result = Planner(program, session.rules(), projector, seeds).run()
+    with WorldRunner(program, session.world_spec(), main.name.name, threshold=session.threshold) as runner:
+        result = Planner(program, session.rules(), runner, seeds).run()
     out.write(f"before: {result.before.summary()}\n")
     for step in result.steps:
         if step.outcome is not None or step.match.why_not:

@@ -78,24 +78,18 @@ def load_session_world(path: str) -> SessionWorld:
 
 
 def project_session(plan: SessionPlan, world: SessionWorld, seed: int) -> SessionRun:
-    """Project the plan's first def-plan in `world` with `seed`; the world is closed after."""
-    from rpl.projector import project
+    """Run the plan's first def-plan in `world` with `seed`; the world is closed after."""
+    from rpl.runs import run_plan
 
     main = plan.program.main_plan()
     if main.params:
         raise InputError(f"plan '{main.name.name}' takes {len(main.params)} argument(s); "
                          "the REPL projects plans without arguments (use rpl project --arg)")
-    with project(plan.program, world.spec, seed, None,
-                 {"plan_file": plan.path, "world_file": world.path}) as projection:
-        result = projection.result
-        failure, error = result.failure, result.error
-        if error is not None:
-            why = f"plan error: {error}"
-        else:
-            why = None if failure is None else failure.kind + (f": {failure.message}" if failure.message else "")
-        return SessionRun(trace=projection.trace, success=result.success, failure=why,
-                          duration=projection.duration, wall_time=projection.wall_time, seed=seed,
-                          world=world.spec.name)
+    with run_plan(plan.program, world.spec, seed, None,
+                  {"plan_file": plan.path, "world_file": world.path}) as run:
+        return SessionRun(trace=run.trace, success=run.result.success,
+                          failure=run.result.why_failed() or None, duration=run.duration,
+                          wall_time=run.wall_time, seed=seed, world=world.spec.name)
 
 
 # -- the session

@@ -47,12 +47,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Transform the plan and explain what happened."""
     import rules  # noqa: F401 (registers def-flaw and def-tr-rule)
-    from rpl.cli.project import load_plan_in_world
-    from rules.planner import Planner, WorldProjector
+    from rpl.runs import load_plan_in_world
+    from rules.planner import Planner, WorldRunner
     from rules.loading import load_rules
     from rules.writer import diff, transformed_text
 
-    loaded = load_plan_in_world(args)
+    loaded = load_plan_in_world(args.plan_file, args.plan, args.world, args.overrides)
     forms, program, plan, path, spec = (loaded.forms, loaded.program, loaded.plan,
                                         loaded.world_file, loaded.spec)
     rule_set = load_rules(args.rules, library=not args.no_library, extra=[forms])
@@ -60,8 +60,8 @@ def run(args: argparse.Namespace) -> int:
     check_outputs([args.plan_file, path, args.model, *args.rules], {"-o": out}, {"-o": ".rpl"})
     seeds = range(args.seed, args.seed + args.seeds)
     try:
-        with WorldProjector(program, spec, plan.name.name, args.strategy, args.model, args.threshold) as projector:
-            result = Planner(program, rule_set, projector, seeds, max_iterations=args.iterations).run()
+        with WorldRunner(program, spec, plan.name.name, args.strategy, args.model, args.threshold) as runner:
+            result = Planner(program, rule_set, runner, seeds, max_iterations=args.iterations).run()
     except ValueError as e:  # a model file that does not load
         raise InputError(str(e)) from None
     with open(args.plan_file, encoding="utf-8") as f:

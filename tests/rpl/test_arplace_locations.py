@@ -15,7 +15,7 @@ from rpl.arplace_locations import edge_belief
 from rpl.cli import main
 from rpl.place_predicates import PlaceReasoner
 from rpl.program import load_program
-from rpl.projector import location_strategy, project
+from rpl.runs import location_strategy, run_plan
 from rpl.sexp import to_text
 from tests.conftest import EXAMPLES
 
@@ -33,8 +33,8 @@ def answers(engine, goal):
 @pytest.fixture(scope="module")
 def plan_a():
     spec = load_world(WORLD)
-    with project(load_program([EXAMPLES / "two-cups.rpl"]), spec, 0) as projection:
-        return projection, spec
+    with run_plan(load_program([EXAMPLES / "two-cups.rpl"]), spec, 0) as run:
+        return run, spec
 
 
 def engine_for(trace, spec, threshold=0.85):
@@ -59,10 +59,10 @@ def test_a_belief_in_the_edge_frame_keeps_its_uncertainty():
 
 
 def test_plan_a_stands_where_arplace_says_and_records_why(plan_a):
-    projection, _ = plan_a
-    assert projection.result.success
+    run, _ = plan_a
+    assert run.result.success
     engine = Engine()
-    engine.use_trace(projection.trace)
+    engine.use_trace(run.trace)
     resolved = answers(engine, "(occurs (location-resolved ?t ?pose ?p ?strategy) ?time)")
     assert {r["?strategy"] for r in resolved} == {"arplace"} and len(resolved) >= 2
     assert all(0.85 < float(r["?p"]) <= 1.0 for r in resolved)
@@ -77,8 +77,8 @@ def test_fixed_stays_the_baseline(tmp_path, capsys):
 
 
 def test_listing_1_finds_the_merged_location_of_plan_a(plan_a):
-    projection, spec = plan_a
-    found = answers(engine_for(projection.trace, spec), LISTING_1)
+    run, spec = plan_a
+    found = answers(engine_for(run.trace, spec), LISTING_1)
     assert len(found) == 2
     assert found[0]["?optimized-location"] == (
         "(a location (to pick-up) (an object (type cup) (name cup-1)) (arm left) "
@@ -86,13 +86,13 @@ def test_listing_1_finds_the_merged_location_of_plan_a(plan_a):
 
 
 def test_listing_1_fails_above_the_threshold(plan_a):
-    projection, spec = plan_a
-    assert answers(engine_for(projection.trace, spec, threshold=1.0), LISTING_1) == []
+    run, spec = plan_a
+    assert answers(engine_for(run.trace, spec, threshold=1.0), LISTING_1) == []
 
 
 def test_a_merged_place_is_never_better_than_either_pick_up(plan_a):
-    projection, spec = plan_a
-    engine = engine_for(projection.trace, spec)
+    run, spec = plan_a
+    engine = engine_for(run.trace, spec)
     one = "(a location (to pick-up) (an object (type cup) (name cup-1)) (arm left))"
     two = "(a location (to pick-up) (an object (type cup) (name cup-2)) (arm right))"
     both = ("(a location (to pick-up) (an object (type cup) (name cup-1)) (arm left) "
@@ -114,10 +114,10 @@ def test_a_location_for_two_pick_ups_runs(tmp_path):
       (perform (an action (type pick-up) (object ?c1) (arm left)))
       (perform (an action (type pick-up) (object ?c2) (arm right))))))""")
     spec = load_world(WORLD)
-    with project(load_program([plan]), spec, 0, resolvers=location_strategy("arplace")) as projection:
-        arrivals = [t for t in projection.result.tree.tasks() if to_text(t.goal).startswith("(achieve (loc robot")]
-        assert projection.result.success and len(arrivals) == 1
+    with run_plan(load_program([plan]), spec, 0, resolvers=location_strategy("arplace")) as run:
+        arrivals = [t for t in run.result.tree.tasks() if to_text(t.goal).startswith("(achieve (loc robot")]
+        assert run.result.success and len(arrivals) == 1
         engine = Engine()
-        engine.use_trace(projection.trace)
+        engine.use_trace(run.trace)
         resolved = answers(engine, "(occurs (location-resolved ?t ?pose ?p arplace) ?time)")
         assert float(resolved[-1]["?p"]) > 0.5

@@ -154,13 +154,13 @@ def test_a_reused_world_gives_the_trace_of_a_fresh_one(tmp_path):
     from projection.world import World
     from projection.worldfile import load_world
     from rpl.program import load_program
-    from rpl.projector import project as run
+    from rpl.runs import run_plan as run
 
     program, spec = load_program([PLAN]), load_world(WORLD)
 
-    def text(projection, name):
+    def text(done, name):
         path = tmp_path / name
-        projection.trace.save(path)
+        done.trace.save(path)
         return path.read_text()
 
     with run(program, spec, 2) as fresh:

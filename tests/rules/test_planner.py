@@ -14,7 +14,7 @@ from rpl.recorder import TraceRecorder
 from rpl.sexp import read_all, to_text
 from rpl.testing import InMemoryProcessModules, OffsetFromObjects
 from rules.loading import load_rules
-from rules.planner import Planner, Run
+from rules.planner import Planner, SeedRun
 from tests.conftest import EXAMPLES
 
 PICK = """
@@ -28,8 +28,8 @@ PICK = """
 """
 
 
-class ScriptedProjector:
-    """Projects in memory: on every seed the first grasp fails, the second succeeds."""
+class ScriptedRunner:
+    """Runs in memory: on every seed the first grasp fails, the second succeeds."""
 
     def __init__(self, program):
         self.program, self.calls = program, 0
@@ -43,13 +43,16 @@ class ScriptedProjector:
                                   [TraceRecorder(trace)], replacements=replacements)
         result = interpreter.run()
         trace.end(pm.clock.now())
-        return Run(trace, result.success, pm.clock.now(), "" if result.success else result.failure.kind)
+        return SeedRun(trace, result.success, pm.clock.now(), result.why_failed())
+
+    def places(self, trace):
+        return None
 
 
 def test_a_failed_grasp_is_repaired_and_kept_because_it_succeeds_more_often():
     program = program_from_forms(read_all(PICK, "pick.rpl"))
-    projector = ScriptedProjector(program)
-    result = Planner(program, load_rules(), projector, seeds=(0, 1)).run()
+    runner = ScriptedRunner(program)
+    result = Planner(program, load_rules(), runner, seeds=(0, 1)).run()
     assert result.before.success == 0.0 and result.after.success == 1.0
     [step] = result.applied
     assert step.match.rule.name.name == "perceive-again-and-retry-grasp"
@@ -57,16 +60,16 @@ def test_a_failed_grasp_is_repaired_and_kept_because_it_succeeds_more_often():
     [(path, code)] = result.replacements.items()
     assert to_text(path).startswith("((at-location (a location (to pick-up) (the object ?obj) (arm ?arm)) 1)")
     assert "(with-failure-handling ((grasp-failed ?failure (perceive ?obj) (retry 2)))" in to_text(code)
-    assert projector.calls == 2 + 2 + 0  # before, the candidate; no flaw is left after it
+    assert runner.calls == 2 + 2 + 0  # before, the candidate; no flaw is left after it
 
 
 def test_a_candidate_that_is_not_better_is_rejected_and_says_why():
     program = program_from_forms(read_all(PICK, "pick.rpl"))
 
-    class AlwaysFails(ScriptedProjector):
+    class AlwaysFails(ScriptedRunner):
         def __call__(self, replacements, seed):
             run = super().__call__(replacements, seed)
-            return Run(run.trace, False, run.duration, "grasp-failed")
+            return SeedRun(run.trace, False, run.duration, "grasp-failed")
     result = Planner(program, load_rules(), AlwaysFails(program), seeds=(0,)).run()
     assert not result.applied and result.replacements == {}
     assert any("rejected" in s.why for s in result.steps)
@@ -82,7 +85,7 @@ def test_a_transformation_computes_bindings_in_hy(tmp_path):
   :output-plan ((at-location (?l) (with-failure-handling ((grasp-failed ?e (retry ?tries))) . ?code))))
 """)
     program = program_from_forms(read_all(PICK, "pick.rpl"))
-    result = Planner(program, load_rules([rules_file], library=False), ScriptedProjector(program), seeds=(0,)).run()
+    result = Planner(program, load_rules([rules_file], library=False), ScriptedRunner(program), seeds=(0,)).run()
     [(_, code)] = result.replacements.items()
     assert "(retry 3)" in to_text(code)
 
@@ -123,7 +126,7 @@ def test_a_replaced_task_keeps_its_path_and_its_original_code_in_the_trace(tmp_p
     from reasoning import Engine
 
     program = program_from_forms(read_all(PICK, "pick.rpl"))
-    result = Planner(program, load_rules(), ScriptedProjector(program), seeds=(0,)).run()
+    result = Planner(program, load_rules(), ScriptedRunner(program), seeds=(0,)).run()
     trace = result.after.traces[0]
     trace.save(tmp_path / "b.jsonl")
     engine = Engine()
@@ -156,14 +159,14 @@ def test_of_three_cups_only_the_close_pair_is_merged(tmp_path, capsys):
 def test_a_flaw_whose_tasks_did_not_all_run_on_one_seed_is_matched_on_another():
     from rpl.program import load_program
     from rules import plan_ab
-    from rules.planner import WorldProjector
+    from rules.planner import WorldRunner
 
     # cups 10 cm apart, handles facing the robot: on seed 0 cup-1 hides cup-2 from the camera,
     # so cup-2's pick-up fails before its location is asked for and the rule's input schema
     # has no solution on that trace; on seed 3 it has
     program = load_program([str(EXAMPLES / "two-cups.rpl")])
-    with WorldProjector(program, plan_ab.world(0.1, "facing")) as projector:
-        result = Planner(program, load_rules(), projector, seeds=(0, 3), max_iterations=1).run()
+    with WorldRunner(program, plan_ab.world(0.1, "facing")) as runner:
+        result = Planner(program, load_rules(), runner, seeds=(0, 3), max_iterations=1).run()
     assert result.before.successes == (False, True) and "occluded" in result.before.failures[0]
     merges = [s for s in result.steps if s.match.rule.name.name == "fix-unoptimized-locations"]
     assert any(not s.match.why_not and s.outcome is not None for s in merges)
@@ -172,13 +175,13 @@ def test_a_flaw_whose_tasks_did_not_all_run_on_one_seed_is_matched_on_another():
 def test_three_cups_merges_the_counter_pick_ups_the_carrying_arm_leaving_the_other_room():
     from projection.worldfile import load_world
     from rpl.program import load_program
-    from rules.planner import WorldProjector
+    from rules.planner import WorldRunner
 
     # Plan B picks cup-1 (left) and cup-2 (right) from one base, then puts cup-2 down: where
     # the left arm carries cup-1 decides whether the right arm can still reach the side table
     program = load_program([str(EXAMPLES / "three-cups.rpl")])
-    with WorldProjector(program, load_world(str(EXAMPLES / "worlds" / "three-cups.rpl"))) as projector:
-        result = Planner(program, load_rules(), projector, seeds=(0,), max_iterations=1).run()
+    with WorldRunner(program, load_world(str(EXAMPLES / "worlds" / "three-cups.rpl"))) as runner:
+        result = Planner(program, load_rules(), runner, seeds=(0,), max_iterations=1).run()
     merges = [s for s in result.steps if s.match.rule.name.name == "fix-unoptimized-locations"]
     assert any(s.accepted for s in merges), [s.why for s in merges]
     assert result.after.successes == (True,) and result.after.duration < result.before.duration

@@ -1,7 +1,9 @@
-"""Projection of a plan: the interpreter run in a pybullet world, recorded into a trace."""
+"""Plan runs in the simulation: a plan file and its world loaded, the interpreter run in a
+pybullet world, recorded into a trace."""
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass
 from functools import lru_cache
@@ -10,17 +12,46 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 from reasoning.trace import Trace
 from rpl.interpreter import Interpreter, RunResult
 from rpl.locations import ExplicitPose, FixedLocation, LocationResolver, ResolverChain
-from rpl.program import Program
+from rpl.program import PlanDef, Program, program_from_forms
 from rpl.recorder import TraceRecorder
-from rpl.sexp import Term
+from rpl.sexp import InputError, List, Term, read_file
 from rpl.world_modules import WorldProcessModules
 
 if TYPE_CHECKING:
     from projection.specs import WorldSpec
     from projection.world import World
 
+
+@dataclass(frozen=True)
+class PlanInWorld:
+    """A plan file read and checked for a run: its forms, program, plan, world file and world."""
+
+    forms: List
+    program: Program
+    plan: PlanDef
+    world_file: str
+    spec: "WorldSpec"
+
+
+def load_plan_in_world(plan_file: str | os.PathLike, plan: str | None = None, world: str | None = None,
+                       overrides: Sequence[str] = ()) -> PlanInWorld:
+    """The checked plan file `plan_file`, its plan `plan` (default: the first def-plan) and its
+    world: the world file `world`, else the file's `(use-world "FILE")`, changed by `overrides`
+    (`NAME.KEY=VALUE`)."""
+    from projection.worldfile import load_world, used_world
+
+    forms = read_file(plan_file)
+    program = program_from_forms(forms)
+    definition = program.plan(plan) if plan is not None else program.main_plan()
+    path = world or used_world(forms)
+    if path is None:
+        raise InputError(f"{os.fspath(plan_file)}: no world: give --world FILE or put "
+                         '(use-world "FILE") in the plan file')
+    return PlanInWorld(forms, program, definition, path, load_world(path, list(overrides)))
+
+
 STRATEGIES = ("arplace", "fixed")
-"""How a projection resolves pick-up locations: with ARPlace (the default) or the paper's FIXED
+"""How a run resolves pick-up locations: with ARPlace (the default) or the paper's FIXED
 offset (the baseline)."""
 
 
@@ -43,11 +74,11 @@ def _arplace(model_path: str | None) -> LocationResolver:
 
 
 @dataclass
-class Projection:
-    """A projected plan run: its result, its trace, its world and how long it took.
+class Run:
+    """A plan run in the simulation: its result, its trace, its world and how long it took.
 
     Closing it (or leaving its `with` block) closes the world, unless the world was lent by
-    the caller (`project(..., world=w)`), who closes it.
+    the caller (`run_plan(..., world=w)`), who closes it.
     """
 
     result: RunResult
@@ -62,21 +93,21 @@ class Projection:
         return self.trace.end_time or 0.0
 
     def close(self) -> None:
-        """Close the world if this projection made it."""
+        """Close the world if this run made it."""
         if self.owns_world:
             self.world.close()
 
-    def __enter__(self) -> "Projection":
+    def __enter__(self) -> "Run":
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
 
 
-def project(program: Program, spec: "WorldSpec", seed: int = 0, plan: str | None = None,
-            meta: dict | None = None, world: "World | None" = None, args: Sequence[Any] = (),
-            resolvers: Sequence[LocationResolver] | None = None,
-            replacements: Mapping[Term, Term] | None = None) -> Projection:
+def run_plan(program: Program, spec: "WorldSpec", seed: int = 0, plan: str | None = None,
+             meta: dict | None = None, world: "World | None" = None, args: Sequence[Any] = (),
+             resolvers: Sequence[LocationResolver] | None = None,
+             replacements: Mapping[Term, Term] | None = None) -> Run:
     """Run `plan` of `program` with `args` in a new pybullet world of `spec` (or in `world`),
     resolving locations with `resolvers` in order (default: `location_strategy()`, ARPlace
     with the shipped model), with the code `replacements` by task path (default: the
@@ -91,7 +122,7 @@ def project(program: Program, spec: "WorldSpec", seed: int = 0, plan: str | None
         world = World(spec, seed)
     else:
         if world.spec != spec:
-            raise ValueError(f"project: the world lent is of world {world.spec.name}, not of the spec given")
+            raise ValueError(f"run_plan: the world lent is of world {world.spec.name}, not of the spec given")
         world.reset(seed)
     trace = Trace({"seed": seed, "world": spec.name, **(meta or {})})
     pms = WorldProcessModules(world, trace)
@@ -105,4 +136,4 @@ def project(program: Program, spec: "WorldSpec", seed: int = 0, plan: str | None
         raise
     pms.copy_log()
     trace.end(max(pms.clock.now(), trace.last_time))
-    return Projection(result, trace, world, time.perf_counter() - started, owns)
+    return Run(result, trace, world, time.perf_counter() - started, owns)
