@@ -12,10 +12,10 @@ import pytest
 
 from reasoning import Trace
 from rpl.cli.repl import run_script
-from rpl.cli.repl_commands import COMMANDS, find_command, run_command, task_table
-from rpl.cli.repl_completion import complete
-from rpl.cli.repl_reading import Incomplete, needs_more, read_query
-from rpl.cli.repl_session import Session
+from rpl.cli.repl.commands import COMMANDS, find_command, run_command, task_table
+from rpl.cli.repl.completion import complete
+from rpl.cli.repl.reading import Incomplete, needs_more, read_query
+from rpl.cli.repl.session import Session
 from rpl.sexp import InputError, ReadError, read
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -336,7 +336,7 @@ def test_task_table_indents_by_depth():
 
 def test_step_answers_with_keys():
     pytest.importorskip("prompt_toolkit")
-    from rpl.cli.repl_terminal import step_answers
+    from rpl.cli.repl.terminal import step_answers
 
     def run(goal_solutions, keys):
         out, pressed = io.StringIO(), iter(keys)
@@ -353,7 +353,7 @@ def test_step_answers_with_keys():
 
 def test_history_path_follows_xdg():
     pytest.importorskip("prompt_toolkit")
-    from rpl.cli.repl_terminal import history_path
+    from rpl.cli.repl.terminal import history_path
 
     assert history_path({"XDG_STATE_HOME": "/s", "XDG_DATA_HOME": "/d", "HOME": "/h"}) == "/s/rpl/history"
     assert history_path({"XDG_DATA_HOME": "/d", "HOME": "/h"}) == "/d/rpl/history"
@@ -376,7 +376,7 @@ def test_load_completes_file_names(tmp_path):
     from prompt_toolkit.completion import CompleteEvent
     from prompt_toolkit.document import Document
 
-    from rpl.cli.repl_terminal import SessionCompleter
+    from rpl.cli.repl.terminal import SessionCompleter
 
     (tmp_path / "plan-a.rpl").write_text("")
     completer = SessionCompleter(lambda: {"member": "built-in"})

@@ -15,7 +15,7 @@ from typing import Callable, TextIO
 from rpl.process import pose_term
 from rpl.sexp import InputError, to_text
 
-from rpl.cli.repl_session import Session
+from rpl.cli.repl.session import Session
 
 
 class QuitRepl(Exception):

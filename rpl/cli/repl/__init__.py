@@ -34,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Start the session, then read from the terminal or line by line from standard input."""
-    from rpl.cli.repl_session import Session
+    from rpl.cli.repl.session import Session
 
     session = Session(seed=args.seed)
     start(session, args, sys.stderr)
@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
 
     if sys.stdin.isatty() and sys.stdout.isatty() and not args.json:
         try:
-            from rpl.cli.repl_terminal import interact
+            from rpl.cli.repl.terminal import interact
         except ImportError as e:
             from rpl.cli import RunFailed
 
@@ -76,8 +76,8 @@ def evaluate_input(session, text: str, answers: Callable[[Iterable[dict]], None]
     from reasoning import ReasoningError
     from rpl.sexp import InputError
 
-    from rpl.cli.repl_commands import QuitRepl, run_command
-    from rpl.cli.repl_reading import Incomplete, is_command, read_query
+    from rpl.cli.repl.commands import QuitRepl, run_command
+    from rpl.cli.repl.reading import Incomplete, is_command, read_query
 
     try:
         if is_command(text):
@@ -109,8 +109,8 @@ def run_script(lines: Iterable[str], evaluate: Callable[[str, Callable], bool], 
     """Run the queries and commands of `lines`, a query spanning lines until it is whole;
     print every answer. Exit code 1 if any input gave an error."""
     from rpl.cli.query import answers_json, print_toplevel
-    from rpl.cli.repl_commands import QuitRepl, command_needs_more
-    from rpl.cli.repl_reading import is_command, needs_more
+    from rpl.cli.repl.commands import QuitRepl, command_needs_more
+    from rpl.cli.repl.reading import is_command, needs_more
 
     def answers(solutions: Iterable[dict]) -> None:
         if as_json:

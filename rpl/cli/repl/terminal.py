@@ -20,10 +20,10 @@ from prompt_toolkit.lexers import PygmentsLexer
 from pygments.lexers.lisp import CommonLispLexer
 
 from rpl.cli.query import answer_text
-from rpl.cli.repl_commands import COMMANDS, QuitRepl, command_needs_more
-from rpl.cli.repl_completion import complete
-from rpl.cli.repl_reading import is_command, needs_more
-from rpl.cli.repl_session import Session
+from rpl.cli.repl.commands import COMMANDS, QuitRepl, command_needs_more
+from rpl.cli.repl.completion import complete
+from rpl.cli.repl.reading import is_command, needs_more
+from rpl.cli.repl.session import Session
 
 PROMPT, CONTINUATION = "?- ", "|  "
 NEXT_KEYS = frozenset(";n r\t")      # as in SWI-Prolog: the next solution
@@ -54,7 +54,7 @@ def open_history(path: str, err: TextIO) -> History:
 
 
 class SessionCompleter(Completer):
-    """prompt_toolkit's side of `repl_completion.complete`; file names after `:load`."""
+    """prompt_toolkit's side of `completion.complete`; file names after `:load`."""
 
     def __init__(self, names: Callable[[], dict[str, str]]):
         self.names = names
