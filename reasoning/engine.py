@@ -16,7 +16,7 @@ tuples in a solution become lists; True is the symbol `t`.
 from __future__ import annotations
 
 import os
-from typing import Callable, Iterator, Mapping
+from typing import Callable, Iterator, Mapping, NamedTuple
 
 from rpl.sexp import NIL, List, Span, Symbol, Term, Var, read, read_all, read_file, to_text
 
@@ -32,6 +32,18 @@ from reasoning.unify import LVar, deref, from_sexp, to_sexp, unify, unify_oc
 
 
 PRELUDE_GROUP = "group:%prelude"  # the fact group of member/append (builtins.PRELUDE)
+CONTROL = (("->", 2), ("->", 3), ("and", None), ("or", None), ("cut", 0))
+"""The control constructs that clauses compile (name, arity; None: any number of arguments)."""
+
+
+class Predicate(NamedTuple):
+    """A predicate a query can call (`Engine.predicates`): its name, its arity (None: any
+    number of arguments) and its kind: `control`, `built-in`, `trace`, `python`, `clause`
+    or `dynamic`."""
+
+    name: str
+    arity: int | None
+    kind: str
 
 
 class Engine:
@@ -52,9 +64,12 @@ class Engine:
         self.trace = None
         self.trace_view = None  # the trace's indexed query view, built on first use
         builtins.install(self.db)
+        built_in = set(self._preds())
         tracepreds.install(self)
         self.consult_forms(read_all(builtins.PRELUDE, "<prelude>"), file="<prelude>")
         builtins.show_prelude(self.db)
+        self._standard = {pred: ("trace" if pred not in built_in and pred.fn is not None else "built-in",
+                                 pred.fn) for pred in self._preds()}
 
     # -- loading
 
@@ -169,6 +184,27 @@ class Engine:
         m.names = query_naming(names, env)
         for _ in m.run(m.to_cont(internal, 0, None)):
             yield answer(names, env)
+
+    def predicates(self) -> list[Predicate]:
+        """Every predicate a query can call, sorted by name and arity: the control constructs,
+        the built-ins, the trace predicates, Python predicates, predicates with clauses and
+        dynamic declarations (the solver's internal `%...` helpers left out)."""
+        out = [Predicate(name, arity, "control") for name, arity in CONTROL]
+        for pred in self._preds():
+            if pred.defined and not pred.name.name.startswith("%"):
+                out.append(Predicate(pred.name.name, pred.arity, self._kind(pred)))
+        return sorted(out, key=lambda p: (p.name, -1 if p.arity is None else p.arity))
+
+    def _preds(self) -> list:
+        return [*self.db.preds.values(), *self.db.variadic.values()]
+
+    def _kind(self, pred) -> str:
+        kind, fn = self._standard.get(pred, (None, None))
+        if kind is not None and fn is pred.fn:
+            return kind
+        if pred.fn is not None:
+            return "python"
+        return "clause" if pred.clauses else "dynamic"
 
     def prove(self, goal: str | Term) -> bool:
         """True if `goal` has a solution."""

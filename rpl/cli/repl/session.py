@@ -1,7 +1,7 @@
 """The state of one REPL session: the engine, the loaded plan and world, the trace queried.
 
-Every call into the plan and projection layers goes through `load_session_plan`,
-`load_session_world` and `project_session`, so that a change of those APIs is adapted here.
+Every call into the plan language and the simulation goes through `load_session_plan`,
+`load_session_world` and `run_session_plan`, so that a change of those APIs is adapted here.
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ class SessionRun:
                 f"seed {self.seed}, world {self.world}")
 
 
-# -- the plan and projection layers, in one place
+# -- the plan language and the simulation, in one place
 
 def load_session_plan(path: str, forms: List) -> SessionPlan:
     """The checked program of the plan file at `path` (already read as `forms`)."""
@@ -77,7 +77,7 @@ def load_session_world(path: str) -> SessionWorld:
     return SessionWorld(path, load_world(path))
 
 
-def project_session(plan: SessionPlan, world: SessionWorld, seed: int) -> SessionRun:
+def run_session_plan(plan: SessionPlan, world: SessionWorld, seed: int) -> SessionRun:
     """Run the plan's first def-plan in `world` with `seed`; the world is closed after."""
     from rpl.runs import run_plan
 
@@ -107,7 +107,6 @@ class Session:
     rule_files: list[List] = field(default_factory=list)
     threshold: float = 0.85
     _names: dict[str, str] | None = field(default=None, repr=False)
-    _builtins: frozenset[str] = field(default=frozenset(), repr=False)
     _model: Any = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
@@ -115,7 +114,6 @@ class Session:
             from reasoning import Engine
 
             self.engine = Engine()
-        self._builtins = frozenset(predicate_names(self.engine))  # before anything is loaded
         self.places().install(self.engine)
 
     # -- ARPlace and the planner
@@ -204,7 +202,7 @@ class Session:
         if world is None:
             raise InputError(f"{self.plan.path}: no world: give --world FILE, :load a world "
                              'file or put (use-world "FILE") in the plan file')
-        run = project_session(self.plan, world, self.seed if seed is None else seed)
+        run = run_session_plan(self.plan, world, self.seed if seed is None else seed)
         self._use_trace(run.trace)
         return run
 
@@ -215,7 +213,7 @@ class Session:
 
     def completion_names(self) -> dict[str, str]:
         """Every name worth completing, mapped to what it is (`built-in`, `plan`, `object`, ...)."""
-        names = predicate_names(self.engine, self._builtins)
+        names = predicate_names(self.engine)
         if self._names is None:
             self._names = loaded_names(self.plan, self.world, self.trace)
         for name, kind in self._names.items():
@@ -247,31 +245,12 @@ def head_name(form: Term) -> str | None:
 
 # -- names for completion
 
-def predicate_names(engine, builtins: frozenset[str] = frozenset()) -> dict[str, str]:
-    """The callable predicates of `engine`, each with its kind: `control`, `trace`, `built-in`
-    (the names in `builtins`), `python` (registered by an extension), `clause` or `dynamic`."""
-    from reasoning import tracepreds
-    from reasoning.database import Database
-    from reasoning.symbols import AND, ARROW, CUT, OR
-
-    db = Database()
-    tracepreds.install(type("EngineLike", (), {"db": db}))
-    trace_names = {name.name for name, _ in db.preds}
-    names = {s.name: "control" for s in (AND, OR, ARROW, CUT)}
-    for (name, _), pred in engine.db.preds.items():
-        if not pred.defined or name.name.startswith("%"):
-            continue
-        if name.name in trace_names:
-            kind = "trace"
-        elif name.name in builtins:
-            kind = "built-in"
-        elif pred.fn is not None:
-            kind = "python"
-        else:
-            kind = "clause" if pred.clauses else "dynamic"
-        names.setdefault(name.name, kind)
-    for name in engine.db.variadic:
-        names.setdefault(name.name, "built-in" if name.name in builtins else "python")
+def predicate_names(engine) -> dict[str, str]:
+    """The callable predicates of `engine` by name, each with its kind (`control`, `trace`,
+    `built-in`, `python`, `clause` or `dynamic`)."""
+    names: dict[str, str] = {}
+    for predicate in engine.predicates():
+        names.setdefault(predicate.name, predicate.kind)
     return names
 
 
