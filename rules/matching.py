@@ -1,4 +1,4 @@
-"""Finding flaws in a projected trace and turning a rule's match into code replacements.
+"""Finding flaws in the trace of a plan run and turning a rule's match into code replacements.
 
 A flaw instance is one solution of the flaw's query. Under its bindings the rule's input-schema
 conjunctions are proved on the trace in order (the first solution of each, bindings carried on
@@ -9,12 +9,12 @@ path. Values of bindings are data: a `?x` inside recorded plan code stays the pl
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from reasoning import Engine
 from reasoning.unify import substitute
+from rpl.process import within
 from rpl.sexp import List, Symbol, Term, Var, to_text
 
 from rules.ruleset import Flaw, Rule, RuleSet
@@ -78,8 +78,7 @@ def _pose_within(engine: Engine, args: tuple) -> bool:
     pa, pb = _pose(a), _pose(b)
     if pa is None or pb is None or not isinstance(distance, (int, float)) or not isinstance(angle, (int, float)):
         raise ValueError("pose-within takes two (pose X Y YAW) terms and two numbers")
-    dyaw = math.remainder(pa[2] - pb[2], 2 * math.pi)
-    return math.hypot(pa[0] - pb[0], pa[1] - pb[1]) <= distance and abs(dyaw) <= angle
+    return within(pa, pb, distance, angle)
 
 
 def _pose(term: Term) -> tuple[float, float, float] | None:

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import tempfile
-from typing import Iterable, Mapping
+from typing import Callable, Iterable, Mapping
 
 from rpl.sexp import InputError
 
@@ -40,6 +41,24 @@ def positive(text: str) -> int:
     if n == 0:
         raise argparse.ArgumentTypeError("0 is not a positive number")
     return n
+
+
+def numbers(count: int | None = None, minimum: float | None = None) -> Callable[[str], tuple[float, ...]]:
+    """An option type: comma-separated finite numbers (`count` of them if given, each at least
+    `minimum` if given)."""
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            values = ()
+        if not values or (count is not None and len(values) != count) \
+                or not all(math.isfinite(v) for v in values):
+            want = f"{count} comma-separated numbers" if count else "comma-separated numbers"
+            raise argparse.ArgumentTypeError(f"expected {want}, not {text!r}")
+        if minimum is not None and min(values) < minimum:
+            raise argparse.ArgumentTypeError(f"values must be at least {minimum}, not {text!r}")
+        return values
+    return parse
 
 
 def check_outputs(inputs: Iterable[str | None], outputs: Mapping[str, str | None],

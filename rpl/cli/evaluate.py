@@ -26,31 +26,13 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable
 
 from rpl.cli import EXIT_OK, Parser, RunFailed, say
-from rpl.cli.arguments import check_outputs, positive, seed
+from rpl.cli.arguments import check_outputs, numbers, positive, seed
 from rpl.sexp import InputError
 
 if TYPE_CHECKING:
     from arplace.executors import ExecutorChoice
     from arplace.experiments.report import Result
     from arplace.model import Model
-
-
-def numbers(count: int | None = None, minimum: float | None = None):
-    """An option type: comma-separated finite numbers (`count` of them if given, each at least
-    `minimum` if given)."""
-    def parse(text: str) -> tuple[float, ...]:
-        try:
-            values = tuple(float(v) for v in text.split(","))
-        except ValueError:
-            values = ()
-        if not values or (count is not None and len(values) != count) \
-                or not all(math.isfinite(v) for v in values):
-            want = f"{count} comma-separated numbers" if count else "comma-separated numbers"
-            raise argparse.ArgumentTypeError(f"expected {want}, not {text!r}")
-        if minimum is not None and min(values) < minimum:
-            raise argparse.ArgumentTypeError(f"values must be at least {minimum}, not {text!r}")
-        return values
-    return parse
 
 
 def non_negative(text: str) -> float:

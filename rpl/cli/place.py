@@ -16,23 +16,8 @@ import time
 import warnings
 
 from rpl.cli import EXIT_OK, say
-from rpl.cli.arguments import check_outputs, positive
+from rpl.cli.arguments import check_outputs, numbers, positive
 from rpl.sexp import InputError
-
-
-def numbers(count: int):
-    """An option type: `count` comma-separated finite numbers."""
-    def parse(text: str) -> tuple[float, ...]:
-        import math
-
-        try:
-            values = tuple(float(v) for v in text.split(","))
-        except ValueError:
-            values = ()
-        if len(values) != count or not all(math.isfinite(v) for v in values):
-            raise argparse.ArgumentTypeError(f"expected {count} comma-separated numbers, not {text!r}")
-        return values
-    return parse
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
