@@ -50,11 +50,6 @@ register("projection", worldfile.TOP_LEVEL_FORMS, worldfile.check_files)
 register("reasoning", clause_check.TOP_LEVEL_FORMS, clause_check.check_files)
 
 
-def heads_of(owner: str) -> frozenset[Symbol]:
-    """The heads `owner` reads."""
-    return frozenset(f.head for f in FORMS.values() if f.owner == owner)
-
-
 def heads_not_of(owner: str) -> frozenset[Symbol]:
     """The heads other readers than `owner` take (for `owner` to skip)."""
     return frozenset(f.head for f in FORMS.values() if f.owner != owner)
