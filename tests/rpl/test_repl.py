@@ -145,11 +145,14 @@ def test_errors_print_one_line_and_return_to_the_prompt(env):
 
 def test_ctrl_c_stops_a_runaway_query(env, rules):
     child = spawn(env, "--rules", rules)
-    for runaway in ["(and (between 1 inf ?x) fail)",
-                    "(ancestor tom nobody)",  # left recursion: grows without end
-                    "(or (== ?x 1) (and (between 1 inf ?y) fail))"]:  # runs after an answer
+    for runaway, running in [("(and (between 1 inf ?x) fail)", None),
+                             ("(ancestor tom nobody)", None),  # left recursion: grows without end
+                             ("(or (== ?x 1) (and (between 1 inf ?y) fail))", "?x = 1")]:
         run_line(child, runaway)
-        time.sleep(0.5)
+        if running is None:
+            time.sleep(0.25)  # well into the search
+        else:
+            child.expect_exact(running)  # looking for the next answer from now on
         started = time.monotonic()
         child.send("\x03")
         child.expect_exact("% interrupted", timeout=10)

@@ -176,7 +176,10 @@ def test_byte_order_mark_is_skipped():
 
 # -- property tests ------------------------------------------------------------------------
 
-names = st.from_regex(r"[a-z][a-z0-9\-*+/<>=!_]{0,8}", fullmatch=True)
+LETTERS = "abcdefghijklmnopqrstuvwxyz"
+names = st.builds(str.__add__, st.sampled_from(LETTERS),
+                  st.text(alphabet=LETTERS + "0123456789-*+/<>=!_", max_size=8))
+"""Names as `[a-z][a-z0-9-*+/<>=!_]{0,8}` (built from characters: faster than from_regex)."""
 atoms = st.one_of(
     names.map(Symbol),
     st.text(max_size=6).map(Symbol),

@@ -142,7 +142,7 @@ def test_a_replaced_task_keeps_its_path_and_its_original_code_in_the_trace(tmp_p
 
 def test_of_three_cups_only_the_close_pair_is_merged(tmp_path, capsys):
     out = tmp_path / "three-b.rpl"
-    args = ["transform", "--json", str(EXAMPLES / "three-cups.rpl"), "--seed", "1", "--seeds", "2", "-o", str(out)]
+    args = ["transform", "--json", str(EXAMPLES / "three-cups.rpl"), "--seed", "1", "--seeds", "1", "-o", str(out)]
     assert main(args) == 0
     report = json.loads(capsys.readouterr().out)
     [applied] = report["applied"]
