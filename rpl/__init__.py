@@ -1,1 +1,1 @@
-"""RPL: a plan language for robot tasks, with a projection, reasoning and transformation toolchain."""
+"""RPL: a plan language for robot tasks, run in a simulation, reasoned about and transformed."""

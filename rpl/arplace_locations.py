@@ -170,7 +170,7 @@ class ARPlaceLocation:
     """Resolves pick-up locations to the best cell of their (merged) ARPlace.
 
     `model` is an `arplace.Model`; `samples` Monte Carlo samples per object. The random choices
-    are seeded from the world's seed and the location, so a projection is repeatable. Pick-up
+    are seeded from the world's seed and the location, so a run is repeatable. Pick-up
     locations whose objects lie outside the model's learned range are left to the next strategy.
     """
 

@@ -1,4 +1,4 @@
-"""Where task times come from: wall time on a robot, simulated seconds in projection."""
+"""Where task times come from: wall time on a robot, simulated seconds in the simulator."""
 
 from __future__ import annotations
 

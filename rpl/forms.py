@@ -395,7 +395,7 @@ def seq(interp: Evaluator, form: List, env: Env, task: Task | None):
 
 @special_form("(par FORM...)", (0, None), _body_shape)
 def par(interp: Evaluator, form: List, env: Env, task: Task | None):
-    """`(par FORM...)`: the branches in written order (projection has one timeline); the first
+    """`(par FORM...)`: the branches in written order (a run has one timeline); the first
     failure fails the par."""
     return (yield interp.body(form.rest(1), env, task))
 

@@ -23,9 +23,9 @@ class InMemoryProcessModules(ProcessModules):
     `outcomes` maps an action type (navigate, perceive, pick-up, put-down) to a list consumed
     in order: None succeeds, a string fails with that failure class. `durations` gives the
     simulated seconds each action takes. Every call is appended to `log`. Given a `trace`, the
-    robot's pose is recorded there as the fluent `(loc robot (pose X Y YAW))`, as a projection
-    records it; `arrival_error` (dx, dy, dyaw) is added to every navigation's goal. `spec` and
-    `seed` are the world map and seed the location strategies see (none, 0).
+    robot's pose is recorded there as the fluent `(loc robot (pose X Y YAW))`, as a run in the
+    simulation records it; `arrival_error` (dx, dy, dyaw) is added to every navigation's goal.
+    `spec` and `seed` are the world map and seed the location strategies see (none, 0).
     """
 
     DURATIONS = {"navigate": 10.0, "perceive": 1.0, "pick-up": 4.0, "put-down": 4.0}

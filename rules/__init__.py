@@ -22,7 +22,7 @@ toplevel.register("rules", {"def-flaw": "flaw", "def-tr-rule": "rule"}, _check.c
 
 
 def __getattr__(name: str):
-    """Load the planner's public names on first use (they import the projection)."""
+    """Load the planner's public names on first use (they import the simulator)."""
     import importlib
 
     homes = {"Planner": "rules.planner", "Result": "rules.planner", "RunSummary": "rules.planner",

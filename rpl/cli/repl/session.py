@@ -43,7 +43,7 @@ class SessionWorld:
 
 @dataclass
 class SessionRun:
-    """What one projection left for the session: its trace and how it went."""
+    """What one plan run left for the session: its trace and how it went."""
 
     trace: Any  # reasoning.Trace
     success: bool
