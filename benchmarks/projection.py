@@ -239,7 +239,7 @@ def seeds(plan_file: str, n: int) -> None:
             if run.result.success:
                 done += 1
             else:
-                failures.append(f"seed {seed}: {run.result.failure.kind}: {run.result.failure.message}")
+                failures.append(f"seed {seed}: {run.result.why_failed()}")
     print(f"  {os.path.relpath(plan_file, ROOT)}, seeds 0-{n - 1}: {done} of {n} done")
     for f in failures:
         print(f"    {f}")

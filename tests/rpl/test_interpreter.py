@@ -127,6 +127,7 @@ def test_handler_return_and_unhandled_class(run_text):
   (with-failure-handling ((grasp-failed ?e (return 1)))
     (fail my-failure "nope")))""")
     assert result.failure.kind == "my-failure" and result.failure.message == "nope"
+    assert result.why_failed() == "my-failure: nope"
 
 
 def test_first_matching_def_goal_in_file_order(run_text):
@@ -148,6 +149,7 @@ def test_no_matching_goal_at_run_time_is_a_plan_error():
     result = interpreter.run(args=[read("(fly)")])
     assert isinstance(result.error, PlanError) and not result.success
     assert str(result.error) == "t.rpl:1:27: no def-goal matches (achieve (fly))"
+    assert result.why_failed() == "plan error: no def-goal matches (achieve (fly))"
     assert interpreter.tree.roots[0].status == "failed"
 
 
