@@ -22,7 +22,7 @@ from rpl.tasks import Task, TaskTree
 
 Env = dict[Var, Any]
 """Variable bindings: the lexical environment plan code runs in."""
-Step = Generator[Any, Any, Any]
+Computation = Generator[Any, Any, Any]
 """A computation the interpreter drives: it yields the sub-computations whose values it needs."""
 
 
@@ -37,28 +37,28 @@ class Evaluator(Protocol):
         """The form to run and the original form (None unless the task's code is replaced)."""
 
     def run_task(self, kind: str, goal: Term, code: Term, label: Term, parent: Task | None,
-                 body: Callable[[Task], Any], original: Term | None = None) -> Step:
+                 body: Callable[[Task], Any], original: Term | None = None) -> Computation:
         """Run `body` as a new task under `parent`."""
 
     def goal_for(self, pattern: Term) -> tuple[Term, Env] | None:
         """The body of the first def-goal matching `pattern`, and the bindings of the match."""
 
-    def body(self, forms: Term, env: Env, task: Task | None) -> Step:
+    def body(self, forms: Term, env: Env, task: Task | None) -> Computation:
         """Run `forms` in order; the value of the last."""
 
-    def execute(self, form: Term, env: Env, task: Task | None) -> Step:
+    def execute(self, form: Term, env: Env, task: Task | None) -> Computation:
         """Run a statement."""
 
-    def evaluate(self, form: Term, env: Env, task: Task | None) -> Step:
+    def evaluate(self, form: Term, env: Env, task: Task | None) -> Computation:
         """The value of an expression."""
 
-    def data(self, form: Term, env: Env, task: Task | None) -> Step:
+    def data(self, form: Term, env: Env, task: Task | None) -> Computation:
         """`form` as data: variables replaced by their values, designators built."""
 
-    def designator(self, form: List, env: Env, task: Task | None, kind: str | None = None) -> Step:
+    def designator(self, form: List, env: Env, task: Task | None, kind: str | None = None) -> Computation:
         """The designator a designator form describes."""
 
-    def designator_arg(self, form: Term, env: Env, task: Task | None, kind: str) -> Step:
+    def designator_arg(self, form: Term, env: Env, task: Task | None, kind: str) -> Computation:
         """A `kind` designator written in place or held by a variable."""
 
     def resolve(self, location: Designator, task: Task) -> Resolution:

@@ -16,7 +16,7 @@ from typing import Any, Callable, Mapping, Sequence
 from reasoning.unify import match
 from rpl.designators import Designator, is_designator_form, to_term
 from rpl.failures import PlanError, PlanFailure
-from rpl.forms import FORMS, Env, Retry, Return, Step
+from rpl.forms import FORMS, Computation, Env, Retry, Return
 from rpl.locations import ExplicitPose, LocationResolver, Resolution, ResolverChain
 from rpl.process import ProcessModules, numbers, pose_term
 from rpl.program import PlanDef, Program
@@ -56,9 +56,9 @@ class RunResult:
         return "" if self.success else "a top-level task did not finish"
 
 
-def drive(root: Step) -> Any:
+def drive(root: Computation) -> Any:
     """Run generator `root` and the generators it yields, on an explicit stack; its value."""
-    stack: list[Step] = [root]
+    stack: list[Computation] = [root]
     value: Any = None
     error: BaseException | None = None
     while True:
@@ -139,7 +139,7 @@ class Interpreter:
             result.error = error
         return result
 
-    def _main(self, definition: PlanDef, args: Sequence[Any]) -> Step:
+    def _main(self, definition: PlanDef, args: Sequence[Any]) -> Computation:
         values = []
         for arg in args:
             values.append((yield self.evaluate(arg, {}, None)))
@@ -158,7 +158,7 @@ class Interpreter:
         return replacement, form
 
     def run_task(self, kind: str, goal: Term, code: Term, label: Term, parent: Task | None,
-                 body: Callable[[Task], Any], original: Term | None = None) -> Step:
+                 body: Callable[[Task], Any], original: Term | None = None) -> Computation:
         """Run `body` as a new task under `parent`, recording its statuses and outcome.
 
         `body(task)` returns the task's value, or a generator that computes it; `original` is
@@ -188,7 +188,7 @@ class Interpreter:
         self.tree.finish(task, result=value)
         return value
 
-    def call_plan(self, definition: PlanDef, args: list[Any], code: Term, parent: Task | None) -> Step:
+    def call_plan(self, definition: PlanDef, args: list[Any], code: Term, parent: Task | None) -> Computation:
         """Run a def-plan with its parameters bound to `args`."""
         env = dict(zip(definition.params, args))
         goal = List((definition.name, *map(to_term, args)))
@@ -206,14 +206,14 @@ class Interpreter:
 
     # -- evaluation ----------------------------------------------------------------------
 
-    def body(self, forms: Term, env: Env, task: Task | None) -> Step:
+    def body(self, forms: Term, env: Env, task: Task | None) -> Computation:
         """Run `forms` in order; the value of the last."""
         value: Any = NIL
         for form in forms:
             value = yield self.execute(form, env, task)
         return value
 
-    def execute(self, form: Term, env: Env, task: Task | None) -> Step:
+    def execute(self, form: Term, env: Env, task: Task | None) -> Computation:
         """Run a statement."""
         if isinstance(form, List) and form is not NIL and not is_designator_form(form):
             head = form[0]
@@ -229,7 +229,7 @@ class Interpreter:
             raise PlanError(f"unknown form '{to_text(head)}'", form.span)
         return (yield self.evaluate(form, env, task))
 
-    def evaluate(self, form: Term, env: Env, task: Task | None) -> Step:
+    def evaluate(self, form: Term, env: Env, task: Task | None) -> Computation:
         """The value of an expression: a variable, a designator, a form, or data."""
         if isinstance(form, Var):
             return self.lookup(form, env, None)
@@ -241,7 +241,7 @@ class Interpreter:
             return (yield self.data(form, env, task))
         return form
 
-    def data(self, form: Term, env: Env, task: Task | None) -> Step:
+    def data(self, form: Term, env: Env, task: Task | None) -> Computation:
         """`form` as data: variables replaced by their values, designators built."""
         if isinstance(form, Var):
             return self.lookup(form, env, None)
@@ -263,7 +263,7 @@ class Interpreter:
         except KeyError:
             raise PlanError(f"unbound variable {to_text(var)}", span) from None
 
-    def designator(self, form: List, env: Env, task: Task | None, kind: str | None = None) -> Step:
+    def designator(self, form: List, env: Env, task: Task | None, kind: str | None = None) -> Computation:
         """The designator `(a|an|the KIND PROPERTY...)` describes, in `env`."""
         if kind is not None and form[1] is not Symbol(kind):
             raise PlanError(f"expected a {kind} designator, found {to_text(form)}", form.span)
@@ -287,7 +287,7 @@ class Interpreter:
             return self.locations.setdefault(designator.description(), designator)
         return designator
 
-    def designator_arg(self, form: Term, env: Env, task: Task | None, kind: str) -> Step:
+    def designator_arg(self, form: Term, env: Env, task: Task | None, kind: str) -> Computation:
         """A `kind` designator written in place or held by a variable."""
         value = yield self.evaluate(form, env, task)
         if not (isinstance(value, Designator) and value.kind is Symbol(kind)):
