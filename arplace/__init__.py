@@ -27,17 +27,17 @@ import importlib
 from typing import Any
 
 _EXPORTS = {
-    "Dataset": "arplace.dataset", "acquire": "arplace.acquire", "load_dataset": "arplace.acquire",
-    "AcquisitionError": "arplace.acquire", "TrialGrid": "arplace.grid",
-    "synthetic_dataset": "arplace.synthetic",
-    "learn": "arplace.learn", "LearnParams": "arplace.learn", "dataset_hash": "arplace.learn",
-    "SVMParams": "arplace.svm", "LandmarkParams": "arplace.landmarks",
-    "learning_curve": "arplace.accuracy", "LearningCurve": "arplace.accuracy",
-    "LearnReport": "arplace.report", "ArmReport": "arplace.report",
-    "Model": "arplace.model", "ArmModel": "arplace.model",
-    "save_model": "arplace.modelfile", "load_model": "arplace.modelfile",
-    "ARPlace": "arplace.place", "CostMap": "arplace.place", "merge": "arplace.place",
-    "union": "arplace.place", "with_cost": "arplace.place", "text_map": "arplace.textmap",
+    "Dataset": "arplace.acquisition.dataset", "acquire": "arplace.acquisition.acquire", "load_dataset": "arplace.acquisition.acquire",
+    "AcquisitionError": "arplace.acquisition.acquire", "TrialGrid": "arplace.acquisition.grid",
+    "synthetic_dataset": "arplace.acquisition.synthetic",
+    "learn": "arplace.learning.learn", "LearnParams": "arplace.learning.learn", "dataset_hash": "arplace.learning.learn",
+    "SVMParams": "arplace.learning.svm", "LandmarkParams": "arplace.learning.landmarks",
+    "learning_curve": "arplace.learning.accuracy", "LearningCurve": "arplace.learning.accuracy",
+    "LearnReport": "arplace.online.learning_report", "ArmReport": "arplace.online.learning_report",
+    "Model": "arplace.online.model", "ArmModel": "arplace.online.model",
+    "save_model": "arplace.online.modelfile", "load_model": "arplace.online.modelfile",
+    "ARPlace": "arplace.online.place", "CostMap": "arplace.online.place", "merge": "arplace.online.place",
+    "union": "arplace.online.place", "with_cost": "arplace.online.place", "text_map": "arplace.textmap",
     "ExtrapolationWarning": "arplace.errors", "EmptyRegionError": "arplace.errors",
     "ModelFileError": "arplace.errors",
 }

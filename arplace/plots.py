@@ -19,11 +19,11 @@ import os
 
 import numpy as np
 
-from arplace.accuracy import LearningCurve
-from arplace.dataset import Dataset
+from arplace.learning.accuracy import LearningCurve
+from arplace.acquisition.dataset import Dataset
 from arplace.files import atomic_path
-from arplace.model import ArmModel
-from arplace.place import ARPlace
+from arplace.online.model import ArmModel
+from arplace.online.place import ARPlace
 
 MUG_RADIUS = 0.04
 HANDLE = 0.07

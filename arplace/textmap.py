@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from arplace.place import ARPlace
+from arplace.online.place import ARPlace
 
 
 def symbol(p: float) -> str:

@@ -19,7 +19,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 import numpy as np  # noqa: E402
 
-from arplace.acquire import TrialGrid, acquire, check_prefilter, load_dataset  # noqa: E402
+from arplace.acquisition.acquire import TrialGrid, acquire, check_prefilter, load_dataset  # noqa: E402
 
 CODES = {"": "#", "collision": "C", "unreachable": ".", "blocked": "b", "missed": "m",
          "slipped": "s", "too-close": "T"}

@@ -1,7 +1,7 @@
 """Benchmark of the on-line ARPlace computation: one ARPlace of 100 samples, one boundary.
 
 Run as `python3 benchmarks/arplace.py [--model M] [--runs N]`; prints medians. Without --model it
-learns a model from the synthetic acquisition (`arplace.synthetic`, a few seconds). The baseline,
+learns a model from the synthetic acquisition (`arplace.acquisition.synthetic`, a few seconds). The baseline,
 measured in the same run, is the same ARPlace with the histogram counted by a point-in-polygon
 test of every cell centre against every boundary (matplotlib.path, the rasteriser's reference).
 The paper's example belief: (Δx, y, Δψ) = (0.2, 0, 1.5), σ 0.03 m, 0.03 m, 0.30 rad; σ_rob 0.05 m.
@@ -19,10 +19,10 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 import numpy as np  # noqa: E402
 
-from arplace import montecarlo  # noqa: E402
-from arplace.learn import learn  # noqa: E402
-from arplace.modelfile import load_model  # noqa: E402
-from arplace.synthetic import synthetic_dataset  # noqa: E402
+from arplace.online import model as online_model  # noqa: E402
+from arplace.learning.learn import learn  # noqa: E402
+from arplace.online.modelfile import load_model  # noqa: E402
+from arplace.acquisition.synthetic import synthetic_dataset  # noqa: E402
 
 OBJ_MEAN = (0.2, 0.0, 1.5)
 OBJ_COV = np.diag([0.03 ** 2, 0.03 ** 2, 0.30 ** 2])
@@ -87,12 +87,12 @@ def main(argv: list[str] | None = None) -> int:
 
 def _baseline_place(model, arm: str):
     """The benchmark's ARPlace with the baseline histogram."""
-    original = montecarlo.rasterise
-    montecarlo.rasterise = point_in_polygon_counts
+    original = online_model.rasterise
+    online_model.rasterise = point_in_polygon_counts
     try:
         return model.arplace(OBJ_MEAN, OBJ_COV, ROB_COV, samples=100, seed=0, arm=arm)
     finally:
-        montecarlo.rasterise = original
+        online_model.rasterise = original
 
 
 if __name__ == "__main__":

@@ -29,8 +29,8 @@ from rpl.process import ProcessModules
 if TYPE_CHECKING:
     import numpy as np
 
-    from arplace.model import Model
-    from arplace.place import ARPlace
+    from arplace.online.model import Model
+    from arplace.online.place import ARPlace
     from projection.locations import Edge
     from projection.specs import WorldSpec
 
@@ -112,7 +112,7 @@ def merged_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], se
     import numpy as np
 
     from arplace.errors import ExtrapolationWarning
-    from arplace.place import merge
+    from arplace.online.place import merge
 
     rob_std = spec.noise.loc_std
     rob_cov = np.diag([rob_std[0] ** 2, rob_std[1] ** 2])
@@ -202,7 +202,7 @@ class ARPlaceLocation:
 
 def default_strategy(model_path: str | None = None) -> ARPlaceLocation:
     """ARPlace with the model at `model_path` (default: the model shipped with the package)."""
-    from arplace.modelfile import load_model
+    from arplace.online.modelfile import load_model
 
     return ARPlaceLocation(load_model(model_path))
 

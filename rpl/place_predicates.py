@@ -27,8 +27,8 @@ from rpl.process import numbers, pose_term
 from rpl.sexp import NIL, List, Symbol, Term, to_text
 
 if TYPE_CHECKING:
-    from arplace.model import Model
-    from arplace.place import ARPlace
+    from arplace.online.model import Model
+    from arplace.online.place import ARPlace
     from projection.specs import WorldSpec
     from reasoning.engine import Engine
 

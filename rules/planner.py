@@ -148,7 +148,7 @@ class WorldProjector:
 
     def places(self, trace: "Trace") -> PlaceReasoner:
         """The ARPlace predicates for a trace of this world."""
-        from arplace.modelfile import load_model
+        from arplace.online.modelfile import load_model
 
         def model():
             if self._model is None:

@@ -30,9 +30,9 @@ from rpl.cli.arguments import check_outputs, positive, seed
 from rpl.sexp import InputError
 
 if TYPE_CHECKING:
-    from arplace.executors import ExecutorChoice
-    from arplace.experiments.report import Result
-    from arplace.model import Model
+    from arplace.acquisition.executors import ExecutorChoice
+    from rpl.evaluation.results import Result
+    from arplace.online.model import Model
 
 
 def numbers(count: int | None = None, minimum: float | None = None):
@@ -68,7 +68,7 @@ def non_negative(text: str) -> float:
 
 
 def _grasp_belief(parser: argparse.ArgumentParser) -> None:
-    from_module = ("reperceived", "true", "decision")   # arplace.experiments.decisions.GRASP_BELIEFS
+    from_module = ("reperceived", "true", "decision")   # rpl.evaluation.decisions.GRASP_BELIEFS
     parser.add_argument("--grasp-belief", choices=from_module, default="reperceived",
                         help="what the robot believes when it plans the grasp: it looks again "
                              "from where it stands (default), knows the true poses, or keeps "
@@ -87,7 +87,7 @@ def robustness_arguments(parser: argparse.ArgumentParser) -> None:
 def run_robustness(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
                    command: str) -> Result:
     """ARPLACE against FIXED."""
-    from arplace.experiments.robustness import run_robustness as run
+    from rpl.evaluation.robustness import run_robustness as run
 
     return run(model, args.trials, sigmas=args.sigmas, seed=args.seed, choice=choice,
                grasp_belief=args.grasp_belief, command=command)
@@ -95,7 +95,7 @@ def run_robustness(args: argparse.Namespace, model: Model, choice: ExecutorChoic
 
 def robustness_pictures(result: Result) -> dict[str, Callable[[str], None]]:
     """Figure 19."""
-    from arplace.experiments.figures import plot_robustness
+    from rpl.evaluation.figures import plot_robustness
 
     return {"robustness.png": lambda p: plot_robustness(result, p)}
 
@@ -118,7 +118,7 @@ def accuracy_arguments(parser: argparse.ArgumentParser) -> None:
 def run_accuracy(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
                  command: str) -> Result:
     """The learning curve."""
-    from arplace.experiments.accuracy_curve import run_accuracy as run
+    from rpl.evaluation.accuracy_curve import run_accuracy as run
 
     sizes = None if args.sizes is None else [int(s) for s in args.sizes]
     return run(model, tuple(args.object), args.arm, train=args.train, test=args.test,
@@ -127,7 +127,7 @@ def run_accuracy(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
 
 def accuracy_pictures(result: Result) -> dict[str, Callable[[str], None]]:
     """Figure 18."""
-    from arplace.experiments.figures import plot_accuracy_curve
+    from rpl.evaluation.figures import plot_accuracy_curve
 
     return {"accuracy.png": lambda p: plot_accuracy_curve(result, p)}
 
@@ -149,8 +149,8 @@ def calibration_arguments(parser: argparse.ArgumentParser) -> None:
 def run_calibration(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
                     command: str) -> Result:
     """The reliability table."""
-    from arplace.experiments.calibration import run_calibration as run
-    from arplace.experiments.decisions import Uncertainty
+    from rpl.evaluation.calibration import run_calibration as run
+    from rpl.evaluation.decisions import Uncertainty
 
     return run(model, args.poses, args.trials_per_pose,
                uncertainty=Uncertainty(tuple(args.obj_sigma), args.rob_sigma), seed=args.seed,
@@ -159,7 +159,7 @@ def run_calibration(args: argparse.Namespace, model: Model, choice: ExecutorChoi
 
 def calibration_pictures(result: Result) -> dict[str, Callable[[str], None]]:
     """The reliability diagram."""
-    from arplace.experiments.figures import plot_reliability
+    from rpl.evaluation.figures import plot_reliability
 
     return {"calibration.png": lambda p: plot_reliability(result, p)}
 
@@ -193,8 +193,8 @@ def run_plan_ab(args: argparse.Namespace, model: Model, choice: ExecutorChoice, 
     """Plan A and Plan B over the distances."""
     import time
 
-    from arplace.experiments.report import RunInfo, model_info
-    from rules.plan_ab import PlanABResult, distances, evaluate, paired_test
+    from rpl.evaluation.results import RunInfo, model_info
+    from rpl.evaluation.plan_ab import PlanABResult, distances, evaluate, paired_test
 
     started = time.perf_counter()
     rows = evaluate(args.plan_file, distances(args.distances), args.handles,
@@ -207,7 +207,7 @@ def run_plan_ab(args: argparse.Namespace, model: Model, choice: ExecutorChoice, 
 
 def plan_ab_pictures(result) -> dict[str, Callable[[str], None]]:
     """Durations against distance, the merged probability on a second axis."""
-    from rules.plan_ab import plot
+    from rpl.evaluation.plan_ab import plot
 
     return {"plan-ab.png": lambda p: plot(result.rows, p)}
 
@@ -223,8 +223,8 @@ def run_least_commitment(args: argparse.Namespace, model: Model, choice: Executo
     """Project the plan and draw each decision's ARPlace into --out."""
     import time
 
-    from arplace.experiments.report import RunInfo, model_info
-    from rpl.least_commitment import LeastCommitmentResult, run
+    from rpl.evaluation.results import RunInfo, model_info
+    from rpl.evaluation.least_commitment import LeastCommitmentResult, run
 
     started = time.perf_counter()
     found, trace = run(args.plan_file, args.seed, args.out, getattr(args, "model", None))
@@ -342,10 +342,10 @@ def assemble_report(folder: str) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run one experiment, print it, write --out."""
-    from arplace.executors import ExecutorChoice
-    from arplace.experiments.report import plain, write_outputs
-    from arplace.experiments.trials import ExperimentError
-    from arplace.modelfile import load_model
+    from arplace.acquisition.executors import ExecutorChoice
+    from rpl.evaluation.results import plain, write_outputs
+    from rpl.evaluation.physical_trials import ExperimentError
+    from arplace.online.modelfile import load_model
 
     experiment = EXPERIMENTS[args.experiment]
     _check_out(args, [f"{args.experiment}.png"])

@@ -63,10 +63,10 @@ def span(text: str) -> tuple[float, float]:
 
 def run(args: argparse.Namespace) -> int:
     """Acquire, learn, save, report."""
-    from arplace.acquire import AcquisitionError, acquire, load_dataset
-    from arplace.grid import TrialGrid, parse_size
-    from arplace.learn import learn
-    from arplace.modelfile import save_model
+    from arplace.acquisition.acquire import AcquisitionError, acquire, load_dataset
+    from arplace.acquisition.grid import TrialGrid, parse_size
+    from arplace.learning.learn import learn
+    from arplace.online.modelfile import save_model
 
     check_outputs([args.db], {"-o": args.out}, {"-o": ".npz"})
     if args.plots and os.path.exists(args.plots) and not os.path.isdir(args.plots):

@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     import scipy.ndimage  # noqa: F401 (imported before the clock starts: its import is not the ARPlace's time)
 
     from arplace.errors import ExtrapolationWarning
-    from arplace.modelfile import load_model
+    from arplace.online.modelfile import load_model
     from arplace.textmap import text_map
 
     check_outputs([args.model], {"--png": args.png}, {"--png": ".png"})

@@ -129,7 +129,7 @@ class Session:
     def model(self):
         """The ARPlace model (the shipped one), loaded on first use."""
         if self._model is None:
-            from arplace.modelfile import load_model
+            from arplace.online.modelfile import load_model
 
             self._model = load_model()
         return self._model

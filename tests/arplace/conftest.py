@@ -12,9 +12,9 @@ import functools
 import numpy as np
 import pytest
 
-from arplace.landmarks import LandmarkParams
-from arplace.learn import LearnParams, learn
-from arplace.synthetic import synthetic_dataset
+from arplace.learning.landmarks import LandmarkParams
+from arplace.learning.learn import LearnParams, learn
+from arplace.acquisition.synthetic import synthetic_dataset
 
 FAST = LearnParams(landmarks=LandmarkParams(resolution=4, max_sweeps=3), contour_step=0.02)
 """Learning settings for tests: coarse landmark positions, few sweeps, a coarse contour grid."""

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from arplace.accuracy import cross_validated, learning_curve
+from arplace.learning.accuracy import cross_validated, learning_curve
 
 
 def test_cross_validation_predicts_every_trial_out_of_fold(datasets):

@@ -9,13 +9,13 @@ import time
 import numpy as np
 import pytest
 
-from arplace.acquire import acquire, check_prefilter, load_dataset
-from arplace.executors import progress_bar
-from arplace.grid import TrialGrid, check_arms, object_pose_problem, parse_size, plan_cells
-from arplace.cells import Cell, TrialConditions, evaluate_cell
-from arplace.dataset import Dataset
-from arplace.prefilter import prefilter_reason, too_close
-from arplace.store import TrialStore
+from arplace.acquisition.acquire import acquire, check_prefilter, load_dataset
+from arplace.acquisition.executors import progress_bar
+from arplace.acquisition.grid import TrialGrid, check_arms, object_pose_problem, parse_size, plan_cells
+from arplace.acquisition.cells import Cell, TrialConditions, evaluate_cell
+from arplace.acquisition.dataset import Dataset
+from arplace.acquisition.prefilter import prefilter_reason, too_close
+from arplace.acquisition.store import TrialStore
 from rpl.sexp import InputError
 
 # Two object poses x 6 x 3 bases: far (-1.25, -1.05), middle, FIXED (-0.45, 0.45), too close (-0.25).

@@ -9,22 +9,29 @@ import time
 
 import pytest
 
-from arplace.acquire import TrialGrid, acquire
-from arplace.store import TrialStore
+from arplace.acquisition.acquire import TrialGrid, acquire
+from arplace.acquisition.store import TrialStore
 
 # 16 cells around the FIXED offset: nearly all run (and succeed), about 0.2 s each.
 GRID = TrialGrid(poses=(1, 1), bases=(4, 4), dx_obj=(0.15, 0.15), dpsi_obj=(0.0, 0.0),
                  dx_rob=(-0.65, -0.4), dy_rob=(0.15, 0.6))
 CELLS = 16
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+"""The repository, whose code the acquisition script runs (not an installed copy)."""
 
 SCRIPT = """
 import sys
-from arplace.acquire import TrialGrid, acquire
+from arplace.acquisition.acquire import TrialGrid, acquire
 grid = TrialGrid(poses=(1, 1), bases=(4, 4), dx_obj=(0.15, 0.15), dpsi_obj=(0.0, 0.0),
                  dx_rob=(-0.65, -0.4), dy_rob=(0.15, 0.6))
 if __name__ == "__main__":
     acquire(grid, "right", db=sys.argv[1], workers=1)
 """
+
+
+def _env():
+    """The environment of a script that imports this repository's code."""
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([ROOT, os.environ.get("PYTHONPATH", "")])}
 
 
 def _count(db):
@@ -48,7 +55,7 @@ def _start_and_stop(tmp_path, db, sig):
     script = tmp_path / "acquire_script.py"
     script.write_text(SCRIPT)
     proc = subprocess.Popen([sys.executable, str(script), db], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, start_new_session=True)
+                            stderr=subprocess.PIPE, start_new_session=True, env=_env())
     deadline = time.monotonic() + 40
     try:
         while _count(db) < 2:
@@ -94,7 +101,7 @@ def test_a_progress_bar_on_a_terminal(tmp_path):
     script.write_text(SCRIPT.replace("bases=(4, 4)", "bases=(1, 4)").replace(
         "dx_rob=(-0.65, -0.4)", "dx_rob=(-0.25, -0.25)"))
     child = pexpect.spawn(sys.executable, [str(script), str(tmp_path / "bar.sqlite")],
-                          timeout=40, encoding="utf-8")
+                          timeout=40, encoding="utf-8", env=_env())
     child.expect(r"acquisition: 100%.*4/4")
     child.expect(pexpect.EOF)
     child.close()

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from arplace.boundary import centroid, signed_area, success_boundary
+from arplace.learning.boundary import centroid, signed_area, success_boundary
 from arplace.errors import EmptyRegionError
-from arplace.svm import fit_classifier
+from arplace.learning.svm import fit_classifier
 
 RECT = (-1.15, -0.25, -0.75, 1.25)
 

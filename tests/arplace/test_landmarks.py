@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from arplace.landmarks import LandmarkParams, pdm_cost, place_landmarks, resample
+from arplace.learning.landmarks import LandmarkParams, pdm_cost, place_landmarks, resample
 
 T = np.linspace(0.0, 2 * np.pi, 240, endpoint=False)
 BLOB = np.column_stack([(1 + 0.3 * np.cos(2 * T) + 0.15 * np.sin(3 * T)) * np.cos(T) * 0.3,

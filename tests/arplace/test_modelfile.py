@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from tests.arplace.conftest import PAPER_OBJ_COV, PAPER_ROB_COV
 
-from arplace import modelfile
+from arplace.online import modelfile
 from arplace.errors import ModelFileError
-from arplace.learn import dataset_hash
-from arplace.modelfile import FORMAT_VERSION, load_model, save_model
+from arplace.learning.learn import dataset_hash
+from arplace.online.modelfile import FORMAT_VERSION, load_model, save_model
 
 
 def test_round_trip_keeps_everything(model, datasets, tmp_path):
@@ -128,7 +128,7 @@ def test_the_default_model(model, tmp_path, monkeypatch):
 
 
 def test_arm_names_must_be_storable(model, tmp_path):
-    from arplace.model import Model
+    from arplace.online.model import Model
 
     bad = Model({"right/x": model.arm("right")})
     with pytest.raises(ValueError, match="cannot be stored"):

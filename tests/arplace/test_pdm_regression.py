@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from arplace.pdm import PointDistributionModel, from_rows, to_columns
-from arplace.regression import FEATURES, QuadraticRegression, features
+from arplace.online.pdm import PointDistributionModel, from_rows, to_columns
+from arplace.online.regression import FEATURES, QuadraticRegression, features
 
 
 def random_landmarks(seed=0, n=12, m=20):

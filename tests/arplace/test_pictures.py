@@ -5,8 +5,8 @@ import pytest
 from tests.arplace.conftest import PAPER_OBJ_COV, PAPER_ROB_COV
 
 from arplace import plots
-from arplace.accuracy import learning_curve
-from arplace.place import merge, union
+from arplace.learning.accuracy import learning_curve
+from arplace.online.place import merge, union
 from arplace.textmap import symbol, text_map
 
 PNG = b"\x89PNG\r\n\x1a\n"

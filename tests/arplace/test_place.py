@@ -9,8 +9,8 @@ from tests.arplace.conftest import PAPER_OBJ_COV, PAPER_ROB_COV
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from arplace.place import ARPlace, depth_inside, merge, union, with_cost
-from arplace.raster import centres
+from arplace.online.place import ARPlace, depth_inside, merge, union, with_cost
+from arplace.online.raster import centres
 from projection.locations import Edge, object_features
 from projection.specs import TableSpec
 

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from matplotlib.path import Path
 
-from arplace.raster import centres, lattice, rasterise
+from arplace.online.raster import centres, lattice, rasterise
 
 
 def reference(polygons, xs, ys, weights=None):

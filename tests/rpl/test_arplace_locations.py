@@ -38,7 +38,7 @@ def plan_a():
 
 
 def engine_for(trace, spec, threshold=0.85):
-    from arplace.modelfile import load_model
+    from arplace.online.modelfile import load_model
 
     engine = Engine()
     engine.use_trace(trace)

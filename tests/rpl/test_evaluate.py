@@ -85,7 +85,7 @@ def test_the_command_line_reproduces_the_arguments():
 
 
 def test_grasp_beliefs_match_the_experiments():
-    from arplace.experiments.decisions import GRASP_BELIEFS
+    from rpl.evaluation.decisions import GRASP_BELIEFS
 
     parser = build_parser()
     for name in ("robustness", "calibration"):

@@ -6,15 +6,15 @@ import json
 
 import pytest
 
-from arplace.modelfile import load_model, save_model
+from arplace.online.modelfile import load_model, save_model
 from rpl.cli import main
 from tests.arplace.conftest import FAST
 
 
 @pytest.fixture(scope="module")
 def model_file(tmp_path_factory):
-    from arplace.learn import learn
-    from arplace.synthetic import synthetic_dataset
+    from arplace.learning.learn import learn
+    from arplace.acquisition.synthetic import synthetic_dataset
 
     path = tmp_path_factory.mktemp("model") / "synthetic.npz"
     save_model(learn(synthetic_dataset("right"), synthetic_dataset("left"), params=FAST), path)

@@ -155,7 +155,7 @@ def test_of_three_cups_only_the_close_pair_is_merged(tmp_path, capsys):
 
 def test_a_flaw_whose_tasks_did_not_all_run_on_one_seed_is_matched_on_another():
     from rpl.program import load_program
-    from rules import plan_ab
+    from rpl.evaluation import plan_ab
     from rules.planner import WorldProjector
 
     # cups 10 cm apart, handles facing the robot: on seed 0 cup-1 hides cup-2 from the camera,

@@ -88,7 +88,7 @@ def draw(trace: "Trace", spec, decision: Decision, path: str, model_path: str | 
     """The ARPlace of the decision's location with the beliefs of its time, as a picture."""
     import dataclasses
 
-    from arplace.modelfile import load_model
+    from arplace.online.modelfile import load_model
     from arplace.plots import plot_arplace
     from rpl.arplace_locations import PickUp, merged_place
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Protocol, Sequence
 
 from arplace.files import atomic_path
-from arplace.model import Model
+from arplace.online.model import Model
 
 
 @dataclass(frozen=True)

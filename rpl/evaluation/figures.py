@@ -19,9 +19,9 @@ import numpy as np
 from arplace.plots import new_figure, save_figure
 
 if TYPE_CHECKING:
-    from arplace.experiments.accuracy_curve import AccuracyResult
-    from arplace.experiments.calibration import CalibrationResult
-    from arplace.experiments.robustness import RobustnessResult
+    from rpl.evaluation.accuracy_curve import AccuracyResult
+    from rpl.evaluation.calibration import CalibrationResult
+    from rpl.evaluation.robustness import RobustnessResult
 
 COLOURS = {"arplace": "#2e7d32", "fixed": "#9e9e9e"}
 TITLES = {"object": "object uncertainty σ_obj (σ_rob 0.05)",
@@ -30,7 +30,7 @@ TITLES = {"object": "object uncertainty σ_obj (σ_rob 0.05)",
 
 def plot_robustness(result: RobustnessResult, path: str | os.PathLike) -> None:
     """Success ratios of ARPLACE and FIXED per σ in three panels, χ² p-values above (figure 19)."""
-    from arplace.experiments.report import p_text
+    from rpl.evaluation.results import p_text
 
     panels = list(dict.fromkeys(r.vary for r in result.rows))
     fig = new_figure(len(panels), 1, (4.2, 3.6))

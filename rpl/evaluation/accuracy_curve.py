@@ -3,7 +3,7 @@
 For one object pose (by default the paper's example, Δx_obj 0.2 m, Δψ_obj 1.5 rad, right arm),
 a pool of random training base positions and a separate test set of random positions (the
 paper's 150) are drawn uniformly in the model's base rectangle for the arm, and labelled through
-the acquisition's own machinery (`arplace.acquire.run_cells`: the pre-filters, then a physics
+the acquisition's own machinery (`arplace.acquisition.acquire.run_cells`: the pre-filters, then a physics
 trial; a pre-filtered position is a failure without a trial).
 
 Then, for each training-set size, `repeats` random training sets:
@@ -26,13 +26,13 @@ from typing import Sequence
 
 import numpy as np
 
-from arplace.cells import Cell, CellResult, TrialConditions
-from arplace.executors import ExecutorChoice
-from arplace.experiments.report import RunInfo, markdown_table, merged, model_info, number
-from arplace.executors import progress_bar
-from arplace.experiments.trials import trial_rng
-from arplace.model import Model
-from arplace.svm import SVMParams, fit_classifier
+from arplace.acquisition.cells import Cell, CellResult, TrialConditions
+from arplace.acquisition.executors import ExecutorChoice
+from rpl.evaluation.results import RunInfo, markdown_table, merged, model_info, number
+from arplace.acquisition.executors import progress_bar
+from rpl.evaluation.physical_trials import trial_rng
+from arplace.online.model import Model
+from arplace.learning.svm import SVMParams, fit_classifier
 
 EXPERIMENT = "accuracy"
 """The experiment's name in seeds and file names."""
@@ -160,8 +160,8 @@ def label_positions(arm: str, pose: tuple[float, float], bases: np.ndarray,
                     choice: ExecutorChoice, progress: bool | None = None
                     ) -> tuple[np.ndarray, np.ndarray]:
     """(success, prefiltered) of each base for the object pose, as acquisition labels them."""
-    from arplace.acquire import run_cells
-    from arplace.store import key_value
+    from arplace.acquisition.acquire import run_cells
+    from arplace.acquisition.store import key_value
 
     obj = (key_value(pose[0]), key_value(pose[1]))
     cells = [Cell(arm, 0, j, obj, (key_value(x), key_value(y))) for j, (x, y) in enumerate(bases)]
@@ -227,7 +227,7 @@ def run_accuracy(model: Model, pose: tuple[float, float] = PAPER_POSE, arm: str 
                  choice: ExecutorChoice = ExecutorChoice(), progress: bool | None = None,
                  command: str = "") -> AccuracyResult:
     """Label the random positions, then compute both curves."""
-    from arplace.grid import object_pose_problem
+    from arplace.acquisition.grid import object_pose_problem
 
     for name, v in (("train", train), ("test", test), ("repeats", repeats)):
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:

@@ -20,13 +20,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from arplace.dataset import Dataset
-from arplace.pdm import PointDistributionModel
-from arplace.regression import FEATURES, QuadraticRegression
-from arplace.svm import SVMParams, fit_classifier
+from arplace.acquisition.dataset import Dataset
+from arplace.online.pdm import PointDistributionModel
+from arplace.online.regression import FEATURES, QuadraticRegression
+from arplace.learning.svm import SVMParams, fit_classifier
 
 if TYPE_CHECKING:
-    from arplace.model import ArmModel
+    from arplace.online.model import ArmModel
 
 
 def cross_validated(bases: np.ndarray, success: np.ndarray, params: SVMParams = SVMParams(),

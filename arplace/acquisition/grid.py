@@ -14,8 +14,8 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from arplace.cells import Cell, TrialConditions
-from arplace.store import key_value
+from arplace.acquisition.cells import Cell, TrialConditions
+from arplace.acquisition.store import key_value
 from projection.locations import nearest_edge, object_features
 from rpl.sexp import InputError
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from arplace.boundary import centroid, signed_area
+from arplace.learning.boundary import centroid, signed_area
 
 
 @dataclass(frozen=True)

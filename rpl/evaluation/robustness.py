@@ -2,7 +2,7 @@
 
 Each trial draws a true object pose uniformly from the model's learned range of (Δx_obj, Δψ_obj)
 (the intersection over its arms) and y uniformly in Y_RANGE along the edge, then a perceived pose
-and an arrival error (`arplace.experiments.decisions`). Both strategies decide on the same
+and an arrival error (`rpl.evaluation.decisions`). Both strategies decide on the same
 perceived pose with the same arm and meet the same arrival error (common random numbers); the
 physics decides each outcome.
 
@@ -26,14 +26,14 @@ from typing import Sequence
 
 import numpy as np
 
-from arplace.cells import TrialConditions
-from arplace.executors import ExecutorChoice
-from arplace.experiments import stats
-from arplace.experiments.decisions import Uncertainty, physical_trial, sample_decision
-from arplace.experiments.report import RunInfo, markdown_table, merged, model_info, number, p_text
-from arplace.experiments.strategies import SAMPLES, STRATEGIES, choose_arm, decide
-from arplace.experiments.trials import run_trials, trial_rng
-from arplace.model import Model
+from arplace.acquisition.cells import TrialConditions
+from arplace.acquisition.executors import ExecutorChoice
+from rpl.evaluation import stats
+from rpl.evaluation.decisions import Uncertainty, physical_trial, sample_decision
+from rpl.evaluation.results import RunInfo, markdown_table, merged, model_info, number, p_text
+from rpl.evaluation.strategies import SAMPLES, STRATEGIES, choose_arm, decide
+from rpl.evaluation.physical_trials import run_trials, trial_rng
+from arplace.online.model import Model
 
 EXPERIMENT = "robustness"
 """The experiment's name in seeds and file names."""

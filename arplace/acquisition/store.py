@@ -16,7 +16,7 @@ import sqlite3
 import time
 from typing import Iterator, NamedTuple
 
-from arplace.cells import CellResult
+from arplace.acquisition.cells import CellResult
 from rpl.sexp import InputError
 
 SCHEMA_VERSION = 1

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from arplace.dataset import Dataset
+from arplace.acquisition.dataset import Dataset
 
 GRID_X = (-1.15, -0.25, 11)
 """The issue's Δx_rob grid (start, stop, count)."""

@@ -21,10 +21,10 @@ import numpy as np
 
 from arplace.errors import ModelFileError
 from arplace.files import atomic_path
-from arplace.model import ArmModel, Model
-from arplace.pdm import PointDistributionModel
-from arplace.regression import QuadraticRegression
-from arplace.report import ArmReport
+from arplace.online.model import ArmModel, Model
+from arplace.online.pdm import PointDistributionModel
+from arplace.online.regression import QuadraticRegression
+from arplace.online.learning_report import ArmReport
 
 FORMAT = "rpl-planner arplace model"
 """The format name in every model file's metadata."""

@@ -120,7 +120,7 @@ def evaluate_cell(cell: Cell, conditions: TrialConditions, force_trial: bool = F
 
     With `force_trial` the trial runs anyway and `details["prefilter"]` holds the verdict.
     """
-    from arplace.prefilter import prefilter_reason
+    from arplace.acquisition.prefilter import prefilter_reason
     from projection.trials import run_trial
 
     start, cpu0 = time.perf_counter(), time.thread_time()

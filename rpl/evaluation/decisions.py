@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arplace.experiments.trials import PhysicalTrial
+from rpl.evaluation.physical_trials import PhysicalTrial
 from projection.geometry import compose, relative
 from projection.locations import Edge, base_pose_from_features, object_pose_from_features
 

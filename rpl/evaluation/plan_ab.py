@@ -177,7 +177,7 @@ def evaluate(plan_file: str, distance_list: Sequence[float], handles: str, seeds
     import sys
     from concurrent.futures import as_completed
 
-    from arplace.executors import ExecutorChoice
+    from arplace.acquisition.executors import ExecutorChoice
 
     rows: dict[float, Row] = {}
     show = sys.stderr.isatty() if progress is None else progress
@@ -223,7 +223,7 @@ def markdown(rows: Sequence[Row], test: dict) -> str:
 
 @dataclass
 class PlanABResult:
-    """The Plan A/B experiment as `rpl evaluate` reports it (see arplace.experiments.report)."""
+    """The Plan A/B experiment as `rpl evaluate` reports it (see rpl.evaluation.results)."""
 
     rows: list[Row]
     test: dict

@@ -2,11 +2,11 @@
 
 A `PhysicalTrial` says where the object and the robot's base really are and where the robot
 believes them to be; `projection.trials.run_trial` then runs navigate-reach-grasp-lift in the
-trial world of acquisition (`arplace.cells.TrialConditions`: one long table whose near edge is
+trial world of acquisition (`arplace.acquisition.cells.TrialConditions`: one long table whose near edge is
 the world's y axis, so that edge-frame features are world coordinates) and the physics decides.
 
-Trials run in batches on an `arplace.executors.ExecutorChoice` (local processes or a dask
-cluster). Each worker builds its World once (`arplace.cells.worker_world`) and `run_trial` resets
+Trials run in batches on an `arplace.acquisition.executors.ExecutorChoice` (local processes or a dask
+cluster). Each worker builds its World once (`arplace.acquisition.cells.worker_world`) and `run_trial` resets
 it before every trial, so an outcome depends on its trial's inputs only: the same trials give
 the same results whatever the number of workers or the order they finish in.
 
@@ -25,8 +25,8 @@ from typing import Sequence
 
 import numpy as np
 
-from arplace.cells import TrialConditions, worker_world
-from arplace.executors import ExecutorChoice, progress_bar
+from arplace.acquisition.cells import TrialConditions, worker_world
+from arplace.acquisition.executors import ExecutorChoice, progress_bar
 from projection.geometry import Pose2D
 
 log = logging.getLogger(__name__)

@@ -18,8 +18,8 @@ import warnings
 from dataclasses import dataclass
 
 from arplace.errors import ExtrapolationWarning
-from arplace.experiments.decisions import Uncertainty
-from arplace.model import Model
+from rpl.evaluation.decisions import Uncertainty
+from arplace.online.model import Model
 from projection.locations import Edge, base_features, fixed_base_pose, object_pose_from_features
 from projection.specs import WorldSpec
 

@@ -2,11 +2,11 @@
 
 For each arm, N object poses (Δx_obj, Δψ_obj) times M base positions (Δx_rob, Δy_rob) in the
 table-edge frame of `projection.locations`. Object poses the world would reject are skipped.
-Each cell is pre-filtered (`arplace.prefilter`: too close to the table, or unreachable by the
+Each cell is pre-filtered (`arplace.acquisition.prefilter`: too close to the table, or unreachable by the
 capability map) and otherwise run as a navigate-reach-grasp-lift trial
-(`projection.trials.run_trial`) on a `concurrent.futures` executor (`arplace.executors`).
-Results go to an SQLite store (`arplace.store`) as they finish, so a re-run resumes. The grid
-and its cells are in `arplace.grid`, a cell's evaluation in `arplace.cells`.
+(`projection.trials.run_trial`) on a `concurrent.futures` executor (`arplace.acquisition.executors`).
+Results go to an SQLite store (`arplace.acquisition.store`) as they finish, so a re-run resumes. The grid
+and its cells are in `arplace.acquisition.grid`, a cell's evaluation in `arplace.acquisition.cells`.
 
     report = acquire(TrialGrid.from_sizes("4x4", "11x17"), ("right", "left"), db="data.sqlite")
     print("\\n".join(report.lines()))
@@ -28,12 +28,12 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
-from arplace import prefilter
-from arplace.cells import Cell, CellResult, TrialConditions, evaluate_cells
-from arplace.dataset import Dataset
-from arplace.executors import ExecutorChoice, progress_bar
-from arplace.grid import ARMS, SkippedPose, TrialGrid, check_arms, plan_cells
-from arplace.store import TrialStore
+from arplace.acquisition import prefilter
+from arplace.acquisition.cells import Cell, CellResult, TrialConditions, evaluate_cells
+from arplace.acquisition.dataset import Dataset
+from arplace.acquisition.executors import ExecutorChoice, progress_bar
+from arplace.acquisition.grid import ARMS, SkippedPose, TrialGrid, check_arms, plan_cells
+from arplace.acquisition.store import TrialStore
 from rpl.sexp import InputError
 
 log = logging.getLogger(__name__)
@@ -61,12 +61,12 @@ class AcquisitionError(RuntimeError):
 
 def code_fingerprint() -> str:
     """A hash of the code and data that decide trial outcomes (projection, the pre-filters)."""
-    import arplace.cells
+    import arplace.acquisition.cells
     import projection
 
     h = hashlib.sha256()
     roots = [os.path.dirname(projection.__file__)]
-    files = [arplace.cells.__file__, prefilter.__file__]
+    files = [arplace.acquisition.cells.__file__, prefilter.__file__]
     for root in roots:
         for dirpath, dirnames, names in os.walk(root):
             dirnames[:] = sorted(d for d in dirnames if d != "__pycache__")

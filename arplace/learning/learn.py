@@ -14,15 +14,15 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from arplace.boundary import Boundary, Rect, success_boundary
-from arplace.dataset import Dataset
+from arplace.learning.boundary import Boundary, Rect, success_boundary
+from arplace.acquisition.dataset import Dataset
 from arplace.errors import EmptyRegionError
-from arplace.landmarks import LandmarkParams, LandmarkSearch, place_landmarks
-from arplace.model import ArmModel, Model
-from arplace.pdm import PointDistributionModel
-from arplace.regression import FEATURES, QuadraticRegression
-from arplace.report import ArmReport, PoseReport
-from arplace.svm import PoseClassifier, SVMParams, fit_classifier
+from arplace.learning.landmarks import LandmarkParams, LandmarkSearch, place_landmarks
+from arplace.online.model import ArmModel, Model
+from arplace.online.pdm import PointDistributionModel
+from arplace.online.regression import FEATURES, QuadraticRegression
+from arplace.online.learning_report import ArmReport, PoseReport
+from arplace.learning.svm import PoseClassifier, SVMParams, fit_classifier
 
 log = logging.getLogger(__name__)
 
@@ -155,7 +155,7 @@ def _report(data: Dataset, model: ArmModel, classifiers: list[PoseClassifier],
             excluded: list[tuple[float, float]], seconds: float) -> ArmReport:
     from matplotlib.path import Path
 
-    from arplace.accuracy import cross_validated, leave_one_pose_out
+    from arplace.learning.accuracy import cross_validated, leave_one_pose_out
 
     lopo = leave_one_pose_out(model)
     pose_reports, cv_hits, all_hits = [], [], []

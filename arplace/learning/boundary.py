@@ -16,9 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from arplace.errors import EmptyRegionError
-
-Rect = tuple[float, float, float, float]
-"""An axis-aligned rectangle (x_min, x_max, y_min, y_max) in the edge frame."""
+from arplace.online.model import Rect
 
 
 @dataclass(frozen=True)

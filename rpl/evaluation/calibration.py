@@ -30,17 +30,17 @@ from typing import Sequence
 
 import numpy as np
 
-from arplace.cells import TrialConditions
+from arplace.acquisition.cells import TrialConditions
 from arplace.errors import ExtrapolationWarning
-from arplace.executors import ExecutorChoice
-from arplace.experiments import stats
-from arplace.experiments.decisions import DecisionTrial, Uncertainty, physical_trial
-from arplace.experiments.report import RunInfo, markdown_table, merged, model_info, number
-from arplace.experiments.robustness import learned_range
-from arplace.experiments.strategies import SAMPLES, choose_arm
-from arplace.experiments.trials import run_trials, trial_rng
-from arplace.grid import object_pose_problem
-from arplace.model import Model
+from arplace.acquisition.executors import ExecutorChoice
+from rpl.evaluation import stats
+from rpl.evaluation.decisions import DecisionTrial, Uncertainty, physical_trial
+from rpl.evaluation.results import RunInfo, markdown_table, merged, model_info, number
+from rpl.evaluation.robustness import learned_range
+from rpl.evaluation.strategies import SAMPLES, choose_arm
+from rpl.evaluation.physical_trials import run_trials, trial_rng
+from arplace.acquisition.grid import object_pose_problem
+from arplace.online.model import Model
 
 EXPERIMENT = "calibration"
 """The experiment's name in seeds and file names."""

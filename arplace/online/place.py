@@ -20,8 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from arplace import validate
-from arplace.raster import centres, lattice
+from arplace.online import validate
+from arplace.online.raster import centres, lattice
 from projection.geometry import Pose2D, compose, wrap_angle
 
 

@@ -11,19 +11,19 @@ import math
 import numpy as np
 import pytest
 
-from arplace.cells import TrialConditions
-from arplace.executors import ExecutorChoice
-from arplace.experiments import stats
-from arplace.experiments.accuracy_curve import CurvePoint, curve, levels_off
-from arplace.experiments.calibration import calibration_poses, grid_distance, run_calibration
-from arplace.experiments.decisions import (GRASP_BELIEFS, DecisionTrial, Uncertainty,
+from arplace.acquisition.cells import TrialConditions
+from arplace.acquisition.executors import ExecutorChoice
+from rpl.evaluation import stats
+from rpl.evaluation.accuracy_curve import CurvePoint, curve, levels_off
+from rpl.evaluation.calibration import calibration_poses, grid_distance, run_calibration
+from rpl.evaluation.decisions import (GRASP_BELIEFS, DecisionTrial, Uncertainty,
                                            physical_trial, sample_decision)
-from arplace.experiments.figures import plot_reliability, plot_robustness
-from arplace.experiments.report import plain, write_outputs
-from arplace.experiments.robustness import panel_conditions, run_robustness
-from arplace.experiments.strategies import choose_arm, decide
-from arplace.experiments.trials import trial_rng
-from arplace.modelfile import load_model
+from rpl.evaluation.figures import plot_reliability, plot_robustness
+from rpl.evaluation.results import plain, write_outputs
+from rpl.evaluation.robustness import panel_conditions, run_robustness
+from rpl.evaluation.strategies import choose_arm, decide
+from rpl.evaluation.physical_trials import trial_rng
+from arplace.online.modelfile import load_model
 from projection.geometry import relative
 
 EDGE = TrialConditions().edge()
@@ -237,7 +237,7 @@ def test_calibration_poses_are_off_the_grid_and_in_range(shipped):
 
 
 def test_depth_is_the_signed_distance_from_the_model_boundary(shipped):
-    from arplace.experiments.calibration import model_verdict
+    from rpl.evaluation.calibration import model_verdict
 
     poly = shipped.arm("right").boundary(0.25, 0.5)
     centre = poly.mean(axis=0)
