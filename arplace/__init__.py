@@ -7,13 +7,23 @@ weights a quadratic regression predicts from the object pose. On-line, sampling 
 pose belief and reconstructing a boundary per sample gives the probability of success per cell
 (an ARPlace), conditioned on the robot's own position uncertainty.
 
+The package in three parts, by what they need (the on-line path needs neither the simulator nor
+scikit-learn):
+
+- `arplace.acquisition`: labelled trials in the projection (the simulator), stored in SQLite.
+- `arplace.learning`: the model learned from them (scikit-learn).
+- `arplace.online`: the model, its file, and the ARPlaces it computes (numpy only).
+- `arplace.plots`, `arplace.textmap`: pictures (matplotlib, imported when drawing) and text maps;
+  `arplace.errors`, `arplace.files`: the errors and the atomic file writer all parts share.
+
 Public API (imported lazily, so `import arplace` loads neither numpy nor scikit-learn):
 
 - Data: `Dataset` (labelled trials of one arm), `acquire` and `load_dataset` (trials in the
   projection, stored in SQLite), `TrialGrid`, `synthetic_dataset` (a known region, for tests).
 - Learning: `learn(*datasets) -> Model`, `LearnParams`, `SVMParams`, `LandmarkParams`,
   `learning_curve`, `dataset_hash`; reports `LearnReport`, `ArmReport`.
-- Model files: `save_model`, `load_model(path=None)` (the default model ships with the package).
+- Model files: `save_model`, `load_model(path=None)` (the default model ships with the package),
+  `shared_model(path=None)` (loaded once per file and shared).
 - On-line: `Model.arplace(obj_mean, obj_cov, rob_cov, samples, seed, cell, arm)`,
   `Model.arplace_from_particles`, `ARPlace` (`probabilities`, `xs`, `ys`, `best()`), `merge`,
   `union`, `with_cost`, `CostMap`, `text_map`.
@@ -27,17 +37,20 @@ import importlib
 from typing import Any
 
 _EXPORTS = {
-    "Dataset": "arplace.acquisition.dataset", "acquire": "arplace.acquisition.acquire", "load_dataset": "arplace.acquisition.acquire",
-    "AcquisitionError": "arplace.acquisition.acquire", "TrialGrid": "arplace.acquisition.grid",
-    "synthetic_dataset": "arplace.acquisition.synthetic",
-    "learn": "arplace.learning.learn", "LearnParams": "arplace.learning.learn", "dataset_hash": "arplace.learning.learn",
-    "SVMParams": "arplace.learning.svm", "LandmarkParams": "arplace.learning.landmarks",
-    "learning_curve": "arplace.learning.accuracy", "LearningCurve": "arplace.learning.accuracy",
+    "Dataset": "arplace.acquisition.dataset", "acquire": "arplace.acquisition.acquire",
+    "load_dataset": "arplace.acquisition.acquire", "AcquisitionError": "arplace.acquisition.acquire",
+    "TrialGrid": "arplace.acquisition.grid", "synthetic_dataset": "arplace.acquisition.synthetic",
+    "learn": "arplace.learning.learn", "LearnParams": "arplace.learning.learn",
+    "dataset_hash": "arplace.learning.learn", "SVMParams": "arplace.learning.svm",
+    "LandmarkParams": "arplace.learning.landmarks", "learning_curve": "arplace.learning.accuracy",
+    "LearningCurve": "arplace.learning.accuracy",
     "LearnReport": "arplace.online.learning_report", "ArmReport": "arplace.online.learning_report",
     "Model": "arplace.online.model", "ArmModel": "arplace.online.model",
     "save_model": "arplace.online.modelfile", "load_model": "arplace.online.modelfile",
-    "ARPlace": "arplace.online.place", "CostMap": "arplace.online.place", "merge": "arplace.online.place",
-    "union": "arplace.online.place", "with_cost": "arplace.online.place", "text_map": "arplace.textmap",
+    "shared_model": "arplace.online.modelfile",
+    "ARPlace": "arplace.online.place", "CostMap": "arplace.online.place",
+    "merge": "arplace.online.place", "union": "arplace.online.place",
+    "with_cost": "arplace.online.place", "text_map": "arplace.textmap",
     "ExtrapolationWarning": "arplace.errors", "EmptyRegionError": "arplace.errors",
     "ModelFileError": "arplace.errors",
 }

@@ -19,9 +19,9 @@ import os
 
 import numpy as np
 
-from arplace.learning.accuracy import LearningCurve
 from arplace.acquisition.dataset import Dataset
 from arplace.files import atomic_path
+from arplace.learning.accuracy import LearningCurve
 from arplace.online.model import ArmModel
 from arplace.online.place import ARPlace
 

@@ -19,10 +19,10 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 import numpy as np  # noqa: E402
 
-from arplace.online import model as online_model  # noqa: E402
-from arplace.learning.learn import learn  # noqa: E402
-from arplace.online.modelfile import load_model  # noqa: E402
 from arplace.acquisition.synthetic import synthetic_dataset  # noqa: E402
+from arplace.learning.learn import learn  # noqa: E402
+from arplace.online import model as online_model  # noqa: E402
+from arplace.online.modelfile import load_model  # noqa: E402
 
 OBJ_MEAN = (0.2, 0.0, 1.5)
 OBJ_COV = np.diag([0.03 ** 2, 0.03 ** 2, 0.30 ** 2])

@@ -202,7 +202,7 @@ class ARPlaceLocation:
 
 def default_strategy(model_path: str | None = None) -> ARPlaceLocation:
     """ARPlace with the model at `model_path` (default: the model shipped with the package)."""
-    from arplace.online.modelfile import load_model
+    from arplace.online.modelfile import shared_model
 
-    return ARPlaceLocation(load_model(model_path))
+    return ARPlaceLocation(shared_model(model_path))
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 from reasoning.trace import Trace
@@ -35,7 +34,6 @@ def location_strategy(strategy: str = "arplace", model_path: str | None = None) 
     return (ExplicitPose(), _arplace(model_path), FixedLocation())
 
 
-@lru_cache(maxsize=4)
 def _arplace(model_path: str | None) -> LocationResolver:
     from rpl.arplace_locations import default_strategy
 

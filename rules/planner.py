@@ -117,7 +117,6 @@ class WorldProjector:
                  strategy: str = "arplace", model_path: str | None = None, threshold: float = 0.85):
         self.program, self.spec, self.plan = program, spec, plan
         self.strategy, self.model_path, self.threshold = strategy, model_path, threshold
-        self._model = None
         self._world = None
 
     def __call__(self, replacements: dict[Term, Term], seed: int) -> Run:
@@ -148,12 +147,10 @@ class WorldProjector:
 
     def places(self, trace: "Trace") -> PlaceReasoner:
         """The ARPlace predicates for a trace of this world."""
-        from arplace.online.modelfile import load_model
+        from arplace.online.modelfile import shared_model
 
         def model():
-            if self._model is None:
-                self._model = load_model(self.model_path)
-            return self._model
+            return shared_model(self.model_path)
         seed = trace.meta.get("seed", 0)
         return PlaceReasoner(model, lambda: self.spec, self.threshold, seed if isinstance(seed, int) else 0)
 

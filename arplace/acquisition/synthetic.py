@@ -57,15 +57,6 @@ def in_region(arm: str, dx_obj: float, dpsi_obj: float, bases: np.ndarray,
     return inside & (x <= TABLE_CUT + grow)
 
 
-def region_area(arm: str, dx_obj: float, dpsi_obj: float, step: float = 0.005) -> float:
-    """Area (m²) of the true region, by counting cells of `step` metres."""
-    ys = GRID_Y[arm]
-    gx, gy = np.meshgrid(np.arange(GRID_X[0], GRID_X[1], step),
-                         np.arange(ys[0], ys[1], step), indexing="ij")
-    pts = np.column_stack([gx.ravel(), gy.ravel()])
-    return float(in_region(arm, dx_obj, dpsi_obj, pts).sum() * step * step)
-
-
 def synthetic_dataset(arm: str = "right", poses: tuple[int, int] = (4, 4),
                       grid: tuple[int, int] = (11, 17), noise: float = 0.0,
                       seed: int = 0) -> Dataset:

@@ -21,9 +21,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from arplace.acquisition.dataset import Dataset
+from arplace.learning.svm import SVMParams, fit_classifier
 from arplace.online.pdm import PointDistributionModel
 from arplace.online.regression import FEATURES, QuadraticRegression
-from arplace.learning.svm import SVMParams, fit_classifier
 
 if TYPE_CHECKING:
     from arplace.online.model import ArmModel

@@ -14,15 +14,15 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from arplace.learning.boundary import Boundary, Rect, success_boundary
 from arplace.acquisition.dataset import Dataset
 from arplace.errors import EmptyRegionError
+from arplace.learning.boundary import Boundary, Rect, success_boundary
 from arplace.learning.landmarks import LandmarkParams, LandmarkSearch, place_landmarks
+from arplace.learning.svm import PoseClassifier, SVMParams, fit_classifier
+from arplace.online.learning_report import ArmReport, PoseReport
 from arplace.online.model import ArmModel, Model
 from arplace.online.pdm import PointDistributionModel
 from arplace.online.regression import FEATURES, QuadraticRegression
-from arplace.online.learning_report import ArmReport, PoseReport
-from arplace.learning.svm import PoseClassifier, SVMParams, fit_classifier
 
 log = logging.getLogger(__name__)
 

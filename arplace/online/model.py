@@ -20,14 +20,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from arplace.online import validate
 from arplace.errors import ExtrapolationWarning
+from arplace.online import validate
 from arplace.online.conditioning import condition_on_robot, kernel_radius
+from arplace.online.learning_report import ArmReport, LearnReport
 from arplace.online.pdm import PointDistributionModel
 from arplace.online.place import ARPlace
 from arplace.online.raster import centres, lattice, rasterise
 from arplace.online.regression import QuadraticRegression
-from arplace.online.learning_report import ArmReport, LearnReport
 
 Rect = tuple[float, float, float, float]
 """An axis-aligned rectangle (x_min, x_max, y_min, y_max) in the edge frame."""

@@ -4,10 +4,15 @@ Arrays are stored under "<arm>/<name>"; the metadata (format name and version, t
 made the file, the frame, and per arm the grasp, acquisition grid, parameters, the data's
 SHA-256 and the learning report) is UTF-8 JSON in the array "metadata". Nothing is pickled.
 Files are written atomically (a temporary file in the same directory, then a rename).
+
+`shared_model(path)` is the one cache of loaded models: every user of a model file (the
+projection's location resolver, the planner, the REPL, the reasoning predicates) shares one
+loaded copy per file, reloaded when the file changes.
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -21,10 +26,10 @@ import numpy as np
 
 from arplace.errors import ModelFileError
 from arplace.files import atomic_path
+from arplace.online.learning_report import ArmReport
 from arplace.online.model import ArmModel, Model
 from arplace.online.pdm import PointDistributionModel
 from arplace.online.regression import QuadraticRegression
-from arplace.online.learning_report import ArmReport
 
 FORMAT = "rpl-planner arplace model"
 """The format name in every model file's metadata."""
@@ -78,6 +83,28 @@ def load_model(path: str | os.PathLike | None = None) -> Model:
         with resources.as_file(ref) as p:
             return _load(Path(p))
     return _load(Path(path))
+
+
+def shared_model(path: str | os.PathLike | None = None) -> Model:
+    """The model in `path` (default: the shipped one) as `load_model` reads it, loaded once per
+    file version and shared by every caller (treat it as read-only)."""
+    if path is None:
+        return _cached(None, None)
+    name = os.path.abspath(path)
+    try:
+        stat = os.stat(name)
+    except OSError:
+        return load_model(name)  # the error says why
+    return _cached(name, (stat.st_mtime_ns, stat.st_size))
+
+
+MODELS_KEPT = 4
+"""Loaded models `shared_model` keeps (one per file version)."""
+
+
+@functools.lru_cache(maxsize=MODELS_KEPT)
+def _cached(path: str | None, version: tuple[int, int] | None) -> Model:
+    return load_model(path)
 
 
 def _load(path: Path) -> Model:

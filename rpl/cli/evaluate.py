@@ -31,8 +31,8 @@ from rpl.sexp import InputError
 
 if TYPE_CHECKING:
     from arplace.acquisition.executors import ExecutorChoice
-    from rpl.evaluation.results import Result
     from arplace.online.model import Model
+    from rpl.evaluation.results import Result
 
 
 def numbers(count: int | None = None, minimum: float | None = None):
@@ -93,12 +93,6 @@ def run_robustness(args: argparse.Namespace, model: Model, choice: ExecutorChoic
                grasp_belief=args.grasp_belief, command=command)
 
 
-def robustness_pictures(result: Result) -> dict[str, Callable[[str], None]]:
-    """Figure 19."""
-    from rpl.evaluation.figures import plot_robustness
-
-    return {"robustness.png": lambda p: plot_robustness(result, p)}
-
 
 def accuracy_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate accuracy`."""
@@ -125,12 +119,6 @@ def run_accuracy(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
                repeats=args.repeats, sizes=sizes, seed=args.seed, choice=choice, command=command)
 
 
-def accuracy_pictures(result: Result) -> dict[str, Callable[[str], None]]:
-    """Figure 18."""
-    from rpl.evaluation.figures import plot_accuracy_curve
-
-    return {"accuracy.png": lambda p: plot_accuracy_curve(result, p)}
-
 
 def calibration_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate calibration`."""
@@ -156,12 +144,6 @@ def run_calibration(args: argparse.Namespace, model: Model, choice: ExecutorChoi
                uncertainty=Uncertainty(tuple(args.obj_sigma), args.rob_sigma), seed=args.seed,
                choice=choice, grasp_belief=args.grasp_belief, command=command)
 
-
-def calibration_pictures(result: Result) -> dict[str, Callable[[str], None]]:
-    """The reliability diagram."""
-    from rpl.evaluation.figures import plot_reliability
-
-    return {"calibration.png": lambda p: plot_reliability(result, p)}
 
 
 def plan_ab_arguments(parser: argparse.ArgumentParser) -> None:
@@ -191,25 +173,11 @@ def _probability(text: str) -> float:
 
 def run_plan_ab(args: argparse.Namespace, model: Model, choice: ExecutorChoice, command: str) -> Result:
     """Plan A and Plan B over the distances."""
-    import time
+    from rpl.evaluation.plan_ab import distances, run_plan_ab as run
 
-    from rpl.evaluation.results import RunInfo, model_info
-    from rpl.evaluation.plan_ab import PlanABResult, distances, evaluate, paired_test
-
-    started = time.perf_counter()
-    rows = evaluate(args.plan_file, distances(args.distances), args.handles,
-                    range(args.seed, args.seed + args.seeds), workers=args.workers,
-                    model_path=getattr(args, "model", None), threshold=args.threshold)
-    info = RunInfo(command, model_info(model), args.seed, choice.describe(), time.perf_counter() - started,
-                   sum(2 * args.seeds for r in rows))
-    return PlanABResult(rows, paired_test(rows), info)
-
-
-def plan_ab_pictures(result) -> dict[str, Callable[[str], None]]:
-    """Durations against distance, the merged probability on a second axis."""
-    from rpl.evaluation.plan_ab import plot
-
-    return {"plan-ab.png": lambda p: plot(result.rows, p)}
+    return run(model, args.plan_file, distances(args.distances), args.handles,
+               range(args.seed, args.seed + args.seeds), choice, getattr(args, "model", None),
+               args.threshold, command)
 
 
 def least_commitment_arguments(parser: argparse.ArgumentParser) -> None:
@@ -221,41 +189,32 @@ def least_commitment_arguments(parser: argparse.ArgumentParser) -> None:
 def run_least_commitment(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
                          command: str) -> Result:
     """Project the plan and draw each decision's ARPlace into --out."""
-    import time
+    from rpl.evaluation.least_commitment import run_least_commitment as run
 
-    from rpl.evaluation.results import RunInfo, model_info
-    from rpl.evaluation.least_commitment import LeastCommitmentResult, run
-
-    started = time.perf_counter()
-    found, trace = run(args.plan_file, args.seed, args.out, getattr(args, "model", None))
-    success = all(t.statuses[-1][0] == "done" for t in trace.tasks.values() if t.parent is None)
-    info = RunInfo(command, model_info(model), args.seed, "this process", time.perf_counter() - started, 0)
-    return LeastCommitmentResult(found, info, success)
+    return run(model, args.plan_file, args.seed, args.out, getattr(args, "model", None), command)
 
 
 @dataclass(frozen=True)
 class Experiment:
-    """One `rpl evaluate` subcommand: its help, its options, how it runs, what it draws."""
+    """One `rpl evaluate` subcommand: its help, its options, and how it runs (to a `Result`)."""
 
     help: str
     add_arguments: Callable[[argparse.ArgumentParser], None]
-    run: Callable[..., object]
-    pictures: Callable[[object], dict[str, Callable[[str], None]]]
+    run: Callable[[argparse.Namespace, "Model", "ExecutorChoice", str], "Result"]
     uses_model: bool = True
 
 
 EXPERIMENTS = {
     "robustness": Experiment("ARPLACE against FIXED under growing uncertainty (figure 19)",
-                             robustness_arguments, run_robustness, robustness_pictures),
+                             robustness_arguments, run_robustness),
     "accuracy": Experiment("SVM accuracy against training-set size (figure 18)",
-                           accuracy_arguments, run_accuracy, accuracy_pictures),
+                           accuracy_arguments, run_accuracy),
     "calibration": Experiment("predicted against observed success of ARPlaces (issue 10)",
-                              calibration_arguments, run_calibration, calibration_pictures),
+                              calibration_arguments, run_calibration),
     "plan-ab": Experiment("Plan A against Plan B over the distance between two cups (section 6.3)",
-                          plan_ab_arguments, run_plan_ab, plan_ab_pictures),
+                          plan_ab_arguments, run_plan_ab),
     "least-commitment": Experiment("where the robot decides to stand, look by look (section 1.1)",
-                                   least_commitment_arguments, run_least_commitment,
-                                   lambda result: {}),
+                                   least_commitment_arguments, run_least_commitment),
 }
 """The experiments by name; a new one is a row here."""
 
@@ -343,9 +302,9 @@ def assemble_report(folder: str) -> str:
 def run(args: argparse.Namespace) -> int:
     """Run one experiment, print it, write --out."""
     from arplace.acquisition.executors import ExecutorChoice
-    from rpl.evaluation.results import plain, write_outputs
-    from rpl.evaluation.physical_trials import ExperimentError
     from arplace.online.modelfile import load_model
+    from rpl.evaluation.physical_trials import ExperimentError
+    from rpl.evaluation.results import plain, write_outputs
 
     experiment = EXPERIMENTS[args.experiment]
     _check_out(args, [f"{args.experiment}.png"])
@@ -360,7 +319,7 @@ def run(args: argparse.Namespace) -> int:
         raise RunFailed(str(e)) from None
     except ValueError as e:
         raise InputError(str(e)) from None
-    written = write_outputs(result, args.out, experiment.pictures(result)) if args.out else []
+    written = write_outputs(result, args.out) if args.out else []
     if args.out:
         written.append(assemble_report(args.out))
     if getattr(args, "json", False):

@@ -113,9 +113,9 @@ def install_place_predicates(engine, world: str | None, model: str | None, thres
         return load_world(path, meta.get("overrides", []) if not world else [])
 
     def load_model():
-        from arplace.online.modelfile import load_model as load
+        from arplace.online.modelfile import shared_model
 
-        return load(model)
+        return shared_model(model)
     seed = trace.meta.get("seed", 0) if trace is not None and isinstance(trace.meta.get("seed"), int) else 0
     PlaceReasoner(load_model, load_spec, threshold, seed).install(engine)
 

@@ -114,7 +114,6 @@ class Session:
     threshold: float = 0.85
     _names: dict[str, str] | None = field(default=None, repr=False)
     _builtins: frozenset[str] = field(default=frozenset(), repr=False)
-    _model: Any = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         if self.engine is None:
@@ -128,11 +127,9 @@ class Session:
 
     def model(self):
         """The ARPlace model (the shipped one), loaded on first use."""
-        if self._model is None:
-            from arplace.online.modelfile import load_model
+        from arplace.online.modelfile import shared_model
 
-            self._model = load_model()
-        return self._model
+        return shared_model()
 
     def world_spec(self):
         """The loaded world, or an error saying that there is none."""

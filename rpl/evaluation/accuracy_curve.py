@@ -20,19 +20,21 @@ model file matches today's physics.
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import asdict, dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
 from arplace.acquisition.cells import Cell, CellResult, TrialConditions
 from arplace.acquisition.executors import ExecutorChoice
-from rpl.evaluation.results import RunInfo, markdown_table, merged, model_info, number
 from arplace.acquisition.executors import progress_bar
-from rpl.evaluation.physical_trials import trial_rng
-from arplace.online.model import Model
 from arplace.learning.svm import SVMParams, fit_classifier
+from arplace.online.model import Model
+from arplace.plots import new_figure, save_figure
+from rpl.evaluation.physical_trials import trial_rng
+from rpl.evaluation.results import RunInfo, markdown_table, merged, model_info, number
 
 EXPERIMENT = "accuracy"
 """The experiment's name in seeds and file names."""
@@ -139,6 +141,41 @@ class AccuracyResult:
             "(its footnote 10).", ""]
         lines += self.info.lines()
         return "\n".join(lines)
+
+    @property
+    def rows(self) -> tuple[CurvePoint, ...]:
+        """The points of both curves, without the capability map first."""
+        return self.without_filter + self.with_filter
+
+    def pictures(self) -> dict[str, Callable[[str], None]]:
+        """Figure 18."""
+        return {"accuracy.png": lambda path: plot_accuracy_curve(self, path)}
+
+
+def plot_accuracy_curve(result: AccuracyResult, path: str | os.PathLike) -> None:
+    """Held-out accuracy against training-set size, with and without the capability map."""
+    fig = new_figure(1, 1, (5.5, 4.0))
+    ax = fig.add_subplot(1, 1, 1)
+    for curve, label, marker in ((result.without_filter, "without the capability map", "o"),
+                                 (result.with_filter, "with the capability map", "s")):
+        sizes = np.array([p.size for p in curve if p.mean is not None])
+        mean = np.array([p.mean for p in curve if p.mean is not None])
+        std = np.array([p.std for p in curve if p.mean is not None])
+        if len(sizes):
+            ax.errorbar(sizes, mean, yerr=std, marker=marker, ms=3, capsize=2, label=label)
+    for size, style in ((result.levels_off_without, ":"), (result.levels_off_with, "--")):
+        if size is not None:
+            ax.axvline(size, color="black", lw=0.8, ls=style)
+    ax.set_xlabel("training examples (executed trials with the capability map)")
+    ax.set_ylabel(f"accuracy on {result.test} test positions")
+    lows = [p.mean for c in (result.without_filter, result.with_filter) for p in c if p.mean is not None]
+    ax.set_ylim(min(0.5, min(lows, default=0.5) - 0.05), 1.0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    dx, dpsi = result.pose
+    ax.set_title(f"{result.arm} arm, object at Δx_obj {dx:.2f} m, Δψ_obj {dpsi:+.2f} rad", fontsize=9)
+    fig.tight_layout()
+    save_figure(fig, path)
 
 
 def _pm(p: CurvePoint) -> str:

@@ -23,24 +23,26 @@ Diagnostics, to find the cause of a miscalibration:
 from __future__ import annotations
 
 import math
+import os
 import time
 import warnings
 from dataclasses import asdict, dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
 from arplace.acquisition.cells import TrialConditions
-from arplace.errors import ExtrapolationWarning
 from arplace.acquisition.executors import ExecutorChoice
+from arplace.acquisition.grid import object_pose_problem
+from arplace.errors import ExtrapolationWarning
+from arplace.online.model import Model
+from arplace.plots import new_figure, save_figure
 from rpl.evaluation import stats
 from rpl.evaluation.decisions import DecisionTrial, Uncertainty, physical_trial
+from rpl.evaluation.physical_trials import run_trials, trial_rng
 from rpl.evaluation.results import RunInfo, markdown_table, merged, model_info, number
 from rpl.evaluation.robustness import learned_range
 from rpl.evaluation.strategies import SAMPLES, choose_arm
-from rpl.evaluation.physical_trials import run_trials, trial_rng
-from arplace.acquisition.grid import object_pose_problem
-from arplace.online.model import Model
 
 EXPERIMENT = "calibration"
 """The experiment's name in seeds and file names."""
@@ -232,6 +234,44 @@ class CalibrationResult:
                   "", "Per pose:", "", self.pose_table(), ""]
         lines += self.info.lines()
         return "\n".join(lines)
+
+    @property
+    def rows(self) -> tuple[stats.ReliabilityBin, ...]:
+        """The reliability table's bins."""
+        return self.bins
+
+    def pictures(self) -> dict[str, Callable[[str], None]]:
+        """The reliability diagram."""
+        return {"calibration.png": lambda path: plot_reliability(self, path)}
+
+
+def plot_reliability(result: CalibrationResult, path: str | os.PathLike) -> None:
+    """Observed success rate against mean predicted probability per bin, with intervals."""
+    fig = new_figure(1, 1, (4.6, 4.4))
+    ax = fig.add_subplot(1, 1, 1)
+    ax.plot([0, 1], [0, 1], color="black", lw=0.8, ls=":")
+    bins = result.bins
+    if bins:
+        m = np.array([b.mean_predicted for b in bins])
+        o = np.array([b.observed for b in bins])
+        err = np.array([[b.observed - b.ci_low for b in bins], [b.ci_high - b.observed for b in bins]])
+        ax.errorbar(m, o, yerr=err, fmt="o", color="#1565c0", capsize=3, label="bins (95 % CI)")
+        for b in bins:
+            ax.annotate(str(b.count), (b.mean_predicted, b.observed), textcoords="offset points",
+                        xytext=(5, -10), fontsize=7)
+    pred = np.array([p.predicted for p in result.poses])
+    obs = np.array([p.successes / p.trials for p in result.poses])
+    ax.scatter(pred, obs, s=10, color="#9e9e9e", alpha=0.7, label="object poses", zorder=1)
+    lo = min(0.5, float(pred.min()) - 0.05, float(obs.min()) - 0.05) if len(pred) else 0.0
+    ax.set_xlim(max(lo, 0.0), 1.01)
+    ax.set_ylim(max(lo, 0.0) - 0.02, 1.02)
+    ax.set_xlabel("predicted P (best cell of the ARPlace)")
+    ax.set_ylabel("observed success rate")
+    ax.set_title(f"calibration: {len(result.poses)} poses, Brier {result.brier:.3f}", fontsize=9)
+    ax.legend(fontsize=8, loc="upper left")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    save_figure(fig, path)
 
 
 def _rate(k: int, n: int) -> str:

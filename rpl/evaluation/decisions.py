@@ -28,9 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rpl.evaluation.physical_trials import PhysicalTrial
 from projection.geometry import compose, relative
 from projection.locations import Edge, base_pose_from_features, object_pose_from_features
+from rpl.evaluation.physical_trials import PhysicalTrial
 
 GRASP_BELIEFS = ("reperceived", "true", "decision")
 """What the robot believes about the object (and its base) when it plans the grasp."""

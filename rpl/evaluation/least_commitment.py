@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 from projection.belief import Belief
+from rpl.evaluation.results import RunInfo, model_info
 from rpl.sexp import List, Symbol, to_text
 
 if TYPE_CHECKING:
+    from arplace.online.model import Model
     from reasoning.trace import Trace
 
 S = Symbol
@@ -123,14 +125,37 @@ def markdown(found: list[Decision]) -> str:
     return "\n".join(lines)
 
 
+def run_least_commitment(model: "Model", plan_file: str, seed: int = 0, out: str | None = None,
+                         model_path: str | None = None, command: str = "") -> "LeastCommitmentResult":
+    """The experiment: the decisions of one projection (drawn into `out`), whether the plan
+    succeeded, and how it was made (`model` is the one at `model_path`, for its provenance)."""
+    import time
+
+    started = time.perf_counter()
+    found, trace = run(plan_file, seed, out, model_path)
+    success = all(t.statuses[-1][0] == "done" for t in trace.tasks.values() if t.parent is None)
+    info = RunInfo(command, model_info(model), seed, "this process", time.perf_counter() - started, 0)
+    return LeastCommitmentResult(found, info, success)
+
+
 @dataclass
 class LeastCommitmentResult:
-    """The least-commitment experiment as `rpl evaluate` reports it."""
+    """The least-commitment experiment as `rpl evaluate` reports it (a
+    `rpl.evaluation.results.Result`; its pictures are drawn while it runs, into --out)."""
 
     decisions: list[Decision]
-    info: object
+    info: RunInfo
     success: bool
     name: str = "least-commitment"
+
+    @property
+    def rows(self) -> list[Decision]:
+        """The decisions, in time order."""
+        return self.decisions
+
+    def pictures(self) -> dict[str, Callable[[str], None]]:
+        """None to draw afterwards: each decision's picture is drawn by the run."""
+        return {}
 
     def as_dict(self) -> dict:
         """Plain data."""

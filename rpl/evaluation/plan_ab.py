@@ -14,9 +14,14 @@ import math
 import os
 import statistics
 from dataclasses import asdict, dataclass
-from typing import Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 from projection.specs import NoiseSpec, ObjectSpec, RobotSpec, TableSpec, WorldSpec
+from rpl.evaluation.results import RunInfo, model_info
+
+if TYPE_CHECKING:
+    from arplace.acquisition.executors import ExecutorChoice
+    from arplace.online.model import Model
 
 HANDLES = ("facing", "apart", "random")
 PAPER = {"plan_a_s": 48.0, "plan_b_s": 32.0, "largest_merged_m": 0.45}
@@ -221,13 +226,28 @@ def markdown(rows: Sequence[Row], test: dict) -> str:
     return "\n".join(lines)
 
 
+def run_plan_ab(model: "Model", plan_file: str, distance_list: Sequence[float], handles: str,
+                seeds: Sequence[int], choice: "ExecutorChoice", model_path: str | None = None,
+                threshold: float = 0.85, command: str = "") -> "PlanABResult":
+    """The experiment: a row per distance (on `choice`'s local workers), the paired test, and
+    how it was made (`model` is the one at `model_path`, for its provenance)."""
+    import time
+
+    started = time.perf_counter()
+    rows = evaluate(plan_file, distance_list, handles, seeds, workers=choice.workers,
+                    model_path=model_path, threshold=threshold)
+    info = RunInfo(command, model_info(model), seeds[0], choice.describe(),
+                   time.perf_counter() - started, 2 * len(seeds) * len(rows))
+    return PlanABResult(rows, paired_test(rows), info)
+
+
 @dataclass
 class PlanABResult:
-    """The Plan A/B experiment as `rpl evaluate` reports it (see rpl.evaluation.results)."""
+    """The Plan A/B experiment as `rpl evaluate` reports it (a `rpl.evaluation.results.Result`)."""
 
     rows: list[Row]
     test: dict
-    info: object
+    info: RunInfo
     name: str = "plan-ab"
 
     def as_dict(self) -> dict:
@@ -245,3 +265,7 @@ class PlanABResult:
         lines += [f"![{p}]({p})" for p in pictures]
         lines += ["", *self.info.lines()]
         return "\n".join(lines)
+
+    def pictures(self) -> dict[str, Callable[[str], None]]:
+        """Durations against distance, the merged probability on a second axis."""
+        return {"plan-ab.png": lambda path: plot(self.rows, path)}

@@ -1,10 +1,12 @@
-"""What an experiment writes: its run's provenance, markdown tables, and the files of `--out DIR`.
+"""What every experiment returns (`Result`), its run's provenance, markdown tables, and the files
+of `--out DIR`.
 
-Each experiment's result has `as_dict()` (the JSON), `table()` (markdown) and
-`fragment(pictures)` (a markdown section for DIR/report.md: our numbers next to the paper's, the
-exact command, the model's data hashes). `write_outputs` puts, for an experiment NAME,
-DIR/NAME.md (the table), DIR/NAME.json, DIR/NAME-fragment.md and its pictures (DIR/NAME*.png)
-into DIR, each file atomically; `fragment_of(result)` returns the fragment that links them.
+Each experiment's result has `name`, `info` (a `RunInfo`), `rows` (the records of its table),
+`as_dict()` (the JSON), `table()` (markdown), `fragment(pictures)` (a markdown section for
+DIR/report.md: our numbers next to the paper's, the exact command, the model's data hashes) and
+`pictures()` (the files it draws). `write_outputs` puts, for an experiment NAME, DIR/NAME.md (the
+table), DIR/NAME.json, DIR/NAME-fragment.md and its pictures (DIR/NAME*.png) into DIR, each file
+atomically.
 """
 
 from __future__ import annotations
@@ -13,10 +15,11 @@ import json
 import math
 import os
 from dataclasses import dataclass, field
-from typing import Callable, Protocol, Sequence
+from typing import TYPE_CHECKING, Callable, Protocol, Sequence
 
 from arplace.files import atomic_path
-from arplace.online.model import Model
+if TYPE_CHECKING:
+    from arplace.online.model import Model
 
 
 @dataclass(frozen=True)
@@ -58,7 +61,7 @@ def merged(*parts: dict) -> dict:
     return out
 
 
-def model_info(model: Model) -> dict:
+def model_info(model: "Model") -> dict:
     """The model's provenance: its file, the command that made it, each arm's data hash."""
     return {"path": str(model.metadata.get("path") or "(in memory)"),
             "command": model.metadata.get("command") or "unknown",
@@ -104,35 +107,49 @@ def p_text(p: float) -> str:
 
 
 class Result(Protocol):
-    """What `write_outputs` needs of an experiment's result."""
+    """What every experiment returns: all that `rpl evaluate` and its report use of it."""
 
     name: str
+    """The experiment's name: of its files in --out DIR and its place in the report."""
     info: RunInfo
+    """How the result was made."""
 
-    def as_dict(self) -> dict: ...
-    def table(self) -> str: ...
-    def fragment(self, pictures: Sequence[str] = ()) -> str: ...
+    @property
+    def rows(self) -> Sequence[object]:
+        """The records its table shows, one per line (dataclasses)."""
+        ...
+
+    def as_dict(self) -> dict:
+        """The JSON form: the rows, the summary, the run."""
+        ...
+
+    def table(self) -> str:
+        """The rows as markdown."""
+        ...
+
+    def fragment(self, pictures: Sequence[str] = ()) -> str:
+        """The section of DIR/report.md, linking `pictures` (file names in DIR)."""
+        ...
+
+    def pictures(self) -> dict[str, Callable[[str], None]]:
+        """The pictures it draws: file name -> a function that draws it into a path."""
+        ...
 
 
-def fragment_of(result: Result, pictures: Sequence[str] = ()) -> str:
-    """The markdown fragment of DIR/report.md for a result (pictures: file names in DIR)."""
-    return result.fragment(pictures)
-
-
-def write_outputs(result: Result, folder: str | os.PathLike,
-                  pictures: dict[str, Callable[[str], None]]) -> list[str]:
+def write_outputs(result: Result, folder: str | os.PathLike) -> list[str]:
     """Write the table, JSON, pictures and fragment of a result into `folder` (created if
-    missing); `pictures` maps file names to functions that draw into a path. The paths written."""
+    missing). The paths written."""
     folder = os.fspath(folder)
     os.makedirs(folder, exist_ok=True)
     written = []
+    pictures = result.pictures()
     for name, draw in pictures.items():
         path = os.path.join(folder, name)
         draw(path)
         written.append(path)
     texts = {f"{result.name}.md": result.table() + "\n",
              f"{result.name}.json": json.dumps(plain(result.as_dict()), indent=2, allow_nan=False) + "\n",
-             f"{result.name}-fragment.md": fragment_of(result, list(pictures)) + "\n"}
+             f"{result.name}-fragment.md": result.fragment(list(pictures)) + "\n"}
     for name, text in texts.items():
         path = os.path.join(folder, name)
         with atomic_path(path) as tmp:

@@ -20,20 +20,22 @@ the 2x2 table of successes and failures (scipy `chi2_contingency`), as the paper
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import asdict, dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
 from arplace.acquisition.cells import TrialConditions
 from arplace.acquisition.executors import ExecutorChoice
+from arplace.online.model import Model
+from arplace.plots import new_figure, save_figure
 from rpl.evaluation import stats
 from rpl.evaluation.decisions import Uncertainty, physical_trial, sample_decision
+from rpl.evaluation.physical_trials import run_trials, trial_rng
 from rpl.evaluation.results import RunInfo, markdown_table, merged, model_info, number, p_text
 from rpl.evaluation.strategies import SAMPLES, STRATEGIES, choose_arm, decide
-from rpl.evaluation.physical_trials import run_trials, trial_rng
-from arplace.online.model import Model
 
 EXPERIMENT = "robustness"
 """The experiment's name in seeds and file names."""
@@ -154,6 +156,43 @@ class RobustnessResult:
                       f"p {p_text(r.p_value)})" for r in short) + ".")]
         lines += [""] + self.info.lines()
         return "\n".join(lines)
+
+    def pictures(self) -> dict[str, Callable[[str], None]]:
+        """Figure 19."""
+        return {"robustness.png": lambda path: plot_robustness(self, path)}
+
+
+COLOURS = {"arplace": "#2e7d32", "fixed": "#9e9e9e"}
+TITLES = {"object": "object uncertainty σ_obj (σ_rob 0.05)",
+          "robot": "robot uncertainty σ_rob (σ_obj 0.05)", "both": "both: σ_obj = σ_rob"}
+
+
+def plot_robustness(result: RobustnessResult, path: str | os.PathLike) -> None:
+    """Success ratios of ARPLACE and FIXED per σ in three panels, χ² p-values above (figure 19)."""
+    panels = list(dict.fromkeys(r.vary for r in result.rows))
+    fig = new_figure(len(panels), 1, (4.2, 3.6))
+    for k, panel in enumerate(panels):
+        ax = fig.add_subplot(1, len(panels), k + 1)
+        rows = [r for r in result.rows if r.vary == panel]
+        x = np.arange(len(rows))
+        ax.bar(x - 0.2, [r.arplace for r in rows], 0.4, color=COLOURS["arplace"], label="ARPLACE")
+        ax.bar(x + 0.2, [r.fixed for r in rows], 0.4, color=COLOURS["fixed"], label="FIXED")
+        for xi, r in zip(x, rows):
+            label = "p < 0.001" if r.p_value < 0.001 else f"p = {p_text(r.p_value)}"
+            ax.text(xi, max(r.arplace, r.fixed) + 0.02, label, ha="center",
+                    va="bottom", fontsize=7, rotation=90)
+        ax.set_xticks(x, [f"{r.sigma:.2f}" for r in rows])
+        ax.set_ylim(0.0, 1.35)
+        ax.set_yticks(np.linspace(0, 1, 6))
+        ax.set_xlabel("σ")
+        ax.set_title(TITLES.get(panel, panel), fontsize=9)
+        if k == 0:
+            ax.set_ylabel(f"success ratio ({result.trials} trials per bar)")
+            handles, labels = ax.get_legend_handles_labels()
+        ax.grid(axis="y", alpha=0.3)
+    fig.legend(handles, labels, fontsize=8, loc="lower center", ncol=2, frameon=False)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    save_figure(fig, path)
 
 
 def _failures(results, strategy_index: int) -> dict:

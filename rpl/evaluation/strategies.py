@@ -18,10 +18,10 @@ import warnings
 from dataclasses import dataclass
 
 from arplace.errors import ExtrapolationWarning
-from rpl.evaluation.decisions import Uncertainty
 from arplace.online.model import Model
 from projection.locations import Edge, base_features, fixed_base_pose, object_pose_from_features
 from projection.specs import WorldSpec
+from rpl.evaluation.decisions import Uncertainty
 
 STRATEGIES = ("arplace", "fixed")
 """The strategies compared, in the order tables list them."""

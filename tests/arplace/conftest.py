@@ -1,8 +1,8 @@
-"""Shared fixtures of the ARPlace tests: a model learned from the synthetic acquisition.
+"""Shared fixtures of the ARPlace tests: the synthetic trials and a model learned from them.
 
-Imported by the test modules (not a conftest.py, so that it cannot clash with the acquisition
-tests' files); each module gets its own fixture, so the learning itself is cached per process.
-The learning settings trade landmark resolution for speed (about 2 s).
+The fixtures are session-scoped and the data and learning cached per process, so every test
+that asks for them shares one learning run; `FAST` and the covariances are imported by tests
+elsewhere too (tests/rpl). The learning settings trade landmark resolution for speed (about 2 s).
 """
 
 from __future__ import annotations
@@ -12,9 +12,9 @@ import functools
 import numpy as np
 import pytest
 
+from arplace.acquisition.synthetic import synthetic_dataset
 from arplace.learning.landmarks import LandmarkParams
 from arplace.learning.learn import LearnParams, learn
-from arplace.acquisition.synthetic import synthetic_dataset
 
 FAST = LearnParams(landmarks=LandmarkParams(resolution=4, max_sweeps=3), contour_step=0.02)
 """Learning settings for tests: coarse landmark positions, few sweeps, a coarse contour grid."""

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from arplace.acquisition.acquire import acquire, check_prefilter, load_dataset
-from arplace.acquisition.executors import progress_bar
-from arplace.acquisition.grid import TrialGrid, check_arms, object_pose_problem, parse_size, plan_cells
 from arplace.acquisition.cells import Cell, TrialConditions, evaluate_cell
 from arplace.acquisition.dataset import Dataset
+from arplace.acquisition.executors import progress_bar
+from arplace.acquisition.grid import TrialGrid, check_arms, object_pose_problem, parse_size, plan_cells
 from arplace.acquisition.prefilter import prefilter_reason, too_close
 from arplace.acquisition.store import TrialStore
 from rpl.sexp import InputError

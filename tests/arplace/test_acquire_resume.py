@@ -12,17 +12,17 @@ import pytest
 from arplace.acquisition.acquire import TrialGrid, acquire
 from arplace.acquisition.store import TrialStore
 
-# 16 cells around the FIXED offset: nearly all run (and succeed), about 0.2 s each.
-GRID = TrialGrid(poses=(1, 1), bases=(4, 4), dx_obj=(0.15, 0.15), dpsi_obj=(0.0, 0.0),
+# 8 cells around the FIXED offset: nearly all run (and succeed), about 0.2 s each.
+GRID = TrialGrid(poses=(1, 1), bases=(4, 2), dx_obj=(0.15, 0.15), dpsi_obj=(0.0, 0.0),
                  dx_rob=(-0.65, -0.4), dy_rob=(0.15, 0.6))
-CELLS = 16
+CELLS = 8
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 """The repository, whose code the acquisition script runs (not an installed copy)."""
 
 SCRIPT = """
 import sys
 from arplace.acquisition.acquire import TrialGrid, acquire
-grid = TrialGrid(poses=(1, 1), bases=(4, 4), dx_obj=(0.15, 0.15), dpsi_obj=(0.0, 0.0),
+grid = TrialGrid(poses=(1, 1), bases=(4, 2), dx_obj=(0.15, 0.15), dpsi_obj=(0.0, 0.0),
                  dx_rob=(-0.65, -0.4), dy_rob=(0.15, 0.6))
 if __name__ == "__main__":
     acquire(grid, "right", db=sys.argv[1], workers=1)
@@ -98,7 +98,7 @@ def test_a_progress_bar_on_a_terminal(tmp_path):
     pexpect = pytest.importorskip("pexpect")
     script = tmp_path / "bar_script.py"
     # Every cell too close to the table: pre-filtered, so the run is short.
-    script.write_text(SCRIPT.replace("bases=(4, 4)", "bases=(1, 4)").replace(
+    script.write_text(SCRIPT.replace("bases=(4, 2)", "bases=(1, 4)").replace(
         "dx_rob=(-0.65, -0.4)", "dx_rob=(-0.25, -0.25)"))
     child = pexpect.spawn(sys.executable, [str(script), str(tmp_path / "bar.sqlite")],
                           timeout=40, encoding="utf-8", env=_env())

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from arplace.learning.boundary import centroid, signed_area, success_boundary
 from arplace.errors import EmptyRegionError
+from arplace.learning.boundary import centroid, signed_area, success_boundary
 from arplace.learning.svm import fit_classifier
 
 RECT = (-1.15, -0.25, -0.75, 1.25)

@@ -7,9 +7,9 @@ import pytest
 from tests.arplace.conftest import FAST
 
 from arplace.acquisition.dataset import Dataset
+from arplace.acquisition.synthetic import GRID_Y, in_region, synthetic_dataset
 from arplace.errors import EmptyRegionError
 from arplace.learning.learn import LearnParams, dataset_hash, learn
-from arplace.acquisition.synthetic import GRID_Y, in_region, synthetic_dataset
 
 OFF_GRID = [(0.17, 0.8), (0.33, -0.9), (0.25, 0.0), (0.12, 1.2), (0.38, -1.3)]
 

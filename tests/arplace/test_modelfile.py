@@ -1,5 +1,6 @@
 """The model file: round trip, versioning, clear errors, atomic writes, the default model."""
 
+import os
 import json
 import pathlib
 import zipfile
@@ -8,9 +9,9 @@ import numpy as np
 import pytest
 from tests.arplace.conftest import PAPER_OBJ_COV, PAPER_ROB_COV
 
-from arplace.online import modelfile
 from arplace.errors import ModelFileError
 from arplace.learning.learn import dataset_hash
+from arplace.online import modelfile
 from arplace.online.modelfile import FORMAT_VERSION, load_model, save_model
 
 
@@ -133,3 +134,16 @@ def test_arm_names_must_be_storable(model, tmp_path):
     bad = Model({"right/x": model.arm("right")})
     with pytest.raises(ValueError, match="cannot be stored"):
         save_model(bad, tmp_path / "x.npz")
+
+
+def test_the_shared_model_is_loaded_once_per_file_version(model, tmp_path):
+    path = tmp_path / "m.npz"
+    save_model(model, path)
+    first = modelfile.shared_model(path)
+    assert modelfile.shared_model(str(path)) is first and modelfile.shared_model() is modelfile.shared_model()
+    save_model(model, path, command="again")
+    os.utime(path, ns=(1, 1))                    # a new version even within the clock's resolution
+    again = modelfile.shared_model(path)
+    assert again is not first and again.metadata["command"] == "again"
+    with pytest.raises(ModelFileError, match="no such model file"):
+        modelfile.shared_model(tmp_path / "absent.npz")

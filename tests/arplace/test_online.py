@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from tests.arplace.conftest import PAPER_OBJ_COV, PAPER_ROB_COV
 
-from arplace.online.conditioning import _kernel_1d, _kernel_2d, condition_on_robot, correlate
 from arplace.errors import ExtrapolationWarning
+from arplace.online.conditioning import _kernel_1d, _kernel_2d, condition_on_robot, correlate
 from arplace.online.model import gaussian_samples
 from arplace.online.raster import rasterise
 

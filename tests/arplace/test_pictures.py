@@ -13,8 +13,9 @@ PNG = b"\x89PNG\r\n\x1a\n"
 
 
 def test_every_figure_is_a_png(model, datasets, tmp_path):
-    place = model.arplace((0.2, 0.0, 1.0), PAPER_OBJ_COV, PAPER_ROB_COV, seed=0)
-    other = model.arplace((0.2, -0.3, 0.0), PAPER_OBJ_COV, PAPER_ROB_COV, seed=1, arm="left")
+    place = model.arplace((0.2, 0.0, 1.0), PAPER_OBJ_COV, PAPER_ROB_COV, samples=20, seed=0)
+    other = model.arplace((0.2, -0.3, 0.0), PAPER_OBJ_COV, PAPER_ROB_COV, samples=20, seed=1,
+                          arm="left")
     curve = learning_curve(datasets["right"], sizes=[10, 40], repeats=2,
                            pose=tuple(datasets["right"].object_poses()[5]))
     arm = model.arm("right")

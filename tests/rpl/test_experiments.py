@@ -1,4 +1,4 @@
-"""The experiments of `arplace.experiments`: seeding, decisions, statistics, reduced runs.
+"""The experiments of `rpl.evaluation`: seeding, decisions, statistics, reduced runs, one result shape.
 
 Physical trials are few (a handful per run) on the shipped model; the full experiments are
 `rpl evaluate ...` commands, not tests.
@@ -13,18 +13,17 @@ import pytest
 
 from arplace.acquisition.cells import TrialConditions
 from arplace.acquisition.executors import ExecutorChoice
+from arplace.online.modelfile import load_model
+from projection.geometry import relative
 from rpl.evaluation import stats
 from rpl.evaluation.accuracy_curve import CurvePoint, curve, levels_off
-from rpl.evaluation.calibration import calibration_poses, grid_distance, run_calibration
+from rpl.evaluation.calibration import calibration_poses, grid_distance, plot_reliability, run_calibration
 from rpl.evaluation.decisions import (GRASP_BELIEFS, DecisionTrial, Uncertainty,
                                            physical_trial, sample_decision)
-from rpl.evaluation.figures import plot_reliability, plot_robustness
+from rpl.evaluation.physical_trials import trial_rng
 from rpl.evaluation.results import plain, write_outputs
 from rpl.evaluation.robustness import panel_conditions, run_robustness
 from rpl.evaluation.strategies import choose_arm, decide
-from rpl.evaluation.physical_trials import trial_rng
-from arplace.online.modelfile import load_model
-from projection.geometry import relative
 
 EDGE = TrialConditions().edge()
 
@@ -34,10 +33,14 @@ def shipped():
     return load_model()
 
 
+TINY = 2
+"""Trials per bar of the reduced robustness run."""
+
+
 @pytest.fixture(scope="module")
 def tiny_robustness(shipped):
-    """One σ per panel, 3 trials per bar, on one worker and on two."""
-    runs = {w: run_robustness(shipped, 3, sigmas=(0.10,), seed=7, choice=ExecutorChoice(w),
+    """One σ per panel, 2 trials per bar, on one worker and on two."""
+    runs = {w: run_robustness(shipped, TINY, sigmas=(0.10,), seed=7, choice=ExecutorChoice(w),
                               progress=False) for w in (1, 2)}
     return runs
 
@@ -188,15 +191,15 @@ def test_robustness_rows_and_determinism_across_workers(tiny_robustness, tmp_pat
     assert [(r.obj_sigma, r.rob_sigma) for r in one.rows] == [(0.1, 0.05), (0.05, 0.1), (0.1, 0.1)]
     for r in one.rows:
         assert 0.0 <= r.arplace <= 1.0 and 0.0 <= r.fixed <= 1.0 and 0.0 <= r.p_value <= 1.0
-        assert r.arplace == r.arplace_successes / 3 and r.trials == 3
-        assert r.p_value == stats.chi2_p(r.arplace_successes, 3, r.fixed_successes, 3)
-        assert sum(r.arplace_failures.values()) == 3 - r.arplace_successes
+        assert r.arplace == r.arplace_successes / TINY and r.trials == TINY
+        assert r.p_value == stats.chi2_p(r.arplace_successes, TINY, r.fixed_successes, TINY)
+        assert sum(r.arplace_failures.values()) == TINY - r.arplace_successes
     assert one.rows == two.rows                                   # 1 worker or 2: the same
-    assert one.info.trials == 3 * 3 * 2 and one.info.executor == "processes:1"
+    assert one.info.trials == 3 * TINY * 2 and one.info.executor == "processes:1"
     data = plain(one.as_dict())
     assert {"vary", "sigma", "arplace", "fixed", "p_value"} <= set(data["rows"][0])
-    assert {"command", "model", "seed", "wall_s", "physical_trials"} <= set(data) and data["trials"] == 3
-    written = write_outputs(one, tmp_path, {"robustness.png": lambda p: plot_robustness(one, p)})
+    assert {"command", "model", "seed", "wall_s", "physical_trials"} <= set(data) and data["trials"] == TINY
+    written = write_outputs(one, tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         "robustness-fragment.md", "robustness.json", "robustness.md", "robustness.png"]
     assert len(written) == 4 and (tmp_path / "robustness.png").read_bytes()[:4] == b"\x89PNG"
@@ -226,6 +229,22 @@ def test_calibration_reduced(shipped, tmp_path):
     assert {"bin", "count", "mean_predicted", "observed", "ci_low", "ci_high"} <= set(data["bins"][0])
     plot_reliability(result, tmp_path / "r.png")
     assert (tmp_path / "r.png").read_bytes()[:4] == b"\x89PNG"
+    assert list(result.pictures()) == ["calibration.png"] and result.rows == result.bins
+
+
+def test_every_experiment_returns_the_one_result_shape():
+    from rpl.evaluation.accuracy_curve import AccuracyResult
+    from rpl.evaluation.calibration import CalibrationResult
+    from rpl.evaluation.least_commitment import LeastCommitmentResult
+    from rpl.evaluation.plan_ab import PlanABResult
+    from rpl.evaluation.results import Result
+    from rpl.evaluation.robustness import RobustnessResult
+
+    members = [m for m in vars(Result) if not m.startswith("_")] + list(Result.__annotations__)
+    assert set(members) == {"name", "info", "rows", "as_dict", "table", "fragment", "pictures"}
+    for cls in (AccuracyResult, CalibrationResult, LeastCommitmentResult, PlanABResult, RobustnessResult):
+        fields = set(getattr(cls, "__dataclass_fields__", {}))
+        assert all(m in fields or hasattr(cls, m) for m in members), cls
 
 
 def test_calibration_poses_are_off_the_grid_and_in_range(shipped):

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
@@ -13,15 +15,53 @@ from tests.arplace.conftest import FAST
 
 @pytest.fixture(scope="module")
 def model_file(tmp_path_factory):
-    from arplace.learning.learn import learn
     from arplace.acquisition.synthetic import synthetic_dataset
+    from arplace.learning.learn import learn
 
     path = tmp_path_factory.mktemp("model") / "synthetic.npz"
     save_model(learn(synthetic_dataset("right"), synthetic_dataset("left"), params=FAST), path)
     return path
 
 
-def test_learn_acquires_learns_saves_and_resumes(tmp_path, capsys):
+def synthetic_cells(cells, conditions, force_trial=False):
+    """`evaluate_cells` labelling cells as `synthetic_dataset` does (the synthetic region, its
+    pre-filter) instead of with physics trials: what `rpl learn` does with trials, in
+    milliseconds."""
+    from arplace.acquisition.cells import CellResult
+    from arplace.acquisition.synthetic import in_region
+    from projection.specs import ROBOT_RADIUS
+
+    out = []
+    for cell in cells:
+        success = bool(in_region(cell.arm, *cell.obj, cell.base)[0])
+        filtered = not success and (not in_region(cell.arm, *cell.obj, cell.base, grow=0.15)[0]
+                                    or cell.base[0] > -ROBOT_RADIUS)
+        reason = "" if success else "unreachable" if filtered else "collision"
+        out.append(CellResult(cell, success, reason, filtered, 0.0, 0.0, 0.0, "synthetic"))
+    return out
+
+
+@pytest.fixture
+def synthetic_trials(monkeypatch):
+    """Trials labelled by the synthetic region, on threads of this process, and the tests'
+    coarse learning settings."""
+    import functools
+
+    from arplace.acquisition import acquire
+    from arplace.acquisition.executors import ExecutorChoice
+    from arplace.learning import learn
+
+    @contextlib.contextmanager
+    def threads(self):
+        with ThreadPoolExecutor(self.local_workers) as ex:
+            yield ex
+
+    monkeypatch.setattr(acquire, "evaluate_cells", synthetic_cells)
+    monkeypatch.setattr(ExecutorChoice, "open", threads)
+    monkeypatch.setattr(learn, "learn", functools.partial(learn.learn, params=FAST))
+
+
+def test_learn_acquires_learns_saves_and_resumes(tmp_path, capsys, synthetic_trials):
     args = ["learn", "--arm", "right", "--poses", "2x3", "--dx-obj", "0.15:0.25", "--dpsi-obj=-0.6:0.6",
             "--grid", "6x9", "--workers", "2", "--db", str(tmp_path / "t.sqlite"), "-o", str(tmp_path / "m.npz")]
     assert main(args) == 0
