@@ -38,7 +38,8 @@ from typing import Any
 
 _EXPORTS = {
     "Dataset": "arplace.acquisition.dataset", "acquire": "arplace.acquisition.acquire",
-    "load_dataset": "arplace.acquisition.acquire", "AcquisitionError": "arplace.acquisition.acquire",
+    "load_dataset": "arplace.acquisition.acquire",
+    "AcquisitionError": "arplace.acquisition.acquire",
     "TrialGrid": "arplace.acquisition.grid", "synthetic_dataset": "arplace.acquisition.synthetic",
     "learn": "arplace.learning.learn", "LearnParams": "arplace.learning.learn",
     "dataset_hash": "arplace.learning.learn", "SVMParams": "arplace.learning.svm",

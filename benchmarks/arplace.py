@@ -1,8 +1,8 @@
 """Benchmark of the on-line ARPlace computation: one ARPlace of 100 samples, one boundary.
 
 Run as `python3 benchmarks/arplace.py [--model M] [--runs N]`; prints medians. Without --model it
-learns a model from the synthetic acquisition (`arplace.acquisition.synthetic`, a few seconds). The baseline,
-measured in the same run, is the same ARPlace with the histogram counted by a point-in-polygon
+learns a model from the synthetic acquisition (`arplace.acquisition.synthetic`, a few seconds).
+The baseline, measured in the same run, is the same ARPlace with the histogram counted by a point-in-polygon
 test of every cell centre against every boundary (matplotlib.path, the rasteriser's reference).
 The paper's example belief: (Δx, y, Δψ) = (0.2, 0, 1.5), σ 0.03 m, 0.03 m, 0.30 rad; σ_rob 0.05 m.
 """

@@ -2,11 +2,12 @@
 
 For each arm, N object poses (Δx_obj, Δψ_obj) times M base positions (Δx_rob, Δy_rob) in the
 table-edge frame of `projection.locations`. Object poses the world would reject are skipped.
-Each cell is pre-filtered (`arplace.acquisition.prefilter`: too close to the table, or unreachable by the
-capability map) and otherwise run as a navigate-reach-grasp-lift trial
-(`projection.trials.run_trial`) on a `concurrent.futures` executor (`arplace.acquisition.executors`).
-Results go to an SQLite store (`arplace.acquisition.store`) as they finish, so a re-run resumes. The grid
-and its cells are in `arplace.acquisition.grid`, a cell's evaluation in `arplace.acquisition.cells`.
+Each cell is pre-filtered (`arplace.acquisition.prefilter`: too close to the table, or
+unreachable by the capability map) and otherwise run as a navigate-reach-grasp-lift trial
+(`projection.trials.run_trial`) on a `concurrent.futures` executor
+(`arplace.acquisition.executors`). Results go to an SQLite store (`arplace.acquisition.store`) as
+they finish, so a re-run resumes. The grid and its cells are in `arplace.acquisition.grid`, a
+cell's evaluation in `arplace.acquisition.cells`.
 
     report = acquire(TrialGrid.from_sizes("4x4", "11x17"), ("right", "left"), db="data.sqlite")
     print("\\n".join(report.lines()))

@@ -7,8 +7,8 @@ of the grasp frames of `projection.grasping`, without collisions, joint paths or
 
 The capability check must never rule out a base from which the trial succeeds, so it is more
 generous than the trial's own planner: it starts from the planner's IK starts plus more random
-ones, iterates longer and accepts looser tolerances. `arplace.acquisition.acquire.check_prefilter` counts
-its false negatives against physics trials.
+ones, iterates longer and accepts looser tolerances.
+`arplace.acquisition.acquire.check_prefilter` counts its false negatives against physics trials.
 """
 
 from __future__ import annotations

@@ -3,8 +3,8 @@
 For one object pose (by default the paper's example, Δx_obj 0.2 m, Δψ_obj 1.5 rad, right arm),
 a pool of random training base positions and a separate test set of random positions (the
 paper's 150) are drawn uniformly in the model's base rectangle for the arm, and labelled through
-the acquisition's own machinery (`arplace.acquisition.acquire.run_cells`: the pre-filters, then a physics
-trial; a pre-filtered position is a failure without a trial).
+the acquisition's own machinery (`arplace.acquisition.acquire.run_cells`: the pre-filters, then
+a physics trial; a pre-filtered position is a failure without a trial).
 
 Then, for each training-set size, `repeats` random training sets:
 - without the capability map: drawn from all pool positions, the SVM predicts every test position;

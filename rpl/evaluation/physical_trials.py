@@ -2,12 +2,13 @@
 
 A `PhysicalTrial` says where the object and the robot's base really are and where the robot
 believes them to be; `projection.trials.run_trial` then runs navigate-reach-grasp-lift in the
-trial world of acquisition (`arplace.acquisition.cells.TrialConditions`: one long table whose near edge is
-the world's y axis, so that edge-frame features are world coordinates) and the physics decides.
+trial world of acquisition (`arplace.acquisition.cells.TrialConditions`: one long table whose
+near edge is the world's y axis, so that edge-frame features are world coordinates) and the
+physics decides.
 
-Trials run in batches on an `arplace.acquisition.executors.ExecutorChoice` (local processes or a dask
-cluster). Each worker builds its World once (`arplace.acquisition.cells.worker_world`) and `run_trial` resets
-it before every trial, so an outcome depends on its trial's inputs only: the same trials give
+Trials run in batches on an `arplace.acquisition.executors.ExecutorChoice` (local processes or a
+dask cluster). Each worker builds its World once (`arplace.acquisition.cells.worker_world`) and
+`run_trial` resets it before every trial, so an outcome depends on its trial's inputs only: the same trials give
 the same results whatever the number of workers or the order they finish in.
 
 Every random choice of an experiment comes from `trial_rng(seed, experiment, condition, index)`,

@@ -1,4 +1,5 @@
-"""The experiments of `rpl.evaluation`: seeding, decisions, statistics, reduced runs, one result shape.
+"""The experiments of `rpl.evaluation`: seeding, decisions, statistics, reduced runs, one
+result shape.
 
 Physical trials are few (a handful per run) on the shipped model; the full experiments are
 `rpl evaluate ...` commands, not tests.
@@ -17,9 +18,10 @@ from arplace.online.modelfile import load_model
 from projection.geometry import relative
 from rpl.evaluation import stats
 from rpl.evaluation.accuracy_curve import CurvePoint, curve, levels_off
-from rpl.evaluation.calibration import calibration_poses, grid_distance, plot_reliability, run_calibration
-from rpl.evaluation.decisions import (GRASP_BELIEFS, DecisionTrial, Uncertainty,
-                                           physical_trial, sample_decision)
+from rpl.evaluation.calibration import (calibration_poses, grid_distance, plot_reliability,
+                                        run_calibration)
+from rpl.evaluation.decisions import (GRASP_BELIEFS, DecisionTrial, Uncertainty, physical_trial,
+                                      sample_decision)
 from rpl.evaluation.physical_trials import trial_rng
 from rpl.evaluation.results import plain, write_outputs
 from rpl.evaluation.robustness import panel_conditions, run_robustness
