@@ -6,7 +6,7 @@
 - `conditioning`: conditioning a place on the robot's position uncertainty (section 4.3).
 - `raster`: the cell lattice and the rasterising of boundaries onto it.
 - `pdm`, `regression`: the Point Distribution Model and the quadratic regression a model is
-  made of (fitted by `arplace.learning`, used here).
+  made of; `arplace.learning` calls their `fit` (the regression's imports scikit-learn then).
 - `learning_report`: what learning found, kept in the model file.
 - `modelfile`: the model file format (`save_model`, `load_model`) and `shared_model`, the one
   cache of loaded models.
