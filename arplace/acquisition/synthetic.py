@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from arplace.dataset import Dataset
+from arplace.acquisition.dataset import Dataset
 
 GRID_X = (-1.15, -0.25, 11)
 """The issue's Δx_rob grid (start, stop, count)."""
@@ -55,15 +55,6 @@ def in_region(arm: str, dx_obj: float, dpsi_obj: float, bases: np.ndarray,
     u, v = c * (x - cx) + s * (y - cy), -s * (x - cx) + c * (y - cy)
     inside = (u / (a + grow)) ** 2 + (v / (b + grow)) ** 2 <= 1.0
     return inside & (x <= TABLE_CUT + grow)
-
-
-def region_area(arm: str, dx_obj: float, dpsi_obj: float, step: float = 0.005) -> float:
-    """Area (m²) of the true region, by counting cells of `step` metres."""
-    ys = GRID_Y[arm]
-    gx, gy = np.meshgrid(np.arange(GRID_X[0], GRID_X[1], step),
-                         np.arange(ys[0], ys[1], step), indexing="ij")
-    pts = np.column_stack([gx.ravel(), gy.ravel()])
-    return float(in_region(arm, dx_obj, dpsi_obj, pts).sum() * step * step)
 
 
 def synthetic_dataset(arm: str = "right", poses: tuple[int, int] = (4, 4),

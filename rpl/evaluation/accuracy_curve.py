@@ -3,8 +3,8 @@
 For one object pose (by default the paper's example, Δx_obj 0.2 m, Δψ_obj 1.5 rad, right arm),
 a pool of random training base positions and a separate test set of random positions (the
 paper's 150) are drawn uniformly in the model's base rectangle for the arm, and labelled through
-the acquisition's own machinery (`arplace.acquire.run_cells`: the pre-filters, then a physics
-trial; a pre-filtered position is a failure without a trial).
+the acquisition's own machinery (`arplace.acquisition.acquire.run_cells`: the pre-filters, then
+a physics trial; a pre-filtered position is a failure without a trial).
 
 Then, for each training-set size, `repeats` random training sets:
 - without the capability map: drawn from all pool positions, the SVM predicts every test position;
@@ -20,19 +20,21 @@ model file matches today's physics.
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import asdict, dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
-from arplace.cells import Cell, CellResult, TrialConditions
-from arplace.executors import ExecutorChoice
-from arplace.experiments.report import RunInfo, markdown_table, merged, model_info, number
-from arplace.executors import progress_bar
-from arplace.experiments.trials import trial_rng
-from arplace.model import Model
-from arplace.svm import SVMParams, fit_classifier
+from arplace.acquisition.cells import Cell, CellResult, TrialConditions
+from arplace.acquisition.executors import ExecutorChoice
+from arplace.acquisition.executors import progress_bar
+from arplace.learning.svm import SVMParams, fit_classifier
+from arplace.online.model import Model
+from arplace.plots import new_figure, save_figure
+from rpl.evaluation.physical_trials import trial_rng
+from rpl.evaluation.results import RunInfo, markdown_table, merged, model_info, number
 
 EXPERIMENT = "accuracy"
 """The experiment's name in seeds and file names."""
@@ -140,6 +142,41 @@ class AccuracyResult:
         lines += self.info.lines()
         return "\n".join(lines)
 
+    @property
+    def rows(self) -> tuple[CurvePoint, ...]:
+        """The points of both curves, without the capability map first."""
+        return self.without_filter + self.with_filter
+
+    def pictures(self) -> dict[str, Callable[[str], None]]:
+        """Figure 18."""
+        return {"accuracy.png": lambda path: plot_accuracy_curve(self, path)}
+
+
+def plot_accuracy_curve(result: AccuracyResult, path: str | os.PathLike) -> None:
+    """Held-out accuracy against training-set size, with and without the capability map."""
+    fig = new_figure(1, 1, (5.5, 4.0))
+    ax = fig.add_subplot(1, 1, 1)
+    for curve, label, marker in ((result.without_filter, "without the capability map", "o"),
+                                 (result.with_filter, "with the capability map", "s")):
+        sizes = np.array([p.size for p in curve if p.mean is not None])
+        mean = np.array([p.mean for p in curve if p.mean is not None])
+        std = np.array([p.std for p in curve if p.mean is not None])
+        if len(sizes):
+            ax.errorbar(sizes, mean, yerr=std, marker=marker, ms=3, capsize=2, label=label)
+    for size, style in ((result.levels_off_without, ":"), (result.levels_off_with, "--")):
+        if size is not None:
+            ax.axvline(size, color="black", lw=0.8, ls=style)
+    ax.set_xlabel("training examples (executed trials with the capability map)")
+    ax.set_ylabel(f"accuracy on {result.test} test positions")
+    lows = [p.mean for c in (result.without_filter, result.with_filter) for p in c if p.mean is not None]
+    ax.set_ylim(min(0.5, min(lows, default=0.5) - 0.05), 1.0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    dx, dpsi = result.pose
+    ax.set_title(f"{result.arm} arm, object at Δx_obj {dx:.2f} m, Δψ_obj {dpsi:+.2f} rad", fontsize=9)
+    fig.tight_layout()
+    save_figure(fig, path)
+
 
 def _pm(p: CurvePoint) -> str:
     return "—" if p.mean is None else f"{p.mean:.3f} ± {p.std:.3f}"
@@ -160,8 +197,8 @@ def label_positions(arm: str, pose: tuple[float, float], bases: np.ndarray,
                     choice: ExecutorChoice, progress: bool | None = None
                     ) -> tuple[np.ndarray, np.ndarray]:
     """(success, prefiltered) of each base for the object pose, as acquisition labels them."""
-    from arplace.acquire import run_cells
-    from arplace.store import key_value
+    from arplace.acquisition.acquire import run_cells
+    from arplace.acquisition.store import key_value
 
     obj = (key_value(pose[0]), key_value(pose[1]))
     cells = [Cell(arm, 0, j, obj, (key_value(x), key_value(y))) for j, (x, y) in enumerate(bases)]
@@ -227,7 +264,7 @@ def run_accuracy(model: Model, pose: tuple[float, float] = PAPER_POSE, arm: str 
                  choice: ExecutorChoice = ExecutorChoice(), progress: bool | None = None,
                  command: str = "") -> AccuracyResult:
     """Label the random positions, then compute both curves."""
-    from arplace.grid import object_pose_problem
+    from arplace.acquisition.grid import object_pose_problem
 
     for name, v in (("train", train), ("test", test), ("repeats", repeats)):
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
