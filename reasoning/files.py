@@ -1,0 +1,145 @@
+"""Writing a file all at once: a reader sees the old content or the new, never half of it.
+
+    with atomic_write("run.jsonl") as f:          # text, UTF-8; "wb" for bytes
+        f.write(text)
+    with atomic_path("plot.png") as tmp:          # for writers that want a path
+        fig.savefig(tmp, format="png")
+
+The rule, for a target path P:
+- An empty P is a ValueError (an ordinary open() would say only "No such file").
+- The content goes to a new temporary file `.NAME.XXXXXXXX.tmp` in P's directory (so on the
+  same file system), is flushed and fsynced, and then `os.replace`s P. If the body of the
+  `with` raises, the temporary file is removed and P is untouched.
+- The permission bits are those an ordinary open(P, "w") would leave: an existing file keeps
+  its own, a new one gets 0o666 less the umask. (The owner is whoever writes; the directory
+  is not fsynced, so a crash may lose the rename, but never leaves a half-written P.)
+- If P is a symbolic link, the file it points to (all links followed) is replaced and the link
+  stays a link, as open() writes through a link.
+- If P is an existing character or block device, FIFO or socket (/dev/null, /dev/stdout, a
+  pipe), it is opened and written directly: it cannot be replaced, and a reader of a pipe sees
+  each write as it comes.
+- A directory is IsADirectoryError; other failures are the OSError that caused them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+import secrets
+import stat
+from collections.abc import Iterator
+from pathlib import Path
+from typing import IO
+
+
+def atomic_write(path: str | os.PathLike, mode: str = "w", *,
+                 encoding: str = "utf-8") -> contextlib.AbstractContextManager[IO]:
+    """A file object open for writing (`mode` "w" for text in `encoding`, "wb" for bytes) whose
+    content replaces `path` when the `with` block ends without an exception (see the module)."""
+    if mode not in ("w", "wb"):
+        raise ValueError(f"atomic_write writes with mode 'w' or 'wb', not {mode!r}")
+    return _atomic_write(path, mode, encoding)
+
+
+@contextlib.contextmanager
+def _atomic_write(path: str | os.PathLike, mode: str, encoding: str) -> Iterator[IO]:
+    target = _target(path)
+    if _is_special(target):
+        with open(target, mode, **_text_options(mode, encoding)) as f:
+            yield f
+        return
+    fd, tmp = _create_beside(target)
+    try:
+        with os.fdopen(fd, mode, **_text_options(mode, encoding)) as f:
+            yield f
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        _remove(tmp)
+        raise
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
+    """A path for a writer that takes one (it exists, empty, with the right mode); when the
+    `with` block ends without an exception, the file there replaces `path` (see the module)."""
+    target = _target(path)
+    if _is_special(target):
+        yield Path(target)
+        return
+    fd, tmp = _create_beside(target)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, target)
+    except BaseException:
+        _remove(tmp)
+        raise
+
+
+def _text_options(mode: str, encoding: str) -> dict:
+    return {} if "b" in mode else {"encoding": encoding}
+
+
+def _target(path: str | os.PathLike) -> str:
+    """The file that writing `path` writes: `path` with every symbolic link followed."""
+    name = os.fspath(path)
+    if not name:
+        raise ValueError("cannot write a file with an empty name")
+    target = os.path.realpath(name)
+    if os.path.isdir(target):
+        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), name)
+    return target
+
+
+def _is_special(target: str) -> bool:
+    """True if `target` exists and is a device, FIFO or socket: written in place."""
+    try:
+        mode = os.stat(target).st_mode
+    except OSError:
+        return False
+    return (stat.S_ISCHR(mode) or stat.S_ISBLK(mode) or stat.S_ISFIFO(mode)
+            or stat.S_ISSOCK(mode))
+
+
+def _create_beside(target: str) -> tuple[int, str]:
+    """A new file `.NAME.XXXXXXXX.tmp` beside `target`, open for writing, with the permission
+    bits of `target` if it exists, else 0o666 less the umask (the kernel applies it)."""
+    folder, base = os.path.split(target)
+    base = base[:200]  # a long name leaves room for the temporary name's additions
+    try:
+        keep = stat.S_IMODE(os.stat(target).st_mode)
+    except FileNotFoundError:
+        keep = None
+    for _ in range(100):
+        tmp = os.path.join(folder, f".{base}.{secrets.token_hex(4)}.tmp")
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        except FileExistsError:
+            continue
+        if keep is not None:
+            try:
+                os.fchmod(fd, keep)
+            except BaseException:
+                os.close(fd)
+                _remove(tmp)
+                raise
+        return fd, tmp
+    raise FileExistsError(errno.EEXIST, f"no free temporary file name beside {base}", folder)
+
+
+def _remove(tmp: str) -> None:
+    try:
+        os.unlink(tmp)
+    except FileNotFoundError:
+        pass
+
+
+__all__ = ["atomic_path", "atomic_write"]
