@@ -1,7 +1,8 @@
 """The execution-trace model: the task tree, fluent timelines and events of one plan run.
 
 The plan interpreter and the projection record into a `Trace`; the trace predicates
-(`reasoning.tracepreds`) query it; `save` and `load` keep it in a JSON Lines file.
+(`reasoning.tracepreds`) query it; `save` and `load` keep it in a file (the format:
+`reasoning.tracefile`; the source positions of recorded code: `reasoning.spans`).
 
 Read API:
 - `trace.tasks`: dict id -> `TaskRecord` (id, parent, path, goal, code, statuses [(status, time)],
@@ -23,16 +24,6 @@ non-decreasing times, and nothing follows the end; a result belongs to a done ta
 a failed one, each set once; a task is not added under, and does not change below, a parent
 that has ended; events come in time order, and so do the changes of each fluent; `end` comes
 last, no earlier than any time recorded before it.
-
-File format (version 1): line 1 is `{"format": "rpl-trace", "version": 1, "meta": {...}}`, then
-one JSON object per recorded call (`"op"`: task, status, result, error, value, assert, retract,
-event, end), terms as s-expression text; loading replays the calls. A `task` record may carry
-`"spans"`: for its `goal` and `code` fields, where in the source files each node of the term
-was written (see `encode_spans`), so that loaded task code keeps positions like
-`examples/two-cups.rpl:16:3`; terms without recorded spans point at their record's line.
-Readers ignore fields they do not know, so an optional field whose loss costs only extra
-information (like `spans`) stays within a version; anything an older reader would misread
-needs a new version.
 """
 
 from __future__ import annotations
@@ -40,12 +31,14 @@ from __future__ import annotations
 import json
 import math
 import os
-import stat
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
-from rpl.sexp import NIL, InputError, List, ReadError, Span, Term, read, to_text
+from rpl.sexp import InputError, List, Term, to_text
 
-FORMAT, VERSION = "rpl-trace", 1
+from reasoning import tracefile
+from reasoning.spans import encode_spans
+
 STATUSES = ("created", "running", "done", "failed", "evaporated")
 
 
@@ -111,22 +104,6 @@ NEXT_STATUS = {None: ("created",), "created": ("running", *ENDED), "running": EN
 """The statuses a task may enter after its latest one (None: a task with no status yet)."""
 
 
-
-class _Deferred:
-    """A term in a record, printed when the record is written (most traces never are)."""
-
-    __slots__ = ("term",)
-
-    def __init__(self, term: Term) -> None:
-        self.term = term
-
-
-def _deferred_text(value: object) -> str:
-    """json's fallback for record fields: the text of a deferred term."""
-    if isinstance(value, _Deferred):
-        return to_text(value.term)
-    raise TypeError(f"{type(value).__name__} is not a trace field")
-
 class Trace:
     """Tasks, fluents and events of one execution, with times in simulated seconds."""
 
@@ -156,11 +133,11 @@ class Trace:
             raise ValueError(f"the trace ended at {self.end_time!r}: nothing can be recorded "
                              "after its end")
 
-    def _text(self, key: str, term: Term) -> "str | _Deferred":
+    def _text(self, key: str, term: Term) -> "str | tracefile.Deferred":
         """The text of `term` for field `key` of the record being made (as read, on load);
         printed only when the trace is written."""
         replaying = self._replaying
-        return replaying[key] if replaying is not None else _Deferred(term)
+        return replaying[key] if replaying is not None else tracefile.Deferred(term)
 
     def _record(self, op: str, time: float | None = _UNTIMED, **fields) -> None:
         if time is not _UNTIMED:
@@ -348,377 +325,43 @@ class Trace:
 
     # -- files
 
-    def json_lines(self):
+    def json_lines(self) -> Iterator[str]:
         """The trace as JSON Lines, as `save` writes them: the header, then one line per call."""
-        yield json.dumps({"format": FORMAT, "version": VERSION, "meta": self.meta}, allow_nan=False)
+        yield tracefile.header_line(self.meta)
         for record in self._log:
-            yield json.dumps(record, allow_nan=False, default=_deferred_text)
+            yield tracefile.record_line(record)
 
     def save(self, path: str | os.PathLike) -> None:
-        """Write the trace to `path` as JSON Lines (header line, then one line per call).
+        """Write the trace to `path` in the trace file format (`reasoning.tracefile`).
 
-        Atomic: the lines go to a new file in the same directory, which then replaces `path`,
-        so a reader never sees half a trace. A new file gets the mode the umask allows, an
-        existing one keeps its mode. A path that cannot be written is an InputError.
+        Atomic (`reasoning.files`): a reader never sees half a trace. A new file gets the mode
+        the umask allows, an existing one keeps its mode. A path that cannot be written is an
+        InputError.
         """
-        name = os.fspath(path)
-        span = Span(name, 1, 1)
-        if os.path.isdir(name):
-            raise InputError("cannot write trace: it is a directory", span)
-        folder = os.path.dirname(os.path.abspath(name))
-        try:
-            mode = stat.S_IMODE(os.stat(name).st_mode)
-        except OSError:
-            mode = None
-        tmp = None
-        try:
-            fd, tmp = _create_beside(folder, os.path.basename(name))
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                for line in self.json_lines():
-                    f.write(line + "\n")
-                f.flush()
-                os.fsync(f.fileno())
-            if mode is not None:
-                os.chmod(tmp, mode)
-            os.replace(tmp, name)
-            tmp = None
-        except OSError as e:
-            raise InputError(f"cannot write trace: {e.strerror or e}", span) from None
-        finally:
-            if tmp is not None:
-                try:
-                    os.unlink(tmp)
-                except OSError:
-                    pass
+        tracefile.write(path, self.json_lines())
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Trace":
         """Read a trace saved by `save`; a bad, truncated or other-version file is an InputError."""
-        name = os.fspath(path)
-        try:
-            with open(name, encoding="utf-8") as f:
-                text = f.read()
-        except (OSError, UnicodeDecodeError) as e:
-            raise InputError(f"cannot read trace: {getattr(e, 'strerror', None) or e}",
-                             Span(name, 1, 1)) from None
-        lines = text.split("\n")
-        if not text:
-            raise InputError("empty file, not an rpl trace", Span(name, 1, 1))
-        if lines[-1] != "":
-            raise InputError("truncated trace: the last line is incomplete", Span(name, len(lines), 1))
-        header = _json_line(name, 1, lines[0])
-        if not isinstance(header, dict) or header.get("format") != FORMAT:
-            raise InputError("not an rpl trace (no rpl-trace header)", Span(name, 1, 1))
-        _check_version(header, Span(name, 1, 1))
-        meta = header.get("meta", {})
-        if not isinstance(meta, dict):
-            raise InputError(f"the header's meta is a JSON {_json_kind(meta)}, not an object",
-                             Span(name, 1, 1))
+        meta, calls = tracefile.read_file(path)
         trace = cls(meta)
-        for number, line in enumerate(lines[1:-1], start=2):
-            _replay(trace, _json_line(name, number, line), Span(name, number, 1))
+        for call in calls:
+            trace._replay(call)
         return trace
 
-
-def _check_version(header: dict, span: Span) -> None:
-    """Raise InputError unless the header's version is the integer VERSION."""
-    if "version" not in header:
-        raise InputError(f'the trace header has no version (expected "version": {VERSION})', span)
-    version = header["version"]
-    if type(version) is int:
-        if version != VERSION:
-            raise InputError(f"trace format version {version} is not supported (this reader "
-                             f"reads version {VERSION})", span)
-        return
-    raise InputError(f"trace format version is {_json_value(version)}, expected the number "
-                     f"{VERSION}", span)
-
-
-def _json_value(value) -> str:
-    """A decoded JSON value for a message: its kind and (shortened) text."""
-    text = json.dumps(value)
-    text = text if len(text) <= 40 else text[:37] + "..."
-    if value is None:
-        return "null"
-    if type(value) is float and value == int(value):
-        return f"the number {text} (not an integer)"
-    return f"the {_json_kind(value)} {text}"
-
-
-def _create_beside(folder: str, base: str) -> tuple[int, str]:
-    """A new file `.BASE.tmpN` in `folder`, opened for writing with mode 0666 less the umask."""
-    for n in range(1000):
-        tmp = os.path.join(folder, f".{base}.tmp{os.getpid()}-{n}")
+    def _replay(self, call: tracefile.Call) -> None:
+        """Make a call read from a file again, keeping the texts of its record."""
+        self._replaying = call.record
         try:
-            return os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), tmp
-        except FileExistsError:
-            continue
-    raise FileExistsError(f"no free temporary file name for {base} in {folder}")
+            getattr(self, REPLAY[call.op])(*call.args)
+        except ValueError as e:
+            raise InputError(f"inconsistent trace record: {e}", call.span) from None
+        finally:
+            self._replaying = None
 
-
-def _reject_constant(name: str):
-    raise ValueError(f"{name} is not a JSON number")
-
-
-def _json_line(file: str, number: int, line: str):
-    try:
-        return json.loads(line, parse_constant=_reject_constant)
-    except json.JSONDecodeError as e:
-        raise InputError(f"corrupt trace line: {e.msg}", Span(file, number, e.colno)) from None
-    except (ValueError, RecursionError) as e:
-        message = str(e) if isinstance(e, ValueError) else "nested too deeply"
-        raise InputError(f"corrupt trace line: {message}", Span(file, number, 1)) from None
-
-
-def _json_kind(value) -> str:
-    """The JSON name of the kind of a decoded value, for messages."""
-    if value is None:
-        return "null"
-    if isinstance(value, bool):
-        return "boolean"
-    if isinstance(value, (int, float)):
-        return "number"
-    return {str: "string", list: "array", dict: "object"}.get(type(value), type(value).__name__)
-
-
-# The fields of each record kind, with the JSON kinds each allows.
-RECORDS: dict[str, dict[str, str]] = {
-    "task": {"id": "id", "parent": "parent", "path": "term", "goal": "term", "code": "term"},
-    "status": {"id": "id", "status": "status", "time": "time"},
-    "result": {"id": "id", "result": "term"},
-    "error": {"id": "id", "error": "term"},
-    "value": {"key": "term", "value": "term", "time": "time"},
-    "assert": {"term": "term", "time": "time"},
-    "retract": {"term": "term", "time": "time"},
-    "event": {"term": "term", "time": "time"},
-    "end": {"time": "time"},
-}
-
-
-OPTIONAL: dict[str, dict[str, str]] = {"task": {"original": "term"}}
-"""Fields a record may leave out (replayed as None, after the RECORDS fields)."""
 
 REPLAY = {"task": "add_task", "status": "set_status", "result": "set_result", "error": "set_error",
           "value": "set_value", "assert": "assert_fluent", "retract": "retract_fluent",
           "event": "add_event", "end": "end"}
-"""The Trace method each record replays; its arguments are the record's fields in RECORDS order."""
-
-
-def _field(record: dict, key: str, kind: str, span: Span):
-    """Field `key` of `record`, checked to be of `kind` (term text is read)."""
-    if key not in record:
-        raise InputError(f"malformed trace record: the {record['op']} record has no {key!r} field",
-                         span)
-    value = record[key]
-    if kind == "term":
-        if not isinstance(value, str):
-            raise InputError(f"malformed trace record: field {key!r} is a JSON "
-                             f"{_json_kind(value)}, not a string of s-expression text", span)
-        try:
-            return read(value, span.file, span.line)
-        except ReadError as e:
-            raise InputError(f"bad term in field {key!r}: {e.message}", span) from None
-    if kind == "id" or (kind == "parent" and value is not None):
-        if not _is_id(value):
-            raise InputError(f"malformed trace record: field {key!r} is a JSON "
-                             f"{_json_kind(value)} {json.dumps(value)[:40]}, not an integer "
-                             "task id", span)
-    elif kind == "time":
-        if type(value) is not int and type(value) is not float:
-            raise InputError(f"malformed trace record: field {key!r} is a JSON "
-                             f"{_json_kind(value)}, not a number", span)
-        if not math.isfinite(value):
-            raise InputError(f"malformed trace record: field {key!r} is not a finite number",
-                             span)
-    elif kind == "status" and not isinstance(value, str):
-        raise InputError(f"malformed trace record: field {key!r} is a JSON {_json_kind(value)}, "
-                         "not a string", span)
-    return value
-
-
-def _replay(trace: Trace, record, span: Span) -> None:
-    """Apply one saved call to `trace`."""
-    if not isinstance(record, dict):
-        raise InputError(f"malformed trace record: a JSON {_json_kind(record)}, not an object",
-                         span)
-    op = record.get("op")
-    fields = RECORDS.get(op) if isinstance(op, str) else None
-    if fields is None:
-        what = "no 'op' field" if "op" not in record else f"unknown op {json.dumps(op)[:40]}"
-        raise InputError(f"malformed trace record: {what} (one of {', '.join(RECORDS)})", span)
-    f = {key: _field(record, key, kind, span) for key, kind in fields.items()}
-    for key, kind in OPTIONAL.get(op, {}).items():
-        f[key] = _field(record, key, kind, span) if key in record else None
-    if op == "task" and "spans" in record:
-        spans = _spans_field(record["spans"], span)
-        for key in SPANNED:
-            if key not in spans:
-                continue
-            try:
-                f[key] = decode_spans(f[key], spans[key], spans["files"])
-            except ValueError as e:
-                raise InputError(f"malformed trace record: the spans of field {key!r}: {e}",
-                                 span) from None
-    trace._replaying = record
-    try:
-        getattr(trace, REPLAY[op])(*f.values())
-    except ValueError as e:
-        raise InputError(f"inconsistent trace record: {e}", span) from None
-    finally:
-        trace._replaying = None
-
-
-def _spans_field(value, span: Span) -> dict:
-    """The `spans` field of a task record, checked: {"files": [NAME...], FIELD: TEXT...}."""
-    def bad(why: str):
-        raise InputError(f"malformed trace record: field 'spans' {why}", span)
-    if not isinstance(value, dict):
-        bad(f"is a JSON {_json_kind(value)}, not an object")
-    files = value.get("files")
-    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
-        bad("has no 'files' list of file names")
-    if not all(f.isprintable() for f in files):  # messages print them: no control bytes
-        bad("names a file with a character that is not printable")
-    for key, text in value.items():
-        if key != "files" and key not in SPANNED:
-            bad(f"names field {json.dumps(key)[:40]}, not one of {', '.join(SPANNED)}")
-        if key != "files" and not isinstance(text, str):
-            bad(f"of {key!r} is a JSON {_json_kind(text)}, not a string")
-    return value
-
-
-# -- spans of recorded terms
-
-SPANNED = ("goal", "code", "original")
-"""The fields of a task record whose spans are saved."""
-
-
-def encode_spans(terms: dict[str, Term]) -> dict | None:
-    """Where each node of each term in `terms` (field name -> term) was written, compactly:
-    `{"files": [NAME...], FIELD: TEXT...}`, fields without any span left out, or None.
-
-    A field's TEXT lists spans in pre-order: a list's own span (where its parenthesis is),
-    then for each item its span in the list, followed, for an item that is a list, by that
-    list's own span and its items' (the two differ where a value replaced a variable). Items
-    are separated by spaces: `@K` makes `files[K]` the current file (line 0), `D:C` is column
-    C on the line D lines below the previous span's (D may be negative), `C` is column C on
-    the previous span's line, and `-` is no span. Spans in text that is no file (`<string>`,
-    `<query>`) count as none. `(a (b c))` read from line 1 of plan.rpl is `@0 1:1 2 4 4 5 7`.
-    """
-    files: dict[str, int] = {}
-    out: dict = {}
-    for key, term in terms.items():
-        text = _encode_term(term, files)
-        if text is not None:
-            out[key] = text
-    return {"files": list(files), **out} if out else None
-
-
-def _encode_term(term: Term, files: dict[str, int]) -> str | None:
-    parts: list[str] = []
-    state = [-1, 0]  # current file index, current line
-    known = False
-
-    def node(span: Span | None) -> None:
-        nonlocal known
-        if span is None or span.file.startswith("<"):
-            parts.append("-")
-            return
-        known = True
-        index = files.setdefault(span.file, len(files))
-        if index != state[0]:
-            parts.append(f"@{index}")
-            state[0], state[1] = index, 0
-        if span.line == state[1]:
-            parts.append(str(span.column))
-        else:
-            parts.append(f"{span.line - state[1]}:{span.column}")
-            state[1] = span.line
-
-    node(term.span if isinstance(term, List) else None)
-    stack = [(term, 0)] if isinstance(term, List) and term is not NIL else []
-    while stack:  # pre-order: each frame is a list and the index of its next item
-        lst, i = stack[-1]
-        if i == len(lst):
-            stack.pop()
-            continue
-        stack[-1] = (lst, i + 1)
-        item = tuple.__getitem__(lst, i)
-        node(lst.spans[i] if lst.spans is not None else None)
-        if isinstance(item, List) and item is not NIL:
-            node(item.span)
-            stack.append((item, 0))
-    return " ".join(parts) if known else None
-
-
-def _decode_positions(text: str, files: list[str]) -> list[Span | None]:
-    """The spans that `_encode_term` wrote as `text`, in its order."""
-    out: list[Span | None] = []
-    file, line = None, 0
-    for part in text.split():
-        try:
-            if part == "-":
-                out.append(None)
-                continue
-            if part.startswith("@"):
-                index = int(part[1:])
-                if not 0 <= index < len(files):
-                    raise ValueError(f"file @{index} is not one of the {len(files)} files")
-                file, line = files[index], 0
-                continue
-            down, _, column = part.rpartition(":")
-            line += int(down) if down else 0
-            col = int(column)
-        except ValueError as e:
-            raise ValueError(f"{part[:20]!r} is not a span ({e})"
-                             if "not one of" not in str(e) else str(e)) from None
-        if file is None or line < 1 or col < 1:
-            raise ValueError(f"{part[:20]!r} is before any file (@K), or before line or "
-                             "column 1")
-        out.append(Span(file, line, col))
-    return out
-
-
-def decode_spans(term: Term, text: str, files: list[str]) -> Term:
-    """`term` with the spans that `encode_spans` gave it (field text `text`, the record's
-    `files`) restored: each list its own span and its items' spans. A number of spans that
-    does not fit `term` is a ValueError."""
-    spans = _decode_positions(text, files)
-    it = iter(spans)
-    missing = object()
-
-    def take() -> Span | None:
-        span = next(it, missing)
-        if span is missing:
-            raise ValueError(f"{len(spans)} spans for a term with more nodes")
-        return span
-    own = take()
-    if not isinstance(term, List) or term is NIL:
-        result = term
-    else:
-        # Each frame: the list, its own span, its items and their spans rebuilt so far.
-        stack = [(term, own, [], [])]
-        result = None
-        while stack:
-            lst, span, items, item_spans = stack[-1]
-            i = len(items)
-            if i == len(lst):
-                stack.pop()
-                built = List(items, lst.tail, span, tuple(item_spans))
-                if not stack:
-                    result = built
-                else:
-                    stack[-1][2].append(built)
-                continue
-            item = tuple.__getitem__(lst, i)
-            item_span = take()
-            if isinstance(item, List) and item is not NIL:
-                item_spans.append(item_span)
-                stack.append((item, take(), [], []))
-            else:
-                items.append(item)
-                item_spans.append(item_span)
-    if next(it, missing) is not missing:
-        raise ValueError(f"{len(spans)} spans for a term with fewer nodes")
-    return result
-
+"""The Trace method each record kind replays; its arguments are the record's fields in
+`tracefile.RECORDS` order."""
