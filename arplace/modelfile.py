@@ -62,10 +62,8 @@ def save_model(model: Model, path: str | os.PathLike, command: str | None = None
             "frame": model.metadata.get("frame"), "package_version": _version(), "arms": arms}
     text = json.dumps(_plain(meta), ensure_ascii=False, allow_nan=False)
     arrays["metadata"] = np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
-    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:  # atomic_path fsyncs the file
         np.savez_compressed(f, **arrays)
-        f.flush()
-        os.fsync(f.fileno())
 
 
 def load_model(path: str | os.PathLike | None = None) -> Model:

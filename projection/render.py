@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from typing import TYPE_CHECKING
+
+from reasoning.files import atomic_write
 
 if TYPE_CHECKING:
     from projection.world import World
@@ -65,18 +66,8 @@ def save_snapshot(world: "World", path: str | os.PathLike, width: int = 640, hei
     import matplotlib.image
 
     image = render(world, width, height)
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(suffix=".png", dir=directory)
-    os.close(fd)
-    try:
-        matplotlib.image.imsave(tmp, image, format="png")
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; a picture is not
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    with atomic_write(path, "wb") as f:
+        matplotlib.image.imsave(f, image, format="png")
 
 
 __all__ = ["render", "save_snapshot"]

@@ -77,21 +77,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def write_atomically(path: str, text: str) -> None:
-    """Write `text` to `path` all at once (a temporary file beside it, then renamed)."""
-    import tempfile
+    """Write `text` to `path` all at once (`reasoning.files.atomic_write`)."""
+    from reasoning.files import atomic_write
 
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".rpl-", suffix=".rpl")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    with atomic_write(path) as f:
+        f.write(text)
 
 
 def summary(result, out: str, changes: str) -> dict:
