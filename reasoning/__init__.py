@@ -6,6 +6,7 @@
     e.use_trace(Trace.load("run.jsonl"))
     for solution in e.query("(task-goal ?t (achieve ?g))"):
         print(solution["?t"], solution["?g"])
+    e.predicates()                             # [Predicate(name, arity, kind)...], sorted
 
 Errors: `QueryError` (an `InputError` with a span) for malformed clauses and queries;
 `ReasoningError` and its subclasses for errors while a query runs (undefined predicate, step

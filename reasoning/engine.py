@@ -16,7 +16,7 @@ tuples in a solution become lists; True is the symbol `t`.
 from __future__ import annotations
 
 import os
-from typing import Callable, Iterator, Mapping
+from typing import Callable, Iterator, Mapping, NamedTuple
 
 from rpl.sexp import NIL, List, Span, Symbol, Term, Var, read, read_all, read_file, to_text
 
@@ -24,7 +24,7 @@ from reasoning import builtins, limits, tracepreds
 from reasoning.check import (CLAUSE, DYNAMIC, FACT_GROUP, LOAD_EXTENSION, check_clause,
                              check_fact_group, check_goal, dynamic_indicators, extension_path)
 from reasoning.compiler import Control, compile_clause
-from reasoning.database import Clause, Database, first_arg_key
+from reasoning.database import Clause, Database, Pred, first_arg_key
 from reasoning.errors import CyclicTermError, QueryError
 from reasoning.extensions import load_extension
 from reasoning.solver import Controls, Machine
@@ -32,6 +32,19 @@ from reasoning.unify import LVar, deref, from_sexp, to_sexp, unify, unify_oc
 
 
 PRELUDE_GROUP = "group:%prelude"  # the fact group of member/append (builtins.PRELUDE)
+
+CONTROL = (("->", 2), ("->", 3), ("and", None), ("or", None), ("cut", 0))
+"""The control constructs that clauses compile (name, arity; None: any number of arguments)."""
+
+
+class Predicate(NamedTuple):
+    """A predicate a query can call (`Engine.predicates`): its name, its arity (None: any
+    number of arguments) and its kind: `control`, `built-in`, `trace`, `python`, `clause`
+    or `dynamic`."""
+
+    name: str
+    arity: int | None
+    kind: str
 
 
 class Engine:
@@ -52,9 +65,13 @@ class Engine:
         self.trace = None
         self.trace_view = None  # the trace's indexed query view, built on first use
         builtins.install(self.db)
+        untraced = set(self._preds())
         tracepreds.install(self)
         self.consult_forms(read_all(builtins.PRELUDE, "<prelude>"), file="<prelude>")
         builtins.show_prelude(self.db)
+        self._standard = {  # what every engine starts with: (kind, fn) of each predicate
+            pred: ("built-in" if pred in untraced or pred.fn is None else "trace", pred.fn)
+            for pred in self._preds() if pred.defined}
 
     # -- loading
 
@@ -170,9 +187,31 @@ class Engine:
         for _ in m.run(m.to_cont(internal, 0, None)):
             yield answer(names, env)
 
-    def prove(self, goal: str | Term) -> bool:
-        """True if `goal` has a solution."""
-        return next(iter(self.query(goal)), None) is not None
+    # -- what it knows
+
+    def predicates(self) -> list[Predicate]:
+        """Every predicate a query can call, sorted by name and arity: the control constructs,
+        the built-ins (with the prelude's `member` and `append`), the trace predicates, and
+        what came since: Python predicates (`register_predicate`, extensions), predicates with
+        clauses, dynamic declarations. The solver's internal helpers (`%...`) are left out."""
+        out = [Predicate(name, arity, "control") for name, arity in CONTROL]
+        for pred in self._preds():
+            if pred.defined and not pred.name.name.startswith("%"):
+                out.append(Predicate(pred.name.name, pred.arity, self._kind(pred)))
+        return sorted(out, key=lambda p: (p.name, -1 if p.arity is None else p.arity))
+
+    def _preds(self) -> list[Pred]:
+        """Every predicate of the database, of one arity or of any."""
+        return [*self.db.preds.values(), *self.db.variadic.values()]
+
+    def _kind(self, pred: Pred) -> str:
+        """The `Predicate.kind` of a defined predicate of this engine."""
+        kind, fn = self._standard.get(pred, (None, None))
+        if kind is not None and fn is pred.fn:
+            return kind
+        if pred.fn is not None:
+            return "python"
+        return "clause" if pred.clauses else "dynamic"
 
 
 def source_vars(term: Term) -> list[Var]:

@@ -75,10 +75,7 @@ def compare(a, b, ages: dict | None = None) -> int:
     return 0
 
 
-sort_key = cmp_to_key(compare)
-"""A `key=` for `sorted` that orders internal terms in the standard order."""
-
-
 def sort_key_by_age(ages: dict):
-    """`sort_key`, with variables ordered by `ages` (see `compare`)."""
+    """A `key=` for `sorted` that orders internal terms in the standard order, variables by
+    `ages` (see `compare`)."""
     return cmp_to_key(lambda a, b: compare(a, b, ages))

@@ -286,3 +286,24 @@ def test_goals_missing_their_arguments_are_errors_not_crashes():
     for goal in ("lisp-pred", "lisp-fun", "call"):
         with pytest.raises(ReasoningError):
             list(engine.query(goal))
+
+
+def test_predicates_lists_what_a_query_can_call_with_its_kind(tmp_path):
+    e = Engine()
+    ext = tmp_path / "ext.py"
+    ext.write_text("def register(engine):\n    engine.register_predicate('from-ext', 1, "
+                   "lambda engine, args: True)\n")
+    e.consult(f'(<- (p 1)) (<- (p 2)) (dynamic q/2) (load-extension "{ext}")')
+    e.register_predicate("py", None, lambda engine, args: True)
+    found = {(p.name, p.arity): p.kind for p in e.predicates()}
+    assert found[("p", 1)] == "clause" and found[("q", 2)] == "dynamic"
+    assert found[("py", None)] == "python" and found[("from-ext", 1)] == "python"
+    assert found[("member", 2)] == found[("findall", 3)] == found[("call", None)] == "built-in"
+    assert found[("task-goal", 2)] == found[("holds", 2)] == "trace"
+    assert found[("and", None)] == found[("->", 3)] == found[("cut", 0)] == "control"
+    assert not any(name.startswith("%") for name, _ in found)  # the solver's own helpers
+    names = [(p.name, -1 if p.arity is None else p.arity) for p in e.predicates()]
+    assert names == sorted(names) and len(names) == len(set(names))
+    e.register_predicate("between", 3, lambda engine, args: True)  # a built-in replaced
+    assert {(p.name, p.arity): p.kind for p in e.predicates()}[("between", 3)] == "python"
+    assert all(p.kind in ("control", "built-in", "trace") for p in Engine().predicates())
