@@ -1,6 +1,6 @@
 """A net of generated input: `rpl query` with generated queries, clause files and corrupted
 traces must end cleanly (exit 0, 1 or 2), with at most one line of error, no traceback and
-no raw control byte in what it prints (issue 8)."""
+no raw control byte in what it prints."""
 
 from __future__ import annotations
 

@@ -1,14 +1,24 @@
 """The engine's API: consulting, fact groups, dynamic predicates, errors, limits, Python calls."""
 
+import random
+import sys
+
+import numpy
 import pytest
 
 from reasoning import (ArgumentError, CallError, Engine, InstantiationError, QueryError,
-                       ReasoningError, StepLimitExceeded, UndefinedPredicate, check_files)
+                       ReasoningError, StepLimitExceeded, UndefinedPredicate, builtins, check,
+                       check_files, compiler, extensions, solver)
+from reasoning.unify import from_sexp
 from rpl.sexp import InputError, List, Symbol, Var, read, read_all, to_text
 
 
 def solutions(engine, goal, var):
     return [to_text(s[var]) for s in engine.query(goal)]
+
+
+def answers(engine, goal):
+    return [{k: to_text(v) for k, v in s.items()} for s in engine.query(goal)]
 
 
 def test_query_yields_every_named_variable_lazily():
@@ -307,3 +317,124 @@ def test_predicates_lists_what_a_query_can_call_with_its_kind(tmp_path):
     e.register_predicate("between", 3, lambda engine, args: True)  # a built-in replaced
     assert {(p.name, p.arity): p.kind for p in e.predicates()}[("between", 3)] == "python"
     assert all(p.kind in ("control", "built-in", "trace") for p in Engine().predicates())
+
+
+# -- compiled clause heads
+
+@pytest.mark.parametrize("occurs_check", [False, True])
+def test_head_pair_of_one_variable_unifies_its_halves(occurs_check):
+    e = Engine(occurs_check=occurs_check)
+    e.consult("(<- (p (?x . ?x))) (<- (q ((?a . ?a)))) (<- (r (?x . ?x) ?x))")
+    assert list(e.query("(p (1 . 2))")) == []
+    assert list(e.query("(q ((1 . 2)))")) == []
+    assert list(e.query("(p (1 . 1))")) == [{}]
+    assert list(e.query("(q ((b . b)))")) == [{}]
+    assert answers(e, "(p (?y . 3))") == [{"?y": "3"}]
+    assert answers(e, "(r (3 . 3) ?z)") == [{"?z": "3"}]
+    assert list(e.query("(r (3 . 4) ?z)")) == []
+    assert answers(e, "(p ?w)")[0]["?w"].startswith("(?_")
+
+
+def _random_term(rng, vars_, depth):
+    r = rng.random()
+    if depth <= 0 or r < 0.35:
+        return rng.choice(vars_ + ["a", "b", "1", "()"])
+    items = [_random_term(rng, vars_, depth - 1) for _ in range(rng.randint(1, 3))]
+    if rng.random() < 0.3:
+        return "(" + " ".join(items) + " . " + _random_term(rng, vars_, 0) + ")"
+    return "(" + " ".join(items) + ")"
+
+
+def test_compiled_heads_agree_with_generic_unification(monkeypatch):
+    """Clause functions against the run-time unifier (clauses too deep to compile)."""
+    rng = random.Random(7)
+    cases = []
+    for _ in range(300):
+        head = " ".join(_random_term(rng, ["?x", "?y", "?z"], 3) for _ in range(2))
+        goal = " ".join(_random_term(rng, ["?u", "?v"], 3) for _ in range(2))
+        cases.append((f"(<- (h {head}))", f"(h {goal})"))
+    compiled = [Engine() for _ in cases]
+    for e, (clause, _) in zip(compiled, cases):
+        e.consult(clause)
+    monkeypatch.setattr(compiler, "MAX_DEPTH", -1)  # every clause below is generic
+    for e, (clause, goal) in zip(compiled, cases):
+        g = Engine()
+        g.consult(clause)
+        assert _outcome(e, goal) == _outcome(g, goal), (clause, goal)
+
+
+def _outcome(engine, goal):
+    try:
+        return answers(engine, goal)
+    except ReasoningError as e:  # a cyclic answer
+        return type(e).__name__
+
+
+# -- all-solutions predicates
+
+def test_bagof_and_setof_share_free_variables_with_the_template():
+    e = Engine()
+    [s] = e.query("(setof ?k (member ?k (?a ?b ?a)) ?l)")
+    assert s["?l"] == List([Var("a"), Var("b")])
+    [s] = e.query("(bagof ?k (member ?k (?a ?b ?a)) ?l)")
+    assert s["?l"] == List([Var("a"), Var("b"), Var("a")])
+    got = answers(e, "(bagof ?x (member (?x . ?y) ((1 . ?p) (2 . ?q) (3 . ?p))) ?l)")
+    assert [(s["?y"], s["?p"], s["?q"], s["?l"]) for s in got] == [
+        ("?y", "?y", "?q", "(1 3)"), ("?y", "?p", "?y", "(2)")]
+
+
+# -- Python callables that misbehave
+
+def test_callable_calling_sys_exit_is_a_call_error():
+    e = Engine()
+    e.register("quit", lambda: sys.exit(4))
+    with pytest.raises(CallError, match=r"\(lisp-fun quit \?x\): it called sys.exit\(4\)"):
+        list(e.query("(lisp-fun quit ?x)"))
+    e.register_predicate("bye", 1, lambda engine, args: sys.exit(5))
+    with pytest.raises(CallError, match=r"\(bye 1\): it called sys.exit\(5\)"):
+        list(e.query("(bye 1)"))
+
+
+def test_callable_returning_nan_is_a_call_error():
+    e = Engine()
+    with pytest.raises(CallError, match=r"\(lisp-fun - 1e999 1e999 \?x\): returned NaN, which "
+                                        "is not a term"):
+        list(e.query("(lisp-fun - 1e999 1e999 ?x)"))
+    e.register("np-nan", lambda: numpy.float64("nan"))
+    e.register("nan-list", lambda: [1, float("nan")])
+    for goal in ("(lisp-fun np-nan ?x)", "(lisp-fun nan-list ?x)", "(lisp-pred np-nan)"):
+        with pytest.raises(CallError, match="returned NaN, which is not a term"):
+            list(e.query(goal))
+    e.register_predicate("nanp", 1, lambda engine, args: [(float("nan"),)])
+    with pytest.raises(CallError, match=r"\(nanp \?v\): returned NaN"):
+        list(e.query("(nanp ?v)"))
+    assert answers(e, "(lisp-fun * 1e308 10 ?x)") == [{"?x": "1e999"}]  # infinity is a number
+
+
+# -- the code itself
+
+def test_comparisons_have_their_own_docstrings():
+    e = Engine()
+    docs = {n: e.db.find(Symbol(n), 2).fn.__doc__ for n in ("<", ">", "<=", ">=")}
+    assert len(set(docs.values())) == 4
+    for name, doc in docs.items():
+        assert f"({name} A B)" in doc and "lambda" not in doc
+
+
+def test_one_definition_of_shared_helpers():
+    symbols = sys.modules.get("reasoning.symbols")
+    unify = sys.modules["reasoning.unify"]  # `reasoning.unify` is also the function's name
+    assert symbols is not None
+
+    assert builtins.strip_carets is check.strip_carets
+    assert not hasattr(builtins, "_strip_carets") and not hasattr(check, "_strip_carets")
+    assert not hasattr(compiler, "_ground") and compiler.is_ground is unify.is_ground
+    for name in ("AND", "OR", "ARROW", "CUT", "TRUE"):
+        assert name in vars(symbols)
+        for module in (compiler, solver):
+            assert getattr(module, name) is getattr(symbols, name)
+    assert extensions.check_extension_file is check.check_extension_file
+    inner, bound = check.strip_carets(read("(^ ?v (^ (?w) (p ?v ?w ?x)))"))
+    assert to_text(inner) == "(p ?v ?w ?x)" and [to_text(b) for b in bound] == ["?v", "(?w)"]
+    inner, bound = check.strip_carets(from_sexp(read("(^ ?v (p ?v))"), {}))
+    assert len(bound) == 1 and type(inner) is tuple

@@ -1,13 +1,15 @@
 """Runaway queries stop: step limits count every step, a default memory guard, Ctrl-C at once,
-messages that name the user's goal in one short line (issue 8, items 3, 4 and 9)."""
+messages that name the user's goal in one short line; deeply nested and cyclic terms end
+without a crash."""
 
 import gc
+import json
 import weakref
 
 import pytest
 
 from reasoning import (ArgumentError, CallError, Engine, MemoryLimitExceeded, QueryError,
-                       StepLimitExceeded)
+                       ReasoningError, StepLimitExceeded, Trace)
 from reasoning.limits import LARGEST_INTEGER, default_memory_limit
 from rpl.cli import main
 from rpl.sexp import List, Symbol, read
@@ -17,6 +19,12 @@ LEFT_RECURSION = "(<- (p ?x) (p ?y) (q ?y ?x)) (<- (p 0)) (<- (q 1 2))"
 
 def one_line(text: str) -> bool:
     return text.count("\n") <= 1 and text.strip() != ""
+
+
+def rpl(capsys, *argv):
+    code = main(["query", *argv])
+    out, err = capsys.readouterr()
+    return code, out, err
 
 
 # -- the step limit counts solutions that backtracking produces
@@ -187,3 +195,51 @@ def test_one_step_that_would_allocate_past_the_limit_is_refused():
     with pytest.raises(MemoryLimitExceeded, match="a list of 100000000000 elements needs about"):
         list(Engine().query("(length ?l 100000000000)"))
     assert len(next(iter(Engine().query("(length ?l 1000)")))["?l"]) == 1000
+
+
+# -- deep nesting and cyclic terms end, without crashing
+
+DEEP = "(" * 3000 + "a" + ")" * 3000
+
+
+NOTS = "(not " * 3000 + "(not fail)" + ")" * 3000  # an odd number of nots: true
+
+
+@pytest.mark.parametrize("goal", [
+    f"(== ?x {DEEP})", f"(member ?x ({DEEP}))", f"(findall ?x (== ?x {DEEP}) ?l)",
+    f"(lisp-fun max {DEEP} ?x)", f"(setof ?x (member ?x ({DEEP} {DEEP})) ?l)",
+    "(and " * 3000 + "true" + ")" * 3000, NOTS, f"(call == ?x {DEEP})",
+], ids=["unify", "member", "findall", "lisp-fun", "setof", "and", "not", "call"])
+def test_deeply_nested_queries_run(goal):
+    assert len(list(Engine().query(goal))) == 1
+
+
+@pytest.mark.parametrize("clause,goal", [
+    (f"(<- (p {DEEP}))", "(p ?x)"), (f"(<- (p ?x) (== ?x {DEEP}))", "(p ?x)"),
+    ("(<- (p) " + "(and " * 3000 + "true" + ")" * 3000 + ")", "(p)"), (f"(<- (p) {NOTS})", "(p)"),
+], ids=["head", "body", "and", "not"])
+def test_deeply_nested_clauses_load_and_run(clause, goal):
+    e = Engine()
+    e.consult(clause)
+    assert len(list(e.query(goal))) == 1
+
+
+def test_deep_nesting_through_rpl_query(capsys, tmp_path):
+    code, out, err = rpl(capsys, "--json", f"(== ?x {DEEP})")
+    assert code == 0 and err == "" and json.loads(out)[0]["?x"] == DEEP
+    trace = tmp_path / "t.jsonl"
+    t = Trace()
+    t.add_task(1, None, read("()"), read(DEEP), read("()"))
+    t.save(trace)
+    code, out, err = rpl(capsys, "--trace", str(trace), "--json", "(task-goal 1 ?g)")
+    assert code == 0 and json.loads(out) == [{"?g": DEEP}]
+
+
+def test_cyclic_terms_are_errors_not_hangs():
+    e = Engine()
+    for goal in ("(and (== ?x (f ?x)) (lisp-fun max ?x ?y))",
+                 "(and (== ?x (f . ?x)) (lisp-fun max ?x ?y))",
+                 "(and (== ?x (f ?x)) (findall ?x (true) ?l))",
+                 "(and (== ?x ((a ?x))) (== ?y 1))"):
+        with pytest.raises(ReasoningError, match="cyclic"):
+            list(e.query(goal))

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from reasoning import Trace
+from reasoning import ArgumentError, Engine, ReasoningError, Trace, UndefinedFunction
 from rpl.cli import main
 from rpl.sexp import read
 
@@ -15,6 +15,10 @@ def rpl(capsys, *argv):
     code = main(["query", *argv])
     out, err = capsys.readouterr()
     return code, out, err
+
+
+def one_line(err: str) -> bool:
+    return err.count("\n") == 1 and "Traceback" not in err
 
 
 @pytest.fixture
@@ -96,3 +100,76 @@ def test_ctrl_c_stops_a_runaway_query_with_one_line(tmp_path):
     out, err = proc.communicate(timeout=30)
     assert proc.returncode == 130
     assert err.strip() == "rpl query: error: interrupted" and "Traceback" not in err
+
+
+# -- errors: one line, the right exit code, the query's own names
+
+@pytest.mark.parametrize("goal", ["(%cut ?x)", "(%collect 1 2)", "(%commit 1 2 3 4)",
+                                  "(%commit 1 2 3)", "(%or a b)", "(%ite 1 2 3 4)",
+                                  "(%not-fail 1)", "(%body 1 2)", "(call %cut 1)"])
+def test_internal_builtins_are_undefined_for_users(capsys, goal):
+    code, out, err = rpl(capsys, goal)
+    assert code == 2 and one_line(err) and "undefined predicate %" in err
+
+
+def test_malformed_trace_is_one_line_in_rpl_query(capsys, tmp_path):
+    path = tmp_path / "t.jsonl"
+    path.write_text('{"format": "rpl-trace", "version": 1, "meta": {}}\n'
+                    '{"op":"event","term":5,"time":1}\n')
+    code, _, err = rpl(capsys, "--trace", str(path), "(task ?t)")
+    assert code == 2 and one_line(err) and f"{path}:2:1" in err
+
+
+@pytest.mark.parametrize("source", ["import sys\nsys.exit(3)\n",
+                                    "import sys\ndef register(engine):\n    sys.exit(3)\n"])
+def test_extension_calling_sys_exit_is_one_line_error(capsys, tmp_path, source):
+    ext = tmp_path / "ext.py"
+    ext.write_text(source)
+    code, _, err = rpl(capsys, "--extension", str(ext), "(true)")
+    assert code == 2 and one_line(err) and "sys.exit(3)" in err
+    rules = tmp_path / "rules.rpl"
+    rules.write_text('(load-extension "ext.py")\n')
+    code, _, err = rpl(capsys, "-f", str(rules), "(true)")
+    assert code == 2 and one_line(err) and f"{rules}:1:1" in err and "sys.exit(3)" in err
+
+
+def test_solution_before_a_lookahead_error_is_printed(capsys):
+    code, out, err = rpl(capsys, "(or (== ?x 1) (lisp-fun sqrt -1 ?x))")
+    assert code == 1 and out == "?x = 1 ;\n" and one_line(err) and "math domain error" in err
+    code, out, err = rpl(capsys, "(or (== ?x 1) (== ?x 2) (nope))")
+    assert code == 2 and out == "?x = 1 ;\n?x = 2 ;\n" and "undefined predicate nope/0" in err
+
+
+def test_limit_must_be_positive(capsys):
+    code = main(["query", "--limit", "0", "(== ?x 1)"])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and "positive" in err
+    assert rpl(capsys, "--limit", "1", "(member ?x (1 2))")[1] == "?x = 1.\n"
+
+
+def test_error_messages_use_the_query_variable_names(capsys):
+    code, _, err = rpl(capsys, "(lisp-fun boom ?x)")
+    assert "(lisp-fun boom ?x): no function named boom" in err
+    code, _, err = rpl(capsys, "(holds (loc robot ?p) ?when)")
+    assert "(holds (loc robot ?p) ?when): no execution trace" in err
+    e = Engine()
+    with pytest.raises(ReasoningError, match=r"\(< \?y 1\): argument 1 is unbound"):
+        list(e.query("(and (== ?x ?y) (< ?x 1))"))  # ?x is bound to ?y: ?y is what is left
+    with pytest.raises(ReasoningError, match=r"called as \(nope \?a \(\?b \. \?c\)\)"):
+        list(e.query("(nope ?a (?b . ?c))"))
+    e.consult("(<- (p ?v) (< ?v 1))")
+    with pytest.raises(ReasoningError, match=r"\(< \?z 1\)"):
+        list(e.query("(p ?z)"))
+    with pytest.raises(ReasoningError, match=r"\(< \?_g\d+ 1\)"):
+        list(e.query("(p ?_)"))  # not a query variable: a generated name
+
+
+def test_unknown_function_is_bad_input(capsys):
+    for goal in ("(lisp-fun boom 1 ?x)", "(lisp-pred boom 1)", '(lisp-fun "boom" ?x)'):
+        code, _, err = rpl(capsys, goal)
+        assert code == 2 and one_line(err) and "no function named boom is registered" in err
+        with pytest.raises(UndefinedFunction):
+            list(Engine().query(goal))
+    assert issubclass(UndefinedFunction, ArgumentError)
+    code, _, err = rpl(capsys, "(lisp-fun sqrt -1 ?x)")
+    assert code == 1  # an exception inside a known function is a run-time failure

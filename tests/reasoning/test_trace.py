@@ -1,6 +1,8 @@
 """The execution-trace model, its file format and the trace predicates with CRAM's time semantics."""
 
 import json
+import os
+import stat
 
 import pytest
 
@@ -198,7 +200,7 @@ def test_trace_predicates_need_a_trace_and_follow_changes():
     assert [s["?t"] for s in e.query("(task ?t)")] == [7]
 
 
-# -- consistency: an inconsistent trace is rejected at the line that breaks it (issue 8) --
+# -- consistency: an inconsistent trace is rejected at the line that breaks it
 
 HEADER = '{"format": "rpl-trace", "version": 1, "meta": {}}'
 
@@ -268,7 +270,7 @@ def test_a_consistent_trace_with_records_of_one_time_loads(tmp_path):
     assert t.tasks[2].statuses == [("created", 1), ("failed", 1)] and t.end_time == 1
 
 
-# -- source positions survive save and load (issue 9) --
+# -- source positions survive save and load
 
 def _all_spans(term):
     """Every span of `term`: each list's own and each item's, in one order."""
@@ -371,3 +373,177 @@ def test_loading_time_is_linear_in_the_length_of_a_line(tmp_path):
             best = min(best, time.process_time() - start)
         return best
     assert seconds(60_000) / seconds(15_000) < 5.5
+
+
+# -- the trace predicates' indexes find what unification finds
+
+def _location_trace():
+    t = Trace()
+    t.add_task(1, None, R("()"), R("(top-level)"), R("()"))
+    t.add_task(2, 1, R("()"), R("(at-location ((a location (to see))) (perform x))"), R("()"))
+    t.add_task(3, 1, R("()"), R("(at-location ((a location (to reach))) (perform y))"), R("()"))
+    t.add_task(4, 1, R("()"), R("(at-location ((the location l1)) (perform z))"), R("()"))
+    t.add_task(5, 1, R("()"), R("((nested head) x)"), R("()"))
+    t.add_task(6, 1, R("()"), R("(achieve ((a b) c))"), R("()"))
+    t.assert_fluent(R("((on) cup table)"), 1.0)
+    t.assert_fluent(R("(on cup table)"), 1.0)
+    t.end(2.0)
+    return t
+
+
+@pytest.mark.parametrize("pattern", [
+    "(at-location ((a . ?_)) . ?_)", "(at-location ((?k . ?_)) . ?_)",
+    "(at-location ((a location ?p)) ?c)", "(at-location ?l ?c)", "(at-location . ?_)",
+    "((nested ?h) ?x)", "((?n . ?_) . ?_)", "(achieve ((a ?b) c))", "(achieve ((?a b) ?c))",
+    "(?f ?g)",
+])
+def test_task_goal_index_finds_what_unification_finds(pattern):
+    e = Engine()
+    e.use_trace(_location_trace())
+    direct = [s["?t"] for s in e.query(f"(task-goal ?t {pattern})")]
+    via_unify = [s["?t"] for s in e.query(f"(and (task-goal ?t ?goal) (== ?goal {pattern}))")]
+    assert direct == via_unify
+    if "((a . ?_))" in pattern:
+        assert direct == [2, 3]
+
+
+def test_holds_index_finds_fluents_with_a_list_head():
+    t = _location_trace()
+    assert ask(t, "(holds ((?r) ?x table) (at 1.5))") == [{"?r": "on", "?x": "cup"}]
+    assert ask(t, "(holds (?f cup table) (at 1.5))") == [{"?f": "(on)"}, {"?f": "on"}]
+
+
+# -- malformed files, recording checks, atomic save
+
+TASK = '{"op": "task", "id": 1, "parent": null, "path": "()", "goal": "(g)", "code": "()"}\n'
+
+
+@pytest.mark.parametrize("lines,message", [
+    ('{"op": "event", "term": 5, "time": 1}', "field 'term' is a JSON number, not a string"),
+    ('{"op": "event", "term": ["a"], "time": 1}', "field 'term' is a JSON array"),
+    ('{"op": "task", "id": true, "parent": null, "path": "()", "goal": "(g)", "code": "()"}',
+     "field 'id' is a JSON boolean"),
+    ('{"op": "task", "id": 1.5, "parent": null, "path": "()", "goal": "(g)", "code": "()"}',
+     "not an integer task id"),
+    (TASK + '{"op": "task", "id": 2, "parent": true, "path": "()", "goal": "(g)", "code": "()"}',
+     "field 'parent' is a JSON boolean"),
+    (TASK + '{"op": "status", "id": true, "status": "done", "time": 1}', "field 'id'"),
+    (TASK + '{"op": "status", "id": 1, "status": ["done"], "time": 1}', "field 'status'"),
+    (TASK + '{"op": "result", "id": "1", "result": "x"}', "field 'id' is a JSON string"),
+    ('{"op": "end", "time": "1"}', "field 'time' is a JSON string, not a number"),
+    ('{"op": "end", "time": true}', "field 'time' is a JSON boolean"),
+    ('{"op": "end", "time": null}', "field 'time' is a JSON null"),
+    ('{"op": "end", "time": Infinity}', "Infinity is not a JSON number"),
+    ('{"op": "end", "time": NaN}', "NaN is not a JSON number"),
+    ('{"op": "end", "time": 1e999}', "not a finite number"),
+    ('{"op": "frob", "time": 1}', 'unknown op "frob"'),
+    ('{"time": 1}', "no 'op' field"),
+    ('{"op": 3}', "unknown op 3"),
+    ('{"op": "event", "time": 1}', "the event record has no 'term' field"),
+    ('{"op": "value", "key": "(loc r)", "time": 1}', "has no 'value' field"),
+    ("[1, 2]", "a JSON array, not an object"),
+    ('"event"', "a JSON string, not an object"),
+    ('{"op": "value", "key": "(loc r)", "value": "1", "time": 5}\n'
+     '{"op": "value", "key": "(loc r)", "value": "2", "time": 1}', "before its last change"),
+    ('{"op": "assert", "term": "(h c)", "time": 5}\n'
+     '{"op": "retract", "term": "(h c)", "time": 1}', "before its last change"),
+])
+def test_malformed_trace_records_are_input_errors(tmp_path, lines, message):
+    path = tmp_path / "t.jsonl"
+    path.write_text(HEADER + "\n" + lines + "\n")
+    with pytest.raises(InputError) as err:
+        Trace.load(path)
+    line = 1 + len(lines.split("\n"))
+    assert str(err.value).startswith(f"{path}:{line}:")
+    assert message in str(err.value) and "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("header,message", [
+    ('{"format": "rpl-trace", "version": 1, "meta": [1]}', "meta is a JSON array, not an object"),
+    ('{"format": "rpl-trace", "version": 1, "meta": "x"}', "meta is a JSON string"),
+    ('{"format": "rpl-trace", "version": true, "meta": {}}',
+     "version is the boolean true, expected the number 1"),
+    ('{"format": "rpl-trace", "version": "1", "meta": {}}',
+     'version is the string "1", expected the number 1'),
+    ('{"format": "rpl-trace", "version": 1.0, "meta": {}}',
+     "version is the number 1.0 \\(not an integer\\), expected the number 1"),
+    ('{"format": "rpl-trace", "meta": {}}', 'has no version \\(expected "version": 1\\)'),
+    ('{"format": "rpl-trace", "version": 2, "meta": {}}',
+     "version 2 is not supported \\(this reader reads version 1\\)"),
+])
+def test_bad_trace_headers_are_input_errors(tmp_path, header, message):
+    path = tmp_path / "t.jsonl"
+    path.write_text(header + "\n")
+    with pytest.raises(InputError, match=f"t.jsonl:1:1: .*{message}"):
+        Trace.load(path)
+
+
+def test_recording_rejects_non_finite_times_and_bool_ids():
+    t = Trace()
+    t.add_task(1, None, R("()"), R("(g)"), R("()"))
+    for bad in (float("inf"), float("-inf"), float("nan"), True, "1", None):
+        with pytest.raises(ValueError):
+            t.add_event(R("(e)"), bad)
+        with pytest.raises(ValueError):
+            t.end(bad)
+    with pytest.raises(ValueError):
+        t.add_task(True, None, R("()"), R("(g)"), R("()"))
+    with pytest.raises(ValueError):
+        t.set_status(True, "done", 1.0)  # True == 1, but it is no task id
+    with pytest.raises(ValueError):
+        Trace({"x": float("inf")})
+
+
+def test_recording_rejects_fluent_times_that_go_backwards():
+    t = Trace()
+    key = R("(loc robot)")
+    t.set_value(key, 1, 5.0)
+    t.set_value(key, 2, 5.0)  # two values at one time: allowed, the later one counts
+    with pytest.raises(ValueError, match="before its last change"):
+        t.set_value(key, 3, 1.0)
+    t.set_value(R("(loc cup)"), 1, 1.0)  # another key has its own timeline
+    term = R("(in-hand cup)")
+    t.assert_fluent(term, 5.0)
+    with pytest.raises(ValueError, match="before its last change"):
+        t.retract_fluent(term, 1.0)
+    with pytest.raises(ValueError, match="before its last change"):
+        t.assert_fluent(term, 4.0)
+    t.retract_fluent(term, 6.0)
+    assert [(to_text(i.fluent), i.start, i.end) for i in t.intervals()] == [
+        ("(loc robot 2)", 5.0, None), ("(loc cup 1)", 1.0, None), ("(in-hand cup)", 5.0, 6.0)]
+
+
+def test_save_is_atomic_and_keeps_the_mode_open_would_give(tmp_path, monkeypatch):
+    t = Trace({"run": 1})
+    t.add_event(R("(e)"), 1.0)
+    path = tmp_path / "t.jsonl"
+    old = os.umask(0o027)
+    try:
+        t.save(path)
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(os.stat(path).st_mode) == 0o640
+    os.chmod(path, 0o604)
+    t.save(path)
+    assert stat.S_IMODE(os.stat(path).st_mode) == 0o604  # an existing file keeps its mode
+    before = path.read_text()
+    replaced = []
+
+    def failing_replace(src, dst):
+        replaced.append((os.path.dirname(src), os.path.dirname(dst)))
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(os, "replace", failing_replace)
+    t.add_event(R("(f)"), 2.0)
+    with pytest.raises(InputError, match="cannot write trace: No space left on device"):
+        t.save(path)
+    assert replaced == [(str(tmp_path), str(tmp_path))]  # the temporary file was beside it
+    assert path.read_text() == before  # the old trace is intact
+    assert os.listdir(tmp_path) == ["t.jsonl"]  # and no temporary file is left
+
+
+def test_save_to_a_directory_is_an_input_error(tmp_path):
+    with pytest.raises(InputError, match="cannot write trace: it is a directory"):
+        Trace().save(tmp_path)
+    with pytest.raises(InputError, match="cannot write trace"):
+        Trace().save(tmp_path / "no" / "such" / "dir.jsonl")
+    assert os.listdir(tmp_path) == []
