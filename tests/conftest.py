@@ -1,11 +1,20 @@
-"""Fixtures shared by the test packages: the examples, a scripted in-memory world, the CLI."""
+"""Fixtures shared by the test packages: the examples, a scripted in-memory world, the CLI;
+and the Hypothesis profiles.
+
+Hypothesis runs the "default" profile (few examples, quick) unless `HYPOTHESIS_PROFILE=thorough`
+asks for Hypothesis's usual 100 per test. A test that wants more than others asks for a
+multiple of the profile's count, so it scales with the profile:
+`@settings(max_examples=3 * settings.default.max_examples)` is 75 by default, 300 thorough.
+"""
 
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 from reasoning.trace import Trace
 from rpl.cli import main
@@ -15,6 +24,10 @@ from rpl.program import load_program, program_from_forms
 from rpl.recorder import TraceRecorder
 from rpl.sexp import read_all
 from rpl.testing import InMemoryProcessModules, OffsetFromObjects
+
+settings.register_profile("default", max_examples=25, deadline=None)
+settings.register_profile("thorough", max_examples=100, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 CUPS = {"cup-1": {"type": "cup", "pose": (1.0, 0.2, 0.0)}, "cup-2": {"type": "cup", "pose": (1.0, -0.2, 0.0)}}

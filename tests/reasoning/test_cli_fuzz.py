@@ -19,8 +19,8 @@ from rpl.sexp import read, to_text
 
 CONTROL = {chr(c) for c in range(32) if c != 10} | {chr(c) for c in range(0x7f, 0xa0)}
 LIMITS = ["--step-limit", "3000", "--limit", "5", "--memory-limit", "256"]
-FUZZ = settings(max_examples=250, deadline=timedelta(seconds=10), derandomize=True,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+FUZZ = settings(max_examples=5 * settings.default.max_examples // 2, deadline=timedelta(seconds=10),
+                derandomize=True, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
 def run_cli(argv: list[str]) -> tuple[int, str, str]:

@@ -53,7 +53,7 @@ def test_a_missing_swipl_is_reported_in_the_summary(tmp_path):
 
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     env = dict(os.environ, PATH=str(tmp_path))  # no swipl there
-    out = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+    out = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-n", "0",
                           "tests/reasoning/test_differential.py", "-k", "at_least_40 or and_"],
                          cwd=root, env=env, capture_output=True, text=True, timeout=300).stdout
     warning = [line for line in out.splitlines() if "SWI-Prolog (swipl) is not installed" in line]

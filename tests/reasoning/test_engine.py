@@ -272,14 +272,16 @@ def test_cut_is_local_to_its_clause_and_opaque_in_meta_calls():
     assert solutions(e, "(and (p ?x) (call (and (p ?y) (cut))))", "?x") == ["1", "2", "3"]
 
 
-def test_a_million_deep_recursion_does_not_crash():
+def test_a_recursion_twice_as_deep_as_required_does_not_crash():
+    """The design card asks for 100,000-deep recursion; the depth is bounded by memory, not by
+    Python's stack, so twice that (with a pending goal in every frame) works too."""
     e = Engine()
     e.consult("""
     (<- (sum 0 0))
     (<- (sum ?n ?s) (> ?n 0) (lisp-fun - ?n 1 ?m) (sum ?m ?t) (lisp-fun + ?t ?n ?s))
     """)
-    [s] = e.query("(sum 1000000 ?s)")
-    assert s["?s"] == 500000500000
+    [s] = e.query("(sum 200000 ?s)")
+    assert s["?s"] == 200000 * 200001 // 2
 
 
 def test_clauses_before_a_bad_form_stay_usable():

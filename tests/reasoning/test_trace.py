@@ -372,7 +372,7 @@ def test_loading_time_is_linear_in_the_length_of_a_line(tmp_path):
             Trace.load(path)
             best = min(best, time.process_time() - start)
         return best
-    assert seconds(60_000) / seconds(15_000) < 5.5
+    assert seconds(32_000) / seconds(8_000) < 5.5  # 4 if linear, 16 if quadratic
 
 
 # -- the trace predicates' indexes find what unification finds

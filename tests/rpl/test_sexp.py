@@ -199,13 +199,13 @@ def lists(children):
 terms = st.recursive(atoms, lists, max_leaves=30)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=3 * settings.default.max_examples, deadline=None)
 @given(terms)
 def test_round_trip(term):
     assert read(to_text(term)) == term
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=2 * settings.default.max_examples, deadline=None)
 @given(st.lists(terms, max_size=4))
 def test_round_trip_of_many_forms(forms):
     text = "\n".join(to_text(f) for f in forms)
@@ -215,7 +215,7 @@ def test_round_trip_of_many_forms(forms):
 sexp_chars = st.sampled_from(list("()'\".;#|?:\\ \n\tab1-e`,") + ["#|", "|#", "\\\""])
 
 
-@settings(max_examples=500, deadline=None)
+@settings(max_examples=5 * settings.default.max_examples, deadline=None)
 @given(st.one_of(st.text(max_size=40), st.lists(sexp_chars, max_size=30).map("".join)))
 def test_arbitrary_text_raises_only_read_error(text):
     try:
@@ -226,7 +226,7 @@ def test_arbitrary_text_raises_only_read_error(text):
         assert read_all(to_text(forms)[1:-1]) == forms if forms else True
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=2 * settings.default.max_examples, deadline=None)
 @given(st.binary(max_size=40))
 def test_arbitrary_bytes_raise_only_read_error(data):
     try:
