@@ -547,3 +547,15 @@ def test_save_to_a_directory_is_an_input_error(tmp_path):
     with pytest.raises(InputError, match="cannot write trace"):
         Trace().save(tmp_path / "no" / "such" / "dir.jsonl")
     assert os.listdir(tmp_path) == []
+
+
+def test_every_record_kind_of_the_file_replays_a_recording_call():
+    import inspect
+
+    from reasoning import trace, tracefile
+
+    assert set(trace.REPLAY) == set(tracefile.RECORDS)
+    for op, method in trace.REPLAY.items():
+        params = list(inspect.signature(getattr(Trace, method)).parameters)[1:]
+        fields = [*tracefile.RECORDS[op], *tracefile.OPTIONAL.get(op, {})]
+        assert params == fields, op
