@@ -292,8 +292,6 @@ def test_clauses_before_a_bad_form_stay_usable():
 
 
 def test_goals_missing_their_arguments_are_errors_not_crashes():
-    from reasoning import ReasoningError
-
     engine = Engine()
     for goal in ("lisp-pred", "lisp-fun", "call"):
         with pytest.raises(ReasoningError):
