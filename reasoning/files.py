@@ -15,9 +15,10 @@ The rule, for a target path P:
   is not fsynced, so a crash may lose the rename, but never leaves a half-written P.)
 - If P is a symbolic link, the file it points to (all links followed) is replaced and the link
   stays a link, as open() writes through a link.
-- If P is an existing character or block device, FIFO or socket (/dev/null, /dev/stdout, a
-  pipe), it is opened and written directly: it cannot be replaced, and a reader of a pipe sees
-  each write as it comes.
+- If P is an existing character or block device, FIFO or socket (/dev/null, a named pipe), or
+  leads through /proc (/dev/stdout, /dev/fd/N: the name of a file some process has open), it is
+  opened and written directly: it cannot be replaced (or should not be: the process would go
+  on writing to the old file), and a reader of a pipe sees each write as it comes.
 - A directory is IsADirectoryError; other failures are the OSError that caused them.
 """
 
@@ -44,8 +45,8 @@ def atomic_write(path: str | os.PathLike, mode: str = "w", *,
 
 @contextlib.contextmanager
 def _atomic_write(path: str | os.PathLike, mode: str, encoding: str) -> Iterator[IO]:
-    target = _target(path)
-    if _is_special(target):
+    target, in_place = _target(path)
+    if in_place:
         with open(target, mode, **_text_options(mode, encoding)) as f:
             yield f
         return
@@ -65,8 +66,8 @@ def _atomic_write(path: str | os.PathLike, mode: str, encoding: str) -> Iterator
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """A path for a writer that takes one (it exists, empty, with the right mode); when the
     `with` block ends without an exception, the file there replaces `path` (see the module)."""
-    target = _target(path)
-    if _is_special(target):
+    target, in_place = _target(path)
+    if in_place:
         yield Path(target)
         return
     fd, tmp = _create_beside(target)
@@ -88,25 +89,35 @@ def _text_options(mode: str, encoding: str) -> dict:
     return {} if "b" in mode else {"encoding": encoding}
 
 
-def _target(path: str | os.PathLike) -> str:
-    """The file that writing `path` writes: `path` with every symbolic link followed."""
+def _target(path: str | os.PathLike) -> tuple[str, bool]:
+    """The file that writing `path` writes, and whether it is written in place: `path` itself
+    for a device, FIFO or socket or a name of an open file (below), else `path` with every
+    symbolic link followed."""
     name = os.fspath(path)
     if not name:
         raise ValueError("cannot write a file with an empty name")
-    target = os.path.realpath(name)
-    if os.path.isdir(target):
-        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), name)
-    return target
-
-
-def _is_special(target: str) -> bool:
-    """True if `target` exists and is a device, FIFO or socket: written in place."""
     try:
-        mode = os.stat(target).st_mode
+        mode = os.stat(name).st_mode  # follows links as open() does, /proc's too
     except OSError:
-        return False
-    return (stat.S_ISCHR(mode) or stat.S_ISBLK(mode) or stat.S_ISFIFO(mode)
-            or stat.S_ISSOCK(mode))
+        mode = None
+    if mode is not None and stat.S_ISDIR(mode):
+        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), name)
+    if (mode is not None and not stat.S_ISREG(mode)) or _names_an_open_file(name):
+        return name, True
+    return os.path.realpath(name), False
+
+
+def _names_an_open_file(name: str) -> bool:
+    """True if `name` leads through /proc (/dev/stdout, /dev/fd/N, /proc/self/fd/N): such a
+    link stands for a file a process has open, which is written, not replaced."""
+    for _ in range(40):  # the kernel's limit on links in a row
+        folder = os.path.realpath(os.path.dirname(os.path.abspath(name)))
+        if folder == "/proc" or folder.startswith("/proc/"):
+            return True
+        if not os.path.islink(name):
+            return False
+        name = os.path.join(folder, os.readlink(name))
+    return False
 
 
 def _create_beside(target: str) -> tuple[int, str]:

@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import os
 import stat
+import subprocess
+import sys
 import threading
+from pathlib import Path
 
 import pytest
 
@@ -136,3 +139,27 @@ def test_an_empty_path_or_a_directory_is_refused(tmp_path):
     with pytest.raises(ValueError, match="mode"):
         atomic_write(tmp_path / "x", "a")
     assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("name", ["/proc/self/fd/{}", "/dev/fd/{}"])
+def test_the_name_of_an_open_pipe_is_written_directly(name):
+    read_end, write_end = os.pipe()
+    try:
+        with atomic_write(name.format(write_end)) as f:
+            f.write("into the pipe")
+        assert os.read(read_end, 100) == b"into the pipe"
+    finally:
+        os.close(read_end)
+        os.close(write_end)
+
+
+def test_dev_stdout_redirected_to_a_file_writes_that_file_not_a_new_one(tmp_path):
+    out = tmp_path / "out.txt"
+    script = ("from reasoning.files import atomic_write\n"
+              "with atomic_write('/dev/stdout') as f:\n    f.write('the trace\\n')\n")
+    with open(out, "w") as stdout:
+        inode = os.fstat(stdout.fileno()).st_ino
+        subprocess.run([sys.executable, "-c", script], stdout=stdout, check=True,
+                       cwd=Path(__file__).resolve().parents[2])
+    assert out.read_text() == "the trace\n" and out.stat().st_ino == inode
+    assert os.listdir(tmp_path) == ["out.txt"]
