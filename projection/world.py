@@ -18,6 +18,7 @@ from projection.bullet import REFERENCE_TIME_STEP, TIME_STEP
 from projection.geometry import Pose2D
 from projection.log import LogRecord, plain
 from projection.outcome import Outcome
+from projection.seeds import check_seed
 from projection.specs import NoiseSpec, TableSpec, WorldSpec
 
 if TYPE_CHECKING:
@@ -34,16 +35,6 @@ SETTLE_STEPS = 48
 
 HEAD_REST = (0.0, -0.6)
 """The head camera's (pan, tilt) in the robot frame before it first looks somewhere (rad)."""
-
-MAX_SEED = 2**63 - 1
-"""The largest seed (numpy's SeedSequence takes non-negative integers)."""
-
-
-def check_seed(seed: int) -> None:
-    """Raise ValueError unless `seed` is an integer in 0..MAX_SEED."""
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
-        raise ValueError(f"seed {seed!r} is not an integer in 0..{MAX_SEED}")
-
 
 class World:
     """A pybullet simulation of a WorldSpec with its own client, clock, beliefs and log.

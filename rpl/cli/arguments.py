@@ -7,9 +7,8 @@ import os
 import tempfile
 from typing import Iterable, Mapping
 
+from projection.seeds import MAX_SEED
 from rpl.sexp import InputError
-
-MAX_SEED = 2**63 - 1
 
 
 def seed(text: str) -> int:
