@@ -4,7 +4,7 @@ For each arm, N object poses (Δx_obj, Δψ_obj) times M base positions (Δx_rob
 table-edge frame of `projection.locations`. Object poses the world would reject are skipped.
 Each cell is pre-filtered (`arplace.prefilter`: too close to the table, or unreachable by the
 capability map) and otherwise run as a navigate-reach-grasp-lift trial
-(`projection.trials.run_trial`) on a `concurrent.futures` executor (`arplace.executors`).
+(`projection.pickup_trials.run_trial`) on a `concurrent.futures` executor (`arplace.executors`).
 Results go to an SQLite store (`arplace.store`) as they finish, so a re-run resumes. The grid
 and its cells are in `arplace.grid`, a cell's evaluation in `arplace.cells`.
 

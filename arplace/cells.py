@@ -1,7 +1,7 @@
 """One cell of an acquisition (arm, object pose, base position) and its evaluation in a worker.
 
 A worker (a local process or a dask worker thread) builds its World once, on its first cell,
-and reuses it for every later cell: `projection.trials.run_trial` resets the world between
+and reuses it for every later cell: `projection.pickup_trials.run_trial` resets the world between
 trials, and every worker builds the same world, so a cell's outcome does not depend on the
 worker or on the order of the cells.
 """
@@ -121,7 +121,7 @@ def evaluate_cell(cell: Cell, conditions: TrialConditions, force_trial: bool = F
     With `force_trial` the trial runs anyway and `details["prefilter"]` holds the verdict.
     """
     from arplace.prefilter import prefilter_reason
-    from projection.trials import run_trial
+    from projection.pickup_trials import run_trial
 
     start, cpu0 = time.perf_counter(), time.thread_time()
     spec = conditions.spec()

@@ -3,7 +3,7 @@
 A base position is labelled a failure without running its trial when the round base would be
 closer to a table than the robot's radius ("too-close"), or when the capability map says that
 no configuration of the arm puts the hand at the grasp pose ("unreachable"): inverse kinematics
-of the grasp frames of `projection.grasping`, without collisions, joint paths or physics.
+of the grasp frames of `projection.arm.grasping`, without collisions, joint paths or physics.
 
 The capability check must never rule out a base from which the trial succeeds, so it is more
 generous than the trial's own planner: it starts from the planner's IK starts plus more random
@@ -17,7 +17,7 @@ import functools
 
 import numpy as np
 
-from projection import kinematics as kin
+from projection.arm import kinematics as kin
 from projection.geometry import Pose2D, invert
 from projection.specs import ROBOT_RADIUS, WorldSpec
 
@@ -52,7 +52,7 @@ def too_close(spec: WorldSpec, base_pose: Pose2D) -> bool:
 
 @functools.lru_cache(maxsize=1)
 def _extra_starts() -> np.ndarray:
-    model = kin.panda_model()
+    model = kin.panda()
     rng = np.random.default_rng(CAPABILITY_SEED)
     return rng.uniform(model.lower, model.upper, (CAPABILITY_EXTRA_STARTS, 7))
 
@@ -60,13 +60,14 @@ def _extra_starts() -> np.ndarray:
 def reachable(spec: WorldSpec, arm: str, object_pose: Pose2D, base_pose: Pose2D,
               object_name: str | None = None) -> bool:
     """The capability map: whether some arm configuration reaches a grasp pose of the object."""
-    from projection import grasping, scene
+    from projection import scene
+    from projection.arm import grasping
 
     obj = spec.object(object_name) if object_name else spec.objects[0]
     height = spec.table(obj.table).height
     to_arm = invert(scene.mount_transform(base_pose, arm))
     idle = np.array(scene.IDLE_POSES[arm])
-    model = kin.panda_model()
+    model = kin.panda()
     for task in grasping.pick_tasks(obj.name, object_pose, height):
         key = to_arm @ task.main[-1]
         if not kin.within_reach(key):

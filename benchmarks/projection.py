@@ -143,7 +143,7 @@ def _report(title: str, results: dict[str, list[tuple[float, float, float]]]) ->
 def success_maps(solver_iterations: int | None = None) -> dict[tuple[str, float, int, int], str]:
     """Outcome of a noiseless trial at every base cell, both arms, every Δψ of MAP_PSI (Δx_obj 0.15).
     The left arm's grid is the mirror image of the right arm's (dy -> -dy)."""
-    from projection.trials import run_trial
+    from projection.pickup_trials import run_trial
     from projection.world import SOLVER_ITERATIONS, World
     from projection.worlds import single_mug
 
@@ -192,7 +192,7 @@ def two_grasps(separation: float, show: bool) -> dict[str, int]:
     """Left arm picks cup-1, then the right arm cup-2, from each base cell (handles facing the
     robot, exact beliefs); counts of 'both' and of the first failure by arm and reason."""
     from projection import navigation
-    from projection.manipulation import LIFTED_HEIGHT
+    from projection.arm.manipulation import LIFTED_HEIGHT
     from projection.world import World
     from projection.worlds import two_cups
 

@@ -14,11 +14,11 @@ Public API (imported lazily, so `import projection` does not load pybullet or nu
   `.object_pose(name)`, `.close()`. `fast=False` is the slower reference implementation.
 - Beliefs (`projection.belief`): `Belief(name, mean, cov)`, `ZERO_COV`.
 - Sensing (`projection.camera`): the head camera's field of view, range and occlusion.
-- Arm motion planning (`projection.joint_paths`): `straight`, `plan`, `rrt_connect` (OMPL).
+- Arm motion planning (`projection.arm.joint_paths`): `straight`, `plan`, `rrt_connect` (OMPL).
 - Records (`projection.log`): `LogRecord(time, kind, data)`, `RECORD_KINDS`.
 - Locations (`projection.locations`): `Edge`, `nearest_edge`, `object_features`,
   `object_pose_from_features`, `base_features`, `base_pose_from_features`, `fixed_base_pose`.
-- Learning trials (`projection.trials`): `run_trial(world, base_pose, object_pose, arm, grasp)`
+- Learning trials (`projection.pickup_trials`): `run_trial(world, base_pose, object_pose, arm, grasp)`
   -> `TrialOutcome`, `reset_world`.
 """
 
@@ -39,8 +39,8 @@ _EXPORTS = {
     "object_pose_from_features": "projection.locations",
     "base_features": "projection.locations", "base_pose_from_features": "projection.locations",
     "fixed_base_pose": "projection.locations",
-    "run_trial": "projection.trials", "reset_world": "projection.trials",
-    "TrialOutcome": "projection.trials",
+    "run_trial": "projection.pickup_trials", "reset_world": "projection.pickup_trials",
+    "TrialOutcome": "projection.pickup_trials",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -15,12 +15,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from projection import motion, scene
+from projection import scene
+from projection.arm import motion
 from projection.floor_grid import (CELL, MAX_CELLS, REGION_MARGIN, FloorGrid, contains, footprint_box,
                                    trip_region)
 from projection.geometry import Pose2D, compose, quat_from_matrix, relative, wrap_angle
-from projection.manipulation import stow_arms
-from projection.motion import object_transform, tcp_transform
+from projection.arm.manipulation import stow_arms
+from projection.arm.motion import object_transform, tcp_transform
 from projection.operation import Operation
 from projection.specs import ROBOT_RADIUS
 from projection.outcome import Outcome

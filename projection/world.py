@@ -285,10 +285,10 @@ class World:
     # -- planning scene ----------------------------------------------------------------------
 
     @property
-    def planning(self):  # -> projection.planning.PlanningScene
+    def planning(self):  # -> projection.arm.planning_scene.PlanningScene
         """The robot's planning scene (its belief of the world), created on first use."""
         if self._planning is None:
-            from projection.planning import PlanningScene
+            from projection.arm.planning_scene import PlanningScene
 
             self._planning = PlanningScene(self.spec)
         return self._planning
@@ -310,13 +310,13 @@ class World:
 
     def pick_up(self, name: str, arm: str, believed_pose: Pose2D | None = None,
                 grasp: str = "side") -> Outcome:
-        """Grasp an object by its handle and lift it 15 cm; see projection.manipulation."""
-        from projection.manipulation import pick_up
+        """Grasp an object by its handle and lift it 15 cm; see projection.arm.manipulation."""
+        from projection.arm.manipulation import pick_up
 
         return pick_up(self, name, arm, believed_pose, grasp)
 
     def put_down(self, name: str, arm: str, target: Pose2D) -> Outcome:
-        """Place a held object upright at a target pose on a table; see projection.manipulation."""
-        from projection.manipulation import put_down
+        """Place a held object upright at a target pose on a table; see projection.arm.manipulation."""
+        from projection.arm.manipulation import put_down
 
         return put_down(self, name, arm, target)

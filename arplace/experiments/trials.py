@@ -1,7 +1,7 @@
 """Physical trials of the experiments, run on worker processes, and the seeds of every random choice.
 
 A `PhysicalTrial` says where the object and the robot's base really are and where the robot
-believes them to be; `projection.trials.run_trial` then runs navigate-reach-grasp-lift in the
+believes them to be; `projection.pickup_trials.run_trial` then runs navigate-reach-grasp-lift in the
 trial world of acquisition (`arplace.cells.TrialConditions`: one long table whose near edge is
 the world's y axis, so that edge-frame features are world coordinates) and the physics decides.
 
@@ -71,7 +71,7 @@ class TrialResult:
 
 def run_batch(trials: Sequence[PhysicalTrial], conditions: TrialConditions) -> list[TrialResult]:
     """Run trials one after another in this worker's world: one task of an executor."""
-    from projection.trials import run_trial
+    from projection.pickup_trials import run_trial
 
     world, _ = worker_world(conditions)
     out = []

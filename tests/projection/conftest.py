@@ -2,7 +2,8 @@
 
 import pytest
 
-from projection import manipulation, navigation
+from projection import navigation
+from projection.arm import manipulation
 from projection.specs import NoiseSpec
 from projection.world import World
 from projection.worlds import two_cups

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from projection import grasping, joint_paths, manipulation, scene
+from projection import scene
+from projection.arm import grasping, joint_paths, manipulation
 
 
 
@@ -22,7 +23,7 @@ def test_a_transit_blocked_for_straight_paths_is_planned_around_the_held_mug(hol
     ps = w.planning
     ignore = frozenset({"cup-2"})
     assert not any(ps.path_collides("right", a, b, ignore=ignore) for a, b in zip(path, path[1:]))
-    model = grasping.kin.panda_model()
+    model = grasping.kin.panda()
     assert all(np.all(q >= model.lower - 1e-9) and np.all(q <= model.upper + 1e-9) for q in plan.transit)
 
 

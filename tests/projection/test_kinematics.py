@@ -5,7 +5,7 @@ import pybullet as p
 import pybullet_data
 import pytest
 
-from projection import kinematics as kin
+from projection.arm import kinematics as kin
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +19,7 @@ def panda():
 
 def test_fk_matches_pybullet(panda):
     client, body = panda
-    model = kin.panda_model()
+    model = kin.panda()
     q = np.random.default_rng(1).uniform(model.lower, model.upper, (5, 7))
     tcp = kin.fk(model, q)
     for k in range(5):
@@ -32,7 +32,7 @@ def test_fk_matches_pybullet(panda):
 
 
 def test_ik_reaches_targets_within_limits():
-    model = kin.panda_model()
+    model = kin.panda()
     rng = np.random.default_rng(2)
     goal = rng.uniform(model.lower * 0.8, model.upper * 0.8, 7)
     target = kin.fk(model, goal[None, :])[0]
@@ -45,7 +45,7 @@ def test_ik_reaches_targets_within_limits():
 
 
 def test_unreachable_target_gives_no_solution():
-    model = kin.panda_model()
+    model = kin.panda()
     target = np.eye(4)
     target[:3, 3] = (1.5, 0.0, 0.3)
     assert not kin.within_reach(target)

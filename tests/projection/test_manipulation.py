@@ -5,10 +5,11 @@ import math
 import numpy as np
 from projection.bullet import pybullet as p
 
-from projection import manipulation, motion, scene
+from projection import scene
+from projection.arm import manipulation, motion
 from projection.geometry import invert
 from projection.belief import Belief
-from projection.planning import Held
+from projection.arm.planning_scene import Held
 from projection.specs import NoiseSpec
 from projection.world import World
 from projection.worlds import TWO_CUPS_BASE, two_cups

@@ -8,7 +8,7 @@ import pytest
 from projection import camera
 from projection.perception import PERCEIVE_TIME
 from projection.specs import NoiseSpec, ObjectSpec, RobotSpec, TableSpec, WallSpec, WorldSpec
-from projection.trials import place_object
+from projection.pickup_trials import place_object
 from projection.world import World
 from projection.worlds import two_cups
 from rpl.designators import Designator

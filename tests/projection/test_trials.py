@@ -2,7 +2,7 @@
 
 import pytest
 
-from projection.trials import run_trial
+from projection.pickup_trials import run_trial
 from projection.world import World
 from projection.worlds import single_mug
 

@@ -42,7 +42,7 @@ def _origin(elem: ET.Element | None) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class ArmModel:
+class ArmKinematics:
     """The serial chain of one Panda from link0 to the TCP, read from the URDF."""
 
     origins: tuple[np.ndarray, ...]   # fixed transform before each revolute joint (7)
@@ -53,8 +53,8 @@ class ArmModel:
 
 
 @functools.lru_cache(maxsize=1)
-def panda_model() -> ArmModel:
-    """Parse `franka_panda/panda.urdf` from pybullet_data into an ArmModel."""
+def panda() -> ArmKinematics:
+    """Parse `franka_panda/panda.urdf` from pybullet_data into an ArmKinematics."""
     import pybullet_data  # small pure-data package, no physics import
 
     path = os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf")
@@ -78,7 +78,7 @@ def panda_model() -> ArmModel:
             upper.append(float(limit.get("upper")))
             velocity.append(float(limit.get("velocity")))
             pending = np.eye(4)
-    return ArmModel(tuple(origins), pending, np.array(lower), np.array(upper), np.array(velocity))
+    return ArmKinematics(tuple(origins), pending, np.array(lower), np.array(upper), np.array(velocity))
 
 
 def _rz_batch(q: np.ndarray) -> np.ndarray:
@@ -89,7 +89,7 @@ def _rz_batch(q: np.ndarray) -> np.ndarray:
     return r
 
 
-def fk_frames(model: ArmModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def fk_frames(model: ArmKinematics, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Joint frames (K, 7, 4, 4) and TCP transforms (K, 4, 4) in link0 for configs q (K, 7)."""
     q = np.atleast_2d(q)
     rz = _rz_batch(q)
@@ -102,7 +102,7 @@ def fk_frames(model: ArmModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return frames, t @ model.tip
 
 
-def fk(model: ArmModel, q: np.ndarray) -> np.ndarray:
+def fk(model: ArmKinematics, q: np.ndarray) -> np.ndarray:
     """TCP transforms (K, 4, 4) in the arm's link0 frame for configs q (K, 7)."""
     return fk_frames(model, q)[1]
 
@@ -115,7 +115,7 @@ def _errors(tcp: np.ndarray, target: np.ndarray, rot_weight: float) -> np.ndarra
     return np.concatenate([ep, rot_weight * er], axis=1)
 
 
-def pose_error(model: ArmModel, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def pose_error(model: ArmKinematics, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Position error (m) and rotation error (rad) of configs q (K, 7) against a 4x4 target."""
     tcp = fk(model, q)
     pos = np.linalg.norm(target[:3, 3] - tcp[:, :3, 3], axis=1)
@@ -136,7 +136,7 @@ class IKSettings:
     rot_tol: float = 0.02
 
 
-def solve_ik(model: ArmModel, target: np.ndarray, starts: np.ndarray,
+def solve_ik(model: ArmKinematics, target: np.ndarray, starts: np.ndarray,
              settings: IKSettings = IKSettings()) -> np.ndarray:
     """Configs (N, 7) within joint limits reaching the 4x4 target (link0 frame), from starts (K, 7).
 

@@ -6,7 +6,7 @@ by GRASP_YAWS about the vertical through the grasp point, as a grasp planner's s
 would. A plan is a chain of joint configurations: transit to the pre-grasp, Cartesian
 approach, (close), Cartesian lift; every configuration and every segment between them is
 collision-checked in the planning scene. Transits are straight joint paths where those are
-free; otherwise the motion planner (`projection.joint_paths`) plans them, for the
+free; otherwise the motion planner (`projection.arm.joint_paths`) plans them, for the
 MAX_PLANNED_CANDIDATES nearest key configurations whose Cartesian chains are free.
 """
 
@@ -19,10 +19,10 @@ from typing import Callable
 
 import numpy as np
 
-from projection import joint_paths, kinematics as kin
+from projection.arm import joint_paths, kinematics as kin
 from projection.geometry import invert, planar_transform, rot_y, rot_z, transform
-from projection.joint_paths import Connect
-from projection.planning import PlanningScene
+from projection.arm.joint_paths import Connect
+from projection.arm.planning_scene import PlanningScene
 
 GRASPS = ("side",)
 """Grasp names run_trial and pick_up accept."""
@@ -82,14 +82,14 @@ def grasp_frames(mug_pose: tuple[float, float, float], table_height: float,
 
 @functools.lru_cache(maxsize=1)
 def _random_starts() -> np.ndarray:
-    model = kin.panda_model()
+    model = kin.panda()
     rng = np.random.default_rng(20240607)
     return rng.uniform(model.lower, model.upper, (12, 7))
 
 
 def ik_starts(target_in_arm: np.ndarray, current: np.ndarray) -> np.ndarray:
     """Starts for a grasp IK: the current config, ready poses turned toward the target, randoms."""
-    model = kin.panda_model()
+    model = kin.panda()
     yaw = math.atan2(target_in_arm[1, 3], target_in_arm[0, 3])
     structured = []
     for j1 in (yaw, yaw - 0.6, yaw + 0.6):
@@ -130,7 +130,7 @@ class CartesianTask:
     ignore_post: frozenset[str] = frozenset()
 
 
-def _chain(model: kin.ArmModel, frames: list[np.ndarray], start: np.ndarray,
+def _chain(model: kin.ArmKinematics, frames: list[np.ndarray], start: np.ndarray,
            scene: PlanningScene, arm: str, ignore: frozenset[str]) -> list[np.ndarray] | None:
     """IK for each frame in turn, seeded by the previous solution, checked with its segment."""
     out, prev = [], start
@@ -159,7 +159,7 @@ def plan_cartesian(scene: PlanningScene, arm: str, mount: np.ndarray, current: n
     where those collide, `planned` (if given) joins the configurations instead, for the
     MAX_PLANNED_CANDIDATES nearest key configurations.
     """
-    model = kin.panda_model()
+    model = kin.panda()
     to_arm = invert(mount)
     n_ik, blocked = 0, False
     deferred: list[tuple[CartesianTask, list[np.ndarray], list[np.ndarray], np.ndarray]] = []
@@ -210,7 +210,7 @@ class _Straight:
         return path
 
 
-def _plan_from_key(model: kin.ArmModel, scene: PlanningScene, arm: str, current: np.ndarray,
+def _plan_from_key(model: kin.ArmKinematics, scene: PlanningScene, arm: str, current: np.ndarray,
                    q_key: np.ndarray, main: list[np.ndarray], post: list[np.ndarray],
                    task: CartesianTask, rest: np.ndarray | None,
                    before_post: Callable[[], None] | None,

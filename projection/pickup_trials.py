@@ -10,9 +10,10 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from projection import motion, navigation, scene
+from projection import navigation, scene
+from projection.arm import motion
 from projection.geometry import Pose2D, quat_from_yaw
-from projection.manipulation import pick_up
+from projection.arm.manipulation import pick_up
 from projection.belief import Belief
 from projection.world import World
 

@@ -20,10 +20,10 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
-from projection import kinematics as kin
+from projection.arm import kinematics as kin
 
 if TYPE_CHECKING:
-    from projection.planning import PlanningScene
+    from projection.arm.planning_scene import PlanningScene
 
 log = logging.getLogger(__name__)
 
@@ -73,7 +73,7 @@ def rrt_connect(scene: "PlanningScene", arm: str, q0: np.ndarray, q1: np.ndarray
     if scene.collides(arm, q1, ignore) or scene.collides(arm, q0, ignore):
         scene.stats["no-path"] += 1
         return None
-    model = kin.panda_model()
+    model = kin.panda()
     _seed(seed)
     space = ob.RealVectorStateSpace(7)
     bounds = ob.RealVectorBounds(7)

@@ -7,7 +7,7 @@ Put-down: lower the held object to PLACE_CLEARANCE above the table at the target
 on until it stands on the table (a guarded set-down), open, retreat, return to the idle pose; it
 succeeds iff the object stands upright on the table within PLACE_TOLERANCE of the target.
 Transits between the Cartesian parts are straight joint paths, or planned paths where those
-collide (`projection.joint_paths`), seeded from the world's planning stream.
+collide (`projection.arm.joint_paths`), seeded from the world's planning stream.
 """
 
 from __future__ import annotations
@@ -17,14 +17,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from projection import grasping, joint_paths, kinematics as kin, motion, scene
+from projection import scene
+from projection.arm import grasping, joint_paths, kinematics as kin, motion
 from projection.belief import Belief
 from projection.geometry import Pose2D, invert, planar_transform
-from projection.joint_paths import Connect
-from projection.motion import object_transform, tcp_transform
+from projection.arm.joint_paths import Connect
+from projection.arm.motion import object_transform, tcp_transform
 from projection.operation import Operation
 from projection.outcome import Outcome
-from projection.planning import Held
+from projection.arm.planning_scene import Held
 
 if TYPE_CHECKING:
     from projection.world import World
@@ -245,7 +246,7 @@ def _set_down(world: "World", arm: str, name: str, table: str, allow: motion.All
     """Lower the held object from the end of the planned descent until it stands on the table
     (a guarded move, as a robot sets an object down by feel), at most SET_DOWN_DEPTH below the
     planned release; False on a collision."""
-    model = kin.panda_model()
+    model = kin.panda()
     q = world.commanded[arm]
     start = kin.fk(model, q[None])[0]
     table_body = world.static_bodies()[table]
@@ -279,7 +280,7 @@ def _carry_config(world: "World", arm: str) -> tuple[np.ndarray, list[np.ndarray
     way there, or None. Of the configurations, those that keep the most room (to the
     centimetre) between the arm with what it holds and the other arm come first, so that the
     other arm can still work; the nearest of them first."""
-    model = kin.panda_model()
+    model = kin.panda()
     current = world.commanded[arm]
     target = kin.fk(model, current)[0]
     mx, my, mz = scene.ARM_MOUNTS[arm]

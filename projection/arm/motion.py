@@ -43,9 +43,9 @@ def check_every(world: "World") -> int:
 
 def joint_speed_limits() -> np.ndarray:
     """The Panda's joint speed limits (rad/s, from its URDF): free-space motions run at them."""
-    from projection.kinematics import panda_model
+    from projection.arm.kinematics import panda
 
-    return panda_model().velocity
+    return panda().velocity
 
 
 def transit_duration(q0: np.ndarray, q1: np.ndarray) -> float:
