@@ -192,7 +192,7 @@ def two_grasps(separation: float, show: bool) -> dict[str, int]:
     """Left arm picks cup-1, then the right arm cup-2, from each base cell (handles facing the
     robot, exact beliefs); counts of 'both' and of the first failure by arm and reason."""
     from projection import navigation
-    from projection.arm.manipulation import LIFTED_HEIGHT
+    from projection.arm.manipulation import LIFTED_HEIGHT, pick_up
     from projection.world import World
     from projection.worlds import two_cups
 
@@ -205,10 +205,10 @@ def two_grasps(separation: float, show: bool) -> dict[str, int]:
                 world.reset()
                 base = (0.6 + x, y, 0.0)
                 navigation.teleport(world, base)
-                world.robot_belief = base
+                world.beliefs.arrive(base)
                 result = "both"
                 for cup, arm in (("cup-1", "left"), ("cup-2", "right")):
-                    outcome = world.pick_up(cup, arm, spec.object(cup).pose)
+                    outcome = pick_up(world, cup, arm, spec.object(cup).pose)
                     if not outcome.success:
                         result = f"{arm} {outcome.reason}"
                         break

@@ -5,21 +5,27 @@ Public API (imported lazily, so `import projection` does not load pybullet or nu
 - World description (`projection.specs`, re-exported by `projection.world`):
   `TableSpec`, `ObjectSpec`, `RobotSpec`, `NoiseSpec`, `WorldSpec` (`.validate()` raises
   ValueError), `ROBOT_RADIUS`.
-- Simulation (`projection.world`): `World(spec, seed, fast=True)` with `.navigate(goal)`,
-  `.perceive(name)`, `.pick_up(name, arm, believed_pose=None)`, `.put_down(name, arm, target)`
-  returning `Outcome` (`projection.outcome`; a failure's `reason` is one of
-  `projection.operation.REASONS`); `.reset(seed)` (a reset world projects as a fresh one);
-  `.time` (simulated s), `.log` (list of `LogRecord`), `.beliefs` (the belief store: name ->
-  `Belief`), `.robot_belief`, `.head` (camera pan, tilt), `.robot_pose()`,
-  `.object_pose(name)`, `.close()`. `fast=False` is the slower reference implementation.
-- Beliefs (`projection.belief`): `Belief(name, mean, cov)`, `ZERO_COV`.
+- Simulation (`projection.world`): `World(spec, seed, fast=True)`: the physics and the scene,
+  `.reset(seed)` (a reset world projects as a fresh one), `.robot_pose()`, `.object_pose(name)`,
+  `.head` (camera pan, tilt), `.held` (by arm), `.close()`; its `.clock` (`projection.clock`:
+  `.now()` in simulated s), `.log` (`projection.log.Log`, a sequence of `LogRecord`) and
+  `.beliefs` (the robot's `BeliefStore`: object name -> `Belief`, `.robot` its believed base
+  pose). `fast=False` is the slower reference implementation. Seeds are integers in
+  0..`MAX_SEED` (`projection.seeds`).
+- Operations, functions of a World returning `Outcome` (`projection.outcome`; a failure's
+  `reason` is one of `projection.operation.REASONS`): `navigate(world, goal)`
+  (`projection.navigation`), `perceive(world, name)` (`projection.perception`),
+  `pick_up(world, name, arm, believed_pose=None)` and `put_down(world, name, arm, target)`
+  (`projection.arm.manipulation`).
+- Beliefs (`projection.belief`): `Belief(name, mean, cov)`, `ZERO_COV`, `BeliefStore`.
 - Sensing (`projection.camera`): the head camera's field of view, range and occlusion.
-- Arm motion planning (`projection.arm.joint_paths`): `straight`, `plan`, `rrt_connect` (OMPL).
+- Arms (`projection.arm`): kinematics, the planning scene, grasps, joint paths (`straight`,
+  `plan`, `rrt_connect` with OMPL in `projection.arm.joint_paths`), executed motions.
 - Records (`projection.log`): `LogRecord(time, kind, data)`, `RECORD_KINDS`.
 - Locations (`projection.locations`): `Edge`, `nearest_edge`, `object_features`,
   `object_pose_from_features`, `base_features`, `base_pose_from_features`, `fixed_base_pose`.
-- Learning trials (`projection.pickup_trials`): `run_trial(world, base_pose, object_pose, arm, grasp)`
-  -> `TrialOutcome`, `reset_world`.
+- Learning trials (`projection.pickup_trials`): `run_trial(world, base_pose, object_pose, arm,
+  grasp)` -> `TrialOutcome`.
 """
 
 from __future__ import annotations
@@ -39,8 +45,10 @@ _EXPORTS = {
     "object_pose_from_features": "projection.locations",
     "base_features": "projection.locations", "base_pose_from_features": "projection.locations",
     "fixed_base_pose": "projection.locations",
-    "run_trial": "projection.pickup_trials", "reset_world": "projection.pickup_trials",
-    "TrialOutcome": "projection.pickup_trials",
+    "run_trial": "projection.pickup_trials", "TrialOutcome": "projection.pickup_trials",
+    "navigate": "projection.navigation", "perceive": "projection.perception",
+    "pick_up": "projection.arm.manipulation", "put_down": "projection.arm.manipulation",
+    "BeliefStore": "projection.belief", "MAX_SEED": "projection.seeds",
 }
 
 __all__ = sorted(_EXPORTS)

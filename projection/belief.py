@@ -1,18 +1,20 @@
-"""What the robot believes about an object: a planar pose with its covariance, by object name.
+"""What the robot believes: where it stands, and a planar pose with its covariance per object.
 
-Perception produces beliefs, the robot's belief store keeps one per object name, the plan's
-object designators carry them, and ARPlace turns them into places to stand.
+Perception produces beliefs, the robot's belief store (`BeliefStore`, a World's `beliefs`)
+keeps one per object name together with the estimate relative to the robot it came from, the
+plan's object designators carry them, and ARPlace turns them into places to stand.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from projection.geometry import Pose2D
-
 if TYPE_CHECKING:
     import numpy as np
+
+    from projection.geometry import Pose2D
 
 Covariance = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 """A 3x3 covariance over (x, y, yaw) as nested tuples (plain data, printable in a trace)."""
@@ -35,3 +37,76 @@ class Belief:
         import numpy as np
 
         return np.array(self.cov)
+
+
+@dataclass(frozen=True)
+class View:
+    """An object's estimate relative to the robot at one stand: the stand's number, the mean
+    (x, y, yaw) in the robot's frame and its 3x3 measurement covariance."""
+
+    stand: int
+    mean: Pose2D
+    cov: "np.ndarray"
+
+
+class BeliefStore(Mapping[str, Belief]):
+    """The robot's beliefs: a read-only mapping of object names to their latest Belief, where
+    the robot believes it stands (`robot`), and which stand that is (`stand`)."""
+
+    def __init__(self, robot: Pose2D) -> None:
+        self._robot = robot
+        self._stand = 0
+        self._objects: dict[str, Belief] = {}
+        self._views: dict[str, View] = {}
+
+    def __getitem__(self, name: str) -> Belief:
+        return self._objects[name]
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._objects
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._objects)
+
+    def __len__(self) -> int:
+        return len(self._objects)
+
+    def __repr__(self) -> str:
+        return f"BeliefStore(robot={self._robot}, stand={self._stand}, objects={self._objects})"
+
+    @property
+    def robot(self) -> Pose2D:
+        """Where the robot believes its base stands (x, y, yaw)."""
+        return self._robot
+
+    @property
+    def stand(self) -> int:
+        """How many times the robot has arrived somewhere; looks from one stand share one
+        localization error."""
+        return self._stand
+
+    def view(self, name: str) -> View | None:
+        """The estimate relative to the robot that the object's belief came from, if it came
+        from perception."""
+        return self._views.get(name)
+
+    def arrive(self, pose: Pose2D) -> None:
+        """The robot believes it stands at `pose`, a new stand."""
+        self._robot = pose
+        self._stand += 1
+
+    def update(self, name: str, belief: Belief, view: View | None = None) -> None:
+        """Believe `belief` of object `name`; `view` is the estimate it came from (None when it
+        did not come from a look, so the next look starts afresh)."""
+        self._objects[name] = belief
+        if view is None:
+            self._views.pop(name, None)
+        else:
+            self._views[name] = view
+
+    def clear(self, robot: Pose2D) -> None:
+        """Believe nothing but that the robot stands at `robot` (a new projection begins)."""
+        self._robot = robot
+        self._stand = 0
+        self._objects.clear()
+        self._views.clear()

@@ -232,3 +232,42 @@ class FloorGrid:
             out.append(points[j])
             i = j
         return out
+
+
+class FloorMap:
+    """The floor grids of one map's tables and walls, kept from trip to trip (and across resets).
+
+    The grid of the last trip is reused when it covers the next trip's region, else replaced by
+    one covering both (or the new region alone when both would exceed MAX_CELLS at CELL
+    resolution). The `reference` map keeps one grid of the whole map instead, built with one
+    exact query per cell.
+    """
+
+    def __init__(self, obstacles: Sequence[TableSpec], reference: bool = False) -> None:
+        self.obstacles = tuple(obstacles)
+        self.reference = reference
+        self.grid: FloorGrid | None = None
+
+    def grid_for(self, points: Sequence[tuple[float, float]], margin: float = REGION_MARGIN) -> FloorGrid:
+        """A grid covering a trip through `points` (start and goal) with `margin` around them."""
+        if self.reference:
+            return self._whole_map(points, margin)
+        region = trip_region(self.obstacles, points, margin)
+        grid = self.grid
+        if grid is not None and contains(grid.box, region):
+            return grid
+        if grid is not None:
+            union = _union(grid.box, region)
+            if (union[2] - union[0]) * (union[3] - union[1]) <= MAX_CELLS * CELL * CELL:
+                region = union
+        self.grid = FloorGrid(self.obstacles, region)
+        return self.grid
+
+    def _whole_map(self, points: Sequence[tuple[float, float]], margin: float) -> FloorGrid:
+        grid = self.grid
+        if grid is None or not all(grid.covers(*p) for p in points):
+            boxes = [footprint_box(t) for t in self.obstacles] + [(x, y, x, y) for x, y in points]
+            box = (min(b[0] for b in boxes) - margin, min(b[1] for b in boxes) - margin,
+                   max(b[2] for b in boxes) + margin, max(b[3] for b in boxes) + margin)
+            grid = self.grid = FloorGrid(self.obstacles, box, vectorized=False)
+        return grid

@@ -17,8 +17,7 @@ import numpy as np
 
 from projection import scene
 from projection.arm import motion
-from projection.floor_grid import (CELL, MAX_CELLS, REGION_MARGIN, FloorGrid, contains, footprint_box,
-                                   trip_region)
+from projection.floor_grid import CELL, REGION_MARGIN, FloorGrid
 from projection.geometry import Pose2D, compose, quat_from_matrix, relative, wrap_angle
 from projection.arm.manipulation import stow_arms
 from projection.arm.motion import object_transform, tcp_transform
@@ -103,40 +102,13 @@ def plan_path(grid: FloorGrid, start: Pose2D, goal: Pose2D) -> Path | None:
     return Path(tuple(poses), length, turning)
 
 
-def _grid(world: "World", goal: Pose2D, margin: float = REGION_MARGIN) -> FloorGrid:
-    """A floor grid covering the trip from the robot's belief to `goal`, kept for the next trips.
-
-    The world's grid is reused when it covers the trip's region, else replaced by one covering
-    both (or the new region alone when both would exceed MAX_CELLS at CELL resolution).
-    """
-    points = [world.robot_belief[:2], goal[:2]]
-    obstacles = world.spec.obstacles()
-    grid = world.floor_grid
-    if not world.fast:  # the reference: a grid of the whole map, one exact query per cell
-        if grid is None or not all(grid.covers(*p) for p in points):
-            boxes = [footprint_box(t) for t in obstacles] + [(x, y, x, y) for x, y in points]
-            box = (min(b[0] for b in boxes) - margin, min(b[1] for b in boxes) - margin,
-                   max(b[2] for b in boxes) + margin, max(b[3] for b in boxes) + margin)
-            grid = world.floor_grid = FloorGrid(obstacles, box, vectorized=False)
-        return grid
-    region = trip_region(obstacles, points, margin)
-    if grid is not None and contains(grid.box, region):
-        return grid
-    if grid is not None:
-        union = (min(grid.box[0], region[0]), min(grid.box[1], region[1]),
-                 max(grid.box[2], region[2]), max(grid.box[3], region[3]))
-        if (union[2] - union[0]) * (union[3] - union[1]) <= MAX_CELLS * CELL * CELL:
-            region = union
-    grid = world.floor_grid = FloorGrid(obstacles, region)
-    return grid
-
-
 def find_path(world: "World", goal: Pose2D) -> Path | None:
     """The base path from the robot's belief to `goal`; a wider region is tried once when the
     trip's own region holds none."""
-    path = plan_path(_grid(world, goal), world.robot_belief, goal)
+    start = world.beliefs.robot
+    path = plan_path(world.floor_map.grid_for([start[:2], goal[:2]]), start, goal)
     if path is None and world.fast:
-        path = plan_path(_grid(world, goal, 3 * REGION_MARGIN), world.robot_belief, goal)
+        path = plan_path(world.floor_map.grid_for([start[:2], goal[:2]], 3 * REGION_MARGIN), start, goal)
     return path
 
 
@@ -203,7 +175,7 @@ def navigate(world: "World", goal: Pose2D, stop_before: float = 0.0) -> Outcome:
     op = Operation(world, "navigate", goal)
     path = None if problem else find_path(world, goal)
     if path is None:
-        world.advance(FAILED_SEARCH_TIME)
+        world.clock.advance(FAILED_SEARCH_TIME)
         return op.fail(problem or "no-path")
     if stop_before > 0 and path.length > stop_before:
         path = truncated(path, path.length - stop_before)
@@ -211,21 +183,20 @@ def navigate(world: "World", goal: Pose2D, stop_before: float = 0.0) -> Outcome:
     collisions = motion.CollisionLog(world)
     stow_arms(world, collisions)
     offset = _belief_to_truth(world)
-    t0 = world.time
+    t0 = world.clock.now()
     for t, pose, is_waypoint in sample_path(path):
         true_pose = compose(pose, offset) if t < path.duration - SETTLE_TIME else pose
         teleport(world, true_pose)
-        world.time = t0 + t
+        world.clock.advance_to(t0 + t)
         collisions.add(motion.kinematic_collisions(world))
         if is_waypoint:
-            world.record_robot_pose(true_pose)
+            world.log.record_robot_pose(true_pose, world.beliefs.robot)
     arrival = compose(goal, localization_error(world))
     teleport(world, arrival)
-    world.robot_belief = goal
-    world.stand += 1
-    world.time = t0 + path.duration - SETTLE_STEPPED
+    world.beliefs.arrive(goal)
+    world.clock.advance_to(t0 + path.duration - SETTLE_STEPPED)
     _settle(world, collisions)
-    world.record_robot_pose()
+    world.log.record_robot_pose(world.robot_pose(), world.beliefs.robot)
     _check_held(world)
     details = {"length": path.length, "turning": path.turning, "true_pose": world.robot_pose()}
     if collisions.add(motion.kinematic_collisions(world)):
@@ -235,14 +206,14 @@ def navigate(world: "World", goal: Pose2D, stop_before: float = 0.0) -> Outcome:
 
 def _belief_to_truth(world: "World") -> Pose2D:
     """The offset of the true pose in the believed frame at departure."""
-    return relative(world.robot_belief, world.robot_pose())
+    return relative(world.beliefs.robot, world.robot_pose())
 
 
 def _settle(world: "World", collisions: motion.CollisionLog) -> None:
     """Let a held object come to rest in the hand after the drive (SETTLE_STEPPED of physics);
     with empty hands nothing can move, so only the clock advances."""
     if world.fast and not world.held:
-        world.advance(SETTLE_STEPPED)
+        world.clock.advance(SETTLE_STEPPED)
         return
     steps, every = round(SETTLE_STEPPED / world.time_step), motion.check_every(world)
     for k in range(steps):
@@ -255,5 +226,5 @@ def _check_held(world: "World") -> None:
     """Record held objects that are no longer between the fingers as dropped."""
     for arm, held in list(world.held.items()):
         if not motion.fingers_touch(world, arm, held.name):
-            world.held.pop(arm)
-            world.record("object-dropped", object=held.name, arm=arm)
+            world.release(arm)
+            world.log.record("object-dropped", object=held.name, arm=arm)

@@ -55,8 +55,8 @@ class Operation:
         self.world = world
         self.name = name
         self.args = args
-        self.start = world.time
-        world.record("operation", name=name, status="started", reason="", args=args)
+        self.start = world.clock.now()
+        world.log.record("operation", name=name, status="started", reason="", args=args)
 
     def succeed(self, belief: Belief | None = None, **details: object) -> Outcome:
         """Log the success and return its Outcome."""
@@ -70,7 +70,8 @@ class Operation:
 
     def _finish(self, success: bool, reason: str, belief: Belief | None,
                 details: dict[str, object]) -> Outcome:
-        self.world.record_moved_objects()
-        self.world.record("operation", name=self.name, status="succeeded" if success else "failed",
-                          reason=reason, args=self.args)
-        return Outcome(success, reason, self.world.time - self.start, belief, details)
+        log = self.world.log
+        log.record_moved_objects(self.world.object_poses())
+        log.record("operation", name=self.name, status="succeeded" if success else "failed",
+                   reason=reason, args=self.args)
+        return Outcome(success, reason, self.world.clock.now() - self.start, belief, details)

@@ -23,14 +23,13 @@ made 5 of 40 noisy Plan-A runs miss a grasp; see the projection notes).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from projection import camera
-from projection.belief import Belief
-from projection.geometry import Pose2D, compose, compose_jacobians, relative, wrap_angle
+from projection.belief import Belief, View
+from projection.geometry import compose, compose_jacobians, relative, wrap_angle
 from projection.operation import Operation
 from projection.outcome import Outcome
 from projection.specs import MUG_HEIGHT
@@ -41,16 +40,6 @@ if TYPE_CHECKING:
 PERCEIVE_TIME = 1.0     # simulated seconds a look takes once the head points the right way
 GATE = 16.27            # chi-square, 3 degrees of freedom, 99.9 %
 SINGULAR = 1e-18        # determinant below which two estimates cannot be weighed
-
-
-@dataclass(frozen=True)
-class View:
-    """An object's estimate relative to the robot at one stand: the stand's number, the mean
-    (x, y, yaw) in the robot's frame and its 3x3 measurement covariance."""
-
-    stand: int
-    mean: Pose2D
-    cov: np.ndarray
 
 
 def measurement_std(world: "World", distance: float) -> np.ndarray:
@@ -66,7 +55,7 @@ def _measure(world: "World", name: str, distance: float) -> View:
     std = measurement_std(world, distance)
     noise = world.perception_rng.normal(0.0, 1.0, 3) * std
     z = (rel[0] + noise[0], rel[1] + noise[1], wrap_angle(rel[2] + noise[2]))
-    return View(world.stand, z, np.diag(std ** 2))
+    return View(world.beliefs.stand, z, np.diag(std ** 2))
 
 
 def fuse(prior: View, new: View) -> View:
@@ -86,7 +75,7 @@ def fuse(prior: View, new: View) -> View:
 
 def belief_of(world: "World", name: str, view: View) -> Belief:
     """The world-frame belief of a view through the robot's believed pose, Σ_rob included."""
-    belief = world.robot_belief
+    belief = world.beliefs.robot
     mean = compose(belief, view.mean)
     ja, jb = compose_jacobians(belief, view.mean)
     c, s = math.cos(belief[2]), math.sin(belief[2])
@@ -110,10 +99,10 @@ def perceive(world: "World", name: str) -> Outcome:
     if name not in world.objects:
         raise ValueError(f"unknown object {name!r} (objects: {', '.join(world.objects)})")
     op = Operation(world, "perceive", (name,))
-    head = camera.aim(world.robot_belief, expected_point(world, name))
-    world.advance(camera.turn_time(world.head, head))
-    world.head = head
-    world.advance(PERCEIVE_TIME)
+    head = camera.aim(world.beliefs.robot, expected_point(world, name))
+    world.clock.advance(camera.turn_time(world.head, head))
+    world.turn_head(head)
+    world.clock.advance(PERCEIVE_TIME)
     held = {h.name for h in world.held.values()}
     others = sorted(n for n in world.objects if n != name and n not in held)
     seen = camera.look(world, [name, *others], world.noise.max_range)
@@ -122,13 +111,13 @@ def perceive(world: "World", name: str) -> Outcome:
         if status != "visible":
             continue
         view = _measure(world, obj, distance)
-        prior = world.views.get(obj)
+        prior = world.beliefs.view(obj)
         if prior is not None and prior.stand == view.stand:
             view = fuse(prior, view)
-        world.views[obj] = view
-        belief = world.beliefs[obj] = belief_of(world, obj, view)
-        world.record("object-perceived", object=obj, mean=belief.mean, cov=belief.cov,
-                     distance=round(distance, 4))
+        belief = belief_of(world, obj, view)
+        world.beliefs.update(obj, belief, view)
+        world.log.record("object-perceived", object=obj, mean=belief.mean, cov=belief.cov,
+                         distance=round(distance, 4))
     status, distance = seen[name]
     if status != "visible":
         return op.fail(status, distance=distance)

@@ -7,14 +7,13 @@ restoreState keeps Bullet's cached contacts and outcomes then depend on the prev
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 from projection import navigation, scene
 from projection.arm import motion
-from projection.geometry import Pose2D, quat_from_yaw
 from projection.arm.manipulation import pick_up
 from projection.belief import Belief
+from projection.geometry import Pose2D, quat_from_yaw
 from projection.world import World
 
 
@@ -28,11 +27,6 @@ class TrialOutcome:
     collisions: tuple[tuple[str, str], ...]
     object_height: float
     object_pose: tuple[float, float, float, float]
-
-
-def reset_world(world: World) -> None:
-    """Bring a world back to its state right after construction (see World.reset)."""
-    world.reset()
 
 
 def place_object(world: World, name: str, pose: Pose2D) -> None:
@@ -53,20 +47,17 @@ def run_trial(world: World, base_pose: Pose2D, object_pose: Pose2D, arm: str, gr
     truth); the object stands at `object_pose` and is believed at `believed_object_pose`.
     """
     name = object_name or world.spec.objects[0].name
-    start = time.perf_counter()
-    reset_world(world)
+    world.reset()
     place_object(world, name, object_pose)
     navigation.teleport(world, base_pose)
-    world.robot_belief = believed_base_pose or tuple(base_pose)
+    world.beliefs.arrive(believed_base_pose or tuple(base_pose))
     world.step(6)
-    world.time = 0.0
+    world.clock.reset()  # the object settling on the table is not part of the trial
     collisions = motion.CollisionLog(world)
     collisions.add(motion.kinematic_collisions(world))
     believed = believed_object_pose or tuple(object_pose)
-    world.beliefs[name] = Belief(name, tuple(believed))
+    world.beliefs.update(name, Belief(name, tuple(believed)))
     outcome = pick_up(world, name, arm, believed, grasp)
     hits = tuple(sorted({(r.data["link"], r.data["b"]) for r in world.log if r.kind == "collision"}))
-    world.profile["trial_wall"] = world.profile.get("trial_wall", 0.0) + time.perf_counter() - start
-    world.profile["trials"] = world.profile.get("trials", 0.0) + 1
-    return TrialOutcome(outcome.success, outcome.reason, round(world.time, 6), hits,
+    return TrialOutcome(outcome.success, outcome.reason, round(world.clock.now(), 6), hits,
                         world.object_height_above_table(name), world.object_pose(name))

@@ -1,28 +1,31 @@
-"""The simulated kitchen: one pybullet DIRECT client per World, a simulated clock, and a log.
+"""The simulated kitchen: one pybullet DIRECT client per World, with its clock, log and the
+robot's beliefs.
 
 `World(spec, seed)` builds floor, solid tables, mugs and the two-armed robot with its head
-camera, and offers the process-module operations (navigate, perceive, pick_up, put_down). The
-robot decides on its beliefs (its believed base pose, perceived object poses); outcomes come
-from the physics.
+camera; it steps the physics and commands the robot's joints. The operations that run in it
+are functions of the world: `projection.navigation.navigate`, `projection.perception.perceive`,
+`projection.arm.manipulation.pick_up` and `put_down`. The robot decides on its beliefs
+(`beliefs`: its believed base pose, perceived object poses); outcomes come from the physics.
 """
 
 from __future__ import annotations
 
-import math
-from typing import TYPE_CHECKING
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
 
-from projection.belief import Belief
+from projection.belief import BeliefStore
 from projection.bullet import REFERENCE_TIME_STEP, TIME_STEP
+from projection.clock import Clock
+from projection.floor_grid import FloorMap
 from projection.geometry import Pose2D
-from projection.log import LogRecord, plain
-from projection.outcome import Outcome
+from projection.log import Log, ObjectPose
 from projection.seeds import check_seed
 from projection.specs import NoiseSpec, TableSpec, WorldSpec
 
 if TYPE_CHECKING:
-    from projection.perception import View
+    from projection.arm.planning_scene import Held, PlanningScene
 
 SOLVER_ITERATIONS = 50
 """Constraint solver iterations per step (Bullet's default). 20 steps 1.5x faster and gave the
@@ -37,7 +40,8 @@ HEAD_REST = (0.0, -0.6)
 """The head camera's (pan, tilt) in the robot frame before it first looks somewhere (rad)."""
 
 class World:
-    """A pybullet simulation of a WorldSpec with its own client, clock, beliefs and log.
+    """A pybullet simulation of a WorldSpec with its own client, clock (`clock`), log (`log`)
+    and the robot's belief store (`beliefs`).
 
     `fast=False` runs the slower reference implementation of the same projection (the robot's
     visual meshes loaded, the floor grid of the whole map rebuilt cell by cell, free-space arm
@@ -70,26 +74,20 @@ class World:
         self.objects = {o.name: scene.build_mug(self.client, o, self.table_height(o.table))
                         for o in spec.objects}
         self.robot = scene.build_robot(self.client, spec.robot.pose, visual=not fast)
-        self.commanded = {arm: np.array(scene.IDLE_POSES[arm]) for arm in scene.ARMS}
-        self.gripper_closed = {arm: False for arm in scene.ARMS}
+        self._commanded = {arm: np.array(scene.IDLE_POSES[arm]) for arm in scene.ARMS}
         for arm in scene.ARMS:
-            self.command_arm(arm, self.commanded[arm])
+            self.command_arm(arm, self._commanded[arm])
             self.command_gripper(arm, closed=False)
         self._body_names = {**{b: n for n, b in self.static_bodies().items()},
                             **{b: n for n, b in self.objects.items()}, self.floor: "floor"}
-        self.time = 0.0
-        self.log: list[LogRecord] = []
-        self.robot_belief: Pose2D = spec.robot.pose
-        self.beliefs: dict[str, Belief] = {}
-        self.views: dict[str, "View"] = {}  # perception's estimate of each object at its stand
-        self.stand = 0
-        self.head = HEAD_REST
-        self.held: dict[str, object] = {}
-        self.profile: dict[str, float] = {"steps": 0.0}
+        self.clock = Clock()
+        self.log = Log(self.clock)
+        self.beliefs = BeliefStore(spec.robot.pose)
+        self._head = HEAD_REST
+        self._held: dict[str, Held] = {}
         self._rngs: list[np.random.Generator] = []
-        self._planning = None
-        self.floor_grid = None  # navigation's FloorGrid (static obstacles only), kept across resets
-        self._logged_object_poses: dict[str, tuple[float, float, float, float]] = {}
+        self._planning: PlanningScene | None = None
+        self.floor_map = FloorMap(spec.obstacles(), reference=not fast)  # kept across resets
         for _ in range(SETTLE_STEPS):
             p.stepSimulation(physicsClientId=self.client)
         self._initial_state = p.saveState(physicsClientId=self.client)
@@ -137,15 +135,11 @@ class World:
             scene.set_frame_pose(self.client, body, (100.0 + 3.0 * i, 100.0, 100.0), (0, 0, 0, 1))
         p.performCollisionDetection(physicsClientId=self.client)
         p.restoreState(self._initial_state, physicsClientId=self.client)
-        self.time = 0.0
+        self.clock.reset()
         self.log.clear()
-        self.held.clear()
-        self.beliefs.clear()
-        self.views.clear()
-        self.stand = 0
-        self.head = HEAD_REST
-        self.robot_belief = self.spec.robot.pose
-        self._logged_object_poses.clear()
+        self._held.clear()
+        self.beliefs.clear(self.spec.robot.pose)
+        self._head = HEAD_REST
         self._rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(self.seed).spawn(3)]
         for arm in scene.ARMS:
             self.command_arm(arm, np.array(scene.IDLE_POSES[arm]))
@@ -211,6 +205,10 @@ class World:
             raise ValueError(f"unknown object {name!r} (objects: {', '.join(self.objects)})")
         return planar_frame_pose(self.client, self.objects[name])
 
+    def object_poses(self) -> dict[str, ObjectPose]:
+        """The true (x, y, z, yaw) of every object's frame, by name."""
+        return {name: self.object_pose(name) for name in self.objects}
+
     def object_height_above_table(self, name: str) -> float:
         """Height of an object's bottom above the top of the table it started on (m)."""
         return self.object_pose(name)[2] - self.table_height(self.spec.object(name).table)
@@ -223,14 +221,29 @@ class World:
         """Whether a body id belongs to the robot."""
         return body == self.robot.base or body in self.robot.arms.values()
 
-    # -- control and stepping ----------------------------------------------------------------
+    # -- the robot's joints and hands --------------------------------------------------------
+
+    @property
+    def commanded(self) -> Mapping[str, np.ndarray]:
+        """Each arm's commanded configuration (its joints' position targets), by arm."""
+        return MappingProxyType(self._commanded)
+
+    @property
+    def head(self) -> tuple[float, float]:
+        """The head camera's (pan, tilt) in the robot frame (rad)."""
+        return self._head
+
+    @property
+    def held(self) -> Mapping[str, Held]:
+        """What each hand holds (the object and its pose in the hand), by arm."""
+        return MappingProxyType(self._held)
 
     def command_arm(self, arm: str, q: np.ndarray, force: float = 240.0) -> None:
         """Set position-control targets for an arm's seven joints."""
         from projection.scene import ARM_JOINTS
 
         p = self._p
-        self.commanded[arm] = np.asarray(q, dtype=float)
+        self._commanded[arm] = np.asarray(q, dtype=float)
         p.setJointMotorControlArray(self.robot.arms[arm], ARM_JOINTS, p.POSITION_CONTROL,
                                     targetPositions=[float(v) for v in q],
                                     forces=[force] * 7, physicsClientId=self.client)
@@ -240,83 +253,40 @@ class World:
         from projection.scene import FINGER_JOINTS, FINGER_OPEN
 
         p = self._p
-        self.gripper_closed[arm] = closed
         target = 0.0 if closed else FINGER_OPEN
         p.setJointMotorControlArray(self.robot.arms[arm], FINGER_JOINTS, p.POSITION_CONTROL,
                                     targetPositions=[target, target], forces=[force, force],
                                     physicsClientId=self.client)
 
+    def turn_head(self, head: tuple[float, float]) -> None:
+        """Point the head camera at (pan, tilt) in the robot frame (rad)."""
+        self._head = head
+
+    def hold(self, arm: str, held: Held) -> None:
+        """Carry an object in a hand from now on: it moves with the arm and the base."""
+        self._held[arm] = held
+
+    def release(self, arm: str) -> Held | None:
+        """Stop carrying what a hand holds; what it held, if anything."""
+        return self._held.pop(arm, None)
+
     def step(self, n: int = 1) -> None:
         """Advance the physics n steps and the clock with it."""
         for _ in range(n):
             self._p.stepSimulation(physicsClientId=self.client)
-        self.time += n * self.time_step
-        self.profile["steps"] += n
-
-    def advance(self, seconds: float) -> None:
-        """Advance the clock without stepping physics (kinematic motions, waiting)."""
-        self.time += seconds
-
-    # -- logging -----------------------------------------------------------------------------
-
-    def record(self, kind: str, **data: object) -> None:
-        """Append a LogRecord at the current simulated time."""
-        self.log.append(LogRecord(round(self.time, 6), kind, {k: plain(v) for k, v in data.items()}))
-
-    def record_robot_pose(self, pose: Pose2D | None = None) -> None:
-        """Log the robot's true pose (default: current) together with its belief."""
-        self.record("robot-pose", pose=pose if pose is not None else self.robot_pose(),
-                    belief=self.robot_belief)
-
-    def record_moved_objects(self, threshold: float = 0.005) -> None:
-        """Log objects whose pose changed by more than `threshold` (m, or 10x rad) since last logged."""
-        for name in self.objects:
-            pose = self.object_pose(name)
-            last = self._logged_object_poses.get(name)
-            if last is None or (math.dist(pose[:3], last[:3]) > threshold
-                                or abs(math.remainder(pose[3] - last[3], 2 * math.pi)) > 10 * threshold):
-                self._logged_object_poses[name] = pose
-                self.record("object-pose", object=name, pose=pose)
+        self.clock.advance(n * self.time_step)
 
     def _record_initial(self) -> None:
-        self.record_robot_pose()
-        self.record_moved_objects()
+        self.log.record_robot_pose(self.robot_pose(), self.beliefs.robot)
+        self.log.record_moved_objects(self.object_poses())
 
     # -- planning scene ----------------------------------------------------------------------
 
     @property
-    def planning(self):  # -> projection.arm.planning_scene.PlanningScene
+    def planning(self) -> PlanningScene:
         """The robot's planning scene (its belief of the world), created on first use."""
         if self._planning is None:
             from projection.arm.planning_scene import PlanningScene
 
             self._planning = PlanningScene(self.spec)
         return self._planning
-
-    # -- process modules ---------------------------------------------------------------------
-
-    def navigate(self, goal: Pose2D, stop_before: float = 0.0) -> Outcome:
-        """Drive the base to a goal pose (x, y, yaw) around the tables, or stop `stop_before`
-        metres of path before it; see projection.navigation."""
-        from projection.navigation import navigate
-
-        return navigate(self, goal, stop_before)
-
-    def perceive(self, name: str) -> Outcome:
-        """Estimate an object's pose; the belief is in the outcome; see projection.perception."""
-        from projection.perception import perceive
-
-        return perceive(self, name)
-
-    def pick_up(self, name: str, arm: str, believed_pose: Pose2D | None = None,
-                grasp: str = "side") -> Outcome:
-        """Grasp an object by its handle and lift it 15 cm; see projection.arm.manipulation."""
-        from projection.arm.manipulation import pick_up
-
-        return pick_up(self, name, arm, believed_pose, grasp)
-
-    def put_down(self, name: str, arm: str, target: Pose2D) -> Outcome:
-        """Place a held object upright at a target pose on a table; see projection.arm.manipulation."""
-        from projection.arm.manipulation import put_down
-
-        return put_down(self, name, arm, target)

@@ -38,4 +38,4 @@ class WorldClock:
 
     def now(self) -> float:
         """The world's simulated time in seconds."""
-        return round(self.world.time, 6)  # type: ignore[attr-defined]
+        return round(self.world.clock.now(), 6)  # type: ignore[attr-defined]

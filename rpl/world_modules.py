@@ -14,7 +14,8 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
-from projection.belief import Belief
+import projection
+from projection.belief import Belief, BeliefStore
 from projection.geometry import Pose2D
 from reasoning.trace import Trace
 from rpl.clock import WorldClock
@@ -72,14 +73,14 @@ class WorldProcessModules(ProcessModules):
 
     def robot_pose(self) -> Pose2D:
         """Where the robot believes it is."""
-        return tuple(self.world.robot_belief)  # type: ignore[return-value]
+        return tuple(self.world.beliefs.robot)  # type: ignore[return-value]
 
     def holding(self) -> dict[str, str]:
         """Object names by the arm that holds them."""
         return {arm: held.name for arm, held in self.world.held.items()}
 
     @property
-    def beliefs(self) -> dict[str, Belief]:
+    def beliefs(self) -> BeliefStore:
         """The robot's belief store: the latest belief of every object it has seen, by name."""
         return self.world.beliefs
 
@@ -113,7 +114,7 @@ class WorldProcessModules(ProcessModules):
                       and o.name not in held]
         if not candidates:
             raise PlanFailure("object-not-found", f"no object matches {designator}")
-        x, y, _ = self.world.robot_belief
+        x, y, _ = self.world.beliefs.robot
 
         def distance(o) -> float:
             ox, oy, _ = self.world.beliefs[o.name].mean if o.name in self.world.beliefs else o.pose
@@ -125,11 +126,11 @@ class WorldProcessModules(ProcessModules):
         """Look for the object with the head camera; every object in view is perceived into
         the belief store, and the designated one's belief is returned."""
         name = self.object_for(designator)
-        return self._outcome("perceive", self.world.perceive(name), name).belief
+        return self._outcome("perceive", projection.perceive(self.world, name), name).belief
 
     def navigate(self, pose: Pose2D, stop_before: float = 0.0) -> None:
         """Drive to `pose` around the tables (or stop `stop_before` metres of path before it)."""
-        self._outcome("navigate", self.world.navigate(pose, stop_before), f"to {to_text(pose_term(pose))}")
+        self._outcome("navigate", projection.navigate(self.world, pose, stop_before), f"to {to_text(pose_term(pose))}")
 
     def pick_up(self, obj: Designator, arm: str) -> None:
         """Grasp the object by its handle and lift it."""
@@ -137,9 +138,9 @@ class WorldProcessModules(ProcessModules):
         if self.reperceive:
             obj.belief = self.perceive(obj)
         believed = obj.belief.mean if obj.belief is not None else None
-        self._outcome("pick-up", self.world.pick_up(name, arm, believed), f"{name} with the {arm} arm")
+        self._outcome("pick-up", projection.pick_up(self.world, name, arm, believed), f"{name} with the {arm} arm")
 
     def put_down(self, obj: Designator, arm: str, pose: Pose2D) -> None:
         """Put the object held in `arm` down at `pose`."""
         name = name_of(obj)
-        self._outcome("put-down", self.world.put_down(name, arm, pose), f"{name} from the {arm} arm")
+        self._outcome("put-down", projection.put_down(self.world, name, arm, pose), f"{name} from the {arm} arm")

@@ -78,7 +78,7 @@ def _sync_planning(world: "World", overrides: dict[str, Pose2D]) -> None:
             z = table.height if table else world.table_height(world.spec.object(name).table)
             beliefs[name] = (pose[0], pose[1], z, pose[2])
     configs = {arm: scene.arm_config(world.client, world.robot.arms[arm]) for arm in scene.ARMS}
-    world.planning.sync(world.robot_belief, configs, beliefs, dict(world.held))
+    world.planning.sync(world.beliefs.robot, configs, beliefs, dict(world.held))
 
 
 def _believed_table_height(world: "World", name: str, pose: Pose2D) -> float:
@@ -101,16 +101,16 @@ def pick_up(world: "World", name: str, arm: str, believed_pose: Pose2D | None = 
         return op.fail("hand-occupied")
     collisions = motion.CollisionLog(world)
     if collisions.add(motion.base_collisions(world)):
-        world.advance(REPOSITION_TIME)
+        world.clock.advance(REPOSITION_TIME)
         return op.fail("collision")
     _sync_planning(world, {name: believed_pose})
-    plan = grasping.plan_pick(world.planning, arm, scene.mount_transform(world.robot_belief, arm),
+    plan = grasping.plan_pick(world.planning, arm, scene.mount_transform(world.beliefs.robot, arm),
                               world.commanded[arm], name, believed_pose,
                               _believed_table_height(world, name, believed_pose),
                               planned=planner(world, arm))
-    world.advance(ARM_PLANNING_TIME)
+    world.clock.advance(ARM_PLANNING_TIME)
     if not plan.ok:
-        world.advance(REPOSITION_TIME)
+        world.clock.advance(REPOSITION_TIME)
         return op.fail(plan.reason)
     return _execute_pick(world, op, name, arm, plan, collisions)
 
@@ -131,19 +131,19 @@ def _execute_pick(world: "World", op: Operation, name: str, arm: str, plan: gras
         ok = motion.wait(world, CLOSE_TIME, whole_hand, collisions)
         in_hand = motion.fingers_touch(world, arm, name)
         if in_hand:
-            world.record("object-in-hand", object=name, arm=arm)
+            world.log.record("object-in-hand", object=name, arm=arm)
     if ok:
         ok = motion.move_arm(world, arm, plan.post, motion.CARTESIAN_SPEED, whole_hand, collisions)
         ok = ok and motion.wait(world, HOLD_TIME, whole_hand, collisions)
     height = world.object_height_above_table(name)
     if height > LIFTED_HEIGHT and motion.fingers_touch(world, arm, name):
         held = Held(name, invert(tcp_transform(world, arm)) @ object_transform(world, name))
-        world.held[arm] = held
-        world.record("object-lifted", object=name, arm=arm, height=round(height, 4))
+        world.hold(arm, held)
+        world.log.record("object-lifted", object=name, arm=arm, height=round(height, 4))
         return op.succeed(height=height)
     reason = "collision" if collisions.any else ("slipped" if in_hand else "missed")
     _back_out(world, arm, executed, collisions, dropped=name if in_hand else None)
-    world.advance(REPOSITION_TIME)
+    world.clock.advance(REPOSITION_TIME)
     return op.fail(reason, height=height)
 
 
@@ -154,9 +154,9 @@ def _back_out(world: "World", arm: str, executed: list[np.ndarray],
     allow = motion.Allowance(arm, dropped or "", whole_arm=True)
     motion.wait(world, CLOSE_TIME, allow, collisions)
     if dropped is not None:
-        world.record("object-dropped", object=dropped, arm=arm)
+        world.log.record("object-dropped", object=dropped, arm=arm)
     current = scene.arm_config(world.client, world.robot.arms[arm])
-    world.commanded[arm] = current
+    world.command_arm(arm, current)  # where it is: the motion back starts from there
     path = [q for q in reversed(executed[:-1])] + [np.array(scene.IDLE_POSES[arm])]
     motion.transit(world, arm, path, allow, collisions, stop_on_collision=False, physical=True)
 
@@ -175,7 +175,7 @@ def put_down(world: "World", name: str, arm: str, target: Pose2D) -> Outcome:
     placements = [(target[0], target[1], target[2] + turn) for turn in PLACE_YAWS]
     tasks = [_place_task(held, placed, table.height) for placed in placements]
     plan = _plan_place(world, arm, held, tasks)
-    world.advance(ARM_PLANNING_TIME)
+    world.clock.advance(ARM_PLANNING_TIME)
     if not plan.ok:
         return op.fail(plan.reason)
     placed = next(p for p, task in zip(placements, tasks) if task is plan.task)
@@ -209,7 +209,7 @@ def _plan_place(world: "World", arm: str, held: Held,
     def regrasp() -> None:
         planning.held[arm] = held
 
-    return grasping.plan_cartesian(planning, arm, scene.mount_transform(world.robot_belief, arm),
+    return grasping.plan_cartesian(planning, arm, scene.mount_transform(world.beliefs.robot, arm),
                                    world.commanded[arm], tasks,
                                    rest=np.array(scene.IDLE_POSES[arm]),
                                    before_post=release, after_post=regrasp, planned=planner(world, arm))
@@ -226,8 +226,8 @@ def _execute_place(world: "World", op: Operation, name: str, arm: str, plan: gra
     released_at = world.object_pose(name)[2] - height
     world.command_gripper(arm, closed=False)
     motion.wait(world, CLOSE_TIME, holding, collisions)
-    world.held.pop(arm, None)
-    world.record("object-released", object=name, arm=arm, height=round(released_at, 4))
+    world.release(arm)
+    world.log.record("object-released", object=name, arm=arm, height=round(released_at, 4))
     ok = motion.move_arm(world, arm, plan.post, motion.CARTESIAN_SPEED, holding, collisions) and ok
     ok = motion.transit(world, arm, plan.out, holding, collisions) and ok
     _believe_placed(world, name, target)
@@ -268,11 +268,10 @@ def _set_down(world: "World", arm: str, name: str, table: str, allow: motion.All
 def _believe_placed(world: "World", name: str, target: Pose2D) -> None:
     """After letting go, the robot believes the object is where it put it (in its own frame,
     so with its localization uncertainty); no perception from this stand has seen it there."""
-    c, s = math.cos(world.robot_belief[2]), math.sin(world.robot_belief[2])
+    c, s = math.cos(world.beliefs.robot[2]), math.sin(world.beliefs.robot[2])
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     cov = rot @ world.noise.localization_cov @ rot.T
-    world.beliefs[name] = Belief(name, tuple(target), tuple(tuple(float(v) for v in row) for row in cov))
-    world.views.pop(name, None)
+    world.beliefs.update(name, Belief(name, tuple(target), tuple(tuple(float(v) for v in row) for row in cov)))
 
 
 def _carry_config(world: "World", arm: str) -> tuple[np.ndarray, list[np.ndarray]] | None:

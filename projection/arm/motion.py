@@ -148,7 +148,7 @@ class CollisionLog:
         for link, other, depth in collisions:
             if (link, other) not in self.seen:
                 self.seen.add((link, other))
-                self.world.record("collision", a="robot", b=other, link=link, depth=round(depth, 5))
+                self.world.log.record("collision", a="robot", b=other, link=link, depth=round(depth, 5))
         return bool(collisions)
 
     @property
@@ -213,10 +213,10 @@ def _kinematic(world: "World", arm: str, targets: list[np.ndarray], allow: Allow
                 scene.set_frame_pose(world.client, world.objects[held.name], tuple(t[:3, 3]),
                                      quat_from_matrix(t[:3, :3]))
             if collisions.add(arm_overlaps(world, arm, allow)) and stop_on_collision:
-                world.advance(seconds * k / n)
+                world.clock.advance(seconds * k / n)
                 world.command_arm(arm, qk)
                 return False
-        world.advance(seconds)
+        world.clock.advance(seconds)
         q = target
     world.command_arm(arm, q)
     return True

@@ -4,6 +4,7 @@ import pytest
 
 from projection import navigation
 from projection.arm import manipulation
+from projection.arm.manipulation import pick_up
 from projection.specs import NoiseSpec
 from projection.world import World
 from projection.worlds import two_cups
@@ -17,7 +18,7 @@ def holding_left():
     spec = two_cups(0.2, 0.0, NoiseSpec.noiseless())
     with World(spec, seed=0) as w:
         navigation.teleport(w, BASE)
-        w.robot_belief = BASE
-        assert w.pick_up("cup-1", "left", spec.object("cup-1").pose).success
+        w.beliefs.arrive(BASE)
+        assert pick_up(w, "cup-1", "left", spec.object("cup-1").pose).success
         manipulation._sync_planning(w, {"cup-2": spec.object("cup-2").pose})
         yield w

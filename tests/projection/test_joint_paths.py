@@ -10,7 +10,7 @@ from projection.arm import grasping, joint_paths, manipulation
 
 def _plan(w, planned):
     pose = w.spec.object("cup-2").pose
-    return grasping.plan_pick(w.planning, "right", scene.mount_transform(w.robot_belief, "right"),
+    return grasping.plan_pick(w.planning, "right", scene.mount_transform(w.beliefs.robot, "right"),
                               w.commanded["right"], "cup-2", pose, 0.75, planned=planned)
 
 

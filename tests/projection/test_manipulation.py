@@ -7,9 +7,12 @@ from projection.bullet import pybullet as p
 
 from projection import scene
 from projection.arm import manipulation, motion
-from projection.geometry import invert
-from projection.belief import Belief
+from projection.arm.manipulation import pick_up, put_down
 from projection.arm.planning_scene import Held
+from projection.belief import Belief
+from projection.geometry import invert
+from projection.navigation import navigate
+from projection.perception import perceive
 from projection.specs import NoiseSpec
 from projection.world import World
 from projection.worlds import TWO_CUPS_BASE, two_cups
@@ -57,15 +60,15 @@ TARGET = (0.85, 0.35, math.pi / 2)   # on table-2
 
 
 def _fetch_cup_1(w: World) -> None:
-    assert w.navigate(TWO_CUPS_BASE).success
-    assert w.perceive("cup-1").success and w.pick_up("cup-1", "left").success
+    assert navigate(w, TWO_CUPS_BASE).success
+    assert perceive(w, "cup-1").success and pick_up(w, "cup-1", "left").success
 
 
 def test_a_put_down_sets_the_object_on_the_table_before_the_hand_opens():
     with World(two_cups(noise=NoiseSpec.noiseless()), seed=0) as w:
         _fetch_cup_1(w)
         target = TARGET
-        assert w.put_down("cup-1", "left", target).success
+        assert put_down(w, "cup-1", "left", target).success
         released = [r.data for r in w.log if r.kind == "object-released"]
         assert len(released) == 1
         assert released[0]["height"] < 0.005 < manipulation.PLACE_CLEARANCE   # touching (tilted a little)
@@ -77,9 +80,9 @@ def test_a_put_down_turns_the_object_when_its_yaw_at_the_target_is_blocked():
         target = TARGET
         handle = target[2] + math.pi / 2            # the mug's handle (+y) points this way
         # the robot believes a mug stands where the hand would be at the target's yaw
-        w.beliefs["cup-2"] = Belief("cup-2", (target[0] + 0.20 * math.cos(handle),
-                                              target[1] + 0.20 * math.sin(handle), 0.0))
-        placed = w.put_down("cup-1", "left", target)
+        w.beliefs.update("cup-2", Belief("cup-2", (target[0] + 0.20 * math.cos(handle),
+                                                   target[1] + 0.20 * math.sin(handle), 0.0)))
+        placed = put_down(w, "cup-1", "left", target)
         assert placed.success, placed
         turn = w.beliefs["cup-1"].mean[2] - target[2]
         assert turn != 0.0 and any(math.isclose(turn, t) for t in manipulation.PLACE_YAWS)

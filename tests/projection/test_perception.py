@@ -6,9 +6,9 @@ import math
 import pytest
 
 from projection import camera
-from projection.perception import PERCEIVE_TIME
-from projection.specs import NoiseSpec, ObjectSpec, RobotSpec, TableSpec, WallSpec, WorldSpec
+from projection.perception import PERCEIVE_TIME, perceive
 from projection.pickup_trials import place_object
+from projection.specs import NoiseSpec, ObjectSpec, RobotSpec, TableSpec, WallSpec, WorldSpec
 from projection.world import World
 from projection.worlds import two_cups
 from rpl.designators import Designator
@@ -34,7 +34,7 @@ def test_a_wall_hides_a_mug():
     spec = two_cups()
     spec = WorldSpec("screened", spec.tables, spec.objects, spec.robot, spec.noise, (screen,))
     with World(spec, seed=0) as w:
-        out = w.perceive("cup-1")
+        out = perceive(w, "cup-1")
         assert not out.success and out.reason == "occluded" and out.belief is None
         assert w.beliefs == {} and not any(r.kind == "object-perceived" for r in w.log)
         with pytest.raises(PlanFailure) as failure:
@@ -44,7 +44,7 @@ def test_a_wall_hides_a_mug():
 
 def test_one_look_perceives_both_mugs_each_with_its_own_noise():
     with World(_cups_in_front(), seed=3) as w:
-        out = w.perceive("cup-1")
+        out = perceive(w, "cup-1")
         assert out.success and out.details["seen"] == ("cup-1", "cup-2")
         perceived = [r for r in w.log if r.kind == "object-perceived"]
         assert [r.data["object"] for r in perceived] == ["cup-1", "cup-2"]
@@ -70,7 +70,7 @@ def test_an_object_moved_out_of_the_expected_view_is_not_found():
     with World(_cups_in_front(), seed=0) as w:
         place_object(w, "cup-1", (0.75, 1.15, math.pi / 2))    # 0.95 m from where the map has it
         w.step(6)
-        out = w.perceive("cup-1")                                 # the head turns to the map's pose
+        out = perceive(w, "cup-1")                                 # the head turns to the map's pose
         assert not out.success and out.reason == "not-in-view"
         assert "cup-1" not in w.beliefs and "cup-2" in w.beliefs  # what was in view is perceived
 
@@ -78,15 +78,15 @@ def test_an_object_moved_out_of_the_expected_view_is_not_found():
 def test_turning_the_head_takes_time():
     with World(_cups_in_front(), seed=0) as w:
         start = w.head
-        first = w.perceive("cup-1")                               # from the rest pose
+        first = perceive(w, "cup-1")                               # from the rest pose
         assert first.duration == pytest.approx(PERCEIVE_TIME + camera.turn_time(start, w.head))
-        again = w.perceive("cup-1")                               # a small correction only
-        other = w.perceive("cup-2")                               # 0.26 rad to the right
+        again = perceive(w, "cup-1")                               # a small correction only
+        other = perceive(w, "cup-2")                               # 0.26 rad to the right
         assert PERCEIVE_TIME < again.duration < PERCEIVE_TIME + 0.02 < other.duration
 
 
 def test_out_of_range_fails_cleanly():
     spec = two_cups(noise=NoiseSpec(max_range=1.0))
     with World(spec, seed=0) as w:
-        out = w.perceive("cup-1")
+        out = perceive(w, "cup-1")
         assert not out.success and out.reason == "out-of-range" and "cup-1" not in w.beliefs
