@@ -42,7 +42,6 @@ class PlanningScene:
         self.held: dict[str, Held] = {}
         self._aabb_cache: dict[int, scene.Box] = {}  # static bodies and objects, until the next sync
         self._arm_boxes: dict[int, scene.Box] = {}   # arms, until they move
-        self.checks = 0
         self.stats = {"straight": 0, "planned": 0, "no-path": 0, "guard": 0, "planner_checks": 0}
 
     def close(self) -> None:
@@ -108,7 +107,6 @@ class PlanningScene:
         """Whether arm at q (or what it holds) comes within the margin of anything but the
         objects in `ignore` (a held object may touch its own hand, not the rest of its arm)."""
         self.set_config(arm, q)
-        self.checks += 1
         body = self.robot.arms[arm]
         box = self._arm_aabb(body)
         movers = [body]

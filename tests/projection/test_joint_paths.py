@@ -7,17 +7,22 @@ from projection import scene
 from projection.arm import grasping, joint_paths, manipulation
 
 
-
 def _plan(w, planned):
     pose = w.spec.object("cup-2").pose
     return grasping.plan_pick(w.planning, "right", scene.mount_transform(w.beliefs.robot, "right"),
                               w.commanded["right"], "cup-2", pose, 0.75, planned=planned)
 
 
-def test_a_transit_blocked_for_straight_paths_is_planned_around_the_held_mug(holding_left):
+@pytest.fixture(scope="module")
+def planned_pick(holding_left):
+    """The right arm's pick-up of cup-2 planned around the held cup-1 (planning once, it is slow)."""
+    return _plan(holding_left, manipulation.planner(holding_left, "right"))
+
+
+def test_a_transit_blocked_for_straight_paths_is_planned_around_the_held_mug(holding_left, planned_pick):
     w = holding_left
     assert _plan(w, None).reason == "blocked"
-    plan = _plan(w, manipulation.planner(w, "right"))
+    plan = planned_pick
     assert plan.ok and len(plan.transit) >= 2
     path = [w.commanded["right"], *plan.transit]
     ps = w.planning
@@ -27,9 +32,9 @@ def test_a_transit_blocked_for_straight_paths_is_planned_around_the_held_mug(hol
     assert all(np.all(q >= model.lower - 1e-9) and np.all(q <= model.upper + 1e-9) for q in plan.transit)
 
 
-def test_the_planner_is_deterministic_in_its_seed(holding_left):
+def test_the_planner_is_deterministic_in_its_seed(holding_left, planned_pick):
     w = holding_left
-    target = _plan(w, manipulation.planner(w, "right")).transit[-1]
+    target = planned_pick.transit[-1]
     start = w.commanded["right"]
     ignore = frozenset({"cup-2"})
     first = joint_paths.rrt_connect(w.planning, "right", start, target, seed=11, ignore=ignore)
@@ -47,11 +52,11 @@ def test_a_free_straight_path_is_used_without_planning(holding_left):
     assert w.planning.stats["planned"] == planned
 
 
-def test_no_path_within_the_budget_or_to_a_colliding_goal_is_none(holding_left):
+def test_no_path_within_the_budget_or_to_a_colliding_goal_is_none(holding_left, planned_pick):
     w = holding_left
     start = w.commanded["right"]
     ignore = frozenset({"cup-2"})
-    target = _plan(w, manipulation.planner(w, "right")).transit[-1]
+    target = planned_pick.transit[-1]
     assert joint_paths.straight(w.planning, "right", start, target, ignore) is None
     guards, checks = w.planning.stats["guard"], w.planning.stats["planner_checks"]
     joint_paths.rrt_connect(w.planning, "right", start, target, seed=1, ignore=ignore, budget=20)
