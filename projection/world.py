@@ -10,8 +10,9 @@ are functions of the world: `projection.navigation.navigate`, `projection.percep
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -38,6 +39,7 @@ SETTLE_STEPS = 48
 
 HEAD_REST = (0.0, -0.6)
 """The head camera's (pan, tilt) in the robot frame before it first looks somewhere (rad)."""
+
 
 class World:
     """A pybullet simulation of a WorldSpec with its own client, clock (`clock`), log (`log`)
