@@ -104,7 +104,7 @@ def worker_world(conditions: TrialConditions) -> tuple[World, float]:
         return worlds[conditions], 0.0
     start = time.perf_counter()
     world = World(conditions.spec(), seed=0, solver_iterations=conditions.solver_iterations)
-    world.planning  # noqa: B018 (the planning scene too, so that later cells cost the same)
+    world.planning_scene  # noqa: B018 (the planning scene too, so that later cells cost the same)
     worlds[conditions] = world
     return world, time.perf_counter() - start
 

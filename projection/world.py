@@ -285,7 +285,7 @@ class World:
     # -- planning scene ----------------------------------------------------------------------
 
     @property
-    def planning(self) -> PlanningScene:
+    def planning_scene(self) -> PlanningScene:
         """The robot's planning scene (its belief of the world), created on first use."""
         if self._planning is None:
             from projection.arm.planning_scene import PlanningScene

@@ -57,7 +57,7 @@ def planner(world: "World", arm: str) -> Connect:
     RRT-Connect in the planning scene, seeded from the world's planning stream."""
     def connect(q0: np.ndarray, q1: np.ndarray, ignore: frozenset) -> list[np.ndarray] | None:
         seed = int(world.planning_rng.integers(1, 2**31 - 1))
-        return joint_paths.plan(world.planning, arm, q0, q1, seed, ignore)
+        return joint_paths.plan(world.planning_scene, arm, q0, q1, seed, ignore)
     return connect
 
 
@@ -78,7 +78,7 @@ def _sync_planning(world: "World", overrides: dict[str, Pose2D]) -> None:
             z = table.height if table else world.table_height(world.spec.object(name).table)
             beliefs[name] = (pose[0], pose[1], z, pose[2])
     configs = {arm: scene.arm_config(world.client, world.robot.arms[arm]) for arm in scene.ARMS}
-    world.planning.sync(world.beliefs.robot, configs, beliefs, dict(world.held))
+    world.planning_scene.sync(world.beliefs.robot, configs, beliefs, dict(world.held))
 
 
 def _believed_table_height(world: "World", name: str, pose: Pose2D) -> float:
@@ -104,7 +104,7 @@ def pick_up(world: "World", name: str, arm: str, believed_pose: Pose2D | None = 
         world.clock.advance(REPOSITION_TIME)
         return op.fail("collision")
     _sync_planning(world, {name: believed_pose})
-    plan = grasping.plan_pick(world.planning, arm, scene.mount_transform(world.beliefs.robot, arm),
+    plan = grasping.plan_pick(world.planning_scene, arm, scene.mount_transform(world.beliefs.robot, arm),
                               world.commanded[arm], name, believed_pose,
                               _believed_table_height(world, name, believed_pose),
                               planned=planner(world, arm))
@@ -201,7 +201,7 @@ def _place_task(held: Held, placed: Pose2D, height: float) -> grasping.Cartesian
 
 def _plan_place(world: "World", arm: str, held: Held,
                 tasks: list[grasping.CartesianTask]) -> grasping.ArmPlan:
-    planning = world.planning
+    planning = world.planning_scene
 
     def release() -> None:
         planning.held.pop(arm, None)
@@ -286,12 +286,12 @@ def _carry_config(world: "World", arm: str) -> tuple[np.ndarray, list[np.ndarray
     cx, cy, cz = scene.CARRY_TCP[arm]
     target[:3, 3] = (cx - mx, cy - my, cz - mz)
     solutions = kin.unique_configs(kin.solve_ik(model, target, grasping.ik_starts(target, current)))
-    free = [q for q in solutions if not world.planning.collides(arm, q)]
-    room = [round(world.planning.clearance(arm, q), 2) for q in free]
+    free = [q for q in solutions if not world.planning_scene.collides(arm, q)]
+    room = [round(world.planning_scene.clearance(arm, q), 2) for q in free]
     order = sorted(range(len(free)), key=lambda i: (-room[i], float(np.abs(free[i] - current).max())))
     free = [free[i] for i in order]
     for q in free:
-        path = joint_paths.straight(world.planning, arm, current, q)
+        path = joint_paths.straight(world.planning_scene, arm, current, q)
         if path is not None:
             return q, path
     connect = planner(world, arm)
@@ -319,4 +319,4 @@ def stow_arms(world: "World", collisions: motion.CollisionLog) -> None:
                 found = (target, path) if path is not None else None
         if found is not None and np.abs(found[0] - current).max() >= UNCHANGED_CONFIG:
             motion.transit(world, arm, found[1], allow, collisions, stop_on_collision=False)
-        world.planning.set_config(arm, world.commanded[arm])  # not a configuration tried
+        world.planning_scene.set_config(arm, world.commanded[arm])  # not a configuration tried

@@ -9,7 +9,7 @@ from projection.arm import grasping, joint_paths, manipulation
 
 def _plan(w, planned):
     pose = w.spec.object("cup-2").pose
-    return grasping.plan_pick(w.planning, "right", scene.mount_transform(w.beliefs.robot, "right"),
+    return grasping.plan_pick(w.planning_scene, "right", scene.mount_transform(w.beliefs.robot, "right"),
                               w.commanded["right"], "cup-2", pose, 0.75, planned=planned)
 
 
@@ -25,7 +25,7 @@ def test_a_transit_blocked_for_straight_paths_is_planned_around_the_held_mug(hol
     plan = planned_pick
     assert plan.ok and len(plan.transit) >= 2
     path = [w.commanded["right"], *plan.transit]
-    ps = w.planning
+    ps = w.planning_scene
     ignore = frozenset({"cup-2"})
     assert not any(ps.path_collides("right", a, b, ignore=ignore) for a, b in zip(path, path[1:]))
     model = grasping.kin.panda()
@@ -37,8 +37,8 @@ def test_the_planner_is_deterministic_in_its_seed(holding_left, planned_pick):
     target = planned_pick.transit[-1]
     start = w.commanded["right"]
     ignore = frozenset({"cup-2"})
-    first = joint_paths.rrt_connect(w.planning, "right", start, target, seed=11, ignore=ignore)
-    again = joint_paths.rrt_connect(w.planning, "right", start, target, seed=11, ignore=ignore)
+    first = joint_paths.rrt_connect(w.planning_scene, "right", start, target, seed=11, ignore=ignore)
+    again = joint_paths.rrt_connect(w.planning_scene, "right", start, target, seed=11, ignore=ignore)
     assert first is not None and len(first) == len(again)
     assert all(np.array_equal(a, b) for a, b in zip(first, again))
 
@@ -47,9 +47,9 @@ def test_a_free_straight_path_is_used_without_planning(holding_left):
     w = holding_left
     q0 = w.commanded["right"]
     q1 = q0 + 0.05
-    planned = w.planning.stats["planned"]
-    assert joint_paths.plan(w.planning, "right", q0, q1, seed=3) == [pytest.approx(q1)]
-    assert w.planning.stats["planned"] == planned
+    planned = w.planning_scene.stats["planned"]
+    assert joint_paths.plan(w.planning_scene, "right", q0, q1, seed=3) == [pytest.approx(q1)]
+    assert w.planning_scene.stats["planned"] == planned
 
 
 def test_no_path_within_the_budget_or_to_a_colliding_goal_is_none(holding_left, planned_pick):
@@ -57,12 +57,12 @@ def test_no_path_within_the_budget_or_to_a_colliding_goal_is_none(holding_left, 
     start = w.commanded["right"]
     ignore = frozenset({"cup-2"})
     target = planned_pick.transit[-1]
-    assert joint_paths.straight(w.planning, "right", start, target, ignore) is None
-    guards, checks = w.planning.stats["guard"], w.planning.stats["planner_checks"]
-    joint_paths.rrt_connect(w.planning, "right", start, target, seed=1, ignore=ignore, budget=20)
+    assert joint_paths.straight(w.planning_scene, "right", start, target, ignore) is None
+    guards, checks = w.planning_scene.stats["guard"], w.planning_scene.stats["planner_checks"]
+    joint_paths.rrt_connect(w.planning_scene, "right", start, target, seed=1, ignore=ignore, budget=20)
     # the budget is looked at between iterations; one iteration checks at most one long motion
-    assert w.planning.stats["planner_checks"] - checks < 20 + 400
+    assert w.planning_scene.stats["planner_checks"] - checks < 20 + 400
     inside_table = np.array([0.0, 1.2, 0.0, -0.5, 0.0, 1.0, 0.785])   # reaching down into table-1
-    assert w.planning.collides("right", inside_table)
-    assert joint_paths.rrt_connect(w.planning, "right", start, inside_table, seed=1) is None
-    assert w.planning.stats["guard"] == guards                          # ended by budget, not clock
+    assert w.planning_scene.collides("right", inside_table)
+    assert joint_paths.rrt_connect(w.planning_scene, "right", start, inside_table, seed=1) is None
+    assert w.planning_scene.stats["guard"] == guards                          # ended by budget, not clock

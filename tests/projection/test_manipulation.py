@@ -28,7 +28,7 @@ def _into_forearm(w, client, robot, arm):
 
 def test_the_planning_scene_counts_a_held_object_inside_its_own_arm_as_a_collision(holding_left):
     w = holding_left
-    ps = w.planning
+    ps = w.planning_scene
     q = w.commanded["left"]
     assert not ps.collides("left", q)
     real = ps.held["left"]
