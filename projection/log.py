@@ -1,6 +1,7 @@
 """The timestamped record of what happened in a projection, for trace fluents and events.
 
-A World's `Log` keeps them in time order, stamped by the world's clock. Record kinds and the keys of their `data` (all values are str, int, float, bool or tuples of them):
+A World's `Log` keeps them in time order, stamped by the world's clock. Record kinds and the
+keys of their `data` (all values are str, int, float, bool or tuples of them):
 
 - `robot-pose`: `pose` (x, y, yaw) true pose, `belief` (x, y, yaw) the robot's own estimate.
 - `object-pose`: `object`, `pose` (x, y, z, yaw) of the object's frame (z of its bottom).

@@ -17,13 +17,13 @@ import numpy as np
 
 from projection import scene
 from projection.arm import motion
-from projection.floor_grid import CELL, REGION_MARGIN, FloorGrid
-from projection.geometry import Pose2D, compose, quat_from_matrix, relative, wrap_angle
 from projection.arm.manipulation import stow_arms
 from projection.arm.motion import object_transform, tcp_transform
+from projection.floor_grid import CELL, REGION_MARGIN, FloorGrid
+from projection.geometry import Pose2D, compose, quat_from_matrix, relative, wrap_angle
 from projection.operation import Operation
-from projection.specs import ROBOT_RADIUS
 from projection.outcome import Outcome
+from projection.specs import ROBOT_RADIUS
 
 if TYPE_CHECKING:
     from projection.world import World

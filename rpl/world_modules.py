@@ -130,7 +130,8 @@ class WorldProcessModules(ProcessModules):
 
     def navigate(self, pose: Pose2D, stop_before: float = 0.0) -> None:
         """Drive to `pose` around the tables (or stop `stop_before` metres of path before it)."""
-        self._outcome("navigate", projection.navigate(self.world, pose, stop_before), f"to {to_text(pose_term(pose))}")
+        self._outcome("navigate", projection.navigate(self.world, pose, stop_before),
+                      f"to {to_text(pose_term(pose))}")
 
     def pick_up(self, obj: Designator, arm: str) -> None:
         """Grasp the object by its handle and lift it."""
@@ -138,9 +139,11 @@ class WorldProcessModules(ProcessModules):
         if self.reperceive:
             obj.belief = self.perceive(obj)
         believed = obj.belief.mean if obj.belief is not None else None
-        self._outcome("pick-up", projection.pick_up(self.world, name, arm, believed), f"{name} with the {arm} arm")
+        self._outcome("pick-up", projection.pick_up(self.world, name, arm, believed),
+                      f"{name} with the {arm} arm")
 
     def put_down(self, obj: Designator, arm: str, pose: Pose2D) -> None:
         """Put the object held in `arm` down at `pose`."""
         name = name_of(obj)
-        self._outcome("put-down", projection.put_down(self.world, name, arm, pose), f"{name} from the {arm} arm")
+        self._outcome("put-down", projection.put_down(self.world, name, arm, pose),
+                      f"{name} from the {arm} arm")

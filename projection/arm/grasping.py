@@ -20,9 +20,9 @@ from typing import Callable
 import numpy as np
 
 from projection.arm import joint_paths, kinematics as kin
-from projection.geometry import invert, planar_transform, rot_y, rot_z, transform
 from projection.arm.joint_paths import Connect
 from projection.arm.planning_scene import PlanningScene
+from projection.geometry import invert, planar_transform, rot_y, rot_z, transform
 
 GRASPS = ("side",)
 """Grasp names run_trial and pick_up accept."""

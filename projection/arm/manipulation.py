@@ -19,13 +19,13 @@ import numpy as np
 
 from projection import scene
 from projection.arm import grasping, joint_paths, kinematics as kin, motion
-from projection.belief import Belief
-from projection.geometry import Pose2D, invert, planar_transform
 from projection.arm.joint_paths import Connect
 from projection.arm.motion import object_transform, tcp_transform
+from projection.arm.planning_scene import Held
+from projection.belief import Belief
+from projection.geometry import Pose2D, invert, planar_transform
 from projection.operation import Operation
 from projection.outcome import Outcome
-from projection.arm.planning_scene import Held
 
 if TYPE_CHECKING:
     from projection.world import World
@@ -104,7 +104,8 @@ def pick_up(world: "World", name: str, arm: str, believed_pose: Pose2D | None = 
         world.clock.advance(REPOSITION_TIME)
         return op.fail("collision")
     _sync_planning(world, {name: believed_pose})
-    plan = grasping.plan_pick(world.planning_scene, arm, scene.mount_transform(world.beliefs.robot, arm),
+    plan = grasping.plan_pick(world.planning_scene, arm,
+                              scene.mount_transform(world.beliefs.robot, arm),
                               world.commanded[arm], name, believed_pose,
                               _believed_table_height(world, name, believed_pose),
                               planned=planner(world, arm))
@@ -271,7 +272,8 @@ def _believe_placed(world: "World", name: str, target: Pose2D) -> None:
     c, s = math.cos(world.beliefs.robot[2]), math.sin(world.beliefs.robot[2])
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     cov = rot @ world.noise.localization_cov @ rot.T
-    world.beliefs.update(name, Belief(name, tuple(target), tuple(tuple(float(v) for v in row) for row in cov)))
+    cov = tuple(tuple(float(v) for v in row) for row in cov)
+    world.beliefs.update(name, Belief(name, tuple(target), cov))  # type: ignore[arg-type]
 
 
 def _carry_config(world: "World", arm: str) -> tuple[np.ndarray, list[np.ndarray]] | None:

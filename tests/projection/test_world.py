@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from projection.log import RECORD_KINDS
 from projection.arm.manipulation import pick_up, put_down
 from projection.locations import fixed_base_pose
+from projection.log import RECORD_KINDS
 from projection.navigation import LINEAR_SPEED, navigate
 from projection.perception import perceive
 from projection.specs import NoiseSpec
