@@ -1,9 +1,10 @@
-"""The floor grid of navigation: free points near the inflated boundary stay reachable."""
+"""The floor grid of navigation: free points near the inflated boundary stay reachable, and a
+world's floor map keeps a grid while it covers the trips."""
 
 import math
 
+from projection.floor_grid import CELL, FloorGrid, FloorMap, contains, trip_region
 from projection.geometry import compose
-from projection.floor_grid import CELL, FloorGrid, trip_region
 from projection.specs import TableSpec
 
 
@@ -43,3 +44,15 @@ def test_a_grid_covers_only_the_trip_and_stays_bounded():
     long_trip = FloorGrid(tables, trip_region(tables, [(-1.8, -0.9), (898.0, 0.0)]))
     assert long_trip.cells <= MAX_CELLS and long_trip.step > CELL
     assert long_trip.astar((-1.5, 1.0), (898.0, 1.5), 0.45) is not None
+
+
+def test_a_floor_map_reuses_a_grid_that_covers_the_trip_and_grows_one_that_does_not():
+    tables = (TableSpec("a", 1.1, 0.0, 0.0, (1.0, 2.4), 0.75),
+              TableSpec("b", 8.0, 0.0, 0.0, (1.0, 1.0), 0.75))
+    floor = FloorMap(tables)
+    first = floor.grid_for([(-1.0, 0.0), (0.0, 0.5)])
+    assert floor.grid_for([(-0.5, 0.0), (0.0, 0.0)]) is first             # inside: the same grid
+    second = floor.grid_for([(0.0, 0.0), (6.5, 0.0)])                      # beyond it: both regions
+    assert second is not first and contains(second.box, first.box)
+    reference = FloorMap(tables, reference=True).grid_for([(0.0, 0.0)])    # the whole map at once
+    assert reference.covers(8.0, 0.0) and reference.covers(-1.5, 0.0)
