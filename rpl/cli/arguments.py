@@ -8,9 +8,8 @@ import os
 import tempfile
 from typing import Callable, Iterable, Mapping
 
+from projection.seeds import MAX_SEED
 from rpl.sexp import InputError
-
-MAX_SEED = 2**63 - 1
 
 
 def seed(text: str) -> int:

@@ -7,7 +7,7 @@ Put-down: lower the held object to PLACE_CLEARANCE above the table at the target
 on until it stands on the table (a guarded set-down), open, retreat, return to the idle pose; it
 succeeds iff the object stands upright on the table within PLACE_TOLERANCE of the target.
 Transits between the Cartesian parts are straight joint paths, or planned paths where those
-collide (`projection.joint_paths`), seeded from the world's planning stream.
+collide (`projection.arm.joint_paths`), seeded from the world's planning stream.
 """
 
 from __future__ import annotations
@@ -17,14 +17,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from projection import grasping, joint_paths, kinematics as kin, motion, scene
+from projection import scene
+from projection.arm import grasping, joint_paths, kinematics as kin, motion
+from projection.arm.joint_paths import Connect
+from projection.arm.motion import object_transform, tcp_transform
+from projection.arm.planning_scene import Held
 from projection.belief import Belief
 from projection.geometry import Pose2D, invert, planar_transform
-from projection.joint_paths import Connect
-from projection.motion import object_transform, tcp_transform
 from projection.operation import Operation
 from projection.outcome import Outcome
-from projection.planning import Held
 
 if TYPE_CHECKING:
     from projection.world import World
@@ -56,7 +57,7 @@ def planner(world: "World", arm: str) -> Connect:
     RRT-Connect in the planning scene, seeded from the world's planning stream."""
     def connect(q0: np.ndarray, q1: np.ndarray, ignore: frozenset) -> list[np.ndarray] | None:
         seed = int(world.planning_rng.integers(1, 2**31 - 1))
-        return joint_paths.plan(world.planning, arm, q0, q1, seed, ignore)
+        return joint_paths.plan(world.planning_scene, arm, q0, q1, seed, ignore)
     return connect
 
 
@@ -77,7 +78,7 @@ def _sync_planning(world: "World", overrides: dict[str, Pose2D]) -> None:
             z = table.height if table else world.table_height(world.spec.object(name).table)
             beliefs[name] = (pose[0], pose[1], z, pose[2])
     configs = {arm: scene.arm_config(world.client, world.robot.arms[arm]) for arm in scene.ARMS}
-    world.planning.sync(world.robot_belief, configs, beliefs, dict(world.held))
+    world.planning_scene.sync(world.beliefs.robot, configs, beliefs, dict(world.held))
 
 
 def _believed_table_height(world: "World", name: str, pose: Pose2D) -> float:
@@ -100,16 +101,17 @@ def pick_up(world: "World", name: str, arm: str, believed_pose: Pose2D | None = 
         return op.fail("hand-occupied")
     collisions = motion.CollisionLog(world)
     if collisions.add(motion.base_collisions(world)):
-        world.advance(REPOSITION_TIME)
+        world.clock.advance(REPOSITION_TIME)
         return op.fail("collision")
     _sync_planning(world, {name: believed_pose})
-    plan = grasping.plan_pick(world.planning, arm, scene.mount_transform(world.robot_belief, arm),
+    plan = grasping.plan_pick(world.planning_scene, arm,
+                              scene.mount_transform(world.beliefs.robot, arm),
                               world.commanded[arm], name, believed_pose,
                               _believed_table_height(world, name, believed_pose),
                               planned=planner(world, arm))
-    world.advance(ARM_PLANNING_TIME)
+    world.clock.advance(ARM_PLANNING_TIME)
     if not plan.ok:
-        world.advance(REPOSITION_TIME)
+        world.clock.advance(REPOSITION_TIME)
         return op.fail(plan.reason)
     return _execute_pick(world, op, name, arm, plan, collisions)
 
@@ -130,19 +132,19 @@ def _execute_pick(world: "World", op: Operation, name: str, arm: str, plan: gras
         ok = motion.wait(world, CLOSE_TIME, whole_hand, collisions)
         in_hand = motion.fingers_touch(world, arm, name)
         if in_hand:
-            world.record("object-in-hand", object=name, arm=arm)
+            world.log.record("object-in-hand", object=name, arm=arm)
     if ok:
         ok = motion.move_arm(world, arm, plan.post, motion.CARTESIAN_SPEED, whole_hand, collisions)
         ok = ok and motion.wait(world, HOLD_TIME, whole_hand, collisions)
     height = world.object_height_above_table(name)
     if height > LIFTED_HEIGHT and motion.fingers_touch(world, arm, name):
         held = Held(name, invert(tcp_transform(world, arm)) @ object_transform(world, name))
-        world.held[arm] = held
-        world.record("object-lifted", object=name, arm=arm, height=round(height, 4))
+        world.hold(arm, held)
+        world.log.record("object-lifted", object=name, arm=arm, height=round(height, 4))
         return op.succeed(height=height)
     reason = "collision" if collisions.any else ("slipped" if in_hand else "missed")
     _back_out(world, arm, executed, collisions, dropped=name if in_hand else None)
-    world.advance(REPOSITION_TIME)
+    world.clock.advance(REPOSITION_TIME)
     return op.fail(reason, height=height)
 
 
@@ -153,9 +155,9 @@ def _back_out(world: "World", arm: str, executed: list[np.ndarray],
     allow = motion.Allowance(arm, dropped or "", whole_arm=True)
     motion.wait(world, CLOSE_TIME, allow, collisions)
     if dropped is not None:
-        world.record("object-dropped", object=dropped, arm=arm)
+        world.log.record("object-dropped", object=dropped, arm=arm)
     current = scene.arm_config(world.client, world.robot.arms[arm])
-    world.commanded[arm] = current
+    world.command_arm(arm, current)  # where it is: the motion back starts from there
     path = [q for q in reversed(executed[:-1])] + [np.array(scene.IDLE_POSES[arm])]
     motion.transit(world, arm, path, allow, collisions, stop_on_collision=False, physical=True)
 
@@ -174,7 +176,7 @@ def put_down(world: "World", name: str, arm: str, target: Pose2D) -> Outcome:
     placements = [(target[0], target[1], target[2] + turn) for turn in PLACE_YAWS]
     tasks = [_place_task(held, placed, table.height) for placed in placements]
     plan = _plan_place(world, arm, held, tasks)
-    world.advance(ARM_PLANNING_TIME)
+    world.clock.advance(ARM_PLANNING_TIME)
     if not plan.ok:
         return op.fail(plan.reason)
     placed = next(p for p, task in zip(placements, tasks) if task is plan.task)
@@ -200,7 +202,7 @@ def _place_task(held: Held, placed: Pose2D, height: float) -> grasping.Cartesian
 
 def _plan_place(world: "World", arm: str, held: Held,
                 tasks: list[grasping.CartesianTask]) -> grasping.ArmPlan:
-    planning = world.planning
+    planning = world.planning_scene
 
     def release() -> None:
         planning.held.pop(arm, None)
@@ -208,7 +210,7 @@ def _plan_place(world: "World", arm: str, held: Held,
     def regrasp() -> None:
         planning.held[arm] = held
 
-    return grasping.plan_cartesian(planning, arm, scene.mount_transform(world.robot_belief, arm),
+    return grasping.plan_cartesian(planning, arm, scene.mount_transform(world.beliefs.robot, arm),
                                    world.commanded[arm], tasks,
                                    rest=np.array(scene.IDLE_POSES[arm]),
                                    before_post=release, after_post=regrasp, planned=planner(world, arm))
@@ -225,8 +227,8 @@ def _execute_place(world: "World", op: Operation, name: str, arm: str, plan: gra
     released_at = world.object_pose(name)[2] - height
     world.command_gripper(arm, closed=False)
     motion.wait(world, CLOSE_TIME, holding, collisions)
-    world.held.pop(arm, None)
-    world.record("object-released", object=name, arm=arm, height=round(released_at, 4))
+    world.release(arm)
+    world.log.record("object-released", object=name, arm=arm, height=round(released_at, 4))
     ok = motion.move_arm(world, arm, plan.post, motion.CARTESIAN_SPEED, holding, collisions) and ok
     ok = motion.transit(world, arm, plan.out, holding, collisions) and ok
     _believe_placed(world, name, target)
@@ -245,7 +247,7 @@ def _set_down(world: "World", arm: str, name: str, table: str, allow: motion.All
     """Lower the held object from the end of the planned descent until it stands on the table
     (a guarded move, as a robot sets an object down by feel), at most SET_DOWN_DEPTH below the
     planned release; False on a collision."""
-    model = kin.panda_model()
+    model = kin.panda()
     q = world.commanded[arm]
     start = kin.fk(model, q[None])[0]
     table_body = world.static_bodies()[table]
@@ -267,11 +269,11 @@ def _set_down(world: "World", arm: str, name: str, table: str, allow: motion.All
 def _believe_placed(world: "World", name: str, target: Pose2D) -> None:
     """After letting go, the robot believes the object is where it put it (in its own frame,
     so with its localization uncertainty); no perception from this stand has seen it there."""
-    c, s = math.cos(world.robot_belief[2]), math.sin(world.robot_belief[2])
+    c, s = math.cos(world.beliefs.robot[2]), math.sin(world.beliefs.robot[2])
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     cov = rot @ world.noise.localization_cov @ rot.T
-    world.beliefs[name] = Belief(name, tuple(target), tuple(tuple(float(v) for v in row) for row in cov))
-    world.views.pop(name, None)
+    cov = tuple(tuple(float(v) for v in row) for row in cov)
+    world.beliefs.update(name, Belief(name, tuple(target), cov))  # type: ignore[arg-type]
 
 
 def _carry_config(world: "World", arm: str) -> tuple[np.ndarray, list[np.ndarray]] | None:
@@ -279,19 +281,19 @@ def _carry_config(world: "World", arm: str) -> tuple[np.ndarray, list[np.ndarray
     way there, or None. Of the configurations, those that keep the most room (to the
     centimetre) between the arm with what it holds and the other arm come first, so that the
     other arm can still work; the nearest of them first."""
-    model = kin.panda_model()
+    model = kin.panda()
     current = world.commanded[arm]
     target = kin.fk(model, current)[0]
     mx, my, mz = scene.ARM_MOUNTS[arm]
     cx, cy, cz = scene.CARRY_TCP[arm]
     target[:3, 3] = (cx - mx, cy - my, cz - mz)
     solutions = kin.unique_configs(kin.solve_ik(model, target, grasping.ik_starts(target, current)))
-    free = [q for q in solutions if not world.planning.collides(arm, q)]
-    room = [round(world.planning.clearance(arm, q), 2) for q in free]
+    free = [q for q in solutions if not world.planning_scene.collides(arm, q)]
+    room = [round(world.planning_scene.clearance(arm, q), 2) for q in free]
     order = sorted(range(len(free)), key=lambda i: (-room[i], float(np.abs(free[i] - current).max())))
     free = [free[i] for i in order]
     for q in free:
-        path = joint_paths.straight(world.planning, arm, current, q)
+        path = joint_paths.straight(world.planning_scene, arm, current, q)
         if path is not None:
             return q, path
     connect = planner(world, arm)
@@ -319,4 +321,4 @@ def stow_arms(world: "World", collisions: motion.CollisionLog) -> None:
                 found = (target, path) if path is not None else None
         if found is not None and np.abs(found[0] - current).max() >= UNCHANGED_CONFIG:
             motion.transit(world, arm, found[1], allow, collisions, stop_on_collision=False)
-        world.planning.set_config(arm, world.commanded[arm])  # not a configuration tried
+        world.planning_scene.set_config(arm, world.commanded[arm])  # not a configuration tried
