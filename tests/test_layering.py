@@ -1,5 +1,5 @@
-"""The packages import each other one way, as the design card draws them, and no module imports
-itself through others. Every import counts: at module level, inside functions, and under
+"""The packages import each other one way, as the README's Layout section draws them, and no
+module imports itself through others. Every import counts: at module level, inside functions, and under
 `TYPE_CHECKING`."""
 
 from __future__ import annotations
