@@ -31,6 +31,7 @@ if TYPE_CHECKING:
 
     from arplace.online.model import Model
     from arplace.online.place import ARPlace
+    from arplace.online.tolerance import Perception
     from projection.locations import Edge
     from projection.specs import WorldSpec
 
@@ -116,6 +117,7 @@ def merged_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], se
 
     rob_std = spec.noise.loc_std
     rob_cov = np.diag([rob_std[0] ** 2, rob_std[1] ** 2])
+    look = perception_of(spec)
     best = None
     reach = max(model.arm(g.arm).object_range[0][1] for g in grasps) + RANGE_SLACK
     for edge in candidate_edges(spec, [g.belief for g in grasps], reach):
@@ -127,12 +129,21 @@ def merged_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], se
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ExtrapolationWarning)
                 places.append(model.arplace(mean, cov, rob_cov, samples=samples, seed=[seed, k],
-                                            arm=g.arm, frame=edge.frame))
+                                            arm=g.arm, frame=edge.frame, perception=look,
+                                            table_height=spec.table(edge.table).height))
         else:
             place = without_obstacles(merge(*places) if len(places) > 1 else places[0], spec, edge)
             if best is None or place.probabilities.max() > best[0].probabilities.max():
                 best = (place, edge)
     return best
+
+
+def perception_of(spec: "WorldSpec") -> "Perception":
+    """The noise of the look a pick-up takes at its stand, from the world's noise model."""
+    from arplace.online.tolerance import Perception
+
+    n = spec.noise
+    return Perception(n.pos_std, n.pos_std_per_m, n.yaw_std, n.yaw_std_per_m)
 
 
 def in_range(model: "Model", arm: str, mean: tuple[float, float, float]) -> bool:

@@ -28,6 +28,7 @@ from arplace.online.pdm import PointDistributionModel
 from arplace.online.place import ARPlace
 from arplace.online.raster import centres, lattice, rasterise
 from arplace.online.regression import QuadraticRegression
+from arplace.online.tolerance import GraspTolerance, Perception, apply
 
 Rect = tuple[float, float, float, float]
 """An axis-aligned rectangle (x_min, x_max, y_min, y_max) in the edge frame."""
@@ -104,6 +105,7 @@ class Model:
 
     arms: dict[str, ArmModel]
     metadata: dict = field(default_factory=dict)
+    tolerances: dict[str, GraspTolerance] = field(default_factory=dict)
 
     def arm(self, arm: str) -> ArmModel:
         """The model of one arm."""
@@ -123,13 +125,17 @@ class Model:
     def arplace(self, obj_mean: tuple[float, float, float], obj_cov: np.ndarray | None = None,
                 rob_cov: np.ndarray | None = None, samples: int = 100,
                 seed: int | np.random.Generator | None = None, cell: float = 0.025,
-                arm: str = "right", frame: tuple[float, float, float] | None = None) -> ARPlace:
+                arm: str = "right", frame: tuple[float, float, float] | None = None,
+                perception: Perception | None = None, table_height: float = 0.75) -> ARPlace:
         """The ARPlace of an object belief N(obj_mean, obj_cov) over (Δx_obj, y, Δψ_obj).
 
         y is the object's position along the edge; `rob_cov` (2x2, edge frame) is the robot's
         position uncertainty; None covariances are zero. `frame` is the world pose of the edge
-        frame, kept on the place for `best_pose` and `union`. Warns (ExtrapolationWarning) when
-        the mean lies outside the learned range of (Δx_obj, Δψ_obj).
+        frame, kept on the place for `best_pose` and `union`. With `perception` (the noise of
+        the look the robot takes at its stand) each cell also carries the grasp's tolerance of
+        that look's error (`arplace.online.tolerance`; the object on a table `table_height` m
+        high). Warns (ExtrapolationWarning) when the mean lies outside the learned range of
+        (Δx_obj, Δψ_obj).
         """
         model = self.arm(arm)
         mean = validate.vector(obj_mean, 3, "obj_mean")
@@ -140,12 +146,15 @@ class Model:
         frame = None if frame is None else validate.pose(frame, "frame")
         self._check_range(model, mean[0], mean[2])
         pts = gaussian_samples(mean, cov, samples, np.random.default_rng(seed))
-        return place_from_objects(model, pts, None, rcov, cell, frame, tuple(mean))
+        place = place_from_objects(model, pts, None, rcov, cell, frame, tuple(mean))
+        return self.at_grasp_time(place, arm, perception, (mean[0], mean[1]), table_height)
 
     def arplace_from_particles(self, particles: np.ndarray, weights: np.ndarray | None = None,
                                rob_cov: np.ndarray | None = None, cell: float = 0.025,
                                arm: str = "right",
-                               frame: tuple[float, float, float] | None = None) -> ARPlace:
+                               frame: tuple[float, float, float] | None = None,
+                               perception: Perception | None = None,
+                               table_height: float = 0.75) -> ARPlace:
         """The ARPlace of a particle belief (S, 3) over (Δx_obj, y, Δψ_obj), each particle one
         Monte Carlo sample (section 4.4.3), optionally weighted (S,)."""
         model = self.arm(arm)
@@ -167,7 +176,22 @@ class Model:
         frame = None if frame is None else validate.pose(frame, "frame")
         mean = np.average(pts, axis=0, weights=w)
         self._check_range(model, mean[0], mean[2])
-        return place_from_objects(model, pts, w, rcov, cell, frame, tuple(mean))
+        place = place_from_objects(model, pts, w, rcov, cell, frame, tuple(mean))
+        return self.at_grasp_time(place, arm, perception, (mean[0], mean[1]), table_height)
+
+    def at_grasp_time(self, place: ARPlace, arm: str, perception: Perception | None,
+                      obj_xy: tuple[float, float], table_height: float) -> ARPlace:
+        """`place` with the grasp's tolerance of the look at the stand (unchanged without
+        `perception`); a model without a tolerance for the arm cannot promise that part."""
+        if perception is None or perception.exact:
+            return place
+        tolerance = self.tolerances.get(arm)
+        if tolerance is None:
+            warnings.warn(f"the model has no grasp tolerance for the {arm} arm: its places do not "
+                          "account for the error of the look before the grasp",
+                          ExtrapolationWarning, stacklevel=3)
+            return place
+        return apply(place, tolerance, perception, obj_xy, table_height)
 
     @staticmethod
     def _check_range(model: ArmModel, dx: float, dpsi: float) -> None:

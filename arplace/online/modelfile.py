@@ -30,6 +30,7 @@ from arplace.online.learning_report import ArmReport
 from arplace.online.model import ArmModel, Model
 from arplace.online.pdm import PointDistributionModel
 from arplace.online.regression import QuadraticRegression
+from arplace.online.tolerance import GraspTolerance
 
 FORMAT = "rpl-planner arplace model"
 """The format name in every model file's metadata."""
@@ -65,6 +66,7 @@ def save_model(model: Model, path: str | os.PathLike, command: str | None = None
     meta = {"format": FORMAT, "format_version": FORMAT_VERSION,
             "command": command if command is not None else model.metadata.get("command"),
             "frame": model.metadata.get("frame"), "package_version": _version(), "arms": arms}
+    meta["tolerances"] = _save_tolerances(model, arrays)
     text = json.dumps(_plain(meta), ensure_ascii=False, allow_nan=False)
     arrays["metadata"] = np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
     with atomic_path(path) as tmp, open(tmp, "wb") as f:  # atomic_path fsyncs the file
@@ -114,6 +116,7 @@ def _load(path: Path) -> Model:
                 raise ModelFileError(f"{path}: not an ARPlace model file (no metadata)")
             meta = _metadata(path, npz["metadata"])
             arms = {name: _arm(path, name, info, npz) for name, info in meta["arms"].items()}
+            tolerances = _load_tolerances(path, meta.get("tolerances") or {}, npz)
     except ModelFileError:
         raise
     except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError) as e:
@@ -122,7 +125,8 @@ def _load(path: Path) -> Model:
         raise ModelFileError(f"{path}: the model file holds no arm")
     return Model(arms, {"command": meta.get("command"), "frame": meta.get("frame"),
                         "format_version": meta["format_version"],
-                        "package_version": meta.get("package_version"), "path": str(path)})
+                        "package_version": meta.get("package_version"), "path": str(path)},
+                 tolerances)
 
 
 def _metadata(path: Path, raw: np.ndarray) -> dict:
@@ -167,6 +171,35 @@ def _arm(path: Path, name: str, info: dict, npz: np.lib.npyio.NpzFile) -> ArmMod
                         info.get("parameters", {}), info.get("data_hash", ""), info.get("grid", {}))
     except (KeyError, TypeError, ValueError) as e:
         raise ModelFileError(f"{path}: corrupt model file ({name} arm: {e})") from None
+
+
+TOLERANCE_ARRAY = "tolerance"
+"""Per arm, the grasp tolerance as one vector: intercept, 9 weights, 9 offsets, 9 scales."""
+
+
+def _save_tolerances(model: Model, arrays: dict) -> dict:
+    out = {}
+    for arm, t in model.tolerances.items():
+        arrays[f"{arm}/{TOLERANCE_ARRAY}"] = np.concatenate([[t.intercept], t.weights, t.offset, t.scale])
+        out[arm] = {"trained": list(t.trained), "report": t.report}
+    return out
+
+
+def _load_tolerances(path: Path, info: dict, npz: np.lib.npyio.NpzFile) -> dict[str, GraspTolerance]:
+    if not isinstance(info, dict):
+        raise ModelFileError(f"{path}: corrupt model file (tolerances are not a table)")
+    out = {}
+    for arm, entry in info.items():
+        key = f"{arm}/{TOLERANCE_ARRAY}"
+        try:
+            v = np.asarray(npz[key], dtype=float)
+            if v.shape != (28,):
+                raise ValueError(f"{key} has shape {v.shape}, not (28,)")
+            out[arm] = GraspTolerance(arm, float(v[0]), v[1:10], v[10:19], v[19:28],
+                                      tuple(float(x) for x in entry["trained"]), entry.get("report") or {})
+        except (KeyError, TypeError, ValueError) as e:
+            raise ModelFileError(f"{path}: corrupt model file ({arm} arm's grasp tolerance: {e})") from None
+    return out
 
 
 def _plain(value: object) -> object:

@@ -18,7 +18,7 @@ import shlex
 import sys
 
 from rpl.cli import EXIT_FAILED, EXIT_OK, RunFailed, say
-from rpl.cli.arguments import check_outputs, positive
+from rpl.cli.arguments import check_outputs, count, positive
 
 DEFAULT_DB = "acquisition.sqlite"
 DEFAULT_MODEL = "arplace-model.npz"
@@ -44,6 +44,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"the trial store, resumed if it exists (default {DEFAULT_DB})")
     parser.add_argument("-o", "--out", default=DEFAULT_MODEL, metavar="MODEL.npz",
                         help=f"where to write the model (default {DEFAULT_MODEL})")
+    parser.add_argument("--tolerance-configs", type=count, default=300, metavar="N",
+                        help="stands per arm for the grasp-tolerance trials (default 300; 0: none, "
+                             "and the model's places then ignore the error of the look before a grasp)")
+    parser.add_argument("--tolerance-errors", type=positive, default=4, metavar="K",
+                        help="grasps with an erring estimate per stand (default 4)")
     parser.add_argument("--plots", metavar="DIR",
                         help="also draw the data maps, deformation modes and an ARPlace there")
 
@@ -66,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
     from arplace.acquisition.acquire import AcquisitionError, acquire, load_dataset
     from arplace.acquisition.grid import TrialGrid, parse_size
     from arplace.learning.learn import learn
+    from arplace.learning.tolerance import report_lines
     from arplace.online.modelfile import save_model
 
     check_outputs([args.db], {"-o": args.out}, {"-o": ".npz"})
@@ -85,6 +91,8 @@ def run(args: argparse.Namespace) -> int:
         model = learn(*datasets, command=command.strip())
     except ValueError as e:  # an object pose with no success region, ...
         raise RunFailed(f"learning failed: {e}") from None
+    if args.tolerance_configs:
+        model = with_tolerances(model, args)
     save_model(model, args.out)
     plots = draw(model, datasets, args.plots) if args.plots else []
     if args.json:
@@ -93,10 +101,31 @@ def run(args: argparse.Namespace) -> int:
     else:
         say("\n".join(report.lines()))
         say(str(model.report))
+        for t in model.tolerances.values():
+            say("\n".join(report_lines(t)))
         say(f"model: {args.out}")
         for p in plots:
             say(f"plot: {p}")
     return EXIT_OK if model.arms else EXIT_FAILED
+
+
+def with_tolerances(model, args: argparse.Namespace):
+    """The model with each arm's grasp tolerance, from tolerance trials run at its best places."""
+    from arplace.acquisition.executors import ExecutorChoice
+    from arplace.acquisition.tolerance import acquire_tolerance
+    from arplace.learning.tolerance import learn_tolerance
+    from arplace.online.model import Model
+
+    executor = ExecutorChoice(args.workers, args.scheduler)
+    tolerances = {}
+    for arm in model.arms:
+        data = acquire_tolerance(model, arm, args.tolerance_configs, args.tolerance_errors,
+                                 executor=executor)
+        try:
+            tolerances[arm] = learn_tolerance(arm, data.errors, data.success, data.max_std)
+        except ValueError as e:
+            raise RunFailed(f"learning the grasp tolerance failed: {e}") from None
+    return Model(model.arms, model.metadata, tolerances)
 
 
 def draw(model, datasets, folder: str) -> list[str]:

@@ -1,0 +1,150 @@
+"""The grasp's tolerance of estimate errors: the explicit grasp-time term of an ARPlace.
+
+The Generalized Success Model is learned from trials in which the robot knows where the object
+is. In the projection it does not: at its stand the robot looks at the object once more with the
+head camera and grasps the pose it estimated, whose error grows with the camera's distance
+(`projection.perception`: position std `pos_std + pos_std_per_m · d`, yaw std
+`yaw_std + yaw_std_per_m · d`). The robot's own localization error cancels in that grasp (the
+object is measured relative to the robot and the arm moves relative to it), so the error that
+matters is the measurement's.
+
+A `GraspTolerance` is the probability that a grasp succeeds, from a base pose where it succeeds
+with an exact estimate, when the estimate is off by e = (e_u, e_v, e_ψ) (position error along
+and across the object's handle direction, yaw error): a logistic regression on the second-order
+polynomial features of e, learned from trials with injected errors
+(`arplace.acquisition.tolerance`, `arplace.learning.tolerance`). `expected(pos_std, yaw_std)`
+integrates it over a Gaussian error, and `apply` multiplies each cell of an ARPlace by the
+expected tolerance of the look the robot would take from that cell:
+
+    P(success | cell) = P_GSM(cell) · E_e~N(0, Σ(d(cell))) [ p(e) ]
+
+which treats the grasp-time error as independent of the pose uncertainty the GSM integrates.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from arplace.online.place import ARPlace
+
+DRAWS = 512
+"""Standard-normal draws of the error that `expected` averages over (fixed: the same every call)."""
+
+EYE_HEIGHT = 1.4
+"""Height (m) of the head camera above the floor (projection.camera.HEAD_POSITION), over the
+base centre."""
+
+MUG_CENTRE = 0.05
+"""Height (m) of a mug's centre above the table top, where the camera measures its distance to."""
+
+DISTANCES = np.linspace(0.0, 4.0, 81)
+"""The camera distances (m) at which `apply` tabulates the expected tolerance."""
+
+_Z = np.random.default_rng(20120101).standard_normal((DRAWS, 3))
+
+
+def features(errors: np.ndarray) -> np.ndarray:
+    """Second-order polynomial features (n, 9) of errors (n, 3) = (e_u, e_v, e_ψ): the linear
+    terms, the squares, the products."""
+    e = np.asarray(errors, dtype=float).reshape(-1, 3)
+    u, v, w = e[:, 0], e[:, 1], e[:, 2]
+    return np.column_stack([u, v, w, u * u, v * v, w * w, u * v, u * w, v * w])
+
+
+@dataclass(frozen=True)
+class Perception:
+    """The measurement noise of the look at the stand, as the world's noise model gives it."""
+
+    pos_std: float
+    pos_std_per_m: float
+    yaw_std: float
+    yaw_std_per_m: float
+
+    def std(self, distance: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """(position std, yaw std) of a look from `distance` (m) to the object."""
+        d = np.asarray(distance, dtype=float)
+        return self.pos_std + self.pos_std_per_m * d, self.yaw_std + self.yaw_std_per_m * d
+
+    @property
+    def exact(self) -> bool:
+        """Whether the look has no error at all."""
+        return not any((self.pos_std, self.pos_std_per_m, self.yaw_std, self.yaw_std_per_m))
+
+
+@dataclass(frozen=True, eq=False)
+class GraspTolerance:
+    """p(success | estimate error e) of one arm's grasp, as a logistic regression.
+
+    The features are standardized by `offset` and `scale` before the weights apply; `trained`
+    is the largest (position std, yaw std) of the errors its trials drew, beyond which
+    `expected` extrapolates; `report` holds the learning figures.
+    """
+
+    arm: str
+    intercept: float
+    weights: np.ndarray
+    offset: np.ndarray
+    scale: np.ndarray
+    trained: tuple[float, float]
+    report: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("weights", "offset", "scale"):
+            a = np.asarray(getattr(self, name), dtype=float)
+            if a.shape != (9,) or not np.all(np.isfinite(a)):
+                raise ValueError(f"grasp tolerance {name} must be 9 finite numbers, got {a.shape}")
+            object.__setattr__(self, name, a)
+        if not math.isfinite(self.intercept) or np.any(self.scale <= 0):
+            raise ValueError("grasp tolerance intercept must be finite and its scales positive")
+        object.__setattr__(self, "_tables", {})  # (perception, table height) -> tabulated
+
+    def success(self, errors: np.ndarray) -> np.ndarray:
+        """p(success) (n,) for estimate errors (n, 3) = (e_u, e_v, e_ψ)."""
+        z = (features(errors) - self.offset) / self.scale
+        return 1.0 / (1.0 + np.exp(-np.clip(z @ self.weights + self.intercept, -50.0, 50.0)))
+
+    def expected(self, pos_std: np.ndarray | float, yaw_std: np.ndarray | float) -> np.ndarray:
+        """E[p(success)] under a Gaussian error N(0, diag(pos², pos², yaw²)), for each pair."""
+        pos, yaw = np.broadcast_arrays(np.asarray(pos_std, float), np.asarray(yaw_std, float))
+        out = np.empty(pos.shape)
+        for k, (p, y) in enumerate(zip(pos.ravel(), yaw.ravel())):
+            out.flat[k] = float(self.success(_Z * (p, p, y)).mean())
+        return out
+
+    def extrapolates(self, perception: Perception, distance: float) -> bool:
+        """Whether a look from `distance` errs more than the tolerance trials ever did."""
+        pos, yaw = perception.std(distance)
+        return bool(pos > self.trained[0] * 1.05 or yaw > self.trained[1] * 1.05)
+
+
+def camera_distance(horizontal: np.ndarray, table_height: float) -> np.ndarray:
+    """The head camera's distance (m) to a mug's centre at a horizontal distance from the base."""
+    dz = EYE_HEIGHT - (table_height + MUG_CENTRE)
+    return np.hypot(np.asarray(horizontal, dtype=float), dz)
+
+
+def tolerance_map(tolerance: GraspTolerance, perception: Perception, place: ARPlace,
+                  obj_xy: tuple[float, float], table_height: float) -> np.ndarray:
+    """The expected tolerance (nx, ny) of the look from each cell of `place` at an object whose
+    mean is at `obj_xy` in the place's frame."""
+    if perception.exact:
+        return np.ones(place.shape)
+    at = camera_distance(DISTANCES, table_height)
+    key = (perception, round(float(table_height), 4))
+    table = tolerance._tables.get(key)  # noqa: SLF001 (its own cache)
+    if table is None:
+        table = tolerance._tables[key] = tolerance.expected(*perception.std(at))
+    dx = place.xs[:, None] - obj_xy[0]
+    dy = place.ys[None, :] - obj_xy[1]
+    return np.interp(camera_distance(np.hypot(dx, dy), table_height), at, table)
+
+
+def apply(place: ARPlace, tolerance: GraspTolerance, perception: Perception,
+          obj_xy: tuple[float, float], table_height: float) -> ARPlace:
+    """`place` with each cell's probability multiplied by the grasp's expected tolerance of the
+    look from that cell."""
+    factor = tolerance_map(tolerance, perception, place, obj_xy, table_height)
+    return replace(place, probabilities=place.probabilities * factor)
