@@ -8,8 +8,11 @@ The Monte Carlo computation (sections 4.1 and 4.2): each sample (Δx_obj, y, Δ�
 object's belief gives a boundary, shifted by y along the edge; the boundaries are rasterised onto
 a grid of cells, the (weighted) count divided by the total weight is the success probability of
 each cell given the object's uncertainty, and the map is then conditioned on the robot's position
-uncertainty. Samples whose (Δx_obj, Δψ_obj) lie outside the learned range are held at its edge (a
-quadratic extrapolated beyond its data is not a boundary model); their number is recorded.
+uncertainty. A sample whose (Δx_obj, Δψ_obj) lies outside the learned range (beyond
+`SAMPLE_TOLERANCE`) contributes no success: the model does not know that its grasp succeeds, and
+a quadratic extrapolated beyond its data is not a boundary model. The probability shrinks towards
+zero with the share of such samples, whose number the place records (`ARPlace.outside`); samples
+within the tolerance are held at the range's edge.
 """
 
 from __future__ import annotations
@@ -34,6 +37,10 @@ Rect = tuple[float, float, float, float]
 
 RANGE_TOLERANCE = 1e-9
 """How far (m or rad) an object pose may lie outside the learned range without a warning."""
+
+SAMPLE_TOLERANCE = (0.02, 0.05)
+"""How far (m, rad) a sample's (Δx_obj, Δψ_obj) may lie outside the learned range and still be
+held at its edge; a sample beyond contributes probability 0."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -177,8 +184,8 @@ class Model:
                 and plo - RANGE_TOLERANCE <= dpsi <= phi + RANGE_TOLERANCE):
             warnings.warn(f"object pose (Δx_obj {dx:.3f} m, Δψ_obj {dpsi:.3f} rad) is outside the "
                           f"{model.arm} arm's learned range (Δx_obj {xlo:.3f}..{xhi:.3f} m, "
-                          f"Δψ_obj {plo:.3f}..{phi:.3f} rad): boundaries are held at the range's "
-                          f"edge", ExtrapolationWarning, stacklevel=3)
+                          f"Δψ_obj {plo:.3f}..{phi:.3f} rad): samples outside it count as "
+                          f"failures", ExtrapolationWarning, stacklevel=3)
 
 
 def gaussian_samples(mean: np.ndarray, cov: np.ndarray, n: int,
@@ -193,11 +200,13 @@ def place_from_objects(arm_model: ArmModel, objects: np.ndarray,
                        weights: np.ndarray | None, rob_cov: np.ndarray, cell: float,
                        frame: tuple[float, float, float] | None,
                        mean: tuple[float, float, float]) -> ARPlace:
-    """The ARPlace of object samples (S, 3) = (Δx_obj, y, Δψ_obj), optionally weighted (S,)."""
+    """The ARPlace of object samples (S, 3) = (Δx_obj, y, Δψ_obj), optionally weighted (S,);
+    samples outside the learned range (beyond `SAMPLE_TOLERANCE`) count as failures."""
     feats = np.column_stack([objects[:, 0], np.mod(objects[:, 2] + np.pi, 2 * np.pi) - np.pi])
     (xlo, xhi), (plo, phi) = arm_model.object_range
     held = np.column_stack([np.clip(feats[:, 0], xlo, xhi), np.clip(feats[:, 1], plo, phi)])
-    clamped = int(np.count_nonzero(np.any(held != feats, axis=1)))
+    gap = np.abs(held - feats)
+    inside = (gap[:, 0] <= SAMPLE_TOLERANCE[0]) & (gap[:, 1] <= SAMPLE_TOLERANCE[1])
     polys = arm_model.boundaries(held)
     polys[:, :, 1] += objects[:, 1:2]
     rx, ry = kernel_radius(rob_cov, cell)
@@ -206,6 +215,7 @@ def place_from_objects(arm_model: ArmModel, objects: np.ndarray,
     y0, y1 = lattice(lo[1] - (ry + 1) * cell, hi[1] + (ry + 1) * cell, cell)
     xs, ys = centres(x0, x1 - x0, cell), centres(y0, y1 - y0, cell)
     total = len(objects) if weights is None else float(weights.sum())
-    prob = condition_on_robot(rasterise(polys, xs, ys, weights) / total, cell, rob_cov)
-    return ARPlace(prob, xs, ys, arm_model.arm, cell, frame, None, len(objects), clamped,
-                   (tuple(float(v) for v in mean),))
+    counted = rasterise(polys[inside], xs, ys, None if weights is None else weights[inside])
+    prob = condition_on_robot(counted / total, cell, rob_cov)
+    return ARPlace(prob, xs, ys, arm_model.arm, cell, frame, None, len(objects),
+                   int(np.count_nonzero(~inside)), (tuple(float(v) for v in mean),))

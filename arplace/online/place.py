@@ -60,8 +60,8 @@ class ARPlace:
     `frame` is the world pose of the grid's frame (an edge frame), None if not anchored; `yaw`
     (nx, ny) is the base yaw per cell in that frame, None meaning 0 (facing the edge: the grid
     is an edge frame; a place from `union` has a yaw map); `samples` is the Monte Carlo sample
-    count, `clamped` how many samples had their object pose held at the edge of the learned
-    range; `objects` the object beliefs' means (Δx, y, Δψ) in the grid frame (the handle points
+    count, `outside` how many samples lay outside the learned range of object poses (counted as
+    failures); `objects` the object beliefs' means (Δx, y, Δψ) in the grid frame (the handle points
     along π + Δψ), for drawing.
     """
 
@@ -73,7 +73,7 @@ class ARPlace:
     frame: Pose2D | None = None
     yaw: np.ndarray | None = None
     samples: int = 0
-    clamped: int = 0
+    outside: int = 0
     objects: tuple[tuple[float, float, float], ...] = field(default_factory=tuple)
 
     def __post_init__(self) -> None:
@@ -187,7 +187,7 @@ def merge(*places: ARPlace) -> ARPlace:
             prob[~np.isnan(m) & (np.abs(_wrap(m - yaw)) > 1e-9)] = 0.0
     return ARPlace(prob, centres(x0, x1 - x0, cell), centres(y0, y1 - y0, cell),
                    "+".join(p.arm for p in places), cell, first.frame, yaw,
-                   min(p.samples for p in places), sum(p.clamped for p in places),
+                   min(p.samples for p in places), sum(p.outside for p in places),
                    tuple(o for p in places for o in p.objects))
 
 
@@ -240,7 +240,7 @@ def union(*places: ARPlace, frame: Pose2D = (0.0, 0.0, 0.0), cell: float | None 
             if not any(np.allclose(o, q, atol=1e-9) for q in objects):   # one object, two edges
                 objects.append(o)
     return ARPlace(np.clip(pick(layers), 0.0, 1.0), xs, ys, "|".join(arms), cell, frame,
-                   pick(yaws), min(p.samples for p in places), sum(p.clamped for p in places),
+                   pick(yaws), min(p.samples for p in places), sum(p.outside for p in places),
                    tuple(objects))
 
 

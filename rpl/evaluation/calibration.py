@@ -377,7 +377,7 @@ def run_calibration(model: Model, poses: int = 30, trials_per_pose: int = 20, *,
         physical.append(physical_trial(DecisionTrial(mean, mean, (0.0, 0.0), 0), arm, (x, y), edge,
                                        grasp_belief))
         plans.append((float(dx), float(dpsi), arm, (x, y), p, check.at(x, y),
-                      check.clamped / CHECK_SAMPLES, redrawn))
+                      check.outside / CHECK_SAMPLES, redrawn))
     results = run_trials(physical, choice, conditions=conditions, progress=progress,
                          desc=EXPERIMENT)
     outcomes, predictions, checks, pose_rows = [], [], [], []

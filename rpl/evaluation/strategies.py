@@ -58,5 +58,5 @@ def decide(model: Model, perceived: tuple[float, float, float], uncertainty: Unc
     dx, along, dpsi = perceived
     fixed = base_features(edge, fixed_base_pose(spec, object_pose_from_features(edge, dx, dpsi, along),
                                                 arm))
-    return {"arplace": Decision((x, y), p, place.clamped),
-            "fixed": Decision((float(fixed[0]), float(fixed[1])), place.at(*fixed), place.clamped)}
+    return {"arplace": Decision((x, y), p, place.outside),
+            "fixed": Decision((float(fixed[0]), float(fixed[1])), place.at(*fixed), place.outside)}

@@ -84,11 +84,10 @@ def test_particles_are_monte_carlo_samples(model):
     assert model.arplace_from_particles(two).probabilities.max() <= 1.0
 
 
-def test_extrapolation_warns_and_holds_the_shape(model):
-    with pytest.warns(ExtrapolationWarning, match="outside the right arm's learned range"):
-        far = model.arplace((0.8, 0.0, 0.5), seed=0)
-    edge = model.arplace((0.4, 0.0, 0.5), seed=0)
-    assert np.array_equal(far.probabilities, edge.probabilities) and far.clamped == 100
+def test_extrapolation_warns_and_counts_samples_outside_as_failures(model):
+    with pytest.warns(ExtrapolationWarning, match="outside the right arm's learned range.*count as failures"):
+        far = model.arplace((0.8, 0.0, 0.5), PAPER_OBJ_COV, seed=0)
+    assert far.outside == 100 and not far.probabilities.any()
     with pytest.warns(ExtrapolationWarning):
         model.arplace((0.25, 0.0, 2.5), seed=0)
     with pytest.warns(ExtrapolationWarning):
@@ -96,8 +95,25 @@ def test_extrapolation_warns_and_holds_the_shape(model):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         model.arplace((0.25, 0.0, 0.5 + 2 * np.pi), seed=0)      # the same angle: inside
-        p = model.arplace((0.2, 0.0, 1.5), PAPER_OBJ_COV, seed=0)   # samples beyond: held
-    assert 20 < p.clamped < 80
+        p = model.arplace((0.2, 0.0, 1.5), PAPER_OBJ_COV, seed=0)   # some samples beyond
+    assert 10 < p.outside < 80
+    # Just beyond the edge (within the tolerance) a sample is held at the edge, not dropped.
+    (_, xhi), _ = model.arm("right").object_range
+    with pytest.warns(ExtrapolationWarning):
+        near = model.arplace((xhi + 0.01, 0.0, 0.5), seed=0)
+    assert near.outside == 0 and near.probabilities.max() > 0.9
+
+
+def test_a_belief_half_outside_the_range_promises_at_most_about_half(model):
+    (xlo, xhi), _ = model.arm("right").object_range
+    cov = np.diag([0.04 ** 2, 0.0, 0.0])
+    inside = model.arplace(((xlo + xhi) / 2, 0.0, 0.5), cov, samples=400, seed=3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExtrapolationWarning)
+        half = model.arplace((xhi + 0.02, 0.0, 0.5), cov, samples=400, seed=3)
+    assert 0.3 < half.outside / half.samples < 0.7
+    assert inside.outside == 0
+    assert half.probabilities.max() <= 0.55 * inside.probabilities.max() + 0.05
 
 
 BAD = [
