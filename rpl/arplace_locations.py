@@ -9,6 +9,11 @@ resolves through the merged ARPlace (section 4.4.1): one base pose for all the g
 are converted from the world frame into the frame of a table edge (covariance included), the
 robot's position uncertainty comes from the localization model, and cells where the base would
 touch another table or a wall are ruled out.
+
+Where ARPlace has no place (an object outside the learned range, no table edge within reach,
+no free cell), the resolver says so per object (`(arplace-unavailable TASK OBJECT REASON)`) and
+the next strategy (FIXED) answers; a table whose height the model was not learned at gets the
+note `(arplace-uncalibrated TASK OBJECT table-height)`, once per run a warning.
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ from projection.belief import Belief
 from projection.geometry import relative, wrap_angle
 from rpl.designators import Designator
 from rpl.failures import PlanFailure
-from rpl.locations import FixedLocation, Resolution, is_pick_up_location
+from rpl.locations import FixedLocation, Note, Resolution, Unavailable, is_pick_up_location
 from rpl.process import ProcessModules
 
 if TYPE_CHECKING:
@@ -105,10 +110,35 @@ def candidate_edges(spec: "WorldSpec", beliefs: Sequence[Belief], reach: float) 
     return edges
 
 
-def merged_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], seed: int,
-                 samples: int = 100) -> tuple["ARPlace", "Edge"] | None:
+UNAVAILABLE = "arplace-unavailable"
+"""The trace event of an object ARPlace has no place for: `(arplace-unavailable TASK OBJECT REASON)`."""
+
+UNCALIBRATED = "arplace-uncalibrated"
+"""The trace event of an ARPlace for an object on a table the model was not learned at:
+`(arplace-uncalibrated TASK OBJECT table-height)`."""
+
+REASONS = {
+    "outside-learned-range": "its pose lies outside the model's learned range of object poses "
+                             "from every table edge within reach",
+    "no-edge": "no edge of its table lies within the model's reach",
+    "no-free-cell": "every base position from which the grasp can succeed touches a table or wall",
+}
+"""Why ARPlace has no place for an object, by the REASON of its `arplace-unavailable` event."""
+
+
+@dataclass(frozen=True)
+class PlaceSearch:
+    """The best merged place over the candidate edges (`best`: (place, edge), None if no edge
+    gave one with a free cell) and, if there is none, why: (object, REASON) pairs."""
+
+    best: tuple["ARPlace", "Edge"] | None
+    unavailable: tuple[tuple[str, str], ...] = ()
+
+
+def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], seed: int,
+                 samples: int = 100) -> PlaceSearch:
     """The best merged ARPlace of the grasps over their candidate edges, cells where the base
-    would touch an obstacle removed; None if no edge has an object within the learned range."""
+    would touch an obstacle removed, or why there is none."""
     import numpy as np
 
     from arplace.errors import ExtrapolationWarning
@@ -118,21 +148,65 @@ def merged_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], se
     rob_cov = np.diag([rob_std[0] ** 2, rob_std[1] ** 2])
     best = None
     reach = max(model.arm(g.arm).object_range[0][1] for g in grasps) + RANGE_SLACK
-    for edge in candidate_edges(spec, [g.belief for g in grasps], reach):
+    edges = candidate_edges(spec, [g.belief for g in grasps], reach)
+    near = {g.name: False for g in grasps}        # some edge within reach
+    inside = {g.name: False for g in grasps}      # in the learned range from some edge
+    blocked = False
+    for edge in edges:
         places = []
         for k, g in enumerate(grasps):
             mean, cov = edge_belief(edge, g.belief)
+            near[g.name] |= -RANGE_SLACK <= mean[0] <= reach
             if not in_range(model, g.arm, mean):
                 break
+            inside[g.name] = True
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ExtrapolationWarning)
                 places.append(model.arplace(mean, cov, rob_cov, samples=samples, seed=[seed, k],
                                             arm=g.arm, frame=edge.frame))
         else:
-            place = without_obstacles(merge(*places) if len(places) > 1 else places[0], spec, edge)
-            if best is None or place.probabilities.max() > best[0].probabilities.max():
+            merged = merge(*places) if len(places) > 1 else places[0]
+            if merged.probabilities.max() <= 0.0:   # every sample outside the learned range
+                continue
+            place = without_obstacles(merged, spec, edge)
+            if place.probabilities.max() <= 0.0:
+                blocked = True
+            elif best is None or place.probabilities.max() > best[0].probabilities.max():
                 best = (place, edge)
-    return best
+    if best is not None:
+        return PlaceSearch(best)
+    if blocked:
+        return PlaceSearch(None, tuple((g.name, "no-free-cell") for g in grasps))
+    why = [(g.name, "no-edge" if not near[g.name] else "outside-learned-range")
+           for g in grasps if not inside[g.name]]
+    return PlaceSearch(None, tuple(why) or tuple((g.name, "outside-learned-range") for g in grasps))
+
+
+def merged_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], seed: int,
+                 samples: int = 100) -> tuple["ARPlace", "Edge"] | None:
+    """The best merged ARPlace of the grasps over their candidate edges, cells where the base
+    would touch an obstacle removed; None if there is none (`search_place` says why)."""
+    return search_place(model, spec, grasps, seed, samples).best
+
+
+def unavailable_notes(unavailable: Sequence[tuple[str, str]]) -> tuple[Note, ...]:
+    """The notes of objects ARPlace has no place for: (object, REASON) pairs."""
+    return tuple(Note(UNAVAILABLE, obj, reason, f"ARPlace has no place for {obj}: {reason} "
+                                                f"({REASONS[reason]})")
+                 for obj, reason in unavailable)
+
+
+def height_notes(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp],
+                 edge: "Edge") -> tuple[Note, ...]:
+    """Notes for the grasps of a place at a table whose height the model was not learned at."""
+    conditions = model.conditions
+    height = spec.table(edge.table).height
+    if conditions.knows_height(height):
+        return ()
+    learned = ", ".join(f"{h:.2f}" for h in conditions.table_heights)
+    text = (f"ARPlace's probabilities are not calibrated for {edge.table}: it is {height:.2f} m "
+            f"high, the model was learned at {learned} m")
+    return tuple(Note(UNCALIBRATED, g.name, "table-height", text) for g in grasps)
 
 
 def in_range(model: "Model", arm: str, mean: tuple[float, float, float]) -> bool:
@@ -170,15 +244,18 @@ class ARPlaceLocation:
     """Resolves pick-up locations to the best cell of their (merged) ARPlace.
 
     `model` is an `arplace.Model`; `samples` Monte Carlo samples per object. The random choices
-    are seeded from the world's seed and the location, so a run is repeatable. Pick-up
-    locations whose objects lie outside the model's learned range are left to the next strategy.
+    are seeded from the world's seed and the location, so a run is repeatable. A pick-up
+    location ARPlace has no place for (an object outside the learned range or beyond the reach
+    of every table edge, no free cell) is `Unavailable`, with the reason per object, and left
+    to the next strategy; a place at a table whose height the model was not learned at carries
+    a note that its probabilities are not calibrated.
     """
 
     def __init__(self, model: "Model", samples: int = 100):
         self.model = model
         self.samples = samples
 
-    def resolve(self, location: Designator, pm: ProcessModules) -> Resolution | None:
+    def resolve(self, location: Designator, pm: ProcessModules) -> Resolution | Unavailable | None:
         """The best base pose of the location's ARPlace and its probability of success."""
         if pm.spec is None:
             return None
@@ -188,15 +265,13 @@ class ARPlaceLocation:
         if not grasps:  # every object named is in a hand already: nowhere else to go
             return Resolution(pm.robot_pose(), 1.0, strategy="arplace")
         seed = zlib.crc32(str(location).encode()) ^ (pm.seed & 0xFFFFFFFF)
-        found = merged_place(self.model, pm.spec, grasps, seed, self.samples)
-        if found is None:
-            return None
-        place, _ = found
+        found = search_place(self.model, pm.spec, grasps, seed, self.samples)
+        if found.best is None:
+            return Unavailable(unavailable_notes(found.unavailable))
+        place, edge = found.best
         pose, p = place.best_pose()
-        if p <= 0.0:
-            raise PlanFailure("location-not-resolved", f"{location}: no base pose from which the "
-                                                       "grasp can succeed (ARPlace is empty)")
-        return Resolution(tuple(float(v) for v in pose), p, strategy="arplace")  # type: ignore[arg-type]
+        return Resolution(tuple(float(v) for v in pose), p, strategy="arplace",  # type: ignore[arg-type]
+                          notes=height_notes(self.model, pm.spec, grasps, edge))
 
 
 def default_strategy(model_path: str | None = None) -> ARPlaceLocation:

@@ -17,7 +17,7 @@ from reasoning.unify import match
 from rpl.designators import Designator, is_designator_form, to_term
 from rpl.failures import PlanError, PlanFailure
 from rpl.forms import FORMS, Computation, Env, Retry, Return
-from rpl.locations import ExplicitPose, LocationResolver, Resolution, ResolverChain
+from rpl.locations import ExplicitPose, LocationResolver, Note, Resolution, ResolverChain, Unresolved
 from rpl.process import ProcessModules, numbers, pose_term
 from rpl.program import PlanDef, Program
 from rpl.sexp import NIL, List, Symbol, Term, Var, to_text
@@ -297,13 +297,25 @@ class Interpreter:
 
     def resolve(self, location: Designator, task: Task) -> Resolution:
         """The resolution of `location` now, for `task` (its pose remembered on the designator,
-        recorded as the event `(location-resolved TASK POSE P STRATEGY)`)."""
-        resolution: Resolution = self.resolver.resolve(location, self.pm)
+        recorded as the event `(location-resolved TASK POSE P STRATEGY)`, after the events of
+        the strategies' notes, `(KIND TASK OBJECT REASON)`)."""
+        try:
+            resolution: Resolution = self.resolver.resolve(location, self.pm)
+        except Unresolved as e:
+            self.record_notes(task, e.notes)
+            raise
+        self.record_notes(task, resolution.notes)
         location.pose = resolution.pose
         p = Symbol("unknown") if resolution.probability is None else numbers([resolution.probability])[0]
         self.tree.event(task, List((Symbol("location-resolved"), task.id, pose_term(resolution.pose), p,
                                     Symbol(resolution.strategy or "unknown"))))
         return resolution
+
+
+    def record_notes(self, task: Task, notes: Sequence[Note]) -> None:
+        """Record what the location strategies said, e.g. `(arplace-unavailable TASK OBJECT REASON)`."""
+        for n in notes:
+            self.tree.event(task, List((Symbol(n.kind), task.id, Symbol(n.obj), Symbol(n.reason))))
 
 
 def _is_constant(term: Term) -> bool:

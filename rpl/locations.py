@@ -3,11 +3,15 @@
 A resolver is a strategy that answers for some location designators: `(a location (pose X Y
 YAW))` (ExplicitPose), the paper's FIXED offset from an object (FixedLocation), ARPlace. It
 returns a `Resolution`: the pose, the probability of success it expects (if it knows one) and
-other candidates it considered; the interpreter records the choice in the trace.
+other candidates it considered; the interpreter records the choice in the trace. A strategy
+that handles a location but has no answer for it says why (`Unavailable`, with `Note`s): the
+next strategy is tried, and the notes are recorded as trace events `(KIND TASK OBJECT REASON)`
+and collected, one line each, in `ResolverChain.warnings`: nothing falls back silently.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Protocol, Sequence
 
@@ -19,21 +23,50 @@ from rpl.sexp import List, Symbol
 
 
 @dataclass(frozen=True)
+class Note:
+    """What a strategy says about one object of a location: recorded as the trace event
+    `(KIND TASK OBJECT REASON)` (e.g. `(arplace-unavailable 7 cup-1 outside-learned-range)`);
+    `text` is the one-line warning a run prints once."""
+
+    kind: str
+    obj: str
+    reason: str
+    text: str
+
+
+@dataclass(frozen=True)
+class Unavailable:
+    """A strategy's answer that it handles a location but has no pose for it, and why."""
+
+    notes: tuple[Note, ...]
+
+
+@dataclass(frozen=True)
 class Resolution:
-    """A resolved location: the pose, the expected probability of success, other candidates."""
+    """A resolved location: the pose, the expected probability of success, other candidates,
+    the strategy that chose it and what the strategies said on the way (`notes`)."""
 
     pose: Pose2D
     probability: float | None = None
     candidates: tuple[tuple[Pose2D, float], ...] = ()
     strategy: str = ""
+    notes: tuple[Note, ...] = ()
+
+
+class Unresolved(PlanFailure):
+    """A `location-not-resolved` failure, with what the strategies said on the way (`notes`)."""
+
+    def __init__(self, message: str, notes: tuple[Note, ...] = ()):
+        super().__init__("location-not-resolved", message)
+        self.notes = notes
 
 
 class LocationResolver(Protocol):
     """A strategy that turns some location designators into poses."""
 
-    def resolve(self, location: Designator, pm: ProcessModules) -> Resolution | None:
-        """The resolution of `location` for the robot behind `pm`, or None if this strategy
-        does not handle it."""
+    def resolve(self, location: Designator, pm: ProcessModules) -> Resolution | Unavailable | None:
+        """The resolution of `location` for the robot behind `pm`; `Unavailable` if this
+        strategy handles it but has no answer; None if it does not handle it."""
 
 
 class ExplicitPose:
@@ -103,18 +136,41 @@ class FixedLocation:
 
 
 class ResolverChain:
-    """Tries resolvers in order; the first that answers wins."""
+    """Tries resolvers in order; the first that answers wins. What the strategies said on the
+    way (their notes) goes with the answer, and into `warnings`: one line per distinct note."""
 
     def __init__(self, resolvers: Sequence[LocationResolver]):
         self.resolvers = list(resolvers)
+        self.warnings: list[str] = []
 
     def resolve(self, location: Designator, pm: ProcessModules) -> Resolution:
-        """The resolution of `location`, or a `location-not-resolved` failure."""
+        """The resolution of `location`, or a `location-not-resolved` failure (`Unresolved`)."""
+        notes: list[Note] = []
         for resolver in self.resolvers:
-            resolution = resolver.resolve(location, pm)
-            if resolution is not None:
-                return resolution
-        raise PlanFailure("location-not-resolved", f"no strategy resolves {location}")
+            try:
+                answer = resolver.resolve(location, pm)
+            except PlanFailure as e:
+                if not notes:
+                    raise
+                self.warn(notes, "no other strategy resolves the location")
+                raise Unresolved(e.message or e.kind, tuple(notes)) from None
+            if isinstance(answer, Unavailable):
+                notes += answer.notes
+            elif answer is not None:
+                self.warn(notes, "standing at the FIXED offset instead" if answer.strategy == "fixed"
+                          else f"resolved by the {answer.strategy or 'next'} strategy instead")
+                self.warn(answer.notes)
+                return dataclasses.replace(answer, notes=tuple(notes) + answer.notes)
+        self.warn(notes, "no other strategy resolves the location")
+        why = "; ".join(n.text for n in notes)
+        raise Unresolved(f"no strategy resolves {location}" + (f" ({why})" if why else ""), tuple(notes))
+
+    def warn(self, notes: Sequence[Note], then: str = "") -> None:
+        """Add the notes' lines (with what happened next) to `warnings`, each line once."""
+        for note in notes:
+            line = f"{note.text}; {then}" if then else note.text
+            if line not in self.warnings:
+                self.warnings.append(line)
 
 
 def is_pick_up_location(location: Designator) -> bool:

@@ -57,7 +57,8 @@ offset (the baseline)."""
 def location_strategy(strategy: str = "arplace", model_path: str | None = None) -> tuple[LocationResolver, ...]:
     """The location resolvers of a strategy, in the order they are tried: explicit poses first;
     with ARPlace, pick-ups through the learned model (`model_path`, default: the shipped
-    model), and FIXED for what the model does not cover (put-downs, objects out of its range)."""
+    model), and FIXED for what the model does not cover: put-downs, and (with a warning of the
+    run, see `ResolverChain`) pick-ups that ARPlace has no place for."""
     if strategy == "fixed":
         return (ExplicitPose(), FixedLocation())
     if strategy != "arplace":
@@ -86,6 +87,12 @@ class Run:
     owns_world: bool = True
 
     @property
+    def warnings(self) -> list[str]:
+        """What the run warns of, one line each (the trace meta's "warnings"): objects ARPlace
+        had no place for, tables its probabilities are not calibrated for."""
+        return list(self.trace.meta.get("warnings", []))
+
+    @property
     def duration(self) -> float:
         """Simulated seconds from start to end."""
         return self.trace.end_time or 0.0
@@ -109,7 +116,8 @@ def run_plan(program: Program, spec: "WorldSpec", seed: int = 0, plan: str | Non
     """Run `plan` of `program` with `args` in a new pybullet world of `spec` (or in `world`),
     resolving locations with `resolvers` in order (default: `location_strategy()`, ARPlace
     with the shipped model), with the code `replacements` by task path (default: the
-    program's own), and record a trace."""
+    program's own), and record a trace (its meta's "warnings": what the location strategies
+    warned of, one line each)."""
     from projection.world import World
 
     if resolvers is None:
@@ -124,8 +132,8 @@ def run_plan(program: Program, spec: "WorldSpec", seed: int = 0, plan: str | Non
         world.reset(seed)
     trace = Trace({"seed": seed, "world": spec.name, **(meta or {})})
     pms = WorldProcessModules(world, trace)
-    interpreter = Interpreter(program, pms, ResolverChain(resolvers), [TraceRecorder(trace)],
-                              replacements=replacements)
+    chain = ResolverChain(resolvers)
+    interpreter = Interpreter(program, pms, chain, [TraceRecorder(trace)], replacements=replacements)
     try:
         result = interpreter.run(plan, args)
     except BaseException:
@@ -133,5 +141,7 @@ def run_plan(program: Program, spec: "WorldSpec", seed: int = 0, plan: str | Non
             world.close()
         raise
     pms.copy_log()
+    if chain.warnings:
+        trace.meta["warnings"] = list(chain.warnings)
     trace.end(max(pms.clock.now(), trace.last_time))
     return Run(result, trace, world, time.perf_counter() - started, owns)

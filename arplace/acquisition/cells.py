@@ -15,11 +15,17 @@ import time
 from dataclasses import dataclass, field
 from typing import Sequence
 
+from arplace.online.conditions import LearnedConditions
 from projection.geometry import Pose2D
 from projection.locations import Edge, base_pose_from_features, nearest_edge, object_pose_from_features
-from projection.specs import WorldSpec
+from projection.specs import NoiseSpec, WorldSpec
 from projection.world import SOLVER_ITERATIONS, World
 from projection.worlds import single_mug
+
+
+ROBOT = "two-panda"
+"""The robot the trials run (`projection.scene.build_robot`): a round base with two Franka Panda
+arms, named in the model files learned from them."""
 
 
 @dataclass(frozen=True)
@@ -37,6 +43,14 @@ class TrialConditions:
         """The table edge all features refer to (its frame is the world frame here)."""
         spec = self.spec()
         return nearest_edge(spec.tables[0], 0.0, 0.0)
+
+    def learned(self) -> LearnedConditions:
+        """What a model learned from these trials knows: the robot, the trials' noise, the
+        table heights."""
+        spec = self.spec()
+        noise = {"profile": "noiseless" if spec.noise == NoiseSpec.noiseless() else "custom",
+                 **{k: list(v) if isinstance(v, tuple) else v for k, v in vars(spec.noise).items()}}
+        return LearnedConditions(ROBOT, noise, tuple(sorted({t.height for t in spec.tables})))
 
     def describe(self) -> dict[str, object]:
         """Plain data for the configuration hash."""

@@ -19,6 +19,7 @@ from arplace.errors import EmptyRegionError
 from arplace.learning.boundary import Boundary, Rect, success_boundary
 from arplace.learning.landmarks import LandmarkParams, LandmarkSearch, place_landmarks
 from arplace.learning.svm import PoseClassifier, SVMParams, fit_classifier
+from arplace.online.conditions import LearnedConditions
 from arplace.online.learning_report import ArmReport, PoseReport
 from arplace.online.model import ArmModel, Model
 from arplace.online.pdm import PointDistributionModel
@@ -69,8 +70,11 @@ def dataset_hash(data: Dataset) -> str:
 
 
 def learn(*datasets: Dataset, params: LearnParams = LearnParams(), grasp: str = "side",
-          command: str | None = None) -> Model:
-    """The model of the datasets' arms (one dataset per arm); its `report` says how it went."""
+          command: str | None = None, conditions: LearnedConditions | None = None) -> Model:
+    """The model of the datasets' arms (one dataset per arm); its `report` says how it went.
+
+    `conditions` (robot, trial noise, table heights) are recorded in the model's metadata;
+    None records the defaults (`arplace.online.conditions.LEGACY`)."""
     if not datasets:
         raise ValueError("learn needs at least one dataset")
     arms = [d.arm for d in datasets]
@@ -79,7 +83,8 @@ def learn(*datasets: Dataset, params: LearnParams = LearnParams(), grasp: str = 
     if params.empty not in ("error", "exclude"):
         raise ValueError(f"empty must be 'error' or 'exclude', got {params.empty!r}")
     models = {d.arm: learn_arm(d, params, grasp) for d in datasets}
-    meta = {"command": command, "grasp": grasp, "frame": FORMAT_FRAME}
+    meta = {"command": command, "grasp": grasp, "frame": FORMAT_FRAME,
+            "conditions": (conditions or LearnedConditions()).to_dict()}
     return Model(models, meta)
 
 

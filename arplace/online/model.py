@@ -25,6 +25,7 @@ import numpy as np
 
 from arplace.errors import ExtrapolationWarning
 from arplace.online import validate
+from arplace.online.conditions import LearnedConditions
 from arplace.online.conditioning import condition_on_robot, kernel_radius
 from arplace.online.learning_report import ArmReport, LearnReport
 from arplace.online.pdm import PointDistributionModel
@@ -107,7 +108,11 @@ class ArmModel:
 
 @dataclass(frozen=True, eq=False)
 class Model:
-    """A Generalized Success Model for one or more arms, and the ARPlaces it computes."""
+    """A Generalized Success Model for one or more arms, and the ARPlaces it computes.
+
+    `metadata` holds what the model file records besides the arms: the command that made it,
+    the frame, the learned conditions (`conditions`).
+    """
 
     arms: dict[str, ArmModel]
     metadata: dict = field(default_factory=dict)
@@ -117,6 +122,12 @@ class Model:
         if not isinstance(arm, str) or arm not in self.arms:
             raise ValueError(f"unknown arm {arm!r} (arms: {', '.join(self.arms)})")
         return self.arms[arm]
+
+    @property
+    def conditions(self) -> LearnedConditions:
+        """The robot, trial noise and table heights the model was learned under (metadata
+        "conditions"; the defaults for a model that does not record them)."""
+        return LearnedConditions.from_dict(self.metadata.get("conditions"))
 
     @property
     def report(self) -> LearnReport:

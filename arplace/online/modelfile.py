@@ -1,8 +1,10 @@
 """The model file: one `.npz` archive holding every arm's arrays and a JSON metadata record.
 
 Arrays are stored under "<arm>/<name>"; the metadata (format name and version, the command that
-made the file, the frame, and per arm the grasp, acquisition grid, parameters, the data's
-SHA-256 and the learning report) is UTF-8 JSON in the array "metadata". Nothing is pickled.
+made the file, the frame, the conditions it was learned under (`arplace.online.conditions`:
+robot, trial noise, table heights; defaults for files that predate them), and per arm the
+grasp, acquisition grid, parameters, the data's SHA-256 and the learning report) is UTF-8 JSON
+in the array "metadata". Nothing is pickled.
 Files are written atomically (a temporary file in the same directory, then a rename).
 
 `shared_model(path)` is the one cache of loaded models: every user of a model file (the
@@ -26,6 +28,7 @@ import numpy as np
 
 from arplace.errors import ModelFileError
 from arplace.files import atomic_path
+from arplace.online.conditions import LearnedConditions
 from arplace.online.learning_report import ArmReport
 from arplace.online.model import ArmModel, Model
 from arplace.online.pdm import PointDistributionModel
@@ -64,7 +67,8 @@ def save_model(model: Model, path: str | os.PathLike, command: str | None = None
                       "report": None if arm.report is None else arm.report.to_dict()}
     meta = {"format": FORMAT, "format_version": FORMAT_VERSION,
             "command": command if command is not None else model.metadata.get("command"),
-            "frame": model.metadata.get("frame"), "package_version": _version(), "arms": arms}
+            "frame": model.metadata.get("frame"), "conditions": model.conditions.to_dict(),
+            "package_version": _version(), "arms": arms}
     text = json.dumps(_plain(meta), ensure_ascii=False, allow_nan=False)
     arrays["metadata"] = np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
     with atomic_path(path) as tmp, open(tmp, "wb") as f:  # atomic_path fsyncs the file
@@ -120,8 +124,12 @@ def _load(path: Path) -> Model:
         raise ModelFileError(f"{path}: not a readable ARPlace model file ({e})") from None
     if not arms:
         raise ModelFileError(f"{path}: the model file holds no arm")
+    try:
+        conditions = LearnedConditions.from_dict(meta.get("conditions"))
+    except (TypeError, ValueError) as e:
+        raise ModelFileError(f"{path}: corrupt model file (conditions: {e})") from None
     return Model(arms, {"command": meta.get("command"), "frame": meta.get("frame"),
-                        "format_version": meta["format_version"],
+                        "conditions": conditions.to_dict(), "format_version": meta["format_version"],
                         "package_version": meta.get("package_version"), "path": str(path)})
 
 

@@ -64,6 +64,7 @@ def span(text: str) -> tuple[float, float]:
 def run(args: argparse.Namespace) -> int:
     """Acquire, learn, save, report."""
     from arplace.acquisition.acquire import AcquisitionError, acquire, load_dataset
+    from arplace.acquisition.cells import TrialConditions
     from arplace.acquisition.grid import TrialGrid, parse_size
     from arplace.learning.learn import learn
     from arplace.online.modelfile import save_model
@@ -82,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     datasets = [load_dataset(args.db, a.arm, config=report.config) for a in report.arms]
     command = "rpl learn " + shlex.join(sys.argv[2:] if sys.argv[1:2] == ["learn"] else [])
     try:
-        model = learn(*datasets, command=command.strip())
+        model = learn(*datasets, command=command.strip(), conditions=TrialConditions().learned())
     except ValueError as e:  # an object pose with no success region, ...
         raise RunFailed(f"learning failed: {e}") from None
     save_model(model, args.out)

@@ -8,12 +8,16 @@ as it got, marks the task where it failed with `<-`, and writes the trace and th
 
 Exit 0 if every top-level task is done, 1 if the plan failed, 2 for bad input, including a
 mistake in the plan found while it ran (such as an achieve that no def-goal matches).
+What the run warns of (an object ARPlace has no place for, so that FIXED stands in; a table the
+model's probabilities are not calibrated for) is printed first, one `warning:` line each on
+stderr (--json: "warnings"), and kept in the trace meta.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from typing import TYPE_CHECKING
 
 from rpl.cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, say
@@ -84,6 +88,9 @@ def run(args: argparse.Namespace) -> int:
 
             save_snapshot(done.world, args.snapshot)
     report = summary(done, args)
+    if not args.json:
+        for line in done.warnings:
+            say(f"warning: {line}", file=sys.stderr)
     say(json.dumps(report, indent=2) if args.json else human(report, done.result.why_failed()))
     if done.result.error is not None:
         return EXIT_BAD_INPUT
@@ -110,6 +117,7 @@ def summary(run: "Run", args: argparse.Namespace) -> dict:
         "tasks": [task_json(t) for t in result.tree.tasks()],
         "trace": args.trace_out,
         "snapshot": args.snapshot,
+        "warnings": run.warnings,
     }
 
 

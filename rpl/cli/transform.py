@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 
 from rpl.cli import EXIT_OK, say
 from rpl.cli.arguments import check_outputs, positive, seed
@@ -72,6 +73,9 @@ def run(args: argparse.Namespace) -> int:
     write_atomically(out, after_text)
     changes = diff(before_text, after_text, args.plan_file, out)
     report = summary(result, out, changes)
+    if not args.json:
+        for line in report["warnings"]:
+            say(f"warning: {line}", file=sys.stderr)
     say(json.dumps(report, indent=2) if args.json else human(result, report, args))
     return EXIT_OK
 
@@ -106,7 +110,14 @@ def summary(result, out: str, changes: str) -> dict:
         "plan_out": out,
         "diff": changes,
         "wall_time_s": round(result.wall_time, 3),
+        "warnings": run_warnings(result),
     }
+
+
+def run_warnings(result) -> list[str]:
+    """What the projections warned of (their traces' meta), each line once."""
+    runs = [result.before, *(s.outcome for s in result.steps if s.outcome is not None)]
+    return list(dict.fromkeys(w for r in runs for t in r.traces for w in t.meta.get("warnings", [])))
 
 
 def short_bindings(instance) -> str:

@@ -1,0 +1,55 @@
+"""The situations a model was learned in: the robot, the noise of its trials, the table heights.
+
+A model file records them (`rpl learn` writes them from the acquisition's trial conditions);
+a file written before they were recorded reads as the conditions every model of this project
+was then learned under (`LEGACY`): the two-armed Panda robot, noiseless trials, one table
+0.75 m high. A run compares its world with them (`rpl.arplace_locations`) and says where the
+model's probabilities are not calibrated.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+HEIGHT_TOLERANCE = 0.03
+"""How far (m) a table's height may differ from every learned height before a run warns that
+the places' probabilities are not calibrated for it."""
+
+
+@dataclass(frozen=True)
+class LearnedConditions:
+    """The robot (its description's name), the noise profile of the trials (`noise["profile"]`
+    and its standard deviations) and the table heights (m) a model was learned at."""
+
+    robot: str = "two-panda"
+    noise: dict = field(default_factory=lambda: {"profile": "noiseless"})
+    table_heights: tuple[float, ...] = (0.75,)
+
+    def __post_init__(self) -> None:
+        if not self.table_heights:
+            raise ValueError("a model is learned at one table height at least")
+        object.__setattr__(self, "table_heights", tuple(float(h) for h in self.table_heights))
+
+    def height_gap(self, height: float) -> float:
+        """How far (m) `height` lies from the nearest learned table height."""
+        return min(abs(height - h) for h in self.table_heights)
+
+    def knows_height(self, height: float, tolerance: float = HEIGHT_TOLERANCE) -> bool:
+        """Whether a table of `height` is within `tolerance` of a learned height."""
+        return self.height_gap(height) <= tolerance
+
+    def to_dict(self) -> dict:
+        """Plain data for the model file."""
+        return {"robot": self.robot, "noise": dict(self.noise), "table_heights": list(self.table_heights)}
+
+    @classmethod
+    def from_dict(cls, data: dict | None) -> "LearnedConditions":
+        """The conditions of `to_dict`; missing entries (older model files) take the defaults."""
+        data = dict(data or {})
+        legacy = cls()
+        return cls(str(data.get("robot", legacy.robot)), dict(data.get("noise", legacy.noise)),
+                   tuple(data.get("table_heights", legacy.table_heights)))
+
+
+LEGACY = LearnedConditions()
+"""What a model file without a record of its conditions was learned under."""
