@@ -47,11 +47,16 @@ class TrialGrid:
     `poses` = (number of Δx_obj values, number of Δψ_obj values), `bases` = (number of Δx_rob
     values, number of Δy_rob values), each spread evenly over its range (a single value is the
     range's start). `dy_rob` is the right arm's range; the left arm's is its mirror image.
+
+    Δx_obj reaches 0.6 m, the far edge of a deep counter. The bases' rectangle holds every
+    base the capability map passes, with failing rows around it: for a mug 0.6 m in, Δx_rob
+    -0.30 to -0.52 m (trials succeed from -0.34 and -0.43 m; for the right arm with Δψ_obj
+    -1.5 rad none of those tried did), for one 0.1 m in, back to -0.97 m.
     """
 
     poses: tuple[int, int] = (4, 4)
     bases: tuple[int, int] = (11, 17)
-    dx_obj: tuple[float, float] = (0.10, 0.40)
+    dx_obj: tuple[float, float] = (0.10, 0.60)
     dpsi_obj: tuple[float, float] = (-1.5, 1.5)
     dx_rob: tuple[float, float] = (-1.15, -0.25)
     dy_rob: tuple[float, float] = (-0.75, 1.25)

@@ -32,8 +32,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="object poses: Δx_obj x Δψ_obj values (default 4x4)")
     parser.add_argument("--grid", default="11x17", metavar="NxM",
                         help="base positions: Δx_rob x Δy_rob values (default 11x17)")
-    parser.add_argument("--dx-obj", type=span, default=(0.10, 0.40), metavar="FROM:TO",
-                        help="range of the objects' distance from the edge, m (default 0.1:0.4)")
+    parser.add_argument("--dx-obj", type=span, default=(0.10, 0.60), metavar="FROM:TO",
+                        help="range of the objects' distance from the edge, m (default 0.1:0.6)")
     parser.add_argument("--dpsi-obj", type=span, default=(-1.5, 1.5), metavar="FROM:TO",
                         help="range of the handle directions, rad (default -1.5:1.5)")
     parser.add_argument("--workers", type=positive, metavar="N",

@@ -16,6 +16,7 @@ from arplace.acquisition.executors import progress_bar
 from arplace.acquisition.grid import TrialGrid, check_arms, object_pose_problem, parse_size, plan_cells
 from arplace.acquisition.prefilter import prefilter_reason, too_close
 from arplace.acquisition.store import TrialStore
+from projection.locations import base_pose_from_features, object_pose_from_features
 from rpl.sexp import InputError
 
 # Two object poses x 6 x 3 bases: far (-1.25, -1.05), middle, FIXED (-0.45, 0.45), too close (-0.25).
@@ -44,7 +45,7 @@ def test_the_default_grid_is_the_issues_grid():
     grid = TrialGrid.from_sizes("4x4", "11x17")
     poses = grid.object_poses()
     assert poses.shape == (16, 2)
-    assert poses[:, 0].min() == pytest.approx(0.10) and poses[:, 0].max() == pytest.approx(0.40)
+    assert poses[:, 0].min() == pytest.approx(0.10) and poses[:, 0].max() == pytest.approx(0.60)
     assert poses[:, 1].min() == pytest.approx(-1.5) and poses[:, 1].max() == pytest.approx(1.5)
     right, left = grid.base_positions("right"), grid.base_positions("left")
     assert right.shape == left.shape == (187, 2)
@@ -52,6 +53,19 @@ def test_the_default_grid_is_the_issues_grid():
     assert np.allclose(np.unique(right[:, 1]), np.linspace(-0.75, 1.25, 17))
     assert np.allclose(np.unique(left[:, 1]), np.linspace(-1.25, 0.75, 17))
     assert sorted(map(tuple, left)) == sorted((x, -y) for x, y in right)
+    assert plan_cells(grid, ("right",))[1] == []      # every object pose stands in the trial world
+
+
+def test_a_mug_at_the_far_edge_of_a_deep_counter_is_reached_from_inside_the_rectangle():
+    conditions = TrialConditions()
+    spec, edge = conditions.spec(0.6, 0.0), conditions.edge()
+    grid = TrialGrid()
+    mug = object_pose_from_features(edge, 0.6, 0.0)
+    near = base_pose_from_features(edge, -0.34, 0.0)
+    assert grid.dx_rob[0] < -0.34 < grid.dx_rob[1]
+    assert prefilter_reason(spec, "right", mug, near) == ""
+    assert prefilter_reason(spec, "right", mug, base_pose_from_features(edge, -0.7, 0.0)) == "unreachable"
+    assert evaluate_cell(Cell("right", 0, 0, (0.6, 0.0), (-0.34, 0.0)), conditions).success
 
 
 @pytest.mark.parametrize("text", ["4", "4x", "ax4", "4x4x4", "0x4", "-1x3", ""])
@@ -99,7 +113,8 @@ def test_object_poses_the_world_rejects_are_skipped_not_run():
     # 5 cm from the edge with the handle towards the robot it hangs over the edge.
     assert "not fully on table" in object_pose_problem(conditions, 0.05, 0.0)
     assert object_pose_problem(conditions, 0.05, np.pi) == ""
-    assert "nearer to another edge" in object_pose_problem(conditions, 0.7, 0.0)
+    assert object_pose_problem(conditions, 0.6, 0.0) == ""          # the far edge of a deep counter
+    assert "nearer to another edge" in object_pose_problem(conditions, 0.8, 0.0)
     grid = TrialGrid(poses=(2, 2), bases=(2, 2), dx_obj=(0.05, 0.20), dpsi_obj=(0.0, 3.0))
     cells, skipped = plan_cells(grid, ("right", "left"), conditions)
     assert [(s.dx_obj, s.dpsi_obj) for s in skipped] == [(0.05, 0.0)]
