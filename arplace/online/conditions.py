@@ -36,7 +36,7 @@ class LearnedConditions:
 
     def knows_height(self, height: float, tolerance: float = HEIGHT_TOLERANCE) -> bool:
         """Whether a table of `height` is within `tolerance` of a learned height."""
-        return self.height_gap(height) <= tolerance
+        return self.height_gap(height) <= tolerance + 1e-9
 
     def to_dict(self) -> dict:
         """Plain data for the model file."""

@@ -147,3 +147,36 @@ def test_the_shared_model_is_loaded_once_per_file_version(model, tmp_path):
     assert again is not first and again.metadata["command"] == "again"
     with pytest.raises(ModelFileError, match="no such model file"):
         modelfile.shared_model(tmp_path / "absent.npz")
+
+
+def test_the_learned_conditions_are_recorded_and_older_files_read_as_the_legacy_ones(model, tmp_path):
+    import dataclasses
+
+    from arplace.online.conditions import LEGACY, LearnedConditions
+
+    assert model.conditions == LEGACY            # learned without saying: the defaults
+    kitchens = LearnedConditions("two-panda", {"profile": "noiseless"}, (0.72, 0.75, 0.85))
+    path = tmp_path / "model.npz"
+    save_model(dataclasses.replace(model, metadata={**model.metadata, "conditions": kitchens.to_dict()}), path)
+    back = load_model(path)
+    assert back.conditions == kitchens
+    assert back.conditions.knows_height(0.78) and not back.conditions.knows_height(0.95)
+    assert back.conditions.height_gap(0.9) == pytest.approx(0.05)
+    old = tmp_path / "old.npz"
+    rewrite_metadata(path, old, lambda meta, arrays: meta.pop("conditions"))
+    assert load_model(old).conditions == LEGACY
+    bad = tmp_path / "bad.npz"
+    rewrite_metadata(path, bad, lambda meta, arrays: meta.update(conditions={"table_heights": []}))
+    with pytest.raises(ModelFileError, match="conditions"):
+        load_model(bad)
+
+
+def test_the_shipped_model_knows_the_trial_world_only():
+    from arplace.acquisition.cells import TrialConditions
+
+    shipped = load_model().conditions
+    assert shipped.robot == "two-panda" and shipped.table_heights == (0.75,)
+    assert shipped.noise["profile"] == "noiseless"
+    learned = TrialConditions().learned()
+    assert learned.robot == shipped.robot and learned.table_heights == shipped.table_heights
+    assert learned.noise["profile"] == "noiseless" and learned.noise["loc_std"] == [0.0, 0.0, 0.0]

@@ -69,6 +69,9 @@ def test_learn_acquires_learns_saves_and_resumes(tmp_path, capsys, synthetic_tri
     assert "arm right: 324 trials" in out and "SVM held-out" in out and "R²" in out
     model = load_model(tmp_path / "m.npz")
     assert set(model.arms) == {"right"} and model.metadata["command"].startswith("rpl learn")
+    conditions = model.conditions              # the situations the trials were run in
+    assert conditions.robot == "two-panda" and conditions.table_heights == (0.75,)
+    assert conditions.noise["profile"] == "noiseless" and conditions.noise["pos_std"] == 0.0
     assert main(args + ["--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["ok"] and report["acquisition"]["evaluated"] == 0 and report["acquisition"]["resumed"] == 324
