@@ -122,6 +122,7 @@ REASONS = {
                              "from every table edge within reach",
     "no-edge": "no edge of its table lies within the model's reach",
     "no-free-cell": "every base position from which the grasp can succeed touches a table or wall",
+    "no-common-cell": "no base position lets every grasp of the location succeed",
 }
 """Why ARPlace has no place for an object, by the REASON of its `arplace-unavailable` event."""
 
@@ -129,7 +130,8 @@ REASONS = {
 @dataclass(frozen=True)
 class PlaceSearch:
     """The best merged place over the candidate edges (`best`: (place, edge), None if no edge
-    gave one with a free cell) and, if there is none, why: (object, REASON) pairs."""
+    has every object within the learned range) and, if it promises nothing, why: (object,
+    REASON) pairs."""
 
     best: tuple["ARPlace", "Edge"] | None
     unavailable: tuple[tuple[str, str], ...] = ()
@@ -138,7 +140,7 @@ class PlaceSearch:
 def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], seed: int,
                  samples: int = 100) -> PlaceSearch:
     """The best merged ARPlace of the grasps over their candidate edges, cells where the base
-    would touch an obstacle removed, or why there is none."""
+    would touch an obstacle removed, and why it promises nothing if it does not."""
     import numpy as np
 
     from arplace.errors import ExtrapolationWarning
@@ -148,44 +150,47 @@ def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], se
     rob_cov = np.diag([rob_std[0] ** 2, rob_std[1] ** 2])
     best = None
     reach = max(model.arm(g.arm).object_range[0][1] for g in grasps) + RANGE_SLACK
-    edges = candidate_edges(spec, [g.belief for g in grasps], reach)
     near = {g.name: False for g in grasps}        # some edge within reach
     inside = {g.name: False for g in grasps}      # in the learned range from some edge
-    blocked = False
-    for edge in edges:
-        places = []
-        for k, g in enumerate(grasps):
-            mean, cov = edge_belief(edge, g.belief)
+    blocked = disjoint = False
+    for edge in candidate_edges(spec, [g.belief for g in grasps], reach):
+        beliefs = [edge_belief(edge, g.belief) for g in grasps]
+        for g, (mean, _) in zip(grasps, beliefs):
             near[g.name] |= -RANGE_SLACK <= mean[0] <= reach
+        places = []
+        for k, (g, (mean, cov)) in enumerate(zip(grasps, beliefs)):
             if not in_range(model, g.arm, mean):
                 break
-            inside[g.name] = True
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ExtrapolationWarning)
                 places.append(model.arplace(mean, cov, rob_cov, samples=samples, seed=[seed, k],
                                             arm=g.arm, frame=edge.frame))
+            inside[g.name] |= places[-1].probabilities.max() > 0.0   # not every sample outside
         else:
             merged = merge(*places) if len(places) > 1 else places[0]
-            if merged.probabilities.max() <= 0.0:   # every sample outside the learned range
-                continue
             place = without_obstacles(merged, spec, edge)
-            if place.probabilities.max() <= 0.0:
-                blocked = True
-            elif best is None or place.probabilities.max() > best[0].probabilities.max():
+            blocked |= merged.probabilities.max() > 0.0 >= place.probabilities.max()
+            disjoint |= (merged.probabilities.max() <= 0.0
+                         and all(p.probabilities.max() > 0.0 for p in places))
+            if best is None or place.probabilities.max() > best[0].probabilities.max():
                 best = (place, edge)
-    if best is not None:
+    if best is not None and best[0].probabilities.max() > 0.0:
         return PlaceSearch(best)
     if blocked:
-        return PlaceSearch(None, tuple((g.name, "no-free-cell") for g in grasps))
-    why = [(g.name, "no-edge" if not near[g.name] else "outside-learned-range")
-           for g in grasps if not inside[g.name]]
-    return PlaceSearch(None, tuple(why) or tuple((g.name, "outside-learned-range") for g in grasps))
+        why = [(g.name, "no-free-cell") for g in grasps]
+    else:
+        why = [(g.name, "no-edge" if not near[g.name] else "outside-learned-range")
+               for g in grasps if not inside[g.name]]
+        if not why and disjoint:
+            why = [(g.name, "no-common-cell") for g in grasps]
+    return PlaceSearch(best, tuple(why) or tuple((g.name, "outside-learned-range") for g in grasps))
 
 
 def merged_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], seed: int,
                  samples: int = 100) -> tuple["ARPlace", "Edge"] | None:
     """The best merged ARPlace of the grasps over their candidate edges, cells where the base
-    would touch an obstacle removed; None if there is none (`search_place` says why)."""
+    would touch an obstacle removed; None if no edge has every object within the learned range
+    (`search_place` says why a place promises nothing)."""
     return search_place(model, spec, grasps, seed, samples).best
 
 
@@ -246,7 +251,7 @@ class ARPlaceLocation:
     `model` is an `arplace.Model`; `samples` Monte Carlo samples per object. The random choices
     are seeded from the world's seed and the location, so a run is repeatable. A pick-up
     location ARPlace has no place for (an object outside the learned range or beyond the reach
-    of every table edge, no free cell) is `Unavailable`, with the reason per object, and left
+    of every table edge, no free cell, no cell common to all its grasps) is `Unavailable`, with the reason per object, and left
     to the next strategy; a place at a table whose height the model was not learned at carries
     a note that its probabilities are not calibrated.
     """
@@ -266,7 +271,7 @@ class ARPlaceLocation:
             return Resolution(pm.robot_pose(), 1.0, strategy="arplace")
         seed = zlib.crc32(str(location).encode()) ^ (pm.seed & 0xFFFFFFFF)
         found = search_place(self.model, pm.spec, grasps, seed, self.samples)
-        if found.best is None:
+        if found.unavailable or found.best is None:
             return Unavailable(unavailable_notes(found.unavailable))
         place, edge = found.best
         pose, p = place.best_pose()

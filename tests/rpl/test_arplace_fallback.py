@@ -52,7 +52,12 @@ def test_arplace_says_why_it_has_no_place():
     blocked = dataclasses.replace(spec, tables=spec.tables + (TableSpec("counter", 0.1, 0.0, 0.0, (0.9, 2.4)),))
     both = [cup("cup-1", 0.75, 0.2, 1.0708), cup("cup-2", 0.75, -0.2, 2.0708, "right")]
     none = search_place(model, blocked, both, seed=0)
-    assert none.best is None and none.unavailable == (("cup-1", "no-free-cell"), ("cup-2", "no-free-cell"))
+    assert none.best[0].probabilities.max() == 0.0
+    assert none.unavailable == (("cup-1", "no-free-cell"), ("cup-2", "no-free-cell"))
+    # Two mugs 2 m apart: each has a place, the two grasps have none in common.
+    apart = [cup("cup-1", 0.75, 1.0, 1.0708), cup("cup-2", 0.75, -1.0, 2.0708, "right")]
+    common = search_place(model, spec, apart, seed=0)
+    assert common.unavailable == (("cup-1", "no-common-cell"), ("cup-2", "no-common-cell"))
 
 
 class Says:
