@@ -1,6 +1,7 @@
 """Benchmark of the on-line ARPlace computation: one ARPlace of 100 samples, one boundary.
 
-Run as `python3 benchmarks/arplace.py [--model M] [--runs N]`; prints medians. Without --model it
+Run as `python3 benchmarks/arplace.py [--model M] [--runs N]`; prints medians (with a model that
+has a grasp tolerance, also the ARPlace with the grasp-time term). Without --model it
 learns a model from the synthetic acquisition (`arplace.acquisition.synthetic`, a few seconds).
 The baseline, measured in the same run, is the same ARPlace with the histogram counted by a point-in-polygon
 test of every cell centre against every boundary (matplotlib.path, the rasteriser's reference).
@@ -82,6 +83,20 @@ def main(argv: list[str] | None = None) -> int:
           f"{fast * 1e3:.2f} ms (scan-line) vs {slow * 1e3:.2f} ms (point-in-polygon baseline): "
           f"{slow / fast:.1f}x faster; largest difference {check:.1e}")
     print(f"one boundary reconstruction (regression -> PDM): median {boundary * 1e6:.1f} µs")
+    if args.arm in model.tolerances:
+        from arplace.online.tolerance import Perception
+
+        look = Perception(0.005, 0.005, 0.03, 0.05)  # the worlds' default noise
+
+        def grounded():
+            return model.arplace(OBJ_MEAN, OBJ_COV, ROB_COV, samples=100, seed=0, arm=args.arm,
+                                 perception=look)
+
+        with_look = median_time(grounded, args.runs)
+        print(f"ARPlace with the grasp-time term (the look's error): median {with_look * 1e3:.2f} ms "
+              f"({with_look / fast:.2f}x the ARPlace without it)")
+    else:
+        print("the model has no grasp tolerance: the grasp-time term is not measured")
     return 0
 
 

@@ -32,8 +32,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="object poses: Δx_obj x Δψ_obj values (default 4x4)")
     parser.add_argument("--grid", default="11x17", metavar="NxM",
                         help="base positions: Δx_rob x Δy_rob values (default 11x17)")
-    parser.add_argument("--dx-obj", type=span, default=(0.10, 0.40), metavar="FROM:TO",
-                        help="range of the objects' distance from the edge, m (default 0.1:0.4)")
+    parser.add_argument("--dx-obj", type=span, default=(0.10, 0.60), metavar="FROM:TO",
+                        help="range of the objects' distance from the edge, m (default 0.1:0.6)")
     parser.add_argument("--dpsi-obj", type=span, default=(-1.5, 1.5), metavar="FROM:TO",
                         help="range of the handle directions, rad (default -1.5:1.5)")
     parser.add_argument("--workers", type=positive, metavar="N",
@@ -69,6 +69,7 @@ def span(text: str) -> tuple[float, float]:
 def run(args: argparse.Namespace) -> int:
     """Acquire, learn, save, report."""
     from arplace.acquisition.acquire import AcquisitionError, acquire, load_dataset
+    from arplace.acquisition.cells import TrialConditions
     from arplace.acquisition.grid import TrialGrid, parse_size
     from arplace.learning.learn import learn
     from arplace.learning.tolerance import report_lines
@@ -88,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     datasets = [load_dataset(args.db, a.arm, config=report.config) for a in report.arms]
     command = "rpl learn " + shlex.join(sys.argv[2:] if sys.argv[1:2] == ["learn"] else [])
     try:
-        model = learn(*datasets, command=command.strip())
+        model = learn(*datasets, command=command.strip(), conditions=TrialConditions().learned())
     except ValueError as e:  # an object pose with no success region, ...
         raise RunFailed(f"learning failed: {e}") from None
     if args.tolerance_configs:
