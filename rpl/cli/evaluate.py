@@ -1,5 +1,6 @@
 """Run the paper's experiments (section 6) and the calibration test on this project's robot and model.
 
+  rpl evaluate pipeline      promised P against the outcome of whole projected fetches
   rpl evaluate robustness    ARPLACE against FIXED under growing uncertainty (figure 19)
   rpl evaluate accuracy      SVM accuracy against training-set size, with and without the
                              capability map (figure 18)
@@ -176,6 +177,24 @@ def run_least_commitment(args: argparse.Namespace, model: Model, choice: Executo
     return run(model, args.plan_file, args.seed, args.out, getattr(args, "model", None), command)
 
 
+def pipeline_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of `rpl evaluate pipeline`."""
+    parser.add_argument("--runs", type=positive,
+                        help="projected fetches (default 300), layouts and noise levels in turn")
+    if "--quick" not in parser._option_string_actions:  # `rpl evaluate` may share one --quick
+        parser.add_argument("--quick", action="store_true",
+                            help="a small run: two fetches per layout and noise level")
+
+
+def run_pipeline(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
+                 command: str) -> Result:
+    """Project sampled fetches and compare each place's promised P with the outcome."""
+    from rpl.evaluation.pipeline import QUICK_RUNS, run_pipeline as run
+
+    runs = args.runs or (QUICK_RUNS if getattr(args, "quick", False) else 300)
+    return run(model, runs, args.seed, choice, getattr(args, "model", None), command)
+
+
 @dataclass(frozen=True)
 class Experiment:
     """One `rpl evaluate` subcommand: its help, its options, and how it runs (to a `Result`)."""
@@ -187,6 +206,8 @@ class Experiment:
 
 
 EXPERIMENTS = {
+    "pipeline": Experiment("promised P against the outcome of whole projected fetches",
+                           pipeline_arguments, run_pipeline),
     "robustness": Experiment("ARPLACE against FIXED under growing uncertainty (figure 19)",
                              robustness_arguments, run_robustness),
     "accuracy": Experiment("SVM accuracy against training-set size (figure 18)",

@@ -1,0 +1,118 @@
+"""`rpl evaluate pipeline`: sampled situations, outcomes read from traces, fallbacks counted,
+the table's shape, and the same result for a seed whatever the number of workers."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from projection.specs import ObjectSpec, RobotSpec, TableSpec, WorldSpec
+from reasoning.trace import Trace
+from rpl.cli import main
+from rpl.evaluation import pipeline
+from rpl.evaluation.pipeline import (BINS, LAYOUTS, NOISE_LEVELS, PipelineResult, Situation, outcome_of,
+                                     project, run_pipeline, sample_situation, situations, summary)
+from rpl.evaluation.results import RunInfo
+from rpl.sexp import read
+
+
+def test_situations_depend_on_the_seed_and_their_index_only():
+    cases = situations(4, 2 * len(LAYOUTS) * len(NOISE_LEVELS))
+    assert cases[:5] == situations(4, 5)
+    assert cases[7] == sample_situation(4, 7) and cases[7] != sample_situation(5, 7)
+    assert [c.layout for c in cases[:3]] == list(LAYOUTS)
+    assert {c.level for c in cases} == set(NOISE_LEVELS)
+    for c in cases:
+        mug = c.spec.objects[0]
+        assert 2.0 <= math.hypot(mug.x - c.spec.robot.x, mug.y - c.spec.robot.y) <= 4.0
+        assert 0.72 <= c.spec.table(mug.table).height <= 0.85
+    assert any(c.spec.walls for c in cases) and any(not c.spec.walls for c in cases)
+
+
+def _trace(events: list[str], picked: bool) -> Trace:
+    """A fetch's trace: root, at-location (task 2) and its pick-up (task 3)."""
+    trace = Trace()
+    trace.add_task(1, None, read("((plan fetch-mug 1))"), read("(fetch-mug left)"), read("(x)"))
+    trace.add_task(2, 1, read("((at-location 1))"), read("(at-location ((a location (to pick-up))))"),
+                   read("(x)"))
+    trace.add_task(3, 2, read("((perform 1))"),
+                   read("(perform (an action (type pick-up) (object mug) (arm left)))"), read("(x)"))
+    for t in (1, 2, 3):
+        trace.set_status(t, "created", 0.0)
+        trace.set_status(t, "running", 0.0)
+    for k, e in enumerate(events):
+        trace.add_event(read(e), 1.0 + k)
+    for t in (3, 2, 1):
+        trace.set_status(t, "done" if picked else "failed", 9.0)
+        if not picked:
+            trace.set_error(t, read('(grasp-failed "pick-up mug: missed" missed)'))
+    return trace
+
+
+def test_the_last_resolution_of_the_pick_ups_location_counts():
+    case = sample_situation(0, 0)
+    o = outcome_of(case, _trace(["(location-resolved 2 (pose 0 0 0) 0.4 arplace)",
+                                 "(location-resolved 7 (pose 0 0 0) 0.1 arplace)",
+                                 "(location-resolved 2 (pose 1 0 0) 0.9 arplace)"], True))
+    assert (o.probability, o.strategy, o.resolutions, o.success, o.fallback) == (0.9, "arplace", 2, True, False)
+    o = outcome_of(case, _trace(["(location-resolved 2 (pose 1 0 0) 0.9 arplace)"], False))
+    assert not o.success and o.failure == "grasp-failed: missed"
+
+
+def test_both_forms_of_fallback_are_counted():
+    case = sample_situation(0, 0)
+    fixed = outcome_of(case, _trace(["(location-resolved 2 (pose 0 0 0) unknown fixed)"], False))
+    said = outcome_of(case, _trace(["(arplace-unavailable 2 mug out-of-range)",
+                                    "(location-resolved 2 (pose 0 0 0) 0.3 arplace)"], False))
+    fine = outcome_of(case, _trace(["(location-resolved 2 (pose 0 0 0) 0.8 arplace)"], True))
+    assert fixed.fallback and fixed.probability is None and fixed.fallback_why == "resolved by FIXED"
+    assert said.fallback and said.probability == 0.3 and said.fallback_why == "out-of-range"
+    head = summary([fixed, said, fine])
+    assert head["fallbacks"] == 2 and head["fallback_share"] == pytest.approx(2 / 3)
+    assert head["with_p"] == 2 and head["mean_p"] == pytest.approx(0.55) and head["observed"] == 0.5
+
+
+def test_a_mug_far_from_every_edge_is_a_counted_fallback():
+    table = TableSpec("table", 0.0, 0.0, 0.0, (1.8, 1.8), 0.75)
+    spec = WorldSpec("far-mug", (table,), (ObjectSpec("mug", "table", 0.0, 0.0, 0.3),),
+                     RobotSpec(-2.5, 0.0, 0.0), NOISE_LEVELS["low"])
+    case = Situation(0, "table", "low", spec, "right", 1, "anywhere")
+    outcome = project(case)
+    assert outcome.fallback and outcome.failure != "" and not outcome.failure.startswith("error")
+    result = PipelineResult([outcome], RunInfo("", {}, 0, "this process"))
+    assert result.summary()["fallbacks"] == 1 and "Fallbacks: 1 (100.0 %)" in result.table()
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    from arplace.online.modelfile import load_model
+
+    return run_pipeline(load_model(None), runs=3, seed=11, choice=None)
+
+
+def test_a_tiny_run_has_the_tables_shape(tiny, tmp_path):
+    data = tiny.as_dict()
+    assert data["experiment"] == "pipeline" and data["physical_trials"] == 3 and len(data["outcomes"]) == 3
+    assert {"runs", "with_p", "fallbacks", "fallback_share", "criteria"} <= set(data["summary"])
+    assert [g["name"] for g in data["by_layout"]] == list(LAYOUTS)
+    for b in data["bins"]:
+        assert {"bin", "count", "mean_predicted", "observed", "ci_low", "ci_high"} <= set(b)
+        assert b["low"] in BINS and b["ci_low"] <= b["observed"] <= b["ci_high"]
+    assert sum(b["count"] for b in data["bins"]) == data["summary"]["with_p"]
+    table = tiny.table()
+    assert "Per noise level:" in table and "Fallbacks:" in table and "Done when:" in table
+    written = pipeline.plot(tiny, tmp_path / "p.png")
+    assert written is None and (tmp_path / "p.png").stat().st_size > 1000
+
+
+def test_the_same_seed_gives_the_same_runs_on_two_workers(tiny, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["evaluate", "pipeline", "--runs", "3", "--seed", "11", "--workers", "2",
+                 "--out", str(out), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["outcomes"] == json.loads(json.dumps(tiny.as_dict()["outcomes"]))
+    assert data["command"] == "rpl evaluate pipeline --workers 2 --seed 11 --out " + str(out) + " --runs 3"
+    assert {"pipeline.png", "pipeline.md", "pipeline.json", "pipeline-fragment.md"} <= {
+        p.name for p in out.iterdir()}
