@@ -236,9 +236,11 @@ def start_pose(rng: np.random.Generator, mug: ObjectSpec, obstacles: Sequence[Ta
 class Outcome:
     """What one projected fetch promised and delivered.
 
-    `probability` is the P of the place the robot went to (None: FIXED, or no place resolved);
+    `place` is the base pose the robot went to (the last resolved; `beyond_walls`: outside the
+    room its walls enclose), `probability` its P (None: FIXED, or no place resolved);
     `fallback` says the run fell back (`fallback_why`: FIXED's resolution, or the reason of an
-    `arplace-unavailable` event); `failure` is why the pick-up did not succeed ("" if it did).
+    `arplace-unavailable` event); `attempted` that the pick-up began (the robot got to its place
+    and saw the mug), `failure` why the fetch did not succeed ("" if it did).
     """
 
     index: int
@@ -248,14 +250,17 @@ class Outcome:
     mode: str
     height: float
     start_distance: float
-    strategy: str | None
-    probability: float | None
-    resolutions: int
-    fallback: bool
-    fallback_why: str
-    success: bool
-    failure: str
-    duration: float
+    strategy: str | None = None
+    place: tuple[float, float, float] | None = None
+    beyond_walls: bool = False
+    probability: float | None = None
+    resolutions: int = 0
+    fallback: bool = False
+    fallback_why: str = ""
+    attempted: bool = False
+    success: bool = False
+    failure: str = ""
+    duration: float = 0.0
 
     @property
     def calibrated(self) -> bool:
@@ -282,40 +287,48 @@ def project(situation: Situation, model_path: str | None = None) -> Outcome:
                       meta={"strategy": "arplace", "experiment": EXPERIMENT}) as run:
             return outcome_of(situation, run.trace)
     except Exception as e:  # noqa: BLE001 - one broken projection must not end 300 others
-        return _outcome(situation, None, None, 0, (False, ""), (False, f"error: {type(e).__name__}: {e}"),
-                        0.0)
+        return Outcome(**_described(situation), failure=f"error: {type(e).__name__}: {e}")
 
 
 def outcome_of(situation: Situation, trace: "Trace") -> Outcome:
     """The outcome of a fetch from its trace."""
-    at = [t for t in trace.tasks.values() if _head(t.goal) == "at-location"]
-    at_ids = {t.id for t in at}
+    at_ids = {t.id for t in trace.tasks.values() if _head(t.goal) == "at-location"}
     resolved = [e.term for e in trace.events
                 if _head(e.term) == "location-resolved" and e.term[1] in at_ids]
-    strategy = probability = None
+    found: dict = {"resolutions": len(resolved)}
     if resolved:
-        _, _, _, p, how = resolved[-1]
-        strategy = how.name if isinstance(how, Symbol) else to_text(how)
-        probability = float(p) if isinstance(p, (int, float)) and not isinstance(p, bool) else None
+        _, _, pose, p, how = resolved[-1]
+        place = tuple(round(float(v), 4) for v in pose[1:4])
+        found.update(strategy=how.name if isinstance(how, Symbol) else to_text(how), place=place,
+                     beyond_walls=beyond_walls(situation.spec, place),
+                     probability=float(p) if isinstance(p, (int, float)) and not isinstance(p, bool) else None)
     unavailable = [e.term for e in trace.events if _head(e.term) == "arplace-unavailable"]
-    why = ""
     if unavailable:
-        why = "; ".join(to_text(t[3]) if len(t) > 3 else "no reason" for t in unavailable)
-    elif strategy == "fixed":
-        why = "resolved by FIXED"
+        found["fallback_why"] = "; ".join(to_text(t[3]) if len(t) > 3 else "no reason" for t in unavailable)
+    elif found.get("strategy") == "fixed":
+        found["fallback_why"] = "resolved by FIXED"
     pick = [t for t in trace.tasks.values() if _is_pick_up(t.goal)]
     success = bool(pick) and pick[-1].statuses[-1][0] == "done"
-    failure = "" if success else failure_of(trace)
-    return _outcome(situation, strategy, probability, len(resolved), (bool(why), why),
-                    (success, failure), trace.end_time or 0.0)
+    return Outcome(**_described(situation), **found, fallback=bool(found.get("fallback_why")),
+                   attempted=bool(pick), success=success, failure="" if success else failure_of(trace),
+                   duration=round(trace.end_time or 0.0, 3))
 
 
-def _outcome(s: Situation, strategy, probability, resolutions, fallback, result, duration) -> Outcome:
+def _described(s: Situation) -> dict:
+    """The fields of an outcome that describe its situation."""
     mug = s.spec.objects[0]
-    distance = math.hypot(mug.x - s.spec.robot.x, mug.y - s.spec.robot.y)
-    return Outcome(s.index, s.layout, s.level, s.arm, s.mode, s.spec.table(mug.table).height,
-                   round(distance, 3), strategy, probability, resolutions, fallback[0], fallback[1],
-                   result[0], result[1], round(duration, 3))
+    return {"index": s.index, "layout": s.layout, "level": s.level, "arm": s.arm, "mode": s.mode,
+            "height": s.spec.table(mug.table).height,
+            "start_distance": round(math.hypot(mug.x - s.spec.robot.x, mug.y - s.spec.robot.y), 3)}
+
+
+def beyond_walls(spec: WorldSpec, place: Sequence[float]) -> bool:
+    """True if a world has walls and the place lies outside the box they span."""
+    if not spec.walls:
+        return False
+    xs = [v for w in spec.walls for v in (w.x0, w.x1)]
+    ys = [v for w in spec.walls for v in (w.y0, w.y1)]
+    return not (min(xs) < place[0] < max(xs) and min(ys) < place[1] < max(ys))
 
 
 def failure_of(trace: "Trace") -> str:
@@ -429,13 +442,19 @@ def summary(outcomes: Sequence[Outcome]) -> dict:
            "unresolved": sum(o.strategy is None and not o.failure.startswith("error") for o in outcomes),
            "errors": sum(o.failure.startswith("error") for o in outcomes),
            "success_all": float(np.mean([o.success for o in outcomes])) if n else math.nan,
-           "failures": dict(Counter(o.failure for o in outcomes if not o.success).most_common())}
+           "failures": dict(Counter(o.failure for o in outcomes if not o.success).most_common()),
+           "beyond_walls": dict(Counter(o.strategy for o in outcomes if o.beyond_walls))}
     if rated:
         p = [o.probability for o in rated]
         y = [o.success for o in rated]
         base = float(np.mean(y))
         out.update(mean_p=float(np.mean(p)), observed=base, brier=stats.brier(p, y),
                    brier_base_rate=base * (1 - base))
+    tried = [o for o in rated if o.attempted]
+    out["attempted"] = len(tried)
+    if tried:
+        out.update(attempted_mean_p=float(np.mean([o.probability for o in tried])),
+                   attempted_observed=float(np.mean([o.success for o in tried])))
     return out
 
 
@@ -542,6 +561,13 @@ class PipelineResult:
                         if h["fallback_reasons"] else "") + ".")
         if h["unresolved"] or h["errors"]:
             lines.append(f"No place resolved: {h['unresolved']}; projections that raised: {h['errors']}.")
+        if "attempted_mean_p" in h:
+            lines.append(f"Of the runs with a P, {h['attempted']} got to their place and began the "
+                         f"pick-up: mean P {h['attempted_mean_p']:.3f} against observed "
+                         f"{h['attempted_observed']:.3f}.")
+        if h["beyond_walls"]:
+            lines.append("Places beyond the room's walls (unreachable): "
+                         + ", ".join(f"{how} {k}" for how, k in h["beyond_walls"].items()) + ".")
         if h["failures"]:
             lines.append("Failures: " + ", ".join(f"{why} {k}" for why, k in h["failures"].items()) + ".")
         c = h["criteria"]

@@ -57,6 +57,7 @@ def test_the_last_resolution_of_the_pick_ups_location_counts():
                                  "(location-resolved 7 (pose 0 0 0) 0.1 arplace)",
                                  "(location-resolved 2 (pose 1 0 0) 0.9 arplace)"], True))
     assert (o.probability, o.strategy, o.resolutions, o.success, o.fallback) == (0.9, "arplace", 2, True, False)
+    assert o.place == (1.0, 0.0, 0.0) and o.attempted and not o.beyond_walls
     o = outcome_of(case, _trace(["(location-resolved 2 (pose 1 0 0) 0.9 arplace)"], False))
     assert not o.success and o.failure == "grasp-failed: missed"
 
