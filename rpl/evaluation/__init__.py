@@ -4,6 +4,8 @@ test, on the projection; what `rpl evaluate` runs.
 Every experiment returns a `results.Result` (name, run info, rows, table, report section,
 pictures, JSON form):
 
+- `pipeline`: the whole pipeline's calibration: sampled fetches projected with ARPlace, the
+  promised P of each place the robot went to against the outcome, and the fallbacks.
 - `robustness`: ARPLACE against FIXED under growing uncertainty (section 6.2, figure 19), with
   χ² tests.
 - `accuracy_curve`: SVM accuracy against training-set size, with and without the capability map

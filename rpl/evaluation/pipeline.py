@@ -1,8 +1,9 @@
 """The whole-pipeline calibration: does a place that ARPlace promised with P succeed about P of
 the time in the full projection?
 
-Situations are sampled: a world of one of LAYOUTS (a free-standing table, a deep counter against
-a wall with the mug often towards its far edge, a table in a walled room close to one wall), a
+Situations are sampled: a world of one of LAYOUTS (a free-standing table; a walled kitchen whose
+deep counter has its back to a wall, the mug often towards that far edge; a table in a walled
+room close to one wall), a
 table height of 0.72-0.85 m, the mug anywhere on the table, near an edge or near a corner with
 its handle turned at random, the robot 2-4 m away, and one of NOISE_LEVELS. In each, the fetch
 plan PLAN is projected with ARPlace: perceive the mug from afar, go to the pick-up place (resolved
@@ -14,7 +15,9 @@ rate's, the mean P against the observed success, per noise level and per layout.
 A run falls back when its place was resolved by FIXED although the strategy was ARPlace, or its
 trace has an `(arplace-unavailable TASK OBJECT REASON)` event; fallbacks are counted, and those
 without a P stay out of the table. Runs where no place was resolved at all (an empty ARPlace,
-a mug not seen) and runs that raised are counted apart.
+a mug not seen) and runs that raised are counted apart. To tell the causes apart, the summary
+also gives the mean P and observed success of the runs that began the pick-up (got to their
+place and saw the mug), and counts the places that lie beyond the room's walls.
 
 Each situation comes from its own generator, a function of the experiment's seed and the
 situation's index (`physical_trials.trial_rng`), and is projected on a worker process: the same
@@ -581,8 +584,8 @@ class PipelineResult:
         """The report section."""
         levels = "; ".join(f"{name}: {_noise_text(spec)}" for name, spec in NOISE_LEVELS.items())
         lines = ["## The whole pipeline: does a promised P come true?", "",
-                 "Sampled situations (a free-standing table, a deep counter against a wall, a table "
-                 "in a walled room; tables 0.72-0.85 m high; the mug anywhere, near an edge or a "
+                 "Sampled situations (a free-standing table, a deep counter with its back to a "
+                 "kitchen's wall, a table in a walled room; tables 0.72-0.85 m high; the mug anywhere, near an edge or a "
                  "corner, its handle turned at random; the robot 2-4 m away) at four noise levels "
                  f"({levels}). In each, the fetch plan is projected with ARPlace: perceive the mug, "
                  "go to the pick-up place (resolved again from a closer look), pick it up. The P of "
