@@ -148,10 +148,10 @@ def sample_situation(seed: int, index: int) -> Situation:
     return Situation(index, layout, level, spec, arm, int(rng.integers(2**31)), mode)
 
 
-def mug_on(rng: np.random.Generator, table: TableSpec, mode: str | None = None) -> tuple[str, ObjectSpec]:
-    """A mug on a rectangular table, anywhere, near an edge or near a corner (`mode`, default
-    drawn), its handle turned at random."""
-    mode = mode or str(rng.choice(["anywhere", "edge", "corner"]))
+def mug_on(rng: np.random.Generator, table: TableSpec) -> tuple[str, ObjectSpec]:
+    """A mug on a rectangular table, anywhere, near an edge or near a corner (which one: the
+    first of the pair), its handle turned at random."""
+    mode = str(rng.choice(["anywhere", "edge", "corner"]))
     hx, hy = table.size[0] / 2 - EDGE_MARGIN, table.size[1] / 2 - EDGE_MARGIN
     near = lambda h: h - rng.uniform(0.0, NEAR - EDGE_MARGIN)  # noqa: E731
     u, v = rng.uniform(-hx, hx), rng.uniform(-hy, hy)
