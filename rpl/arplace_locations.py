@@ -217,6 +217,35 @@ def height_notes(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp],
     return tuple(Note(UNCALIBRATED, g.name, "table-height", text) for g in grasps)
 
 
+LOOK_DISTANCE = 1.2
+"""The camera distance (m) of a close-range look that `look_notes` checks the model's grasp
+tolerance against (a stand in front of the table sees its mug from about 0.7 to 1.2 m)."""
+
+
+def look_notes(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp]) -> tuple[Note, ...]:
+    """Notes for the grasps whose arm's grasp tolerance does not cover the world's perception
+    noise (no tolerance at all, or a look that errs more than its trials ever did)."""
+    look = perception_of(spec)
+    if look.exact:
+        return ()
+    out = []
+    for g in grasps:
+        tolerance = model.tolerances.get(g.arm)
+        if tolerance is None:
+            text = (f"ARPlace's probabilities for {g.name} leave out the error of the look before "
+                    f"the grasp: the model has no grasp tolerance for the {g.arm} arm")
+        elif tolerance.extrapolates(look, LOOK_DISTANCE):
+            pos, yaw = look.std(LOOK_DISTANCE)
+            text = (f"ARPlace's probabilities for {g.name} are not calibrated for this world's "
+                    f"perception noise: a look errs up to {pos:.3f} m, {yaw:.2f} rad, the {g.arm} "
+                    f"arm's grasp tolerance was learned up to {tolerance.trained[0]:.3f} m, "
+                    f"{tolerance.trained[1]:.2f} rad")
+        else:
+            continue
+        out.append(Note(UNCALIBRATED, g.name, "perception-noise", text))
+    return tuple(out)
+
+
 def perception_of(spec: "WorldSpec") -> "Perception":
     """The noise of the look a pick-up takes at its stand, from the world's noise model."""
     from arplace.online.tolerance import Perception
@@ -286,8 +315,9 @@ class ARPlaceLocation:
             return Unavailable(unavailable_notes(found.unavailable))
         place, edge = found.best
         pose, p = place.best_pose()
+        notes = height_notes(self.model, pm.spec, grasps, edge) + look_notes(self.model, pm.spec, grasps)
         return Resolution(tuple(float(v) for v in pose), p, strategy="arplace",  # type: ignore[arg-type]
-                          notes=height_notes(self.model, pm.spec, grasps, edge))
+                          notes=notes)
 
 
 def default_strategy(model_path: str | None = None) -> ARPlaceLocation:
