@@ -88,14 +88,33 @@ def test_rpl_query_as_a_process(tmp_path):
     assert json.loads(proc.stdout) == [{"?x": "()", "?y": "(1)"}, {"?x": "(1)", "?y": "()"}]
 
 
+def busy_for(pid: int, cpu_seconds: float, timeout: float = 60.0) -> None:
+    """Wait until process `pid` has used `cpu_seconds` of CPU (a wall-clock sleep is too short on
+    a loaded machine: the signal then lands while the command is still starting)."""
+    import os
+    import time
+
+    stat = f"/proc/{pid}/stat"
+    if not os.path.exists(stat):
+        time.sleep(cpu_seconds + 1.0)
+        return
+    tick = os.sysconf("SC_CLK_TCK")
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        with open(stat) as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        if (int(fields[11]) + int(fields[12])) / tick >= cpu_seconds:
+            return
+        time.sleep(0.05)
+
+
 def test_ctrl_c_stops_a_runaway_query_with_one_line(tmp_path):
     import signal
-    import time
     rules = tmp_path / "loop.rpl"
     rules.write_text("(<- (loop) (loop))\n")
     proc = subprocess.Popen([sys.executable, "-m", "rpl", "query", "-f", str(rules), "(loop)"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(1.5)
+    busy_for(proc.pid, 1.5)  # well into the search, however loaded the machine is
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=30)
     assert proc.returncode == 130
