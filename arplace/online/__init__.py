@@ -8,6 +8,7 @@
 - `pdm`, `regression`: the Point Distribution Model and the quadratic regression a model is
   made of; `arplace.learning` calls their `fit` (the regression's imports scikit-learn then).
 - `learning_report`: what learning found, kept in the model file.
+- `conditions`: the situations a model was learned in (robot, trial noise, table heights).
 - `modelfile`: the model file format (`save_model`, `load_model`) and `shared_model`, the one
   cache of loaded models.
 - `validate`: argument checks of the on-line functions.
