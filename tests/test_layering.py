@@ -12,7 +12,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("rpl", "reasoning", "projection", "arplace", "rules")
 LAYERS = ("rpl.sexp", "reasoning", "projection", "arplace", "rpl", "rules", "rpl.evaluation",
-          "rpl.cli")
+          "rpl.view", "rpl.cli")
 """From the bottom up: a module may import its own layer and the layers below it."""
 
 

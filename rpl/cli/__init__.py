@@ -25,6 +25,7 @@ COMMANDS = {
     "place": "compute the ARPlace of an object pose belief: where to stand to grasp it",
     "evaluate": "run the paper's experiments: robustness, accuracy, calibration",
     "repl": "the interactive reasoning REPL: load, project and query plans",
+    "view": "make a self-contained web page of a trace: task tree, timeline, map, ARPlaces",
 }
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130

@@ -17,7 +17,7 @@ import json
 from typing import TYPE_CHECKING
 
 from rpl.cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, say
-from rpl.cli.arguments import check_outputs, seed
+from rpl.cli.arguments import check_outputs, positive, seed
 from rpl.sexp import InputError, ReadError
 
 if TYPE_CHECKING:
@@ -42,6 +42,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", metavar="M.npz", help="ARPlace model file (default: the shipped model)")
     parser.add_argument("--trace-out", metavar="T.jsonl", help="write the execution trace here")
     parser.add_argument("--snapshot", metavar="P.png", help="write a PNG picture of the final scene here")
+    parser.add_argument("--html", metavar="RUN.html", help="write a web page of the run here (as rpl view makes)")
+    parser.add_argument("--video", metavar="RUN.mp4", help="write a video of the run here (.mp4 or .gif), "
+                                                           "seen from behind the robot")
+    parser.add_argument("--video-fps", type=positive, default=4, metavar="N",
+                        help="video frames per simulated second (default 4)")
 
 
 def plan_arguments(texts: list[str]) -> list:
@@ -68,26 +73,48 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"plan '{plan.name.name}' takes {len(plan.params)} argument(s) "
                          f"(give each with --arg), given {len(plan_args)}")
     check_outputs([args.plan_file, path, args.model],
-                  {"--trace-out": args.trace_out, "--snapshot": args.snapshot}, {"--snapshot": ".png"})
+                  {"--trace-out": args.trace_out, "--snapshot": args.snapshot, "--html": args.html,
+                   "--video": args.video}, {"--snapshot": ".png", "--html": ".html"})
     try:
         resolvers = location_strategy(args.strategy, args.model)
     except ValueError as e:  # a model file that does not load
         raise InputError(str(e)) from None
     meta = {"plan_file": args.plan_file, "world_file": path, "overrides": list(args.overrides),
             "strategy": args.strategy}
-    with run_plan(program, spec, args.seed, plan.name.name, meta, args=plan_args,
-                  resolvers=resolvers) as done:
-        if args.trace_out:
-            done.trace.save(args.trace_out)
-        if args.snapshot:
-            from projection.render import save_snapshot
+    recording = video_recording(args, spec)
+    try:
+        with run_plan(program, spec, args.seed, plan.name.name, meta, args=plan_args,
+                      resolvers=resolvers, world=recording and recording.world) as done:
+            if args.trace_out:
+                done.trace.save(args.trace_out)
+            if args.snapshot:
+                from projection.render import save_snapshot
 
-            save_snapshot(done.world, args.snapshot)
-    report = summary(done, args)
+                save_snapshot(done.world, args.snapshot)
+        video = recording.write() if recording else None
+    finally:
+        if recording:
+            recording.close()
+    if args.html:
+        from rpl.cli.view import page_model
+        from rpl.view.page import run_page, write_page
+
+        write_page(args.html, run_page(done.trace, spec, page_model(args.model), args.plan_file))
+    report = {**summary(done, args), "html": args.html, "video": video}
     say(json.dumps(report, indent=2) if args.json else human(report, done.result.why_failed()))
     if done.result.error is not None:
         return EXIT_BAD_INPUT
     return EXIT_OK if report["success"] else EXIT_FAILED
+
+
+def video_recording(args: argparse.Namespace, spec):
+    """The recording of the run's video if --video asks for one (its world runs the plan), else None."""
+    if not args.video:
+        return None
+    from rpl.view.video import VideoRecording, video_format
+
+    video_format(args.video)
+    return VideoRecording(spec, args.seed, args.video, fps=args.video_fps)
 
 
 def summary(run: "Run", args: argparse.Namespace) -> dict:
@@ -147,6 +174,11 @@ def human(report: dict, why_failed: str = "") -> str:
         lines.append(line)
     if report["trace"]:
         lines.append(f"trace: {report['trace']}")
+    if report.get("html"):
+        lines.append(f"page: {report['html']}")
+    if report.get("video"):
+        v = report["video"]
+        lines.append(f"video: {v['path']} ({v['frames']} frames, {v['bytes'] / 1e6:.1f} MB)")
     return "\n".join(lines)
 
 

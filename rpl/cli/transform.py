@@ -42,6 +42,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--iterations", type=positive, default=5, metavar="N",
                         help="at most N rounds of projecting and repairing (default 5)")
     parser.add_argument("-o", "--out", metavar="OUT.rpl", help="where to write the transformed plan")
+    parser.add_argument("--html", metavar="REPORT.html", help="write a web page of the transformation here: "
+                                                              "Plan A and Plan B side by side")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -57,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
                                         loaded.world_file, loaded.spec)
     rule_set = load_rules(args.rules, library=not args.no_library, extra=[forms])
     out = args.out or os.path.splitext(os.path.basename(args.plan_file))[0] + "-transformed.rpl"
-    check_outputs([args.plan_file, path, args.model, *args.rules], {"-o": out}, {"-o": ".rpl"})
+    check_outputs([args.plan_file, path, args.model, *args.rules], {"-o": out, "--html": args.html},
+                  {"-o": ".rpl", "--html": ".html"})
     seeds = range(args.seed, args.seed + args.seeds)
     try:
         with WorldRunner(program, spec, plan.name.name, args.strategy, args.model, args.threshold) as runner:
@@ -72,7 +75,16 @@ def run(args: argparse.Namespace) -> int:
     write_atomically(out, after_text)
     changes = diff(before_text, after_text, args.plan_file, out)
     report = summary(result, out, changes)
-    say(json.dumps(report, indent=2) if args.json else human(result, report, args))
+    explanation = human(result, report, args)
+    if args.html:
+        from rpl.cli.view import page_model
+        from rpl.view.page import transform_page, write_page
+
+        told = explanation.replace(changes.rstrip("\n"), "(the diff is below)") if changes else explanation
+        write_page(args.html, transform_page(result, spec, page_model(args.model),
+                                             f"rpl transform {args.plan_file}", told, changes))
+        report["html"] = args.html
+    say(json.dumps(report, indent=2) if args.json else explanation)
     return EXIT_OK
 
 
