@@ -170,8 +170,8 @@ def _bars(status: str, colour: str, rows: list[TaskRow], end: float) -> dict:
 
 def _segments(status: str, colour: str, rows: list[TaskRow]) -> dict:
     """The tasks of one status as thick line segments, one SVG path for all (for many tasks);
-    each segment has a point at its start, middle and end to choose it by (its tooltip is at
-    the middle)."""
+    each segment has a point at its start, middle and end to choose it by (its tooltip, at the
+    middle, gives its id and times: its goal is the row's label)."""
     x: list = []
     y: list = []
     ids: list = []
@@ -180,7 +180,7 @@ def _segments(status: str, colour: str, rows: list[TaskRow]) -> dict:
         x += [r.start, (r.start + r.end) / 2, r.end, None]
         y += [r.row] * 3 + [None]
         ids += [r.id] * 3 + [None]
-        text += ["", _hover(r), "", None]
+        text += ["", f"{r.id}: {r.start:.2f}-{r.end:.2f} s", "", None]
     return {"type": "scatter", "mode": "lines", "name": status, "x": x, "y": y, "customdata": ids,
             "line": {"color": colour, "width": 9}, "hovertext": text, "hoverinfo": "text"}
 

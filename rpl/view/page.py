@@ -25,7 +25,7 @@ if TYPE_CHECKING:
     from projection.specs import WorldSpec
     from rules.planner import Result
 
-MAX_TREE_TASKS = 5000
+MAX_TREE_TASKS = 2000
 """Tasks shown at most in a page's tree and timeline (the page says so when it shows fewer)."""
 
 
@@ -95,10 +95,11 @@ def tree_html(rows: list[TaskRow]):
             out.append("</ul></li>")
             depth -= 1
         has_children = k + 1 < len(rows) and rows[k + 1].depth > r.depth
-        fold = '<button class="fold" title="fold or unfold">▾</button>' if has_children else '<span class="leaf"></span>'
+        fold = '<button class="fold">▾</button>' if has_children else '<span class="leaf"></span>'
         out.append(f'<li class="task status-{escape(r.status)}" data-task-id="{r.id}"><div class="task-row">{fold}'
                    f'<span class="badge">{escape(r.status)}</span>'
-                   f'<span class="label" title="{escape(r.goal)}">{escape(r.label)}</span>'
+                   + (f'<span class="label" title="{escape(r.goal)}">' if r.label != r.goal else '<span class="label">')
+                   + f'{escape(r.label)}</span>'
                    f'<span class="dur">{r.duration:.1f} s</span>'
                    + (f'<span class="src">{escape(r.source)}</span>' if r.source else "")
                    + '<button class="code" title="show the code this task ran">code</button></div>'
@@ -150,8 +151,11 @@ def transform_page(result: "Result", spec: "WorldSpec", model: "Model | None", t
         found = merged_map(before, spec, model, evaluation.objects, evaluation.arms) if model else None
         if found is not None:
             merged.append({"caption": evaluation.describe(), "figure": place_figure(found, the_scene)})
+    facts = [("seeds", ", ".join(map(str, result.before.seeds))), ("before", result.before.summary()),
+             ("after", result.after.summary()), ("rules kept", str(len(result.applied))),
+             ("planner", f"{result.wall_time:.1f} s wall")]
     return _render("transform.html.j2", title=title, views=views, steps=steps, explanation=explanation,
-                   diff=diff, merged=merged)
+                   diff=diff, merged=merged, facts=facts)
 
 
 def _render(template: str, **context) -> str:

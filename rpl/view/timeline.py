@@ -48,8 +48,7 @@ class TaskRow:
 
     def as_json(self) -> dict:
         """The fields the page's glue needs."""
-        return {"id": self.id, "row": self.row, "start": self.start, "end": self.end,
-                "status": self.status, "label": self.label}
+        return {"id": self.id, "row": self.row, "start": self.start, "end": self.end}
 
 
 @dataclass(frozen=True)
