@@ -31,7 +31,7 @@ def _axis_equal(layout: dict) -> dict:
     return layout
 
 
-def map_figure(scene: Scene, places: list[PlaceMap], marks: list[EventMark]) -> dict:
+def map_figure(scene: Scene, places: list[PlaceMap]) -> dict:
     """The top-down map: tables, walls, objects true and believed (ellipses), the robot's true and
     believed path, its stands, the places (shown when chosen), and the two highlight traces."""
     data: list[dict] = []

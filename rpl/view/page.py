@@ -36,7 +36,6 @@ class RunView:
     key: str
     title: str
     facts: list[tuple[str, str]]
-    rows: list[TaskRow]
     tree: str
     """The task tree as HTML (nested lists, each task's item with `data-task-id`)."""
     data: dict[str, Any]
@@ -51,36 +50,44 @@ def run_view(trace: Trace, spec: "WorldSpec | None", model: "Model | None", key:
     the ARPlace heat maps, out, with a note); `trace_file` is the file it was loaded from."""
     all_rows = task_rows(trace, trace_file)
     rows = all_rows[:MAX_TREE_TASKS]
+    end = trace.end_time if trace.end_time is not None else max(trace.last_time, 0.0)
+    shown = {r.id for r in rows}
+    marks = [m for m in event_marks(trace, all_rows) if m.task in shown]
+    the_scene = scene(trace, spec)
+    found = places(trace, spec, model)
+    data = {"tasks": {r.id: r.as_json() for r in rows}, "code": {r.id: r.code for r in rows},
+            "events": [m.as_json() for m in marks],
+            "robot": {"t": the_scene.robot.t, "x": the_scene.robot.x, "y": the_scene.robot.y},
+            "places": sorted(p.task for p in found.maps)}
+    figures = {"map": map_figure(the_scene, found.maps),
+               "timeline": timeline_figure(rows, marks, end),
+               "places": {str(p.task): place_figure(p, the_scene) for p in found.maps}}
+    captions = [(str(p.task), place_caption(p)) for p in found.maps]
+    notes = view_notes(trace, spec, len(all_rows), len(rows)) + [f"no ARPlace for {why}" for why in found.skipped]
+    return RunView(key, title, run_facts(trace, all_rows, end), tree_html(rows), data, figures, captions, notes)
+
+
+def view_notes(trace: Trace, spec: "WorldSpec | None", tasks: int, shown: int) -> list[str]:
+    """What a page says about what it leaves out."""
     notes = []
-    if len(all_rows) > len(rows):
-        notes.append(f"thinned: the trace has {len(all_rows):,} tasks; the tree and the timeline show the "
-                     f"first {len(rows):,} in tree order (the map shows the whole run)")
+    if shown < tasks:
+        notes.append(f"thinned: the trace has {tasks:,} tasks; the tree and the timeline show the "
+                     f"first {shown:,} in tree order (the map shows the whole run)")
     if trace.end_time is None:
         notes.append("the trace has no end record: the run may have been cut short")
     if spec is None:
         notes.append("the trace's world file could not be read: the map has no tables or walls, "
                      "and no ARPlace is computed")
-    end = trace.end_time if trace.end_time is not None else max(trace.last_time, 0.0)
-    marks = event_marks(trace, all_rows)
-    shown = {r.id for r in rows}
-    marks_shown = [m for m in marks if m.task in shown]
-    the_scene = scene(trace, spec)
-    found = places(trace, spec, model)
-    notes += [f"no ARPlace for {why}" for why in found.skipped]
-    place_of = {p.task: p for p in found.maps}
+    return notes
+
+
+def run_facts(trace: Trace, rows: list[TaskRow], end: float) -> list[tuple[str, str]]:
+    """The header line of a run: its meta (seed, world, plan file...), duration, task counts."""
     facts = [(k, str(v)) for k, v in trace.meta.items() if isinstance(v, (str, int, float)) and k != "overrides"]
-    statuses = {s: sum(r.status == s for r in all_rows) for s in STATUSES_SHOWN}
-    facts += [("duration", f"{end:.1f} s simulated"), ("tasks", ", ".join(f"{n} {s}" for s, n in statuses.items() if n)),
-              ("events", str(len(trace.events)))]
-    data = {"tasks": {r.id: r.as_json() for r in rows}, "code": {r.id: r.code for r in rows},
-            "events": [m.as_json() for m in marks_shown],
-            "robot": {"t": the_scene.robot.t, "x": the_scene.robot.x, "y": the_scene.robot.y},
-            "places": sorted(place_of)}
-    figures = {"map": map_figure(the_scene, found.maps, marks_shown),
-               "timeline": timeline_figure(rows, marks_shown, end),
-               "places": {str(p.task): place_figure(p, the_scene) for p in found.maps}}
-    captions = [(str(p.task), place_caption(p)) for p in found.maps]
-    return RunView(key, title, facts, rows, tree_html(rows), data, figures, captions, notes)
+    statuses = {s: sum(r.status == s for r in rows) for s in STATUSES_SHOWN}
+    return facts + [("duration", f"{end:.1f} s simulated"),
+                    ("tasks", ", ".join(f"{n} {s}" for s, n in statuses.items() if n)),
+                    ("events", str(len(trace.events)))]
 
 
 def tree_html(rows: list[TaskRow]):

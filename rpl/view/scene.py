@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from reasoning.trace import Trace
-from rpl.sexp import List, Symbol
+from rpl.sexp import List, Symbol, to_text
 
 if TYPE_CHECKING:
     from projection.specs import TableSpec, WorldSpec
@@ -160,6 +160,4 @@ def _number(term) -> float | None:
 
 def to_name(term) -> str:
     """A symbol's name, else the term's text."""
-    from rpl.sexp import to_text
-
     return term.name if isinstance(term, Symbol) else to_text(term)

@@ -12,6 +12,8 @@ Frames are taken only by a recording's world: the recording wraps that world's c
 whenever simulated time passes a frame time the scene is drawn. Drawing reads the simulation's
 poses and joint angles and writes nothing into it (a visual copy of the scene, in a client of
 its own, is posed and drawn), so the run and its trace are the same as without a video.
+MP4 frames go to the encoder as they are taken, into a temporary file beside the video (memory
+stays flat however long the run); GIF frames are kept until `write` (GIFs are for short runs).
 """
 
 from __future__ import annotations
@@ -59,8 +61,10 @@ class VideoRecording:
         self.path, self.format, self.fps, self.size = path, video_format(path), fps, size
         self.world: "World" = World(spec, seed)
         self.camera = ChaseCamera(self.world, size)
-        self.frames: list["np.ndarray"] = []
+        self.frames = 0
         self.render_time = 0.0
+        self._gif: list["np.ndarray"] = []  # a GIF is encoded at the end; an MP4 as frames come
+        self._file = self._mp4 = None
         self._progress = _progress_bar(progress)
         self._wrap_clock()
 
@@ -85,20 +89,43 @@ class VideoRecording:
             self._take(1)  # the scene as the run starts
 
     def _after(self) -> None:
-        due = math.floor(self.world.clock.now() * self.fps + 1e-9) + 1 - len(self.frames)
+        due = math.floor(self.world.clock.now() * self.fps + 1e-9) + 1 - self.frames
         if due > 0:
             self._take(due)
 
     def _take(self, count: int) -> None:
+        """Draw the scene once and add it as the next `count` frames."""
         started = time.perf_counter()
         image = self.camera.image()
         self.render_time += time.perf_counter() - started
-        self.frames.extend([image] * count)
+        if self.format == ".gif":
+            self._gif.extend([image] * count)
+        else:
+            self._mp4_writer().send(image.tobytes())
+            for _ in range(count - 1):
+                self._mp4.send(image.tobytes())
+        self.frames += count
         self._progress.update(count)
 
+    def _mp4_writer(self):
+        """The encoder, writing into a temporary file beside the video (`reasoning.files`)."""
+        if self._mp4 is None:
+            import imageio_ffmpeg
+
+            from reasoning.files import atomic_path
+
+            self._file = atomic_path(self.path)
+            tmp = self._file.__enter__()
+            width, height = self.size
+            self._mp4 = imageio_ffmpeg.write_frames(str(tmp), (width, height), fps=self.fps, codec="libx264",
+                                                    pix_fmt_out="yuv420p", output_params=["-f", "mp4"],
+                                                    macro_block_size=16, ffmpeg_log_level="error")
+            self._mp4.send(None)
+        return self._mp4
+
     def write(self) -> dict:
-        """Encode the frames into the video file, atomically (`reasoning.files`); what was
-        written: path, frames, bytes, seconds of encoding."""
+        """Finish the video file, which then replaces `path` at once; what was written: path,
+        frames, bytes, seconds of drawing and of encoding at the end."""
         from reasoning.files import atomic_path
 
         if not self.frames:
@@ -106,17 +133,26 @@ class VideoRecording:
         self._progress.close()
         started = time.perf_counter()
         try:
-            with atomic_path(self.path) as tmp:
-                (_write_mp4 if self.format == ".mp4" else _write_gif)(tmp, self.frames, self.fps)
+            if self.format == ".gif":
+                with atomic_path(self.path) as tmp:
+                    _write_gif(tmp, self._gif, self.fps)
+            else:
+                self._mp4.close()
+                self._mp4, file, self._file = None, self._file, None
+                file.__exit__(None, None, None)
         except OSError as e:
             raise InputError(f"--video {self.path}: cannot write it: {e.strerror or e}") from None
-        return {"path": self.path, "frames": len(self.frames), "bytes": os.path.getsize(self.path),
+        return {"path": self.path, "frames": self.frames, "bytes": os.path.getsize(self.path),
                 "fps": self.fps, "render_s": round(self.render_time, 3),
                 "encode_s": round(time.perf_counter() - started, 3)}
 
     def close(self) -> None:
-        """Close the camera's client and the world."""
+        """Close the camera's client and the world; a video not written leaves no file."""
         self._progress.close()
+        if self._mp4 is not None:
+            self._mp4.close()
+            self._file.__exit__(RuntimeError, RuntimeError("the video was not finished"), None)
+            self._mp4 = self._file = None
         self.camera.close()
         self.world.close()
 
@@ -126,19 +162,6 @@ def _progress_bar(enabled: bool | None):
     from tqdm import tqdm
 
     return tqdm(desc="video", unit=" frames", disable=None if enabled is None else not enabled, leave=False)
-
-
-def _write_mp4(path, frames: list, fps: float) -> None:
-    import imageio_ffmpeg
-
-    height, width = frames[0].shape[:2]
-    writer = imageio_ffmpeg.write_frames(str(path), (width, height), fps=fps, codec="libx264",
-                                         pix_fmt_out="yuv420p", output_params=["-f", "mp4"],
-                                         macro_block_size=16, ffmpeg_log_level="error")
-    writer.send(None)
-    for frame in frames:
-        writer.send(frame.tobytes())
-    writer.close()
 
 
 def _write_gif(path, frames: list, fps: float) -> None:
