@@ -6,8 +6,8 @@ they stood and as the robot believed them, with uncertainty ellipses, the robot'
 stands), and for every location resolved with ARPlace the heat map that decided it. Choosing a
 task or an event in one shows it in the others.
 
-The world is the trace's (its meta's `world_file`, as recorded or beside the trace), else
-`--world W`; the ARPlace model is the shipped one, else `--model M`. The page goes to `-o`
+The world is the one the trace names (its meta's `world_file`, as recorded or beside the
+trace) unless `--world W` gives another; the ARPlace model is the shipped one, else `--model M`. The page goes to `-o`
 (default: the trace's name with .html, in the current folder).
 """
 
