@@ -15,6 +15,9 @@ EVENT_KINDS = ("object-perceived", "location-resolved", "location-redirected", "
 STATUSES_SHOWN = ("done", "failed", "evaporated", "running", "created")
 """Task statuses in the order a page counts them."""
 
+MADE_BY_THE_INTERPRETER = "<rpl>"
+"""The file name of the code the interpreter writes itself (an at-location's drive: rpl.forms)."""
+
 LABEL_WIDTH = 90
 """Characters of a task's goal shown in its row (the whole goal is in its tooltip)."""
 
@@ -85,7 +88,9 @@ def task_rows(trace: Trace, trace_file: str | None = None) -> list[TaskRow]:
         end = task.statuses[-1][1] if status in ENDED else end_of_trace
         span = getattr(task.code, "span", None)
         source = None if span is None else str(span)
-        if span is not None and trace_file is not None and span.file == trace_file:
+        if span is not None and span.file == MADE_BY_THE_INTERPRETER:
+            source = "made by the run"
+        elif span is not None and trace_file is not None and span.file == trace_file:
             source = f"made by the run (trace line {span.line})"
         rows.append(TaskRow(id, task.parent, depth, len(rows), task_kind(task.goal), to_text(task.goal),
                             to_text(task.code), status, start, max(end, start),
