@@ -36,14 +36,13 @@ BROWSER_MISSING = browser_missing()
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config) -> None:
     """One warning line at the end of the run if the browser tests could not run."""
-    if BROWSER_MISSING is None:
-        return
     skipped = [r for r in terminalreporter.stats.get("skipped", [])
                if "tests/view/test_browser" in getattr(r, "nodeid", "")]
     if skipped:
+        why = BROWSER_MISSING or "Chromium did not start"
         terminalreporter.write_line(
-            f"WARNING: {BROWSER_MISSING}: {len(skipped)} tests of the web pages in a real browser "
-            "did not run", yellow=True, bold=True)
+            f"WARNING: {why}: {len(skipped)} tests of the web pages in a real browser did not run",
+            yellow=True, bold=True)
 
 
 @pytest.fixture(scope="session")
@@ -80,6 +79,9 @@ def browser():
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
-        chromium = p.chromium.launch(executable_path=chromium_path(), args=["--no-sandbox"])
+        try:
+            chromium = p.chromium.launch(executable_path=chromium_path(), args=["--no-sandbox"])
+        except Exception as e:  # playwright's Error: a browser that cannot start here
+            pytest.skip(f"Chromium did not start: {str(e).splitlines()[0]}")
         yield chromium
         chromium.close()
