@@ -33,16 +33,17 @@ def _axis_equal(layout: dict) -> dict:
 
 def map_figure(scene: Scene, places: list[PlaceMap]) -> dict:
     """The top-down map: tables, walls, objects true and believed (ellipses), the robot's true and
-    believed path, its stands, the places (shown when chosen), and the two highlight traces."""
+    believed path, its stands, the places (shown when chosen; `layout.meta.places` lists their
+    traces in the order of `places`), and the two highlight traces."""
     data: list[dict] = []
     for kind, name, xs, ys in scene.outlines:
         fill, line = OUTLINE_COLOURS[kind]
         data.append({"type": "scatter", "x": xs, "y": ys, "mode": "lines", "fill": "toself",
                      "fillcolor": fill, "line": {"color": line, "width": 1}, "name": name,
                      "hoverinfo": "name", "showlegend": False})
-    place_traces = {}
+    place_traces = []
     for place in places:
-        place_traces[place.task] = len(data)
+        place_traces.append(len(data))
         data.append(place_trace(place, visible=False))
     r = scene.robot
     data.append({"type": "scatter", "x": r.x, "y": r.y, "mode": "lines+markers", "name": "robot (true)",
@@ -83,7 +84,7 @@ def map_figure(scene: Scene, places: list[PlaceMap]) -> dict:
     layout = {"margin": {"l": 40, "r": 10, "t": 30, "b": 30}, "title": {"text": "map (top-down, m)", "x": 0.01},
               "legend": {"orientation": "h", "y": -0.08}, "hovermode": "closest", "dragmode": "pan",
               "meta": {"highlight": highlight, "event": highlight + 1,
-                       "places": {str(k): v for k, v in place_traces.items()}},
+                       "places": place_traces},
               "xaxis": {"zeroline": False}, "yaxis": {"zeroline": False}}
     return {"data": data, "layout": _axis_equal(layout)}
 

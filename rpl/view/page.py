@@ -40,7 +40,8 @@ class RunView:
     """The task tree as HTML (nested lists, each task's item with `data-task-id`)."""
     data: dict[str, Any]
     figures: dict[str, Any]
-    places: list[tuple[str, str]]
+    places: list[str]
+    """A caption per ARPlace, in the order of `data["places"]` and `figures["places"]`."""
     notes: list[str] = field(default_factory=list)
 
 
@@ -58,11 +59,11 @@ def run_view(trace: Trace, spec: "WorldSpec | None", model: "Model | None", key:
     data = {"tasks": {r.id: r.as_json() for r in rows}, "code": {r.id: r.code for r in rows},
             "events": [m.as_json() for m in marks],
             "robot": {"t": the_scene.robot.t, "x": the_scene.robot.x, "y": the_scene.robot.y},
-            "places": sorted(p.task for p in found.maps)}
+            "places": [{"task": p.task, "time": p.time} for p in found.maps]}
     figures = {"map": map_figure(the_scene, found.maps),
                "timeline": timeline_figure(rows, marks, end),
-               "places": {str(p.task): place_figure(p, the_scene) for p in found.maps}}
-    captions = [(str(p.task), place_caption(p)) for p in found.maps]
+               "places": [place_figure(p, the_scene) for p in found.maps]}
+    captions = [place_caption(p) for p in found.maps]
     notes = view_notes(trace, spec, len(all_rows), len(rows)) + [f"no ARPlace for {why}" for why in found.skipped]
     return RunView(key, title, run_facts(trace, all_rows, end), tree_html(rows), data, figures, captions, notes)
 

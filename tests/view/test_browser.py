@@ -63,9 +63,9 @@ def test_choosing_a_task_in_the_tree_shows_it_on_the_map_and_the_timeline(run_pa
     shapes = page.evaluate("rplView.run.timeline.layout.shapes")
     task = page.evaluate("rplView.run.data.tasks['4']")
     assert shapes[0]["x0"] == task["start"] and shapes[0]["y0"] == task["row"] - 0.5
-    place = meta["places"]["4"]
-    assert page.evaluate(f"rplView.run.map.data[{place}].visible") is True  # the ARPlace that decided it
-    assert page.locator("figure.selected").get_attribute("data-place") == "4"
+    k = [p["task"] for p in page.evaluate("rplView.run.data.places")].index(4)
+    assert page.evaluate(f"rplView.run.map.data[{meta['places'][k]}].visible") is True  # the ARPlace that decided it
+    assert page.locator("figure.selected").get_attribute("data-place") == str(k)
     page.locator("li.task[data-task-id='4'] > .task-row button.code").click()
     assert "at-location" in page.locator("li.task[data-task-id='4'] > pre.code").inner_text()
     page.locator("li.task[data-task-id='2'] > .task-row .fold").click()
@@ -82,6 +82,7 @@ def test_choosing_an_event_marks_its_place_and_its_task(run_page):
     marked = page.evaluate(f"[rplView.run.map.data[{meta['event']}].x[0], rplView.run.map.data[{meta['event']}].y[0]]")
     assert marked == resolved["where"]
     assert page.locator("li.task.selected").get_attribute("data-task-id") == str(resolved["task"])
+    assert page.locator("figure.selected").get_attribute("data-place") == "0"
     assert errors == []
 
 

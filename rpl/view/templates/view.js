@@ -17,7 +17,7 @@
     Plotly.newPlot(mapDiv, figures.map.data, figures.map.layout, CONFIG);
     Plotly.newPlot(timeDiv, figures.timeline.data, figures.timeline.layout, CONFIG);
     root.querySelectorAll(".rpl-place").forEach(function (div) {
-      var fig = figures.places[div.dataset.place];
+      var fig = figures.places[Number(div.dataset.place)];
       Plotly.newPlot(div, fig.data, fig.layout, {displaylogo: false, staticPlot: false});
     });
 
@@ -38,13 +38,20 @@
       return k < 0 ? null : [r.x[k], r.y[k]];
     }
 
-    function showPlace(taskId) {
-      var places = mapMeta.places, visible = [], indices = [];
-      Object.keys(places).forEach(function (k) { indices.push(places[k]); visible.push(String(k) === String(taskId)); });
-      if (indices.length) Plotly.restyle(mapDiv, {visible: visible, showscale: visible}, indices);
+    function showPlace(k) {  // the k-th ARPlace on the map and in the gallery (null: none)
+      var traces = mapMeta.places, visible = traces.map(function (_, i) { return i === k; });
+      if (traces.length) Plotly.restyle(mapDiv, {visible: visible, showscale: visible}, traces);
       root.querySelectorAll(".places figure").forEach(function (f) {
-        f.classList.toggle("selected", f.dataset.place === String(taskId));
+        f.classList.toggle("selected", f.dataset.place === String(k));
       });
+    }
+
+    function placeOf(taskId, time) {  // the place that decided a task's location (at a time)
+      var found = null;
+      data.places.forEach(function (p, k) {
+        if (String(p.task) === String(taskId) && (time === undefined || Math.abs(p.time - time) < 1e-9)) found = k;
+      });
+      return found;
     }
 
     function markTree(taskId, scroll) {
@@ -81,7 +88,8 @@
         update["yaxis.range"] = [task.row + half, task.row - half];
       }
       Plotly.relayout(timeDiv, update);
-      if (data.places.indexOf(Number(taskId)) >= 0) showPlace(taskId);
+      var place = placeOf(taskId);
+      if (place !== null) showPlace(place);
       else if (!options.keepEvent) showPlace(null);
       return true;
     }
@@ -93,7 +101,7 @@
       if (event.task !== null) select(event.task, {keepEvent: true, time: event.time});
       var where = event.where || robotAt(event.time);
       Plotly.restyle(mapDiv, {x: [where ? [where[0]] : []], y: [where ? [where[1]] : []]}, [mapMeta.event]);
-      if (event.kind === "location-resolved") showPlace(event.task);
+      if (event.kind === "location-resolved") showPlace(placeOf(event.task, event.time));
       return true;
     }
 
