@@ -37,7 +37,8 @@ class LearnParams:
 
     `contour_step` (m) is the grid on which a boundary is traced, `folds` the cross-validation
     folds of the held-out SVM accuracy, `empty` what to do with an object pose without successes:
-    "error" (EmptyRegionError) or "exclude" (left out, listed in the report).
+    "error" (EmptyRegionError) or "exclude" (left out of the boundary model, listed in the report
+    and kept in the model as an empty pose: object poses nearest it count as failures).
     """
 
     svm: SVMParams = field(default_factory=SVMParams)
@@ -125,7 +126,7 @@ def learn_arm(data: Dataset, params: LearnParams = LearnParams(), grasp: str = "
     regression = QuadraticRegression.fit(poses, weights)
     model = ArmModel(data.arm, grasp, pdm, regression, poses, search.landmarks,
                      tuple(b.contour for b in boundaries), rect, None, params.to_dict(),
-                     dataset_hash(data), _grid(data))
+                     dataset_hash(data), _grid(data), np.array(excluded, dtype=float).reshape(-1, 2))
     report = _report(data, model, classifiers, boundaries, search, params, excluded,
                      time.perf_counter() - start)
     object.__setattr__(model, "report", report)

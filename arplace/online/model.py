@@ -67,6 +67,7 @@ class ArmModel:
     params: dict = field(default_factory=dict)
     data_hash: str = ""
     grid: dict = field(default_factory=dict)
+    empty_poses: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
     def __post_init__(self) -> None:
         d = self.pdm.d
@@ -81,9 +82,26 @@ class ArmModel:
 
     @property
     def object_range(self) -> tuple[tuple[float, float], tuple[float, float]]:
-        """((Δx_obj min, max), (Δψ_obj min, max)) of the training poses."""
-        lo, hi = self.object_poses.min(axis=0), self.object_poses.max(axis=0)
+        """((Δx_obj min, max), (Δψ_obj min, max)) of the training poses, those without a success
+        region (`empty_poses`) included."""
+        poses = np.vstack([self.object_poses, np.asarray(self.empty_poses, dtype=float).reshape(-1, 2)])
+        lo, hi = poses.min(axis=0), poses.max(axis=0)
         return (float(lo[0]), float(hi[0])), (float(lo[1]), float(hi[1]))
+
+    def in_empty_region(self, poses: np.ndarray) -> np.ndarray:
+        """Whether each object pose (S, 2) is nearer a training pose without a success region
+        than any pose with one (distances scaled by the range): where no base is known to work."""
+        empty = np.asarray(self.empty_poses, dtype=float).reshape(-1, 2)
+        if len(empty) == 0:
+            return np.zeros(len(poses), dtype=bool)
+        (xlo, xhi), (plo, phi) = self.object_range
+        scale = np.array([max(xhi - xlo, 1e-9), max(phi - plo, 1e-9)])
+        q = np.asarray(poses, dtype=float).reshape(-1, 2) / scale
+
+        def nearest(ref: np.ndarray) -> np.ndarray:
+            return np.min(np.sum((q[:, None, :] - ref[None, :, :] / scale) ** 2, axis=2), axis=1)
+
+        return nearest(empty) < nearest(self.object_poses)
 
     def boundary(self, dx_obj: float, dpsi_obj: float) -> np.ndarray:
         """The boundary (m, 2) of base positions for an object at (Δx_obj, 0) turned by Δψ_obj."""
@@ -236,12 +254,14 @@ def place_from_objects(arm_model: ArmModel, objects: np.ndarray,
                        frame: tuple[float, float, float] | None,
                        mean: tuple[float, float, float]) -> ARPlace:
     """The ARPlace of object samples (S, 3) = (Δx_obj, y, Δψ_obj), optionally weighted (S,);
-    samples outside the learned range (beyond `SAMPLE_TOLERANCE`) count as failures."""
+    samples outside the learned range (beyond `SAMPLE_TOLERANCE`), or nearest a training pose
+    without a success region, count as failures."""
     feats = np.column_stack([objects[:, 0], np.mod(objects[:, 2] + np.pi, 2 * np.pi) - np.pi])
     (xlo, xhi), (plo, phi) = arm_model.object_range
     held = np.column_stack([np.clip(feats[:, 0], xlo, xhi), np.clip(feats[:, 1], plo, phi)])
     gap = np.abs(held - feats)
-    inside = (gap[:, 0] <= SAMPLE_TOLERANCE[0]) & (gap[:, 1] <= SAMPLE_TOLERANCE[1])
+    inside = ((gap[:, 0] <= SAMPLE_TOLERANCE[0]) & (gap[:, 1] <= SAMPLE_TOLERANCE[1])
+              & ~arm_model.in_empty_region(held))
     polys = arm_model.boundaries(held)
     polys[:, :, 1] += objects[:, 1:2]
     rx, ry = kernel_radius(rob_cov, cell)

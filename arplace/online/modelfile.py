@@ -62,6 +62,7 @@ def save_model(model: Model, path: str | os.PathLike, command: str | None = None
                            ("contour_points", np.concatenate(arm.contours)),
                            ("contour_offsets", np.concatenate([[0], np.cumsum(lengths)]))):
             arrays[f"{name}/{key}"] = np.asarray(value)
+        arrays[f"{name}/empty_poses"] = np.asarray(arm.empty_poses, dtype=float).reshape(-1, 2)
         arms[name] = {"grasp": arm.grasp, "d": arm.pdm.d, "rect": list(arm.rect),
                       "object_range": [list(r) for r in arm.object_range], "grid": arm.grid,
                       "parameters": arm.params, "data_hash": arm.data_hash,
@@ -176,7 +177,8 @@ def _arm(path: Path, name: str, info: dict, npz: np.lib.npyio.NpzFile) -> ArmMod
                         QuadraticRegression(a["coefficients"], a["r2"]), a["object_poses"],
                         a["landmarks"], contours, tuple(info["rect"]),
                         None if report is None else ArmReport.from_dict(report),
-                        info.get("parameters", {}), info.get("data_hash", ""), info.get("grid", {}))
+                        info.get("parameters", {}), info.get("data_hash", ""), info.get("grid", {}),
+                        _empty_poses(npz, name))
     except (KeyError, TypeError, ValueError) as e:
         raise ModelFileError(f"{path}: corrupt model file ({name} arm: {e})") from None
 
@@ -208,6 +210,17 @@ def _load_tolerances(path: Path, info: dict, npz: np.lib.npyio.NpzFile) -> dict[
         except (KeyError, TypeError, ValueError) as e:
             raise ModelFileError(f"{path}: corrupt model file ({arm} arm's grasp tolerance: {e})") from None
     return out
+
+
+def _empty_poses(npz: np.lib.npyio.NpzFile, arm: str) -> np.ndarray:
+    """The arm's training poses without a success region (none in older files)."""
+    key = f"{arm}/empty_poses"
+    if key not in npz.files:
+        return np.zeros((0, 2))
+    poses = np.asarray(npz[key], dtype=float)
+    if poses.ndim != 2 or poses.shape[1] != 2 or not np.all(np.isfinite(poses)):
+        raise ValueError(f"{key} must be finite (k, 2) poses, got shape {poses.shape}")
+    return poses
 
 
 def _plain(value: object) -> object:

@@ -44,6 +44,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"the trial store, resumed if it exists (default {DEFAULT_DB})")
     parser.add_argument("-o", "--out", default=DEFAULT_MODEL, metavar="MODEL.npz",
                         help=f"where to write the model (default {DEFAULT_MODEL})")
+    parser.add_argument("--empty", choices=("exclude", "error"), default="exclude",
+                        help="an object pose without a successful trial: kept as a pose where no base "
+                             "is known to work (exclude, the default) or an error")
     parser.add_argument("--tolerance-configs", type=count, default=300, metavar="N",
                         help="stands per arm for the grasp-tolerance trials (default 300; 0: none, "
                              "and the model's places then ignore the error of the look before a grasp)")
@@ -71,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     from arplace.acquisition.acquire import AcquisitionError, acquire, load_dataset
     from arplace.acquisition.cells import TrialConditions
     from arplace.acquisition.grid import TrialGrid, parse_size
-    from arplace.learning.learn import learn
+    from arplace.learning.learn import LearnParams, learn
     from arplace.learning.tolerance import report_lines
     from arplace.online.modelfile import save_model
 
@@ -89,7 +92,8 @@ def run(args: argparse.Namespace) -> int:
     datasets = [load_dataset(args.db, a.arm, config=report.config) for a in report.arms]
     command = "rpl learn " + shlex.join(sys.argv[2:] if sys.argv[1:2] == ["learn"] else [])
     try:
-        model = learn(*datasets, command=command.strip(), conditions=TrialConditions().learned())
+        model = learn(*datasets, params=LearnParams(empty=args.empty), command=command.strip(),
+                      conditions=TrialConditions().learned())
     except ValueError as e:  # an object pose with no success region, ...
         raise RunFailed(f"learning failed: {e}") from None
     if args.tolerance_configs:
