@@ -1,10 +1,12 @@
-"""Robustness of ARPLACE against FIXED under state-estimation uncertainty (section 6.2, figure 19).
+"""Robustness of ARPLACE against FIXED and FIXED-BEST under state-estimation uncertainty (section
+6.2, figure 19).
 
 Each trial draws a true object pose uniformly from the model's learned range of (Δx_obj, Δψ_obj)
-(the intersection over its arms) and y uniformly in Y_RANGE along the edge, then a perceived pose
-and an arrival error (`rpl.evaluation.decisions`). Both strategies decide on the same
-perceived pose with the same arm and meet the same arrival error (common random numbers); the
-physics decides each outcome.
+(the intersection over its arms) and y uniformly in Y_RANGE along the edge, then a
+perceived pose and an arrival error (`rpl.evaluation.decisions`). The strategies
+(`rpl.evaluation.strategies`: ARPLACE, the paper's FIXED, and FIXED-BEST at the best constant
+offset read off the training data) decide on the same perceived pose with the same arm and meet
+the same arrival error (common random numbers); the physics decides each outcome.
 
 Uncertainty levels: σ applies to every axis of the object belief, σ_Δx = σ_y = σ (m) and
 σ_Δψ = σ (rad), as the paper varies σ_ΔxΔx and σ_ΔψΔψ together (it names no unit change between
@@ -14,8 +16,10 @@ both axes, σ_Δx_rob = σ_Δy_rob. Three panels: σ_obj over SIGMAS with σ_rob
 SIGMAS with σ_obj = 0.05; both together. A (σ_obj, σ_rob) pair that appears in several panels
 (0.05, 0.05) is run once and reported in each.
 
-Rows {vary, sigma, arplace, fixed, p_value}: success ratios and the p-value of the χ² test on
-the 2x2 table of successes and failures (scipy `chi2_contingency`), as the paper's figure.
+Rows {vary, sigma, arplace, fixed, p_value, fixed_best, p_best}: success ratios and the p-values
+of the χ² test on the 2x2 table of successes and failures (scipy `chi2_contingency`), as the
+paper's figure: ARPLACE against FIXED (`p_value`) and against FIXED-BEST (`p_best`). A
+difference with p >= ALPHA is a tie.
 """
 
 from __future__ import annotations
@@ -35,7 +39,7 @@ from rpl.evaluation import stats
 from rpl.evaluation.decisions import Uncertainty, physical_trial, sample_decision
 from rpl.evaluation.physical_trials import run_trials, trial_rng
 from rpl.evaluation.results import RunInfo, markdown_table, merged, model_info, number, p_text
-from rpl.evaluation.strategies import SAMPLES, STRATEGIES, choose_arm, decide
+from rpl.evaluation.strategies import SAMPLES, STRATEGIES, best_fixed_offset, choose_arm, decide
 
 EXPERIMENT = "robustness"
 """The experiment's name in seeds and file names."""
@@ -54,6 +58,9 @@ Y_RANGE = (-0.25, 0.25)
 
 DONE_WHEN_SIGMA = 0.10
 """Issue 12: ARPLACE at least as good as FIXED wherever σ_obj is at least this."""
+
+ALPHA = 0.05
+"""The significance level: a difference with a larger p-value is a tie."""
 
 PAPER = {"object": "ARPLACE > FIXED, significant at every σ_obj",
          "robot": "ARPLACE > FIXED; not significant for σ_rob > 0.10",
@@ -90,9 +97,10 @@ def learned_range(model: Model) -> tuple[tuple[float, float], tuple[float, float
 
 @dataclass(frozen=True)
 class RobustnessRow:
-    """One pair of bars: success ratios, their χ² p-value, counts, the model's mean predicted
-    success at the cells each strategy chose, the share of ARPlace samples held at the edge of
-    the learned range (`clamped`), and the failure reasons per strategy."""
+    """One group of bars: success ratios, the χ² p-values of ARPLACE against FIXED (`p_value`)
+    and against FIXED-BEST (`p_best`), counts, the model's mean predicted success at the cells
+    each strategy chose, the share of ARPlace samples held at the edge of the learned range
+    (`clamped`), and the failure reasons per strategy."""
 
     vary: str
     sigma: float
@@ -109,6 +117,19 @@ class RobustnessRow:
     clamped: float
     arplace_failures: dict
     fixed_failures: dict
+    fixed_best: float
+    p_best: float
+    fixed_best_successes: int
+    fixed_best_predicted: float
+    fixed_best_failures: dict
+
+    @property
+    def against_best(self) -> str:
+        """ARPLACE against FIXED-BEST: "ARPLACE" or "FIXED-BEST" (the better, significant at
+        ALPHA), else "tie"."""
+        if self.p_best >= ALPHA or self.arplace == self.fixed_best:
+            return "tie"
+        return "ARPLACE" if self.arplace > self.fixed_best else "FIXED-BEST"
 
 
 @dataclass(frozen=True)
@@ -119,6 +140,7 @@ class RobustnessResult:
     trials: int
     grasp_belief: str
     info: RunInfo
+    best_offset: tuple[float, float] = (0.0, 0.0)
     name: str = EXPERIMENT
 
     def shortfalls(self) -> list[RobustnessRow]:
@@ -126,26 +148,39 @@ class RobustnessResult:
         return [r for r in self.rows if r.obj_sigma >= DONE_WHEN_SIGMA - 1e-12
                 and r.arplace < r.fixed]
 
+    def beaten_by_best(self) -> list[RobustnessRow]:
+        """Rows where FIXED-BEST did significantly better than ARPLACE."""
+        return [r for r in self.rows if r.against_best == "FIXED-BEST"]
+
     def as_dict(self) -> dict:
         """Plain data: the rows and the run."""
+        rows = [{**asdict(r), "against_best": r.against_best} for r in self.rows]
         return merged({"experiment": self.name, "trials": self.trials,
-                       "grasp_belief": self.grasp_belief, "rows": [asdict(r) for r in self.rows]},
+                       "grasp_belief": self.grasp_belief, "rows": rows},
                       self.info.as_dict())
 
     def table(self) -> str:
         """The rows as a markdown table."""
         return markdown_table(
-            ["vary", "σ", "ARPLACE", "FIXED", "p (χ²)", "P model, ARPLACE", "P model, FIXED"],
+            ["vary", "σ", "ARPLACE", "FIXED", "p vs FIXED", "FIXED-BEST", "p vs FIXED-BEST",
+             "ARPLACE vs FIXED-BEST", "P model: ARPLACE", "FIXED", "FIXED-BEST"],
             [[r.vary, number(r.sigma), number(r.arplace), number(r.fixed), p_text(r.p_value),
-              number(r.arplace_predicted), number(r.fixed_predicted)] for r in self.rows])
+              number(r.fixed_best), p_text(r.p_best), r.against_best, number(r.arplace_predicted),
+              number(r.fixed_predicted), number(r.fixed_best_predicted)] for r in self.rows])
 
     def fragment(self, pictures: Sequence[str] = ()) -> str:
         """The section of DIR/report.md: table, pictures, the paper's findings, the verdict."""
-        lines = ["## Robustness: ARPLACE against FIXED (section 6.2, figure 19)", "",
+        bx, by = self.best_offset
+        lines = ["## Robustness: ARPLACE against FIXED and FIXED-BEST (section 6.2, figure 19)", "",
                  f"{self.trials} trials per bar; σ_obj applies to Δx_obj, y (m) and Δψ_obj (rad), "
                  f"σ_rob to both base axes; the other uncertainty is {OTHER_SIGMA}. Grasp belief: "
-                 f"{self.grasp_belief}. \"P model\": the model's mean success probability at the "
-                 "cells each strategy chose.", "", self.table(), ""]
+                 f"{self.grasp_belief}. FIXED stands at the paper's offset (Δx_rob, Δy_rob) = "
+                 f"(-0.45, ±0.45) m from the object's foot on the edge; FIXED-BEST at "
+                 f"({bx:.2f}, ±{abs(by):.2f}) m, the offset inside the success regions of the most "
+                 "training poses (the SVM boundaries of the model's training trials, both arms, "
+                 "mirrored), at the centre of that plateau. p: χ² test of ARPLACE against each; "
+                 f"\"tie\" where p >= {ALPHA}. \"P model\": the model's mean success probability "
+                 "at the cells each strategy chose.", "", self.table(), ""]
         lines += [f"![figure 19]({p})" for p in pictures] + ([""] if pictures else [])
         lines += ["Paper (section 6.2; figure 19 gives its bars without numbers in the text):", ""]
         lines += [f"- {panel}: {text}" for panel, text in PAPER.items()]
@@ -154,6 +189,14 @@ class RobustnessResult:
                   + ("met." if not short else "not met at " + ", ".join(
                       f"{r.vary} σ {r.sigma:.2f} ({r.arplace:.2f} vs {r.fixed:.2f}, "
                       f"p {p_text(r.p_value)})" for r in short) + ".")]
+        beaten = self.beaten_by_best()
+        ties = [r for r in self.rows if r.against_best == "tie"]
+        lines += ["", "ARPLACE at least as successful as FIXED-BEST in every condition: "
+                  + ("yes" if not beaten else "no, FIXED-BEST is better at " + ", ".join(
+                      f"{r.vary} σ {r.sigma:.2f} ({r.arplace:.2f} vs {r.fixed_best:.2f}, "
+                      f"p {p_text(r.p_best)})" for r in beaten))
+                  + (f"; a tie (not significant) at {len(ties)} of {len(self.rows)} bars: "
+                     + ", ".join(f"{r.vary} σ {r.sigma:.2f}" for r in ties) if ties else "") + "."]
         lines += [""] + self.info.lines()
         return "\n".join(lines)
 
@@ -162,37 +205,45 @@ class RobustnessResult:
         return {"robustness.png": lambda path: plot_robustness(self, path)}
 
 
-COLOURS = {"arplace": "#2e7d32", "fixed": "#9e9e9e"}
+COLOURS = {"arplace": "#2e7d32", "fixed": "#9e9e9e", "fixed-best": "#1565c0"}
 TITLES = {"object": "object uncertainty σ_obj (σ_rob 0.05)",
           "robot": "robot uncertainty σ_rob (σ_obj 0.05)", "both": "both: σ_obj = σ_rob"}
 
 
 def plot_robustness(result: RobustnessResult, path: str | os.PathLike) -> None:
-    """Success ratios of ARPLACE and FIXED per σ in three panels, χ² p-values above (figure 19)."""
+    """Success ratios of ARPLACE, FIXED and FIXED-BEST per σ in three panels, the χ² p-values
+    of ARPLACE against FIXED and against FIXED-BEST above (figure 19)."""
     panels = list(dict.fromkeys(r.vary for r in result.rows))
     fig = new_figure(len(panels), 1, (4.2, 3.6))
     for k, panel in enumerate(panels):
         ax = fig.add_subplot(1, len(panels), k + 1)
         rows = [r for r in result.rows if r.vary == panel]
         x = np.arange(len(rows))
-        ax.bar(x - 0.2, [r.arplace for r in rows], 0.4, color=COLOURS["arplace"], label="ARPLACE")
-        ax.bar(x + 0.2, [r.fixed for r in rows], 0.4, color=COLOURS["fixed"], label="FIXED")
+        for dx, key, label in ((-0.27, "arplace", "ARPLACE"), (0.0, "fixed", "FIXED"),
+                               (0.27, "fixed_best", "FIXED-BEST")):
+            ax.bar(x + dx, [getattr(r, key) for r in rows], 0.27,
+                   color=COLOURS[key.replace("_", "-")], label=label)
         for xi, r in zip(x, rows):
-            label = "p < 0.001" if r.p_value < 0.001 else f"p = {p_text(r.p_value)}"
-            ax.text(xi, max(r.arplace, r.fixed) + 0.02, label, ha="center",
-                    va="bottom", fontsize=7, rotation=90)
+            label = f"{_p_label(r.p_value)} / {_p_label(r.p_best)}"
+            ax.text(xi, max(r.arplace, r.fixed, r.fixed_best) + 0.02, label, ha="center",
+                    va="bottom", fontsize=6, rotation=90)
         ax.set_xticks(x, [f"{r.sigma:.2f}" for r in rows])
         ax.set_ylim(0.0, 1.35)
         ax.set_yticks(np.linspace(0, 1, 6))
         ax.set_xlabel("σ")
         ax.set_title(TITLES.get(panel, panel), fontsize=9)
         if k == 0:
-            ax.set_ylabel(f"success ratio ({result.trials} trials per bar)")
+            ax.set_ylabel(f"success ratio ({result.trials} trials per bar)\n"
+                          "p: vs FIXED / vs FIXED-BEST")
             handles, labels = ax.get_legend_handles_labels()
         ax.grid(axis="y", alpha=0.3)
-    fig.legend(handles, labels, fontsize=8, loc="lower center", ncol=2, frameon=False)
+    fig.legend(handles, labels, fontsize=8, loc="lower center", ncol=3, frameon=False)
     fig.tight_layout(rect=(0, 0.07, 1, 1))
     save_figure(fig, path)
+
+
+def _p_label(p: float) -> str:
+    return "p<0.001" if p < 0.001 else f"p={p_text(p)}"
 
 
 def _failures(results, strategy_index: int) -> dict:
@@ -204,7 +255,8 @@ def _failures(results, strategy_index: int) -> dict:
 
 
 def _plan(model: Model, pairs: list[tuple[float, float]], trials: int, seed: int, samples: int,
-          grasp_belief: str, conditions: TrialConditions) -> tuple[list, list, dict]:
+          grasp_belief: str, conditions: TrialConditions,
+          best_offset: tuple[float, float]) -> tuple[list, list, dict]:
     """The physical trials of every (σ_obj, σ_rob) pair, pair by pair, trial by trial, one per
     strategy; the model's predictions at the chosen cells; clamped samples per pair."""
     spec, edge = conditions.spec(), conditions.edge()
@@ -220,7 +272,7 @@ def _plan(model: Model, pairs: list[tuple[float, float]], trials: int, seed: int
             decision = sample_decision(rng, truth, uncertainty)
             arm = choose_arm(decision.perceived[2])
             chosen = decide(model, decision.perceived, uncertainty, arm, decision.seed, spec, edge,
-                            samples)
+                            samples, best_offset)
             clamped[(obj, rob)] += chosen["arplace"].clamped
             for s in STRATEGIES:
                 physical.append(physical_trial(decision, arm, chosen[s].base, edge, grasp_belief))
@@ -242,8 +294,9 @@ def run_robustness(model: Model, trials: int = 100, *, sigmas: Sequence[float] =
     conditions = TrialConditions()
     bars = panel_conditions(sigmas, other_sigma)
     pairs = list(dict.fromkeys((obj, rob) for _, _, obj, rob in bars))
+    best_offset = best_fixed_offset(model)
     physical, predicted, clamped = _plan(model, pairs, trials, seed, samples, grasp_belief,
-                                         conditions)
+                                         conditions, best_offset)
     results = run_trials(physical, choice, conditions=conditions, progress=progress,
                          desc=EXPERIMENT)
     n = len(STRATEGIES)
@@ -255,15 +308,18 @@ def run_robustness(model: Model, trials: int = 100, *, sigmas: Sequence[float] =
                          [_failures(res, j) for j in range(n)])
     rows = []
     for vary, sigma, obj, rob in bars:
-        (a, f), pred, (fa, ff) = by_pair[(obj, rob)]
+        (a, f, b), pred, (fa, ff, fb) = by_pair[(obj, rob)]
         rows.append(RobustnessRow(vary, sigma, a / trials, f / trials,
                                   stats.chi2_p(a, trials, f, trials), trials, a, f,
                                   float(pred[0]), float(pred[1]), obj, rob,
-                                  clamped[(obj, rob)] / (trials * samples), fa, ff))
+                                  clamped[(obj, rob)] / (trials * samples), fa, ff,
+                                  b / trials, stats.chi2_p(a, trials, b, trials), b,
+                                  float(pred[2]), fb))
     (xlo, xhi), (plo, phi) = learned_range(model)
     info = RunInfo(command, model_info(model), seed, choice.describe(),
                    time.perf_counter() - start, len(physical),
                    {"sigmas": [float(s) for s in sigmas], "other_sigma": float(other_sigma),
                     "samples": samples, "y_range": list(Y_RANGE),
-                    "object_range": [[xlo, xhi], [plo, phi]]})
-    return RobustnessResult(tuple(rows), trials, grasp_belief, info)
+                    "object_range": [[xlo, xhi], [plo, phi]],
+                    "fixed_best_offset": list(best_offset)})
+    return RobustnessResult(tuple(rows), trials, grasp_belief, info, best_offset)

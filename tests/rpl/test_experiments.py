@@ -25,7 +25,8 @@ from rpl.evaluation.decisions import (GRASP_BELIEFS, DecisionTrial, Uncertainty,
 from rpl.evaluation.physical_trials import trial_rng
 from rpl.evaluation.results import plain, write_outputs
 from rpl.evaluation.robustness import panel_conditions, run_robustness
-from rpl.evaluation.strategies import choose_arm, decide
+from rpl.evaluation.strategies import (best_fixed_offset, choose_arm, decide, mirrored,
+                                       training_success_map)
 
 EDGE = TrialConditions().edge()
 
@@ -97,13 +98,26 @@ def test_arm_follows_the_handle_and_both_strategies_decide(shipped):
     assert choose_arm(2 * math.pi - 0.2) == "left"
     spec = TrialConditions().spec()
     u = Uncertainty((0.05, 0.05, 0.05), 0.05)
-    got = decide(shipped, (0.25, 0.2, 0.5), u, "right", 1, spec, EDGE)
-    assert set(got) == {"arplace", "fixed"}
+    got = decide(shipped, (0.25, 0.2, 0.5), u, "right", 1, spec, EDGE, best_offset=(-0.5, 0.1))
+    assert set(got) == {"arplace", "fixed", "fixed-best"}
     assert got["fixed"].base == pytest.approx((-0.45, 0.65))          # the offset from the foot
+    assert got["fixed-best"].base == pytest.approx((-0.5, 0.3))
+    left = decide(shipped, (0.25, 0.2, -0.5), u, "left", 1, spec, EDGE, best_offset=(-0.5, 0.1))
+    assert left["fixed-best"].base == pytest.approx((-0.5, 0.1))     # mirrored: 0.2 - 0.1
     assert got["arplace"].predicted >= got["fixed"].predicted        # the best cell is best
     assert got["arplace"].base[0] < 0                                # in front of the table
-    again = decide(shipped, (0.25, 0.2, 0.5), u, "right", 1, spec, EDGE)
+    again = decide(shipped, (0.25, 0.2, 0.5), u, "right", 1, spec, EDGE, best_offset=(-0.5, 0.1))
     assert again == got
+
+
+def test_fixed_best_stands_where_the_most_training_poses_succeed(shipped):
+    xs, ys, share = training_success_map(shipped, 0.02)
+    dx, dy = best_fixed_offset(shipped, 0.02)
+    i, j = int(np.argmin(abs(xs - dx))), int(np.argmin(abs(ys - dy)))
+    assert share[i, j] == share.max() >= 0.9
+    paper = share[int(np.argmin(abs(xs + 0.45))), int(np.argmin(abs(ys - 0.45)))]
+    assert share[i, j] > paper                                       # better than FIXED's offset
+    assert mirrored((dx, dy), "left") == (dx, -dy) and mirrored((dx, dy), "right") == (dx, dy)
 
 
 def test_uncertainty_is_checked():
@@ -195,11 +209,15 @@ def test_robustness_rows_and_determinism_across_workers(tiny_robustness, tmp_pat
         assert 0.0 <= r.arplace <= 1.0 and 0.0 <= r.fixed <= 1.0 and 0.0 <= r.p_value <= 1.0
         assert r.arplace == r.arplace_successes / TINY and r.trials == TINY
         assert r.p_value == stats.chi2_p(r.arplace_successes, TINY, r.fixed_successes, TINY)
+        assert r.p_best == stats.chi2_p(r.arplace_successes, TINY, r.fixed_best_successes, TINY)
+        assert r.against_best == "tie"                               # 2 trials prove nothing
         assert sum(r.arplace_failures.values()) == TINY - r.arplace_successes
     assert one.rows == two.rows                                   # 1 worker or 2: the same
-    assert one.info.trials == 3 * TINY * 2 and one.info.executor == "processes:1"
+    assert one.info.trials == 3 * TINY * 3 and one.info.executor == "processes:1"
     data = plain(one.as_dict())
-    assert {"vary", "sigma", "arplace", "fixed", "p_value"} <= set(data["rows"][0])
+    assert {"vary", "sigma", "arplace", "fixed", "p_value", "fixed_best", "p_best",
+            "against_best"} <= set(data["rows"][0])
+    assert data["fixed_best_offset"] == list(one.best_offset)
     assert {"command", "model", "seed", "wall_s", "physical_trials"} <= set(data) and data["trials"] == TINY
     written = write_outputs(one, tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == [
@@ -207,6 +225,7 @@ def test_robustness_rows_and_determinism_across_workers(tiny_robustness, tmp_pat
     assert len(written) == 4 and (tmp_path / "robustness.png").read_bytes()[:4] == b"\x89PNG"
     fragment = (tmp_path / "robustness-fragment.md").read_text()
     assert "![figure 19](robustness.png)" in fragment and "Paper" in fragment
+    assert "FIXED-BEST" in fragment and "tie" in fragment
     assert all(h[:16] in fragment for h in one.info.model["data_hash"].values())
 
 
