@@ -39,6 +39,11 @@ class PoseReport:
 class ArmReport:
     """One arm: counts, accuracies (all trials, and executed trials only), PDM and regression.
 
+    "All trials" counts the cells that the capability map and the robot-radius pre-filter
+    labelled failures without a physics trial (`prefiltered`): a classifier gets them right
+    easily, so `svm_cv_accuracy` is the flattering number and `svm_cv_accuracy_executed`, on the
+    trials that ran, the honest one. `gsm_accuracy` and `gsm_accuracy_executed` likewise.
+
     `energy` is the share of each PDM mode, `d` the modes kept, `r2` the regression's R² per kept
     mode, `landmarks` the landmark search's outcome, `excluded` the object poses left out
     because their region was empty.
@@ -92,10 +97,12 @@ class ArmReport:
             f"poses" + (f", {len(self.excluded)} excluded (empty region): "
                         + ", ".join(f"({dx:.3f}, {p:.3f})" for dx, p in self.excluded)
                         if self.excluded else ""),
-            f"  accuracy (%): SVM held-out {pct(self.svm_cv_accuracy)} "
-            f"(executed trials {pct(self.svm_cv_accuracy_executed)}), landmark polygons "
-            f"{pct(self.polygon_accuracy)}, model {pct(self.gsm_accuracy)} (executed "
-            f"{pct(self.gsm_accuracy_executed)}), model without the pose {pct(self.lopo_accuracy)}",
+            f"  SVM held-out accuracy (%): {pct(self.svm_cv_accuracy)} counting the capability "
+            f"map's pre-labelled cells, {pct(self.svm_cv_accuracy_executed)} on executed trials "
+            "only",
+            f"  model accuracy (%): {pct(self.gsm_accuracy)} counting pre-labelled cells, "
+            f"{pct(self.gsm_accuracy_executed)} on executed trials only; landmark polygons "
+            f"{pct(self.polygon_accuracy)}, model without the pose {pct(self.lopo_accuracy)}",
             f"  PDM: {self.d} modes keep {100 * sum(self.energy[:self.d]):.1f} % of the energy",
             *modes,
         ]

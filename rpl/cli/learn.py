@@ -5,7 +5,8 @@ Trials go to an SQLite file as they finish (`--db`): a second run resumes and ru
 missing, so an interrupted acquisition loses nothing that had finished. Trials run on local
 processes (`--workers`) or on a dask.distributed cluster (`--scheduler tcp://HOST:PORT`). The
 report gives, per arm, the trial counts (run against pre-filtered), the SVMs' accuracy on
-held-out trials, the energy of each deformation mode and the R² of the regression per mode,
+held-out trials (counting the cells the capability map labelled without a trial, and on the
+executed trials only), the energy of each deformation mode and the R² of the regression per mode,
 next to the paper's numbers (94 %, 96 % in 2 modes, R² 0.99 / 0.96).
 """
 

@@ -15,6 +15,12 @@ A curve "levels off" at the smallest size from which its mean accuracy stays wit
 LEVEL_TOLERANCE of the plateau, the mean accuracy of the largest training sets without the map.
 The model's own boundary at the pose is scored on the same test set, which measures how well the
 model file matches today's physics.
+
+Two accuracies are reported side by side, named for what they count: on all test positions (the
+ones the pre-filters label failures without a trial count as right whenever the prediction says
+failure, which with the capability map it always does) and on the executed test positions only
+(those the pre-filters let through to a physics trial), the harder and more honest number. The
+model's learning report gives the same pair over all training poses (`ArmReport`).
 """
 
 from __future__ import annotations
@@ -64,12 +70,15 @@ map (on another, similar dataset); 94 % final accuracy over the 16 poses."""
 @dataclass(frozen=True)
 class CurvePoint:
     """Mean and standard deviation of test accuracy over the repeats of one training-set size
-    (None when the pool has fewer positions than the size)."""
+    (None when the pool has fewer positions than the size): on all test positions (`mean`,
+    `std`) and on the executed ones only (`executed_mean`, `executed_std`; None without any)."""
 
     size: int
     mean: float | None
     std: float | None
     repeats: int
+    executed_mean: float | None = None
+    executed_std: float | None = None
 
 
 @dataclass(frozen=True)
@@ -95,6 +104,8 @@ class AccuracyResult:
     model_inside_failures: int
     model_report_accuracy: float | None
     info: RunInfo
+    model_accuracy_executed: float | None = None
+    model_report_accuracy_executed: float | None = None
     name: str = EXPERIMENT
 
     def as_dict(self) -> dict:
@@ -107,10 +118,12 @@ class AccuracyResult:
         """Accuracy per training-set size, both curves, as markdown."""
         without = {p.size: p for p in self.without_filter}
         with_ = {p.size: p for p in self.with_filter}
-        rows = [[s, _pm(without[s]) if s in without else "—", _pm(with_[s]) if s in with_ else "—"]
+        rows = [[s] + [_pm(c[s], executed) if s in c else "—"
+                       for c in (without, with_) for executed in (False, True)]
                 for s in sorted(set(without) | set(with_))]
-        return markdown_table(["training examples", "without capability map",
-                               "with capability map"], rows)
+        return markdown_table(["training examples", "without capability map: all test positions",
+                               "executed test positions", "with capability map: all test positions",
+                               "executed test positions"], rows)
 
     def fragment(self, pictures: Sequence[str] = ()) -> str:
         """The section of DIR/report.md: the curve next to the paper's numbers."""
@@ -130,11 +143,17 @@ class AccuracyResult:
              f"about {PAPER['levels_off_without']}"],
             ["levels off, with the map", _size(self.levels_off_with), PAPER["levels_off_with"]],
             ["plateau accuracy at this pose", number(self.plateau, 3), "—"],
-            ["model's boundary at this pose, on the test set", number(self.model_accuracy, 3), "—"],
+            ["model's boundary at this pose, all test positions", number(self.model_accuracy, 3),
+             "—"],
+            ["model's boundary at this pose, executed test positions only",
+             number(self.model_accuracy_executed, 3), "—"],
             ["positions inside the model's boundary that fail (all labelled)",
              f"{self.model_inside_failures} of {self.model_inside}", "—"],
-            ["SVM held-out accuracy over all poses (model's learning report)",
-             number(self.model_report_accuracy, 3), PAPER["accuracy"]]]), "",
+            ["SVM held-out accuracy over all training poses, counting the capability map's "
+             "pre-labelled cells (model's learning report)",
+             number(self.model_report_accuracy, 3), PAPER["accuracy"]],
+            ["SVM held-out accuracy over all training poses, executed trials only (model's "
+             "learning report)", number(self.model_report_accuracy_executed, 3), "—"]]), "",
             f"\"Levels off\": the smallest size from which the mean stays within "
             f"{LEVEL_TOLERANCE} of the plateau (the mean at {self.without_filter[-1].size} "
             "examples without the map). The paper's curve is from another, similar dataset "
@@ -178,8 +197,9 @@ def plot_accuracy_curve(result: AccuracyResult, path: str | os.PathLike) -> None
     save_figure(fig, path)
 
 
-def _pm(p: CurvePoint) -> str:
-    return "—" if p.mean is None else f"{p.mean:.3f} ± {p.std:.3f}"
+def _pm(p: CurvePoint, executed: bool = False) -> str:
+    mean, std = (p.executed_mean, p.executed_std) if executed else (p.mean, p.std)
+    return "—" if mean is None else f"{mean:.3f} ± {std:.3f}"
 
 
 def _size(s: int | None) -> str:
@@ -241,20 +261,27 @@ def curve(bases: np.ndarray, success: np.ndarray, pool: np.ndarray, test_bases: 
           test_success: np.ndarray, test_blocked: np.ndarray, sizes: Sequence[int], repeats: int,
           seed: int, label: str, params: SVMParams = SVMParams()) -> tuple[CurvePoint, ...]:
     """Test accuracy per training-set size, training sets drawn from `pool` (indices into bases);
-    test positions in `test_blocked` are predicted failures without the SVM."""
+    test positions in `test_blocked` are predicted failures without the SVM. Accuracy on all
+    test positions, and on those not blocked (the executed ones)."""
+    executed = ~np.asarray(test_blocked, dtype=bool)
     out = []
     for size in sizes:
         if size > len(pool):
             out.append(CurvePoint(int(size), None, None, 0))
             continue
-        acc = []
+        acc, acc_executed = [], []
         for r in range(repeats):
             rng = trial_rng(seed, EXPERIMENT, f"{label}/size={size}", r)
             pick = rng.choice(pool, int(size), replace=False)
             clf = fit_classifier(bases[pick], success[pick], params)
             pred = clf.predict(test_bases) & ~test_blocked
             acc.append(float(np.mean(pred == test_success)))
-        out.append(CurvePoint(int(size), float(np.mean(acc)), float(np.std(acc)), repeats))
+            if executed.any():
+                acc_executed.append(float(np.mean(pred[executed] == test_success[executed])))
+        ex_mean, ex_std = ((float(np.mean(acc_executed)), float(np.std(acc_executed)))
+                           if acc_executed else (None, None))
+        out.append(CurvePoint(int(size), float(np.mean(acc)), float(np.std(acc)), repeats,
+                              ex_mean, ex_std))
     return tuple(out)
 
 
@@ -299,6 +326,8 @@ def run_accuracy(model: Model, pose: tuple[float, float] = PAPER_POSE, arm: str 
     plateau = without[-1].mean
     inside = arm_model.contains(dx, dpsi, bases)
     model_acc = float(np.mean(inside[te] == test_success))
+    ran = ~prefiltered[te]
+    model_acc_executed = float(np.mean(inside[te][ran] == test_success[ran])) if ran.any() else None
     report = arm_model.report
     info = RunInfo(command, model_info(model), seed, choice.describe(), time.perf_counter() - start,
                    int((~prefiltered).sum()), {"repeats": repeats, "sizes": sizes})
@@ -307,4 +336,6 @@ def run_accuracy(model: Model, pose: tuple[float, float] = PAPER_POSE, arm: str 
                           int(test_success.sum()), without, with_, plateau,
                           levels_off(without, plateau), levels_off(with_, plateau), model_acc,
                           int(inside.sum()), int((inside & ~success).sum()),
-                          None if report is None else report.svm_cv_accuracy, info)
+                          None if report is None else report.svm_cv_accuracy, info,
+                          model_acc_executed,
+                          None if report is None else report.svm_cv_accuracy_executed)

@@ -186,6 +186,11 @@ def test_learning_curve_on_a_known_region():
     with_ = curve(bases, success, passed, bases[test], success[test], blocked,
                   (10, 50, 450), 4, 0, "with")
     assert with_[0].mean >= without[0].mean and with_[-1].mean is None   # pool too small for 450
+    assert without[-1].executed_mean == without[-1].mean              # nothing blocked
+    # The blocked test positions are easy (always failures): fewer right among the rest.
+    ran = ~blocked
+    assert with_[1].executed_mean < with_[1].mean and with_[1].executed_std is not None
+    assert with_[1].mean == pytest.approx((ran.sum() * with_[1].executed_mean + (~ran).sum()) / 150)
     again = curve(bases, success, pool, bases[test], success[test], np.zeros(150, bool),
                   (10, 50, 450), 4, 0, "without")
     assert again == without
