@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable
 
 from rpl.cli import EXIT_OK, Parser, RunFailed, say
-from rpl.cli.arguments import check_outputs, numbers, positive, seed
+from rpl.cli.arguments import check_outputs, count, numbers, positive, seed
 from rpl.sexp import InputError
 
 if TYPE_CHECKING:
@@ -137,7 +137,13 @@ def plan_ab_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--handles", choices=("facing", "apart", "random"), default="apart",
                         help="the cups' handles: both facing the robot, turned 0.5 rad apart "
                              "(default), or random within ±1 rad")
-    parser.add_argument("--seeds", type=positive, default=3, help="seeds per distance (default 3)")
+    parser.add_argument("--seeds", type=positive, default=3,
+                        help="the planner's seeds per distance, from --seed, on which it decides "
+                             "(default 3)")
+    parser.add_argument("--held-out", type=count, default=10, metavar="N",
+                        help="held-out seeds per distance, from --seed + 100 (disjoint from the "
+                             "planner's), on which success and time are reported (default 10; "
+                             "0 reports on the planner's seeds)")
     parser.add_argument("--threshold", type=_probability, default=0.85, metavar="P",
                         help="merged probability that merges two locations (default 0.85)")
 
@@ -155,11 +161,11 @@ def _probability(text: str) -> float:
 
 def run_plan_ab(args: argparse.Namespace, model: Model, choice: ExecutorChoice, command: str) -> Result:
     """Plan A and Plan B over the distances."""
-    from rpl.evaluation.plan_ab import distances, run_plan_ab as run
+    from rpl.evaluation.plan_ab import distances, held_out_seeds, run_plan_ab as run
 
     return run(model, args.plan_file, distances(args.distances), args.handles,
                range(args.seed, args.seed + args.seeds), choice, getattr(args, "model", None),
-               args.threshold, command)
+               args.threshold, command, held_out_seeds(args.seed, args.seeds, args.held_out))
 
 
 def least_commitment_arguments(parser: argparse.ArgumentParser) -> None:

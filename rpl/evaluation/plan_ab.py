@@ -2,9 +2,13 @@
 
 Two cups stand along the near edge of a table long enough, at each distance; the planner
 projects Plan A (examples/two-cups.rpl: one base place per cup), finds the unoptimized-locations
-flaw and projects Plan B (one place for both) on the same seeds. A row per distance says
-whether the plan was transformed, the merged ARPlace's best probability, the mean durations
-and success rates before and after, and why a candidate was rejected. The paper: Plan A 48 s,
+flaw and projects Plan B (one place for both) on the same seeds: the planner's seeds, on which it
+decides. Plan A and the plan the planner chose are then projected on held-out seeds, disjoint
+from the planner's (`held_out_seeds`), and the success rates and durations reported are those
+of the held-out seeds, so that a verdict is not graded on the runs that made it. A row per
+distance says whether the plan was transformed, the merged ARPlace's best probability, the mean
+durations and success rates before and after (held out, and on the planner's seeds in the
+JSON), and why a candidate was rejected. The paper: Plan A 48 s,
 Plan B 32 s, no transformation above 45 cm (its robot's arms reach less far than ours).
 """
 
@@ -24,13 +28,21 @@ if TYPE_CHECKING:
     from arplace.online.model import Model
 
 HANDLES = ("facing", "apart", "random")
+
+HELD_OUT = 10
+"""Held-out seeds per distance, by default."""
+
+HELD_OUT_START = 100
+"""The held-out seeds start this far above the first of the planner's seeds."""
 PAPER = {"plan_a_s": 48.0, "plan_b_s": 32.0, "largest_merged_m": 0.45}
 EDGE_X, DX_OBJ = 0.6, 0.15
 
 
 @dataclass(frozen=True)
 class Row:
-    """One distance: what the planner did and the projected numbers (means over the seeds)."""
+    """One distance: what the planner did and the projected numbers (means over the seeds the
+    numbers are `reported_on`: the held-out ones, or the planner's own without any); the
+    planner's seeds (`decided_on`) and its numbers on them (`planner_*`)."""
 
     distance_m: float
     handles: str
@@ -43,6 +55,12 @@ class Row:
     rejected_why: str
     before_runs: tuple[float, ...] = ()
     after_runs: tuple[float, ...] = ()
+    decided_on: tuple[int, ...] = ()
+    reported_on: tuple[int, ...] = ()
+    planner_before_s: float = math.nan
+    planner_after_s: float = math.nan
+    planner_success_before: float = math.nan
+    planner_success_after: float = math.nan
 
 
 def handle_turns(handles: str, seed: int) -> tuple[float, float]:
@@ -88,9 +106,18 @@ def _three(text: str) -> tuple[float, float, float]:
     return lo, hi, step
 
 
+def held_out_seeds(first: int, decided: int, count: int = HELD_OUT) -> range:
+    """`count` seeds disjoint from the planner's `decided` seeds from `first`: from
+    first + HELD_OUT_START (or just above the planner's, if they reach that far)."""
+    start = first + max(HELD_OUT_START, decided)
+    return range(start, start + count)
+
+
 def run_distance(plan_file: str, distance: float, handles: str, seeds: Sequence[int],
-                 model_path: str | None = None, threshold: float = 0.85) -> Row:
-    """Plan A and, if the planner transforms it, Plan B at one distance."""
+                 model_path: str | None = None, threshold: float = 0.85,
+                 held_out: Sequence[int] = ()) -> Row:
+    """Plan A and, if the planner transforms it, Plan B at one distance: decided on `seeds`,
+    then both projected on the `held_out` seeds (none: reported on `seeds`)."""
     from rpl.program import load_program
     from rules.loading import load_rules
     from rules.planner import Planner, WorldRunner
@@ -99,19 +126,26 @@ def run_distance(plan_file: str, distance: float, handles: str, seeds: Sequence[
     spec = world(distance, handles, seeds[0])
     with WorldRunner(program, spec, None, "arplace", model_path, threshold) as runner:
         result = Planner(program, load_rules(), runner, seeds, max_iterations=2).run()
+        before, after = result.before, result.after
+        if held_out:
+            check = Planner(program, load_rules(), runner, held_out)
+            before = check.run_seeds(dict(program.replacements))
+            after = check.run_seeds(result.replacements) if result.applied else before
     merged = [e.probability for e in result.evaluations if e.probability is not None]
     rejected = "; ".join(dict.fromkeys(s.why for s in result.steps
                                        if not s.accepted and (s.outcome is not None or s.match.why_not)))
     if not result.applied and not rejected:
         rejected = "; ".join(e.describe().split(": ", 1)[1] for e in result.evaluations) or "no flaw"
     return Row(distance, handles, bool(result.applied), max(merged) if merged else None,
+               before.duration, after.duration, before.success, after.success, rejected,
+               before.durations, after.durations, tuple(seeds), tuple(held_out or seeds),
                result.before.duration, result.after.duration, result.before.success,
-               result.after.success, rejected, result.before.durations, result.after.durations)
+               result.after.success)
 
 
 def paired_test(rows: Sequence[Row]) -> dict:
-    """Paired t-test of Plan A's against Plan B's durations, seed by seed, over the distances
-    where the plan was transformed (scipy.stats.ttest_rel)."""
+    """Paired t-test of Plan A's against Plan B's durations, seed by seed (the reported seeds),
+    over the distances where the plan was transformed (scipy.stats.ttest_rel)."""
     from scipy import stats
 
     before = [d for r in rows if r.transformed for d in r.before_runs]
@@ -166,7 +200,7 @@ def plot(rows: Sequence[Row], path: str | os.PathLike) -> None:
 def as_dict(row: Row) -> dict:
     """A row as plain data (durations rounded)."""
     d = asdict(row)
-    for k in ("before_s", "after_s", "merged_p"):
+    for k in ("before_s", "after_s", "merged_p", "planner_before_s", "planner_after_s"):
         if d[k] is not None:
             d[k] = round(d[k], 4)
     d["before_runs"] = [round(v, 3) for v in row.before_runs]
@@ -176,7 +210,7 @@ def as_dict(row: Row) -> dict:
 
 def evaluate(plan_file: str, distance_list: Sequence[float], handles: str, seeds: Sequence[int],
              workers: int | None = None, model_path: str | None = None, threshold: float = 0.85,
-             progress: bool | None = None) -> list[Row]:
+             progress: bool | None = None, held_out: Sequence[int] = ()) -> list[Row]:
     """A row per distance, the distances on `workers` local processes (the same rows whatever
     their number: each distance depends only on its seeds)."""
     import sys
@@ -193,7 +227,7 @@ def evaluate(plan_file: str, distance_list: Sequence[float], handles: str, seeds
         bar = tqdm(total=len(distance_list), desc="plan-ab", unit="distance", file=sys.stderr)
     with ExecutorChoice(workers=workers).open() as ex:
         futures = {ex.submit(run_distance, os.path.abspath(plan_file), d, handles, tuple(seeds),
-                             model_path, threshold): d for d in distance_list}
+                             model_path, threshold, tuple(held_out)): d for d in distance_list}
         for future in as_completed(futures):
             rows[futures[future]] = future.result()
             if bar is not None:
@@ -203,9 +237,32 @@ def evaluate(plan_file: str, distance_list: Sequence[float], handles: str, seeds
     return [rows[d] for d in distance_list]
 
 
+def seed_text(seeds: Sequence[int]) -> str:
+    """Seeds as `0-2` when consecutive, else listed."""
+    seeds = list(seeds)
+    if not seeds:
+        return "none"
+    if seeds == list(range(seeds[0], seeds[0] + len(seeds))) and len(seeds) > 1:
+        return f"{seeds[0]}-{seeds[-1]}"
+    return ", ".join(str(s) for s in seeds)
+
+
+def seeds_line(rows: Sequence[Row]) -> str:
+    """Which seeds the planner decided on and which the numbers are reported on."""
+    if not rows:
+        return ""
+    decided, reported = rows[0].decided_on, rows[0].reported_on
+    if tuple(decided) == tuple(reported):
+        return (f"The planner decided on seeds {seed_text(decided)}, and the numbers are on the same "
+                "seeds (no held-out seeds).")
+    return (f"The planner decided on seeds {seed_text(decided)}; success and durations are on the "
+            f"held-out seeds {seed_text(reported)} (Plan A, and the plan the planner chose).")
+
+
 def markdown(rows: Sequence[Row], test: dict) -> str:
     """The table and the summary, with the paper's numbers next to ours."""
-    lines = ["| distance (m) | transformed | merged P | Plan A (s) | Plan B (s) | success A | success B | why not |",
+    lines = [seeds_line(rows), "",
+             "| distance (m) | transformed | merged P | Plan A (s) | Plan B (s) | success A | success B | why not |",
              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         p = f"{r.merged_p:.2f}" if r.merged_p is not None else "-"
@@ -228,16 +285,22 @@ def markdown(rows: Sequence[Row], test: dict) -> str:
 
 def run_plan_ab(model: "Model", plan_file: str, distance_list: Sequence[float], handles: str,
                 seeds: Sequence[int], choice: "ExecutorChoice", model_path: str | None = None,
-                threshold: float = 0.85, command: str = "") -> "PlanABResult":
-    """The experiment: a row per distance (on `choice`'s local workers), the paired test, and
-    how it was made (`model` is the one at `model_path`, for its provenance)."""
+                threshold: float = 0.85, command: str = "",
+                held_out: Sequence[int] = ()) -> "PlanABResult":
+    """The experiment: a row per distance (on `choice`'s local workers), decided on `seeds` and
+    reported on `held_out` (disjoint from them; none: on `seeds`), the paired test, and how it
+    was made (`model` is the one at `model_path`, for its provenance)."""
     import time
 
+    if set(seeds) & set(held_out):
+        raise ValueError(f"held-out seeds {seed_text(sorted(set(seeds) & set(held_out)))} are "
+                         "also the planner's")
     started = time.perf_counter()
     rows = evaluate(plan_file, distance_list, handles, seeds, workers=choice.workers,
-                    model_path=model_path, threshold=threshold)
+                    model_path=model_path, threshold=threshold, held_out=held_out)
     info = RunInfo(command, model_info(model), seeds[0], choice.describe(),
-                   time.perf_counter() - started, 2 * len(seeds) * len(rows))
+                   time.perf_counter() - started, 2 * (len(seeds) + len(held_out)) * len(rows),
+                   {"decided_on": list(seeds), "reported_on": list(held_out or seeds)})
     return PlanABResult(rows, paired_test(rows), info)
 
 

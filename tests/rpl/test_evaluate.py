@@ -100,15 +100,20 @@ def test_plan_ab_merges_near_cups_and_not_far_ones(tmp_path, capsys):
     from tests.conftest import EXAMPLES
 
     args = ["evaluate", "plan-ab", "--json", "--plan-file", str(EXAMPLES / "two-cups.rpl"),
-            "--distances", "0.4:2.0:1.6", "--seeds", "1", "--workers", "1", "--out", str(tmp_path)]
+            "--distances", "0.4:2.0:1.6", "--seeds", "1", "--held-out", "1", "--workers", "1",
+            "--out", str(tmp_path)]
     assert main(args) == 0
     report = json.loads(capsys.readouterr().out)
     near, far = report["rows"]
+    assert report["decided_on"] == near["decided_on"] == [0]
+    assert report["reported_on"] == near["reported_on"] == [100]
+    assert len(near["before_runs"]) == 1 and near["planner_before_s"] > 0
     assert near["distance_m"] == 0.4 and near["transformed"] and near["after_s"] < near["before_s"]
     assert far["distance_m"] == 2.0 and not far["transformed"] and "not merged" in far["rejected_why"]
     assert report["largest_merged_m"] == 0.4
     text = (tmp_path / "report.md").read_text()
     assert "## Plan A against Plan B" in text and "![plan-ab.png](plan-ab.png)" in text
+    assert "decided on seeds 0; success and durations are on the held-out seeds 100" in text
     assert (tmp_path / "plan-ab.png").read_bytes()[:4] == b"\x89PNG"
 
 

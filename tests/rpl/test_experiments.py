@@ -291,3 +291,13 @@ def test_depth_is_the_signed_distance_from_the_model_boundary(shipped):
     assert in_range and inside and depth > 0.05
     far = model_verdict(shipped, "right", (0.25, 0.0, 2.0), (-3.0, 0.0))
     assert not far[0] and not far[1] and far[2] < -1.0
+
+
+def test_plan_ab_reports_on_seeds_the_planner_did_not_decide_on():
+    from rpl.evaluation.plan_ab import held_out_seeds, run_plan_ab, seed_text
+
+    assert held_out_seeds(0, 3, 10) == range(100, 110) and held_out_seeds(5, 3, 2) == range(105, 107)
+    assert held_out_seeds(0, 150, 2) == range(150, 152)          # past the planner's seeds
+    assert seed_text([0, 1, 2]) == "0-2" and seed_text([4]) == "4" and seed_text([1, 3]) == "1, 3"
+    with pytest.raises(ValueError, match="also the planner's"):
+        run_plan_ab(None, "plan.rpl", [0.4], "apart", range(3), ExecutorChoice(1), held_out=[2, 3])
