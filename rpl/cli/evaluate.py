@@ -1,11 +1,8 @@
-"""Run the paper's experiments (section 6) and the calibration test on this project's robot and model.
+"""Run the paper's experiments (section 6) and the calibration tests on this project's robot and model.
 
-  rpl evaluate robustness    ARPLACE against FIXED under growing uncertainty (figure 19)
-  rpl evaluate accuracy      SVM accuracy against training-set size, with and without the
-                             capability map (figure 18)
-  rpl evaluate calibration   promised against delivered success of ARPlaces off the training grid
-  rpl evaluate plan-ab       Plan A against Plan B over the distance between two cups (6.3)
-  rpl evaluate least-commitment   the ARPlace of each decision of the least-commitment example
+`rpl evaluate EXPERIMENT` runs one (the list below); `rpl evaluate all --out DIR` runs every one
+into DIR and its report, `--quick` a reduced version of each (well under a minute in all: it
+checks that everything runs, its numbers measure nothing).
 
 Each prints its table, the paper's numbers next to ours and the exact command (JSON with
 --json). `--out DIR` also writes, per experiment NAME, DIR/NAME.md (the table), DIR/NAME.json,
@@ -22,6 +19,7 @@ import json
 import math
 import os
 import shlex
+import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable
 
@@ -184,27 +182,35 @@ def run_least_commitment(args: argparse.Namespace, model: Model, choice: Executo
 
 @dataclass(frozen=True)
 class Experiment:
-    """One `rpl evaluate` subcommand: its help, its options, and how it runs (to a `Result`)."""
+    """One `rpl evaluate` subcommand: its help, its options, how it runs (to a `Result`), and
+    the options of its reduced run in `rpl evaluate all --quick` (a few seconds)."""
 
     help: str
     add_arguments: Callable[[argparse.ArgumentParser], None]
     run: Callable[[argparse.Namespace, "Model", "ExecutorChoice", str], "Result"]
     uses_model: bool = True
+    quick: tuple[str, ...] = ()
 
 
 EXPERIMENTS = {
-    "robustness": Experiment("ARPLACE against FIXED under growing uncertainty (figure 19)",
-                             robustness_arguments, run_robustness),
-    "accuracy": Experiment("SVM accuracy against training-set size (figure 18)",
-                           accuracy_arguments, run_accuracy),
+    "robustness": Experiment("ARPLACE against FIXED and FIXED-BEST under growing uncertainty "
+                             "(figure 19)", robustness_arguments, run_robustness,
+                             quick=("--trials", "3", "--sigmas", "0.1")),
+    "accuracy": Experiment("SVM accuracy against training-set size, on all and on executed test "
+                           "positions (figure 18)", accuracy_arguments, run_accuracy,
+                           quick=("--train", "30", "--test", "12", "--repeats", "2",
+                                  "--sizes", "10,30")),
     "calibration": Experiment("predicted against observed success of ARPlaces (issue 10)",
-                              calibration_arguments, run_calibration),
-    "plan-ab": Experiment("Plan A against Plan B over the distance between two cups (section 6.3)",
-                          plan_ab_arguments, run_plan_ab),
+                              calibration_arguments, run_calibration,
+                              quick=("--poses", "2", "--trials-per-pose", "3")),
+    "plan-ab": Experiment("Plan A against Plan B over the distance between two cups, decided "
+                          "and reported on disjoint seeds (section 6.3)",
+                          plan_ab_arguments, run_plan_ab,
+                          quick=("--distances", "0.4:0.4:0.1", "--seeds", "1", "--held-out", "1")),
     "least-commitment": Experiment("where the robot decides to stand, look by look (section 1.1)",
                                    least_commitment_arguments, run_least_commitment),
 }
-"""The experiments by name; a new one is a row here."""
+"""The experiments by name; a new one is a row here (REPORT_ORDER places it in the report)."""
 
 NOT_IN_COMMAND = {"json", "help"}
 """Options that change how results are shown, not what they are."""
@@ -214,7 +220,8 @@ NOT_IN_COMMAND = {"json", "help"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The sub-subcommands of `rpl evaluate`, one per experiment, with the shared options."""
+    """The sub-subcommands of `rpl evaluate`, one per experiment and `all`, with the shared
+    options."""
     sub = parser.add_subparsers(dest="experiment", metavar="EXPERIMENT", required=True,
                                 parser_class=Parser)
     for name, experiment in EXPERIMENTS.items():
@@ -234,6 +241,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         options = [(next(s for s in a.option_strings if s.startswith("--")), a.dest)
                    for a in p._actions if a.option_strings and a.dest not in NOT_IN_COMMAND]
         p.set_defaults(command_options=options)
+    p = sub.add_parser("all", help=ALL_HELP, description=ALL_HELP)
+    p.add_argument("--json", action="store_true", default=argparse.SUPPRESS,
+                   help="print machine-readable JSON")
+    p.add_argument("--out", metavar="DIR", required=True,
+                   help="write every experiment's files and DIR/report.md with every section")
+    p.add_argument("--quick", action="store_true",
+                   help="a reduced run of each experiment (well under a minute in all)")
+    p.add_argument("--workers", type=positive, metavar="N",
+                   help="local worker processes (default: the number of CPUs)")
+    p.add_argument("--scheduler", metavar="ADDR",
+                   help="run trials on a dask.distributed scheduler, e.g. tcp://host:8786")
+    p.add_argument("--seed", type=seed, default=0, help="seed of every random choice (default 0)")
+    p.add_argument("--model", metavar="M.npz", help="model file (default: the shipped model)")
+
+
+ALL_HELP = "every experiment, in the report's order, into --out DIR and DIR/report.md"
 
 
 def command_line(args: argparse.Namespace) -> str:
@@ -266,17 +289,25 @@ def _check_out(args: argparse.Namespace, pictures: list[str]) -> None:
                       {f"--out {n}": os.path.join(args.out, n) for n in names})
 
 
-REPORT_ORDER = ("plan-ab", "robustness", "accuracy", "calibration", "least-commitment")
+REPORT_ORDER = ("pipeline", "calibration", "robustness", "accuracy", "plan-ab", "least-commitment")
+"""The sections of DIR/report.md: the whole-pipeline calibration first (the experiment a reader
+should trust most), then the others; an experiment missing here comes after them."""
+
+
+def report_order() -> list[str]:
+    """The names of the experiments in the report's order (those of EXPERIMENTS only)."""
+    return ([n for n in REPORT_ORDER if n in EXPERIMENTS]
+            + [n for n in EXPERIMENTS if n not in REPORT_ORDER])
 
 
 def assemble_report(folder: str) -> str:
-    """DIR/report.md: the fragments of every experiment written into DIR, in the paper's order."""
+    """DIR/report.md: the fragments of every experiment written into DIR, in the report's order."""
     from arplace.files import atomic_path
 
     parts = ["# rpl-planner: the paper's experiments on this project's robot", "",
              "Each section gives our numbers next to the paper's (Stulp et al., JAIR 2012, "
              "section 6) and the exact command and model that produced them.", ""]
-    for name in REPORT_ORDER:
+    for name in report_order():
         path = os.path.join(folder, f"{name}-fragment.md")
         if os.path.exists(path):
             with open(path, encoding="utf-8") as f:
@@ -288,11 +319,29 @@ def assemble_report(folder: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run one experiment, print it, write --out."""
+    """Run one experiment (or all), print it, write --out."""
+    from rpl.evaluation.results import plain
+
+    if args.experiment == "all":
+        return run_all(args)
+    result, written = execute(args)
+    if getattr(args, "json", False):
+        say(json.dumps({"ok": True, **plain(result.as_dict()), "outputs": written}, indent=2,
+                       allow_nan=False))
+        return EXIT_OK
+    say(result.fragment())
+    for path in written:
+        say(f"wrote: {path}")
+    return EXIT_OK
+
+
+def execute(args: argparse.Namespace) -> tuple[Result, list[str]]:
+    """Run the experiment of parsed `rpl evaluate NAME` arguments; its result and the files
+    written into --out (with DIR/report.md)."""
     from arplace.acquisition.executors import ExecutorChoice
     from arplace.online.modelfile import load_model
     from rpl.evaluation.physical_trials import ExperimentError
-    from rpl.evaluation.results import plain, write_outputs
+    from rpl.evaluation.results import write_outputs
 
     experiment = EXPERIMENTS[args.experiment]
     _check_out(args, [f"{args.experiment}.png"])
@@ -310,11 +359,50 @@ def run(args: argparse.Namespace) -> int:
     written = write_outputs(result, args.out) if args.out else []
     if args.out:
         written.append(assemble_report(args.out))
+    return result, written
+
+
+def experiment_arguments(name: str, args: argparse.Namespace) -> argparse.Namespace:
+    """The parsed `rpl evaluate NAME` that `rpl evaluate all` runs: its shared options, and the
+    experiment's reduced ones with --quick."""
+    words = [name, "--out", args.out, "--seed", str(args.seed)]
+    if args.workers:
+        words += ["--workers", str(args.workers)]
+    if args.scheduler:
+        words += ["--scheduler", args.scheduler]
+    if args.model and EXPERIMENTS[name].uses_model:
+        words += ["--model", args.model]
+    if args.quick:
+        words += list(EXPERIMENTS[name].quick)
+    parser = Parser(prog="rpl evaluate")
+    add_arguments(parser)
+    return parser.parse_args(words)
+
+
+def run_all(args: argparse.Namespace) -> int:
+    """Every experiment in the report's order into --out DIR, then DIR/report.md; an experiment
+    that fails is named and the others still run (exit code 1 at the end)."""
+    done: dict[str, dict] = {}
+    failed: list[str] = []
+    for name in report_order():
+        sub = experiment_arguments(name, args)
+        started = time.perf_counter()
+        try:
+            _, written = execute(sub)
+        except (InputError, RunFailed) as e:
+            failed.append(f"{name}: {e}")
+            continue
+        done[name] = {"command": command_line(sub), "wall_s": round(time.perf_counter() - started, 3),
+                      "outputs": written}
+        if not getattr(args, "json", False):
+            say(f"{name}: {done[name]['wall_s']:.1f} s, wrote {len(written)} files "
+                f"({command_line(sub)})")
+    report = assemble_report(args.out)
     if getattr(args, "json", False):
-        say(json.dumps({"ok": True, **plain(result.as_dict()), "outputs": written}, indent=2,
-                       allow_nan=False))
-        return EXIT_OK
-    say(result.fragment())
-    for path in written:
-        say(f"wrote: {path}")
+        say(json.dumps({"ok": not failed, "experiments": done, "failed": failed, "report": report},
+                       indent=2))
+    else:
+        say(f"wrote: {report}")
+    if failed:
+        raise RunFailed("; ".join(failed))
     return EXIT_OK

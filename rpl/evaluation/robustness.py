@@ -178,7 +178,7 @@ class RobustnessResult:
                  f"(-0.45, ±0.45) m from the object's foot on the edge; FIXED-BEST at "
                  f"({bx:.2f}, ±{abs(by):.2f}) m, the offset inside the success regions of the most "
                  "training poses (the SVM boundaries of the model's training trials, both arms, "
-                 "mirrored), at the centre of that plateau. p: χ² test of ARPLACE against each; "
+                 "mirrored), where its 5 cm neighbourhood succeeds most. p: χ² test of ARPLACE against each; "
                  f"\"tie\" where p >= {ALPHA}. \"P model\": the model's mean success probability "
                  "at the cells each strategy chose.", "", self.table(), ""]
         lines += [f"![figure 19]({p})" for p in pictures] + ([""] if pictures else [])

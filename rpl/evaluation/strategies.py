@@ -83,16 +83,22 @@ def training_success_map(model: Model, step: float = OFFSET_STEP
     return xs, ys, (inside / poses).reshape(len(xs), len(ys))
 
 
+TIE_SIGMA = 0.05
+"""The spread (m) of the neighbourhood that breaks ties between offsets of the same share: the
+experiments' default localization error."""
+
+
 def best_fixed_offset(model: Model, step: float = OFFSET_STEP) -> tuple[float, float]:
     """FIXED-BEST's offset (Δx_rob, Δy_rob) from the object's foot for the right arm (the left
     arm's is its mirror, (Δx_rob, -Δy_rob)): of the offsets with the highest success share over
-    the training poses (`training_success_map`), the one farthest from any offset with less."""
-    from scipy.ndimage import distance_transform_edt
+    the training poses (`training_success_map`), the one whose neighbourhood (the share smoothed
+    by a Gaussian of TIE_SIGMA) succeeds most."""
+    from scipy.ndimage import gaussian_filter
 
     xs, ys, share = training_success_map(model, step)
-    top = share >= share.max() - 1e-9
-    depth = distance_transform_edt(np.pad(top, 1))[1:-1, 1:-1]
-    i, j = np.unravel_index(np.argmax(depth), depth.shape)
+    smooth = gaussian_filter(share, TIE_SIGMA / step, mode="constant")
+    i, j = np.unravel_index(np.argmax(np.where(share >= share.max() - 1e-9, smooth, -1.0)),
+                            share.shape)
     return round(float(xs[i]), 6), round(float(ys[j]), 6)
 
 
