@@ -1,6 +1,7 @@
 """The `rpl` command: one subcommand per job, `--json` on each, one-line errors.
 
-Each subcommand lives in its own module here with `add_arguments(parser)` and `run(args) -> int`;
+Each subcommand lives in its own module here with `add_arguments(parser)` and `run(args) -> int`
+(and `HELP`, its line in `rpl --help`, where it is made from what the module holds);
 modules import heavy libraries inside `run`, so that `rpl --help` stays fast. Everything the
 command prints goes through `say`, which escapes control characters, so that no input can
 write raw escape codes to the user's terminal.
@@ -23,7 +24,7 @@ COMMANDS = {
     "transform": "find flaws in a plan's projection and repair them with transformation rules",
     "learn": "learn the ARPlace model from grasp trials in the projection",
     "place": "compute the ARPlace of an object pose belief: where to stand to grasp it",
-    "evaluate": "run the paper's experiments: robustness, accuracy, calibration",
+    "evaluate": "run the experiments, one or all into a report",
     "repl": "the interactive reasoning REPL: load, project and query plans",
 }
 
@@ -78,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=Parser)
     for name, help_text in COMMANDS.items():
         module = importlib.import_module(f"rpl.cli.{name}")
-        p = sub.add_parser(name, help=help_text, description=module.__doc__,
+        p = sub.add_parser(name, help=getattr(module, "HELP", help_text), description=module.__doc__,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         p.add_argument("--json", action="store_true", help="print machine-readable JSON")
         module.add_arguments(p)

@@ -195,14 +195,15 @@ class Experiment:
 EXPERIMENTS = {
     "robustness": Experiment("ARPLACE against FIXED and FIXED-BEST under growing uncertainty "
                              "(figure 19)", robustness_arguments, run_robustness,
-                             quick=("--trials", "3", "--sigmas", "0.1")),
+                             quick=("--trials", "1", "--sigmas", "0.1")),
     "accuracy": Experiment("SVM accuracy against training-set size, on all and on executed test "
                            "positions (figure 18)", accuracy_arguments, run_accuracy,
-                           quick=("--train", "30", "--test", "12", "--repeats", "2",
-                                  "--sizes", "10,30")),
-    "calibration": Experiment("predicted against observed success of ARPlaces (issue 10)",
+                           quick=("--train", "20", "--test", "10", "--repeats", "1",
+                                  "--sizes", "10,20")),
+    "calibration": Experiment("predicted against observed success of ARPlaces' best cells off the "
+                              "training grid",
                               calibration_arguments, run_calibration,
-                              quick=("--poses", "2", "--trials-per-pose", "3")),
+                              quick=("--poses", "1", "--trials-per-pose", "2")),
     "plan-ab": Experiment("Plan A against Plan B over the distance between two cups, decided "
                           "and reported on disjoint seeds (section 6.3)",
                           plan_ab_arguments, run_plan_ab,
@@ -224,7 +225,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     options."""
     sub = parser.add_subparsers(dest="experiment", metavar="EXPERIMENT", required=True,
                                 parser_class=Parser)
-    for name, experiment in EXPERIMENTS.items():
+    for name in report_order():
+        experiment = EXPERIMENTS[name]
         p = sub.add_parser(name, help=experiment.help, description=experiment.help)
         p.add_argument("--json", action="store_true", default=argparse.SUPPRESS,
                        help="print machine-readable JSON")
@@ -298,6 +300,10 @@ def report_order() -> list[str]:
     """The names of the experiments in the report's order (those of EXPERIMENTS only)."""
     return ([n for n in REPORT_ORDER if n in EXPERIMENTS]
             + [n for n in EXPERIMENTS if n not in REPORT_ORDER])
+
+
+HELP = "run the experiments (" + ", ".join(report_order()) + "), one or all into a report"
+"""The line of `rpl --help`."""
 
 
 def assemble_report(folder: str) -> str:

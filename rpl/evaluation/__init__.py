@@ -4,12 +4,13 @@ test, on the projection; what `rpl evaluate` runs.
 Every experiment returns a `results.Result` (name, run info, rows, table, report section,
 pictures, JSON form):
 
-- `robustness`: ARPLACE against FIXED under growing uncertainty (section 6.2, figure 19), with
-  χ² tests.
+- `robustness`: ARPLACE against FIXED and FIXED-BEST under growing uncertainty (section 6.2,
+  figure 19), with χ² tests.
 - `accuracy_curve`: SVM accuracy against training-set size, with and without the capability map
-  (section 6.1, figure 18), on a separate test set.
+  (section 6.1, figure 18), on a separate test set: on all its positions and on the executed ones.
 - `calibration`: predicted against observed success at object poses off the training grid.
-- `plan_ab`: Plan A against Plan B over the distance between two cups (section 6.3).
+- `plan_ab`: Plan A against Plan B over the distance between two cups (section 6.3), decided on
+  the planner's seeds and reported on held-out ones.
 - `least_commitment`: where the robot decides to stand, look by look (section 1.1, figure 2).
 
 What they share:
@@ -21,7 +22,8 @@ What they share:
 - `decisions`: a decision trial: the true object pose, what the robot perceives of it, where it
   arrives when it commands a base pose; and what it believes when it grasps.
 - `strategies`: where the robot decides to stand: ARPLACE (the best cell of the ARPlace of the
-  perceived object) or FIXED (a fixed offset from it), and which arm it uses.
+  perceived object), FIXED (the paper's fixed offset from it) or FIXED-BEST (the best constant
+  offset read off the training data), and which arm it uses.
 - `stats`: χ² on 2x2 tables, binomial intervals, reliability tables, Brier scores.
 
 Nothing is imported here, so that `rpl --help` does not load numpy.

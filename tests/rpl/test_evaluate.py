@@ -129,3 +129,33 @@ def test_least_commitment_draws_each_decision(tmp_path, capsys):
     assert any(d["redirected"] for d in decisions)
     assert all((tmp_path / d["picture"]).exists() for d in decisions)
     assert "## Least commitment" in (tmp_path / "report.md").read_text()
+
+
+def test_the_report_puts_the_pipeline_first_and_new_experiments_last(monkeypatch):
+    from rpl.cli.evaluate import report_order
+
+    assert set(report_order()) == set(EXPERIMENTS)
+    monkeypatch.setitem(EXPERIMENTS, "zzz", EXPERIMENTS["least-commitment"])
+    monkeypatch.setitem(EXPERIMENTS, "pipeline", EXPERIMENTS["least-commitment"])
+    order = report_order()
+    assert order[0] == "pipeline" and order[-1] == "zzz"
+
+
+def test_all_quick_writes_a_report_with_every_section(tmp_path, capsys, monkeypatch):
+    from rpl.cli.evaluate import report_order
+    from tests.conftest import EXAMPLES
+
+    monkeypatch.chdir(EXAMPLES.parent)                        # the default example plans
+    assert main(["evaluate", "all", "--quick", "--workers", "1", "--json",
+                 "--out", str(tmp_path)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["ok"] and list(summary["experiments"]) == report_order()
+    assert summary["report"] == str(tmp_path / "report.md")
+    report = (tmp_path / "report.md").read_text()
+    headings = [(tmp_path / f"{name}-fragment.md").read_text().splitlines()[0]
+                for name in report_order()]
+    assert all(h.startswith("## ") for h in headings)
+    assert [report.index(h) for h in headings] == sorted(report.index(h) for h in headings)
+    for name, done in summary["experiments"].items():
+        assert done["command"].startswith(f"rpl evaluate {name} ") and "--quick" not in done["command"]
+        assert f"Command: `{done['command']}`" in report
