@@ -259,11 +259,13 @@ def levels_off(curve: Sequence[CurvePoint], plateau: float,
 
 def curve(bases: np.ndarray, success: np.ndarray, pool: np.ndarray, test_bases: np.ndarray,
           test_success: np.ndarray, test_blocked: np.ndarray, sizes: Sequence[int], repeats: int,
-          seed: int, label: str, params: SVMParams = SVMParams()) -> tuple[CurvePoint, ...]:
+          seed: int, label: str, params: SVMParams = SVMParams(),
+          test_executed: np.ndarray | None = None) -> tuple[CurvePoint, ...]:
     """Test accuracy per training-set size, training sets drawn from `pool` (indices into bases);
     test positions in `test_blocked` are predicted failures without the SVM. Accuracy on all
-    test positions, and on those not blocked (the executed ones)."""
-    executed = ~np.asarray(test_blocked, dtype=bool)
+    test positions, and on the executed ones (`test_executed`, default: those not blocked)."""
+    executed = (~np.asarray(test_blocked, dtype=bool) if test_executed is None
+                else np.asarray(test_executed, dtype=bool))
     out = []
     for size in sizes:
         if size > len(pool):
@@ -317,16 +319,16 @@ def run_accuracy(model: Model, pose: tuple[float, float] = PAPER_POSE, arm: str 
     passed = everything[~prefiltered[tr]]
     test_bases, test_success = bases[te], success[te]
     no_block = np.zeros(test, dtype=bool)
+    ran = ~prefiltered[te]
     without = curve(bases, success, everything, test_bases, test_success, no_block, sizes,
-                    repeats, seed, "without")
+                    repeats, seed, "without", test_executed=ran)
     # With the map, the largest training set is every position it lets through.
     sizes_with = sorted(set(sizes) | ({len(passed)} if 0 < len(passed) < max(sizes) else set()))
     with_ = curve(bases, success, passed, test_bases, test_success, prefiltered[te], sizes_with,
-                  repeats, seed, "with")
+                  repeats, seed, "with", test_executed=ran)
     plateau = without[-1].mean
     inside = arm_model.contains(dx, dpsi, bases)
     model_acc = float(np.mean(inside[te] == test_success))
-    ran = ~prefiltered[te]
     model_acc_executed = float(np.mean(inside[te][ran] == test_success[ran])) if ran.any() else None
     report = arm_model.report
     info = RunInfo(command, model_info(model), seed, choice.describe(), time.perf_counter() - start,

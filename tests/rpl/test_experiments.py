@@ -187,6 +187,9 @@ def test_learning_curve_on_a_known_region():
                   (10, 50, 450), 4, 0, "with")
     assert with_[0].mean >= without[0].mean and with_[-1].mean is None   # pool too small for 450
     assert without[-1].executed_mean == without[-1].mean              # nothing blocked
+    scored = curve(bases, success, pool, bases[test], success[test], np.zeros(150, bool),
+                   (50,), 4, 0, "without", test_executed=~blocked)[0]
+    assert scored.mean == without[1].mean and scored.executed_mean < scored.mean
     # The blocked test positions are easy (always failures): fewer right among the rest.
     ran = ~blocked
     assert with_[1].executed_mean < with_[1].mean and with_[1].executed_std is not None
