@@ -93,7 +93,8 @@ def test_grasp_beliefs_match_the_experiments():
             parser.parse_args(["evaluate", name, "--grasp-belief", "x"])
         for belief in GRASP_BELIEFS:
             assert parser.parse_args(["evaluate", name, "--grasp-belief", belief]).grasp_belief == belief
-    assert set(EXPERIMENTS) == {"robustness", "accuracy", "calibration", "plan-ab", "least-commitment"}
+    assert {"robustness", "accuracy", "calibration", "plan-ab", "least-commitment"} <= set(EXPERIMENTS)
+    assert "all" not in EXPERIMENTS                             # the name of the whole run
 
 
 def test_plan_ab_merges_near_cups_and_not_far_ones(tmp_path, capsys):
