@@ -93,23 +93,28 @@ def test_grasp_beliefs_match_the_experiments():
             parser.parse_args(["evaluate", name, "--grasp-belief", "x"])
         for belief in GRASP_BELIEFS:
             assert parser.parse_args(["evaluate", name, "--grasp-belief", belief]).grasp_belief == belief
-    assert set(EXPERIMENTS) == {"pipeline", "robustness", "accuracy", "calibration", "plan-ab",
-                                "least-commitment"}
+    assert {"robustness", "accuracy", "calibration", "plan-ab", "least-commitment"} <= set(EXPERIMENTS)
+    assert "all" not in EXPERIMENTS                             # the name of the whole run
 
 
 def test_plan_ab_merges_near_cups_and_not_far_ones(tmp_path, capsys):
     from tests.conftest import EXAMPLES
 
     args = ["evaluate", "plan-ab", "--json", "--plan-file", str(EXAMPLES / "two-cups.rpl"),
-            "--distances", "0.4:2.0:1.6", "--seeds", "1", "--workers", "1", "--out", str(tmp_path)]
+            "--distances", "0.4:2.0:1.6", "--seeds", "1", "--held-out", "1", "--workers", "1",
+            "--out", str(tmp_path)]
     assert main(args) == 0
     report = json.loads(capsys.readouterr().out)
     near, far = report["rows"]
+    assert report["decided_on"] == near["decided_on"] == [0]
+    assert report["reported_on"] == near["reported_on"] == [100]
+    assert len(near["before_runs"]) == 1 and near["planner_before_s"] > 0
     assert near["distance_m"] == 0.4 and near["transformed"] and near["after_s"] < near["before_s"]
     assert far["distance_m"] == 2.0 and not far["transformed"] and "not merged" in far["rejected_why"]
     assert report["largest_merged_m"] == 0.4
     text = (tmp_path / "report.md").read_text()
     assert "## Plan A against Plan B" in text and "![plan-ab.png](plan-ab.png)" in text
+    assert "decided on seeds 0; success and durations are on the held-out seeds 100" in text
     assert (tmp_path / "plan-ab.png").read_bytes()[:4] == b"\x89PNG"
 
 
@@ -125,3 +130,33 @@ def test_least_commitment_draws_each_decision(tmp_path, capsys):
     assert any(d["redirected"] for d in decisions)
     assert all((tmp_path / d["picture"]).exists() for d in decisions)
     assert "## Least commitment" in (tmp_path / "report.md").read_text()
+
+
+def test_the_report_puts_the_pipeline_first_and_new_experiments_last(monkeypatch):
+    from rpl.cli.evaluate import report_order
+
+    assert set(report_order()) == set(EXPERIMENTS)
+    monkeypatch.setitem(EXPERIMENTS, "zzz", EXPERIMENTS["least-commitment"])
+    monkeypatch.setitem(EXPERIMENTS, "pipeline", EXPERIMENTS["least-commitment"])
+    order = report_order()
+    assert order[0] == "pipeline" and order[-1] == "zzz"
+
+
+def test_all_quick_writes_a_report_with_every_section(tmp_path, capsys, monkeypatch):
+    from rpl.cli.evaluate import report_order
+    from tests.conftest import EXAMPLES
+
+    monkeypatch.chdir(EXAMPLES.parent)                        # the default example plans
+    assert main(["evaluate", "all", "--quick", "--workers", "1", "--json",
+                 "--out", str(tmp_path)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["ok"] and list(summary["experiments"]) == report_order()
+    assert summary["report"] == str(tmp_path / "report.md")
+    report = (tmp_path / "report.md").read_text()
+    headings = [(tmp_path / f"{name}-fragment.md").read_text().splitlines()[0]
+                for name in report_order()]
+    assert all(h.startswith("## ") for h in headings)
+    assert [report.index(h) for h in headings] == sorted(report.index(h) for h in headings)
+    for name, done in summary["experiments"].items():
+        assert done["command"].startswith(f"rpl evaluate {name} ") and "--quick" not in done["command"]
+        assert f"Command: `{done['command']}`" in report
