@@ -1,5 +1,9 @@
 """The floor as navigation sees it: clearance to the tables and walls on a grid, and A* over it.
 
+Which goals the base can drive to is decided here too (`reachable`): a goal is approached by
+backing off from it along its heading until the driving clearance is reached (`backed_off`), and
+that point must lie in the start's connected component of the inflated free space.
+
 A grid covers only the region a trip needs: the start and the goal with a margin, grown to
 take in every obstacle that reaches into it (so a path around them fits). Its size is bounded
 (MAX_CELLS): a region too large for 5 cm cells gets coarser ones. Clearances come from one
@@ -10,12 +14,16 @@ from __future__ import annotations
 
 import heapq
 import math
-from typing import Iterable, Sequence
+from functools import lru_cache
+from typing import TYPE_CHECKING, Iterable, Sequence
 
 import numpy as np
 
-from projection.geometry import compose
-from projection.specs import TableSpec
+from projection.geometry import Pose2D, compose
+from projection.specs import ROBOT_RADIUS, TableSpec
+
+if TYPE_CHECKING:
+    from projection.specs import WorldSpec
 
 CELL = 0.05
 """Grid resolution (m) for regions of up to MAX_CELLS cells."""
@@ -26,6 +34,16 @@ get coarser cells."""
 
 REGION_MARGIN = 2.0
 """Free floor (m) kept around the start, the goal and the obstacles of a trip's region."""
+
+CLEARANCE = 0.15
+"""Extra free space (m) kept around the base while driving: paths keep ROBOT_RADIUS + CLEARANCE."""
+
+BACK_OFF_LIMIT = 1.0
+"""The farthest (m) a base backs away from a pose to reach the driving clearance."""
+
+SPHERE_STEPS = 3
+"""Rounds of jumping along the back-off rays (by the clearance still missing) before the rays
+still short are checked at every step."""
 
 Box = tuple[float, float, float, float]
 """An axis-aligned box (x0, y0, x1, y1) on the floor."""
@@ -117,6 +135,7 @@ class FloorGrid:
         else:  # the reference implementation: one exact query per cell
             self.clearance = np.array([[min((t.distance(x, y) for t in self.tables), default=10.0)
                                         for y in gy] for x in gx])
+        self._labels: dict[float, np.ndarray] = {}
 
     @property
     def cells(self) -> int:
@@ -213,6 +232,38 @@ class FloorGrid:
         return next((c for c in near
                      if self.free(c, radius) and self.line_free(point, self.point(c), radius)), None)
 
+    def components(self, radius: float) -> np.ndarray:
+        """Labels (nx, ny) of the 8-connected components of the free cells (0: not free), the
+        regions between which A* finds no path; computed once per radius."""
+        labels = self._labels.get(radius)
+        if labels is None:
+            from scipy import ndimage
+
+            labels, _ = ndimage.label(self.clearance >= radius, structure=np.ones((3, 3), bool))
+            self._labels[radius] = labels
+        return labels
+
+    def component_near(self, points: np.ndarray, radius: float) -> np.ndarray:
+        """The component label (see `components`) of the free cell nearest to each point (n, 2)
+        within two cells, as `free_cell_near` picks it (without its line check); 0 where none."""
+        labels = self.components(radius)
+        pts = np.asarray(points, float).reshape(-1, 2)
+        i = np.clip(np.rint((pts[:, 0] - self.x0) / self.step), 0, self.nx - 1).astype(int)
+        j = np.clip(np.rint((pts[:, 1] - self.y0) / self.step), 0, self.ny - 1).astype(int)
+        out = labels[i, j]                          # the nearest cell, where it is free
+        far = np.flatnonzero(out == 0)
+        if far.size:
+            d = np.arange(-2, 3)
+            ci = np.clip(i[far, None] + np.repeat(d, 5)[None, :], 0, self.nx - 1)
+            cj = np.clip(j[far, None] + np.tile(d, 5)[None, :], 0, self.ny - 1)
+            label = labels[ci, cj]
+            dist = np.hypot(self.x0 + self.step * ci - pts[far, :1], self.y0 + self.step * cj - pts[far, 1:])
+            k = np.argmin(np.where(label > 0, dist, np.inf), axis=1)
+            out[far] = label[np.arange(far.size), k]
+        covered = ((self.box[0] <= pts[:, 0]) & (pts[:, 0] <= self.box[2])
+                   & (self.box[1] <= pts[:, 1]) & (pts[:, 1] <= self.box[3]))
+        return np.where(covered, out, 0)
+
     def _shortcut(self, points: list[tuple[float, float]], radius: float) -> list[tuple[float, float]]:
         """The path through the farthest point in sight at each step (found by doubling, then
         halving the step, so a long path costs few line checks)."""
@@ -232,6 +283,96 @@ class FloorGrid:
             out.append(points[j])
             i = j
         return out
+
+
+def backed_off(grid: FloorGrid, pose: Pose2D, radius: float, limit: float = BACK_OFF_LIMIT) -> Pose2D:
+    """The pose moved straight backwards until it has `radius` clearance (at most `limit` m)."""
+    d = 0.0
+    while d < limit and grid.clearance_at(*compose(pose, (-d, 0.0, 0.0))[:2]) < radius:
+        d += CELL / 2
+    return compose(pose, (-d, 0.0, 0.0))
+
+
+def approach_points(grid: FloorGrid, poses: np.ndarray, radius: float,
+                    limit: float = BACK_OFF_LIMIT) -> tuple[np.ndarray, np.ndarray]:
+    """Where `backed_off` takes each pose (n, 3) on the grid's floor: the points (n, 2) and
+    whether they have the `radius` clearance (n,)."""
+    poses = np.asarray(poses, float).reshape(-1, 3)
+    tried = [0.0]
+    while tried[-1] < limit:             # the distances backed_off tries, summed as it sums them
+        tried.append(tried[-1] + CELL / 2)
+    steps, last = np.array(tried), len(tried) - 1
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    k = np.zeros(len(poses), dtype=int)
+    active = np.arange(len(poses))
+    for _ in range(SPHERE_STEPS):
+        d = steps[k[active]]
+        gap = clearance(grid.tables, poses[active, 0] - c[active] * d, poses[active, 1] - s[active] * d,
+                        cap=radius + 1.0)
+        # The clearance grows at most as fast as the base backs away: the steps jumped over
+        # cannot have it, so the first step found is the one backed_off stops at.
+        short = gap < radius
+        jump = np.ceil((radius - gap[short]) / (CELL / 2) - 1e-9).astype(int)
+        active = active[short]
+        k[active] = np.minimum(k[active] + np.maximum(1, jump), last)
+        active = active[k[active] < last]
+        if not active.size:
+            break
+    if active.size:                      # the few still short: every step left at once
+        d = steps[None, :last]
+        gap = clearance(grid.tables, poses[active, :1] - c[active, None] * d,
+                        poses[active, 1:2] - s[active, None] * d, cap=radius + 1.0)
+        ok = (gap >= radius) & (np.arange(last)[None, :] >= k[active, None])
+        k[active] = np.where(ok.any(axis=1), np.argmax(ok, axis=1), last)
+    d = steps[k]
+    points = np.stack([poses[:, 0] - c * d, poses[:, 1] - s * d], axis=1)
+    return points, clearance(grid.tables, points[:, 0], points[:, 1], cap=radius + 1.0) >= radius - 1e-9
+
+
+def reachable(spec: "WorldSpec", start: Pose2D | None, poses: np.ndarray) -> np.ndarray:
+    """Which goal poses (n, 3) navigation can drive to from `start` (the believed pose): the
+    backed-off approach of each has the driving clearance and lies in the start's component of
+    the inflated free space of the tables and walls. Without a start, or from one that no path
+    leaves, only the approach's clearance is checked."""
+    radius = ROBOT_RADIUS + CLEARANCE
+    obstacles = spec.obstacles()
+    poses = np.asarray(poses, float).reshape(-1, 3)
+    if not len(poses):
+        return np.zeros(0, bool)
+    corners = poses[:, :2] if start is None else np.vstack([poses[:, :2], [start[:2]]])
+    grid = _map_grid(obstacles, _map_box(obstacles, corners))
+    points, ok = approach_points(grid, poses, radius)
+    if start is None or not ok.any():
+        return ok
+    here = grid.free_cell_near(backed_off(grid, start, radius)[:2], radius - 1e-9)
+    if here is None:
+        return ok
+    own = grid.components(radius - 1e-9)[here]
+    ok[ok] = grid.component_near(points[ok], radius - 1e-9) == own
+    return ok
+
+
+def _map_box(obstacles: Sequence[TableSpec], points: np.ndarray) -> Box:
+    """Every obstacle with REGION_MARGIN around, grown by whole margins until it holds `points`
+    (n, 2), so that the questions about one map share a box, and its grid."""
+    x0, y0, x1, y1 = _obstacles_box(tuple(obstacles))
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    out = [math.ceil(max(0.0, float(v)) / REGION_MARGIN) * REGION_MARGIN + REGION_MARGIN
+           for v in (x0 - lo[0], y0 - lo[1], hi[0] - x1, hi[1] - y1)]
+    return (x0 - out[0], y0 - out[1], x1 + out[2], y1 + out[3])
+
+
+@lru_cache(maxsize=8)
+def _obstacles_box(obstacles: tuple[TableSpec, ...]) -> Box:
+    """The box of every obstacle's footprint (a point at the origin if there are none)."""
+    boxes = [footprint_box(t) for t in obstacles] or [(0.0, 0.0, 0.0, 0.0)]
+    return (min(b[0] for b in boxes), min(b[1] for b in boxes), max(b[2] for b in boxes), max(b[3] for b in boxes))
+
+
+@lru_cache(maxsize=8)
+def _map_grid(obstacles: tuple[TableSpec, ...], box: Box) -> FloorGrid:
+    """The floor grid of a map's box, kept for the next question about the same map."""
+    return FloorGrid(obstacles, box)
 
 
 class FloorMap:

@@ -19,7 +19,7 @@ from projection import scene
 from projection.arm import motion
 from projection.arm.manipulation import stow_arms
 from projection.arm.motion import object_transform, tcp_transform
-from projection.floor_grid import CELL, REGION_MARGIN, FloorGrid
+from projection.floor_grid import CLEARANCE, REGION_MARGIN, FloorGrid, backed_off
 from projection.geometry import Pose2D, compose, quat_from_matrix, relative, wrap_angle
 from projection.operation import Operation
 from projection.outcome import Outcome
@@ -32,7 +32,6 @@ LINEAR_SPEED = 0.3       # m/s
 ANGULAR_SPEED = 0.8      # rad/s
 SETTLE_TIME = 1.0        # s at arrival (physics is stepped for SETTLE_STEPPED of it)
 SETTLE_STEPPED = 0.25
-CLEARANCE = 0.15         # extra free space kept around the base while driving
 PATH_CHECK_SPACING = 0.1
 GOAL_TOLERANCE = 0.01    # m: a goal this close to the start (and GOAL_YAW_TOLERANCE in yaw) is reached
 GOAL_YAW_TOLERANCE = 0.02
@@ -69,14 +68,6 @@ def truncated(path: Path, length: float) -> Path:
     total = sum(math.dist(a[:2], b[:2]) for a, b in zip(poses, poses[1:]))
     turning = sum(abs(wrap_angle(b[2] - a[2])) for a, b in zip(poses, poses[1:]))
     return Path(tuple(poses), total, turning)
-
-
-def backed_off(grid: FloorGrid, pose: Pose2D, radius: float, limit: float = 1.0) -> Pose2D:
-    """The pose moved straight backwards until it has `radius` clearance (at most `limit` m)."""
-    d = 0.0
-    while d < limit and grid.clearance_at(*compose(pose, (-d, 0.0, 0.0))[:2]) < radius:
-        d += CELL / 2
-    return compose(pose, (-d, 0.0, 0.0))
 
 
 def plan_path(grid: FloorGrid, start: Pose2D, goal: Pose2D) -> Path | None:

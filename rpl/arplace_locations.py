@@ -8,7 +8,10 @@ O's current belief; a location naming several pick-ups, each object followed by 
 resolves through the merged ARPlace (section 4.4.1): one base pose for all the grasps. Beliefs
 are converted from the world frame into the frame of a table edge (covariance included), the
 robot's position uncertainty comes from the localization model, and cells where the base would
-touch another table or a wall are ruled out.
+touch another table or a wall are ruled out, and so are those it cannot drive to: the point from
+which navigation approaches a cell (backing off from it until the driving clearance) must have
+that clearance and, when the robot's believed pose is known, connect to it through the free
+floor.
 
 Where ARPlace has no place (an object outside the learned range, no table edge within reach,
 no free cell), the resolver says so per object (`(arplace-unavailable TASK OBJECT REASON)`) and
@@ -37,6 +40,7 @@ if TYPE_CHECKING:
     from arplace.online.model import Model
     from arplace.online.place import ARPlace
     from arplace.online.tolerance import Perception
+    from projection.geometry import Pose2D
     from projection.locations import Edge
     from projection.specs import WorldSpec
 
@@ -122,7 +126,8 @@ REASONS = {
     "outside-learned-range": "its pose lies outside the model's learned range of object poses "
                              "from every table edge within reach",
     "no-edge": "no edge of its table lies within the model's reach",
-    "no-free-cell": "every base position from which the grasp can succeed touches a table or wall",
+    "no-free-cell": "every base position from which the grasp can succeed touches a table or wall "
+                    "or cannot be driven to",
     "no-common-cell": "no base position lets every grasp of the location succeed",
 }
 """Why ARPlace has no place for an object, by the REASON of its `arplace-unavailable` event."""
@@ -139,9 +144,10 @@ class PlaceSearch:
 
 
 def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], seed: int,
-                 samples: int = 100) -> PlaceSearch:
+                 samples: int = 100, start: "Pose2D | None" = None) -> PlaceSearch:
     """The best merged ARPlace of the grasps over their candidate edges, cells where the base
-    would touch an obstacle removed, and why it promises nothing if it does not."""
+    would touch an obstacle or that it cannot drive to from `start` (the robot's believed pose,
+    if known) removed, and why it promises nothing if it does not."""
     import numpy as np
 
     from arplace.errors import ExtrapolationWarning
@@ -171,7 +177,7 @@ def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], se
             inside[g.name] |= places[-1].probabilities.max() > 0.0   # not every sample outside
         else:
             merged = merge(*places) if len(places) > 1 else places[0]
-            place = without_obstacles(merged, spec, edge)
+            place = without_obstacles(merged, spec, edge, start)
             blocked |= merged.probabilities.max() > 0.0 >= place.probabilities.max()
             disjoint |= (merged.probabilities.max() <= 0.0
                          and all(p.probabilities.max() > 0.0 for p in places))
@@ -190,11 +196,11 @@ def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], se
 
 
 def merged_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], seed: int,
-                 samples: int = 100) -> tuple["ARPlace", "Edge"] | None:
+                 samples: int = 100, start: "Pose2D | None" = None) -> tuple["ARPlace", "Edge"] | None:
     """The best merged ARPlace of the grasps over their candidate edges, cells where the base
-    would touch an obstacle removed; None if no edge has every object within the learned range
-    (`search_place` says why a place promises nothing)."""
-    return search_place(model, spec, grasps, seed, samples).best
+    would touch an obstacle or cannot drive to removed; None if no edge has every object within
+    the learned range (`search_place` says why a place promises nothing)."""
+    return search_place(model, spec, grasps, seed, samples, start).best
 
 
 def unavailable_notes(unavailable: Sequence[tuple[str, str]]) -> tuple[Note, ...]:
@@ -234,12 +240,16 @@ def in_range(model: "Model", arm: str, mean: tuple[float, float, float]) -> bool
             and plo - RANGE_SLACK <= dpsi <= phi + RANGE_SLACK)
 
 
-def without_obstacles(place: "ARPlace", spec: "WorldSpec", edge: "Edge") -> "ARPlace":
-    """The place with the cells removed where the base would touch a table or wall."""
+def without_obstacles(place: "ARPlace", spec: "WorldSpec", edge: "Edge",
+                      start: "Pose2D | None" = None) -> "ARPlace":
+    """The place with the cells removed where the base would touch a table or wall, or that it
+    cannot drive to from `start` (see `projection.floor_grid.reachable`; without a start only
+    the clearance of the cells' approach is checked)."""
     import dataclasses
 
     import numpy as np
 
+    from projection.floor_grid import reachable
     from projection.specs import ROBOT_RADIUS
 
     prob = place.probabilities.copy()
@@ -252,6 +262,11 @@ def without_obstacles(place: "ARPlace", spec: "WorldSpec", edge: "Edge") -> "ARP
     for obstacle in spec.obstacles():
         gaps = np.minimum(gaps, obstacle.gaps(xs, ys))
     blocked = gaps < ROBOT_RADIUS + CLEARANCE_MARGIN
+    free = ~blocked
+    if free.any():
+        yaws = fyaw + (0.0 if place.yaw is None else place.yaw[i[free], j[free]])
+        poses = np.stack([xs[free], ys[free], np.broadcast_to(yaws, xs[free].shape)], axis=1)
+        blocked[free] = ~reachable(spec, start, poses)
     prob[i[blocked], j[blocked]] = 0.0
     return dataclasses.replace(place, probabilities=prob)
 
@@ -281,7 +296,7 @@ class ARPlaceLocation:
         if not grasps:  # every object named is in a hand already: nowhere else to go
             return Resolution(pm.robot_pose(), 1.0, strategy="arplace")
         seed = zlib.crc32(str(location).encode()) ^ (pm.seed & 0xFFFFFFFF)
-        found = search_place(self.model, pm.spec, grasps, seed, self.samples)
+        found = search_place(self.model, pm.spec, grasps, seed, self.samples, pm.robot_pose())
         if found.unavailable or found.best is None:
             return Unavailable(unavailable_notes(found.unavailable))
         place, edge = found.best
