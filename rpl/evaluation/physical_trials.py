@@ -95,7 +95,7 @@ def run_trials(trials: Sequence[PhysicalTrial], choice: ExecutorChoice = Executo
     results: list[TrialResult | None] = [None] * len(trials)
     if not trials:
         return []
-    bar = progress_bar(len(trials), desc, progress)
+    bar = progress_bar(len(trials), desc, enabled=progress)
     try:
         with choice.open() as ex:
             futures = {ex.submit(run_batch, trials[i:i + batch], conditions): i

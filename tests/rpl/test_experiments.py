@@ -267,3 +267,22 @@ def test_depth_is_the_signed_distance_from_the_model_boundary(shipped):
     assert in_range and inside and depth > 0.05
     far = model_verdict(shipped, "right", (0.25, 0.0, 2.0), (-3.0, 0.0))
     assert not far[0] and not far[1] and far[2] < -1.0
+
+
+def test_run_trials_turns_its_progress_bar_off_when_asked(monkeypatch):
+    from rpl.evaluation import physical_trials
+
+    class Stop(Exception):
+        pass
+
+    seen = {}
+
+    def bar(total, desc, unit="trial", enabled=None):
+        seen.update(unit=unit, enabled=enabled)
+        raise Stop
+
+    monkeypatch.setattr(physical_trials, "progress_bar", bar)
+    trial = physical_trials.PhysicalTrial("left", (0.0, 0.0, 0.0), (-0.5, 0.0, 0.0), (0.0, 0.0, 0.0), (-0.5, 0.0, 0.0))
+    with pytest.raises(Stop):
+        physical_trials.run_trials([trial], progress=False)
+    assert seen == {"unit": "trial", "enabled": False}

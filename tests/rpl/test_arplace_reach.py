@@ -1,0 +1,59 @@
+"""ARPlace keeps only the places the base can drive to: none beyond a wall, none whose approach
+lacks the driving clearance."""
+
+from __future__ import annotations
+
+import math
+
+from arplace.online.modelfile import shared_model
+from projection.belief import Belief
+from projection.specs import TableSpec, WallSpec, WorldSpec
+from rpl.arplace_locations import PickUp, search_place
+
+COV = ((0.01 ** 2, 0.0, 0.0), (0.0, 0.01 ** 2, 0.0), (0.0, 0.0, 0.05 ** 2))
+START = (-2.0, 0.0, 0.0)
+
+
+def room(tables: tuple[TableSpec, ...], x0: float, x1: float) -> WorldSpec:
+    """A walled room from x0 to x1 (the walls' centre lines), 6 m wide."""
+    y0, y1 = -3.0, 3.0
+    walls = (WallSpec("wall-n", x0, y1, x1, y1), WallSpec("wall-s", x0, y0, x1, y0),
+             WallSpec("wall-e", x1, y0, x1, y1), WallSpec("wall-w", x0, y0, x0, y1))
+    return WorldSpec("room", tables, walls=walls)
+
+
+def mug(x: float, y: float, yaw: float) -> list[PickUp]:
+    return [PickUp("mug", Belief("mug", (x, y, yaw), COV), "left")]
+
+
+def test_no_place_lies_behind_the_wall_a_counter_stands_against():
+    counter = TableSpec("counter", 0.45, 0.0, 0.0, (0.9, 2.4), 0.85)
+    kitchen = room((counter,), -4.0, 0.95)
+    # Near the back edge and the north end: from behind the wall the grasp is surest.
+    grasp = mug(0.6, 0.95, -1.5)
+    blind = search_place(shared_model(), kitchen, grasp, seed=0)          # no start: no paths
+    assert blind.best[0].best_pose()[0][0] > 0.95
+    found = search_place(shared_model(), kitchen, grasp, seed=0, start=START)
+    place, edge = found.best
+    (x, y, _), p = place.best_pose()
+    assert found.unavailable == () and edge.frame[2] == -math.pi / 2 and x < 0.95 and y > 1.2 and p > 0.5
+    # Only the back edge reaches it: every cell is masked, and the resolver says so.
+    behind = search_place(shared_model(), kitchen, mug(0.6, 0.95, -2.0), seed=0, start=START)
+    assert behind.best[0].probabilities.max() == 0.0 and behind.unavailable == (("mug", "no-free-cell"),)
+
+
+def test_a_place_whose_approach_is_too_close_to_a_wall_is_masked():
+    # The table's west edge is 0.9 m from the west wall, narrower than twice the driving
+    # clearance: the base fits there, but navigation cannot approach it. With 1.6 m it can.
+    table = TableSpec("table", 0.5, 0.0, 0.0, (1.0, 2.4), 0.75)
+    grasp = mug(0.15, 0.2, 1.0708)
+    start = (2.0, -2.0, 0.0)
+    narrow = search_place(shared_model(), room((table,), -0.9, 4.0), grasp, seed=0, start=start)
+    assert narrow.unavailable == (("mug", "no-free-cell"),)
+    wide = search_place(shared_model(), room((table,), -1.6, 4.0), grasp, seed=0, start=start)
+    assert wide.unavailable == () and wide.best[0].best_pose()[1] > 0.9
+    # Without a start only the approach's clearance counts: the cells near the edge are masked
+    # all the same (those whose metre of backing off ends behind the wall are not: no path).
+    place = search_place(shared_model(), room((table,), -0.9, 4.0), grasp, seed=0).best[0]
+    kept = place.xs[(place.probabilities > 0).any(axis=1)]
+    assert place.frame[0] == 0.0 and place.frame[2] == 0.0 and len(kept) and kept.max() < -0.4
