@@ -177,10 +177,12 @@ def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], se
             inside[g.name] |= places[-1].probabilities.max() > 0.0   # not every sample outside
         else:
             merged = merge(*places) if len(places) > 1 else places[0]
-            place = without_obstacles(merged, spec, edge, start)
-            blocked |= merged.probabilities.max() > 0.0 >= place.probabilities.max()
             disjoint |= (merged.probabilities.max() <= 0.0
                          and all(p.probabilities.max() > 0.0 for p in places))
+            if best is not None and merged.probabilities.max() <= best[0].probabilities.max():
+                continue                 # masking cannot make it better than the best so far
+            place = without_obstacles(merged, spec, edge, start)
+            blocked |= merged.probabilities.max() > 0.0 >= place.probabilities.max()
             if best is None or place.probabilities.max() > best[0].probabilities.max():
                 best = (place, edge)
     if best is not None and best[0].probabilities.max() > 0.0:
