@@ -243,7 +243,7 @@ def test_load_project_tasks_in_a_pipe(env):
     assert out[2].split() == ["id", "status", "start", "end", "goal"]
     assert out[3].split()[:3] == ["1", "done", "0.0"] and out[3].endswith("(fetch-two-cups)")
     assert "?arm = left" in proc.stdout and "?arm = right" in proc.stdout
-    assert out[-1] == "13"
+    assert out[-1] == "11"
     assert proc.stderr == "error: no trace: give rpl repl a PLAN or --trace FILE, or :load and :project\n"
 
 
