@@ -304,3 +304,22 @@ def test_plan_ab_reports_on_seeds_the_planner_did_not_decide_on():
     assert seed_text([0, 1, 2]) == "0-2" and seed_text([4]) == "4" and seed_text([1, 3]) == "1, 3"
     with pytest.raises(ValueError, match="also the planner's"):
         run_plan_ab(None, "plan.rpl", [0.4], "apart", range(3), ExecutorChoice(1), held_out=[2, 3])
+
+
+def test_run_trials_turns_its_progress_bar_off_when_asked(monkeypatch):
+    from rpl.evaluation import physical_trials
+
+    class Stop(Exception):
+        pass
+
+    seen = {}
+
+    def bar(total, desc, unit="trial", enabled=None):
+        seen.update(unit=unit, enabled=enabled)
+        raise Stop
+
+    monkeypatch.setattr(physical_trials, "progress_bar", bar)
+    trial = physical_trials.PhysicalTrial("left", (0.0, 0.0, 0.0), (-0.5, 0.0, 0.0), (0.0, 0.0, 0.0), (-0.5, 0.0, 0.0))
+    with pytest.raises(Stop):
+        physical_trials.run_trials([trial], progress=False)
+    assert seen == {"unit": "trial", "enabled": False}
