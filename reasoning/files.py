@@ -19,7 +19,14 @@ The rule, for a target path P:
   leads through /proc (/dev/stdout, /dev/fd/N: the name of a file some process has open), it is
   opened and written directly: it cannot be replaced (or should not be: the process would go
   on writing to the old file), and a reader of a pipe sees each write as it comes.
+- If P (its links followed) lies inside a Python package installed beside this one (a folder
+  holding `__init__.py` below the folder where `reasoning` is installed: site-packages, or a
+  checkout's root), it is refused with `PackageDataError`: writing there would replace a shipped
+  rule file, model or module, and every later run would read the replacement.
 - A directory is IsADirectoryError; other failures are the OSError that caused them.
+
+`check_target(P)` applies the same rule without writing, for a command that checks its outputs
+before it starts; `Written` collects the paths a command writes, so that it can list them all.
 """
 
 from __future__ import annotations
@@ -30,8 +37,32 @@ import os
 import secrets
 import stat
 from collections.abc import Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
+
+
+class PackageDataError(PermissionError):
+    """An output path that names a file of an installed Python package (see the module)."""
+
+
+@dataclass
+class Written:
+    """The files a command wrote, in order: `record(path)` each; `paths` lists them."""
+
+    paths: list[str] = field(default_factory=list)
+
+    def record(self, path: str | os.PathLike) -> str:
+        """Note that `path` was written; return it as a string."""
+        name = os.fspath(path)
+        self.paths.append(name)
+        return name
+
+
+def check_target(path: str | os.PathLike) -> None:
+    """Raise the error writing `path` would raise for its name (empty, a directory, package
+    data), without writing anything."""
+    _target(path)
 
 
 def atomic_write(path: str | os.PathLike, mode: str = "w", *,
@@ -104,7 +135,28 @@ def _target(path: str | os.PathLike) -> tuple[str, bool]:
         raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), name)
     if (mode is not None and not stat.S_ISREG(mode)) or _names_an_open_file(name):
         return name, True
-    return os.path.realpath(name), False
+    real = os.path.realpath(name)
+    package = _package_holding(real)
+    if package is not None:
+        raise PackageDataError(errno.EPERM, f"{name} is a file of the installed package "
+                               f"'{package}', not an output; write it elsewhere", name)
+    return real, False
+
+
+INSTALLED_HERE = os.path.dirname(os.path.dirname(os.path.realpath(__file__)))
+"""The folder this package is installed in (site-packages, or a checkout's root)."""
+
+
+def _package_holding(real: str) -> str | None:
+    """The dotted name of the package folder below INSTALLED_HERE that holds `real`, if any."""
+    rel = os.path.relpath(real, INSTALLED_HERE)
+    if rel.startswith(os.pardir) or os.path.isabs(rel):
+        return None
+    parts = rel.split(os.sep)[:-1]
+    folder = INSTALLED_HERE
+    if not parts or not os.path.isfile(os.path.join(folder, parts[0], "__init__.py")):
+        return None
+    return ".".join(parts)
 
 
 def _names_an_open_file(name: str) -> bool:
@@ -153,4 +205,4 @@ def _remove(tmp: str) -> None:
         pass
 
 
-__all__ = ["atomic_path", "atomic_write"]
+__all__ = ["PackageDataError", "Written", "atomic_path", "atomic_write", "check_target"]

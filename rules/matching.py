@@ -12,12 +12,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from reasoning import Engine
+from reasoning import Engine, ReasoningError
 from reasoning.unify import substitute
 from rpl.process import within
 from rpl.sexp import List, Symbol, Term, Var, to_text
 
 from rules.ruleset import Flaw, Rule, RuleSet
+from rules.transformation import RuleError
 
 if TYPE_CHECKING:
     from reasoning.trace import Trace
@@ -25,6 +26,10 @@ if TYPE_CHECKING:
 
 GOAL_TOLERANCE = (0.02, 0.05)
 """How far (m, rad) a navigation may end from its goal before Listing 2 reports it."""
+
+STEP_LIMIT = 5_000_000
+"""Inference steps one flaw query or input-schema conjunction may take (`rpl transform
+--step-limit`): a query that recurses without end stops here with an error naming it."""
 
 
 @dataclass(frozen=True)
@@ -58,10 +63,11 @@ class Match:
 
 
 def reasoner(trace: "Trace", places: "PlaceReasoner | None", rules: RuleSet,
-             goal_tolerance: tuple[float, float] = GOAL_TOLERANCE) -> Engine:
+             goal_tolerance: tuple[float, float] = GOAL_TOLERANCE,
+             step_limit: int | None = STEP_LIMIT) -> Engine:
     """An engine that answers flaw queries on `trace`: the trace predicates, the ARPlace
     predicates, the rule files' clauses, and `pose-within` / `goal-location-tolerance`."""
-    engine = Engine(step_limit=5_000_000)
+    engine = Engine(step_limit=step_limit)
     engine.use_trace(trace)
     if places is not None:
         places.install(engine)
@@ -92,12 +98,21 @@ def find_flaws(engine: Engine, rules: RuleSet) -> list[FlawInstance]:
     """Every instance of every flaw on the engine's trace, in flaw order, each once."""
     found, seen = [], set()
     for flaw in rules.flaws.values():
-        for solution in engine.query(flaw.query):
+        for solution in _solutions(engine, flaw.query, f"flaw {flaw.name.name}", flaw.form):
             instance = FlawInstance(flaw, dict(solution))
             if instance.key not in seen:
                 seen.add(instance.key)
                 found.append(instance)
     return found
+
+
+def _solutions(engine: Engine, query: Term, what: str, form: Term, bindings=None):
+    """The solutions of a rule file's query; an error while it runs (an undefined predicate,
+    the step limit) is a RuleError naming `what` and placed at `form`."""
+    try:
+        yield from engine.query(query, bindings=bindings) if bindings is not None else engine.query(query)
+    except ReasoningError as e:
+        raise RuleError(f"{what}: {' '.join(str(e).split())}", getattr(form, "span", None)) from None
 
 
 def apply_rule(engine: Engine, rule: Rule, instance: FlawInstance) -> Match:
@@ -106,7 +121,8 @@ def apply_rule(engine: Engine, rule: Rule, instance: FlawInstance) -> Match:
 
     bindings = dict(instance.bindings)
     for i, conjunction in enumerate(rule.input_schema):
-        solution = next(iter(engine.query(conjunction, bindings=_vars(bindings))), None)
+        solution = next(_solutions(engine, conjunction, f"rule {rule.name.name}, input-schema "
+                                   f"conjunction {i + 1}", rule.form, _vars(bindings)), None)
         if solution is None:
             return Match(rule, instance, bindings, why_not=f"input-schema conjunction {i + 1} has no "
                                                            "solution on the trace")

@@ -14,12 +14,13 @@ from __future__ import annotations
 import statistics
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Protocol, Sequence
+from typing import TYPE_CHECKING, Callable, Protocol, Sequence
 
 from rpl.place_predicates import PlaceReasoner
-from rpl.sexp import Term, to_text
+from rpl.sexp import InputError, Term, to_text
 
-from rules.matching import GOAL_TOLERANCE, FlawInstance, Match, apply_rule, find_flaws, reasoner
+from rules.matching import (GOAL_TOLERANCE, STEP_LIMIT, FlawInstance, Match, apply_rule, find_flaws,
+                            reasoner)
 from rules.ruleset import RuleSet
 
 if TYPE_CHECKING:
@@ -28,6 +29,10 @@ if TYPE_CHECKING:
     from rpl.program import Program
 
 MAX_ITERATIONS = 5
+
+
+class PlanRunError(InputError):
+    """The plan to transform does not run: a mistake that `rpl project` reports (exit 2)."""
 
 
 @dataclass(frozen=True)
@@ -39,6 +44,8 @@ class RunSummary:
     successes: tuple[bool, ...]
     traces: tuple["Trace", ...]
     failures: tuple[str, ...]
+    errors: tuple[str, ...] = ()
+    """Per seed, a mistake in the plan found while it ran (empty if none)."""
 
     @property
     def duration(self) -> float:
@@ -108,6 +115,8 @@ class SeedRun:
     success: bool
     duration: float
     failure: str = ""
+    error: str = ""
+    """A mistake in the plan found while it ran (empty if none)."""
 
 
 class Runner(Protocol):
@@ -142,7 +151,8 @@ class WorldRunner:
         resolvers = location_strategy(self.strategy, self.model_path)
         with run_plan(self.program, self.spec, seed, self.plan, world=self._world, resolvers=resolvers,
                       replacements=replacements) as run:
-            return SeedRun(run.trace, run.result.success, run.duration, run.result.why_failed())
+            error = "" if run.result.error is None else str(run.result.error)
+            return SeedRun(run.trace, run.result.success, run.duration, run.result.why_failed(), error)
 
     def close(self) -> None:
         """Close the world the runs ran in."""
@@ -171,24 +181,36 @@ class Planner:
 
     `runner` runs the plan with some code replacements on one seed (a `WorldRunner` in the
     pybullet simulation); its `places(trace)` gives the ARPlace predicates for the flaw queries.
+    `step_limit` bounds each flaw query; `progress(text)`, if given, hears of every run as it
+    starts ("plan A, seed 2 (2/3)").
     """
 
     def __init__(self, program: "Program", rules: RuleSet, runner: Runner,
                  seeds: Sequence[int] = (0, 1, 2), goal_tolerance: tuple[float, float] = GOAL_TOLERANCE,
-                 max_iterations: int = MAX_ITERATIONS):
+                 max_iterations: int = MAX_ITERATIONS, step_limit: int | None = STEP_LIMIT,
+                 progress: Callable[[str], None] | None = None):
         if not seeds:
             raise ValueError("the planner needs at least one seed")
         self.program, self.rules, self.runner = program, rules, runner
         self.seeds = tuple(seeds)
         self.goal_tolerance, self.max_iterations = goal_tolerance, max_iterations
+        self.step_limit, self.progress = step_limit, progress
+        self._runs = 0
 
     # -- running
 
     def run_seeds(self, replacements: dict[Term, Term]) -> RunSummary:
         """The plan with `replacements` run on every seed."""
-        runs = [self.runner(replacements, seed) for seed in self.seeds]
+        what = "the plan" if self._runs == 0 else f"candidate {self._runs}"
+        self._runs += 1
+        runs = []
+        for k, seed in enumerate(self.seeds, start=1):
+            if self.progress is not None:
+                self.progress(f"projecting {what}, seed {seed} ({k}/{len(self.seeds)})")
+            runs.append(self.runner(replacements, seed))
         return RunSummary(self.seeds, tuple(r.duration for r in runs), tuple(r.success for r in runs),
-                       tuple(r.trace for r in runs), tuple(r.failure for r in runs))
+                       tuple(r.trace for r in runs), tuple(r.failure for r in runs),
+                       tuple(getattr(r, "error", "") for r in runs))
 
     # -- the loop
 
@@ -197,6 +219,9 @@ class Planner:
         started = time.perf_counter()
         current = dict(self.program.replacements)
         outcome = before = self.run_seeds(current)
+        error = next((f"{e} (seed {s})" for s, e in zip(self.seeds, (r for r in before.errors)) if e), None)
+        if error is not None:
+            raise PlanRunError(f"the plan does not run: {error}")
         steps: list[Step] = []
         tried_instances: set = set()
         tried_plans = {_plan_key(current)}
@@ -241,7 +266,7 @@ class Planner:
         candidates, diagnoses, notes, seen, evaluations = [], [], [], set(), []
         for trace in outcome.traces:
             places = self.runner.places(trace)
-            engine = reasoner(trace, places, self.rules, self.goal_tolerance)
+            engine = reasoner(trace, places, self.rules, self.goal_tolerance, self.step_limit)
             for instance in find_flaws(engine, self.rules):
                 if instance.key in seen:
                     _retry_unmatched(candidates, engine, instance)

@@ -4,7 +4,8 @@ The expression is written in the rule file as an s-expression and evaluated as H
 bound variable under its own name (`?object-1`), `engine` (the reasoning engine on the trace)
 and `trace` at hand. It returns a dict of new bindings, keys naming variables (`:?merged` or
 "?merged"), values terms or Python values (numbers, strings, lists); or None or False to reject
-the match. Any error is a RuleError naming the rule's transformation.
+the match. Any error, a call of sys.exit included, is a RuleError naming the rule's
+transformation.
 """
 
 from __future__ import annotations
@@ -28,8 +29,12 @@ def run_transformation(expr: Term, bindings: dict[str, Term], engine: Any) -> di
     span = getattr(expr, "span", None)
     try:
         result = hy.eval(hy.read(to_text(expr)), namespace)
+    except SystemExit as e:  # sys.exit() in a rule would end the program without a word
+        raise RuleError(f"the transformation called sys.exit({e.code!r})", span) from None
     except Exception as e:  # noqa: BLE001 (user code: any failure is the rule's)
-        raise RuleError(f"the transformation failed: {type(e).__name__}: {e}", span) from None
+        first = next((line for line in str(e).splitlines() if line.strip()), "")
+        raise RuleError(f"the transformation failed: {type(e).__name__}: {first}".rstrip(": "),
+                        span) from None
     if result is None or result is False:
         return None
     if not isinstance(result, dict):

@@ -1,4 +1,12 @@
-"""Option values and output files shared by the subcommands: checked before any work starts."""
+"""Option values and output files shared by the subcommands: checked before any work starts.
+
+Every count, size and standard deviation of every subcommand has a range, checked here at parse
+time (`integer(lo, hi)`, `number(lo, hi)`, `numbers(...)`), so that no accepted value asks for
+more work than the machine holds; the ranges are the named constants below and each option's
+--help states its own. Output files are checked by `check_outputs` with the rule of the one
+writer (`reasoning.files`): special files are written directly, symbolic links followed, files
+of an installed package refused, and an empty name is an error (`output_file`).
+"""
 
 from __future__ import annotations
 
@@ -9,6 +17,7 @@ import tempfile
 from typing import Callable, Iterable, Mapping
 
 from projection.seeds import MAX_SEED
+from reasoning import files
 from rpl.sexp import InputError
 
 
@@ -21,6 +30,63 @@ def seed(text: str) -> int:
     if not 0 <= n <= MAX_SEED:
         raise argparse.ArgumentTypeError(f"a seed is an integer from 0 to 2^63 - 1, not {text}")
     return n
+
+
+def integer(lo: int, hi: int) -> Callable[[str], int]:
+    """An option type: an integer from `lo` to `hi`."""
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if not lo <= n <= hi:
+            raise argparse.ArgumentTypeError(f"expected an integer from {lo:,} to {hi:,}, not {text}")
+        return n
+    parse.__name__ = "integer"  # argparse names the type in its messages
+    return parse
+
+
+def number(lo: float, hi: float) -> Callable[[str], float]:
+    """An option type: a finite number from `lo` to `hi`."""
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = float("nan")
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise argparse.ArgumentTypeError(f"expected a number from {lo:g} to {hi:g}, not {text!r}")
+        return v
+    parse.__name__ = "number"
+    return parse
+
+
+def output_file(text: str) -> str:
+    """An option type: the name of a file to write (not empty)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an output file needs a name, not an empty one")
+    return text
+
+
+MAX_SAMPLES = 100_000
+"""Monte Carlo samples of one ARPlace (the default is 100)."""
+
+MAX_POSITION_SIGMA = 1.0
+"""Standard deviation of an object's or the robot's position, metres."""
+
+MAX_ANGLE_SIGMA = math.pi
+"""Standard deviation of a handle direction, radians."""
+
+MAX_SEEDS = 1000
+"""Seeds of one transform or plan-ab run."""
+
+MAX_TRIALS = 100_000
+"""Trials or positions of one experiment's bar, pose or training set."""
+
+MAX_WORKERS = 256
+"""Local worker processes."""
+
+MAX_LEVELS = 100
+"""Values of a list option (uncertainty levels, training-set sizes)."""
 
 
 def count(text: str) -> int:
@@ -42,9 +108,12 @@ def positive(text: str) -> int:
     return n
 
 
-def numbers(count: int | None = None, minimum: float | None = None) -> Callable[[str], tuple[float, ...]]:
-    """An option type: comma-separated finite numbers (`count` of them if given, each at least
-    `minimum` if given)."""
+def numbers(count: int | None = None, minimum: float | None = None,
+            maximum: float | Iterable[float] | None = None,
+            most: int = MAX_LEVELS) -> Callable[[str], tuple[float, ...]]:
+    """An option type: comma-separated finite numbers (`count` of them if given, else at most
+    `most`; each at least `minimum` and at most `maximum` if given: one bound for all, or one
+    per position)."""
     def parse(text: str) -> tuple[float, ...]:
         try:
             values = tuple(float(v) for v in text.split(","))
@@ -54,9 +123,17 @@ def numbers(count: int | None = None, minimum: float | None = None) -> Callable[
                 or not all(math.isfinite(v) for v in values):
             want = f"{count} comma-separated numbers" if count else "comma-separated numbers"
             raise argparse.ArgumentTypeError(f"expected {want}, not {text!r}")
+        if count is None and len(values) > most:
+            raise argparse.ArgumentTypeError(f"at most {most} values, not {len(values)}")
         if minimum is not None and min(values) < minimum:
-            raise argparse.ArgumentTypeError(f"values must be at least {minimum}, not {text!r}")
+            raise argparse.ArgumentTypeError(f"values must be at least {minimum:g}, not {text!r}")
+        highs = [maximum] * len(values) if not isinstance(maximum, Iterable) else list(maximum)
+        for v, hi in zip(values, highs):
+            if hi is not None and v > hi:
+                raise argparse.ArgumentTypeError(f"{v:g} is more than the largest value, {hi:g} "
+                                                 f"(in {text!r})")
         return values
+    parse.__name__ = "numbers"
     return parse
 
 
@@ -77,6 +154,10 @@ def check_outputs(inputs: Iterable[str | None], outputs: Mapping[str, str | None
         if key in written:
             raise InputError(f"{option} {path}: {written[key]} writes there too")
         written[key] = option
+        try:
+            files.check_target(path)
+        except OSError as e:
+            raise InputError(f"{option} {path}: cannot write it: {e.strerror or e}") from None
         want = suffixes.get(option)
         if want and not path.lower().endswith(want):
             raise InputError(f"{option} {path}: the file name must end in {want}")

@@ -19,14 +19,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import shlex
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable
 
 from rpl.cli import EXIT_OK, Parser, RunFailed, say
-from rpl.cli.arguments import check_outputs, numbers, positive, seed
+from rpl.cli.arguments import (MAX_ANGLE_SIGMA, MAX_POSITION_SIGMA, MAX_SEEDS, MAX_TRIALS, MAX_WORKERS,
+                               check_outputs, integer, number, numbers, output_file, seed)
 from rpl.sexp import InputError
 
 if TYPE_CHECKING:
@@ -35,15 +35,17 @@ if TYPE_CHECKING:
     from rpl.evaluation.results import Result
 
 
-def non_negative(text: str) -> float:
-    """An option type: a finite number >= 0."""
-    try:
-        v = float(text)
-    except ValueError:
-        v = float("nan")
-    if not (math.isfinite(v) and v >= 0):
-        raise argparse.ArgumentTypeError(f"expected a non-negative number, not {text!r}")
-    return v
+def trials(default: int, what: str) -> dict:
+    """The keyword arguments of a count option: 1 to MAX_TRIALS, `default`."""
+    return {"type": integer(1, MAX_TRIALS), "default": default,
+            "help": f"{what}, 1 to {MAX_TRIALS:,} (default {default})"}
+
+
+MAX_SIGMAS = 20
+"""Uncertainty levels of one robustness run."""
+
+MAX_REPEATS = 1000
+"""Training sets per size of one accuracy run."""
 
 
 # -- the experiments -----------------------------------------------------------------------
@@ -59,10 +61,11 @@ def _grasp_belief(parser: argparse.ArgumentParser) -> None:
 
 def robustness_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate robustness`."""
-    parser.add_argument("--trials", type=positive, default=100,
-                        help="trials per bar and strategy (default 100, the paper's)")
-    parser.add_argument("--sigmas", type=numbers(minimum=0.0), default=(0.0, 0.05, 0.10, 0.15, 0.20),
-                        metavar="S,S,...", help="uncertainty levels (default 0,0.05,0.1,0.15,0.2)")
+    parser.add_argument("--trials", **trials(100, "trials per bar and strategy (the paper's 100)"))
+    parser.add_argument("--sigmas", type=numbers(None, 0.0, MAX_POSITION_SIGMA, most=MAX_SIGMAS),
+                        default=(0.0, 0.05, 0.10, 0.15, 0.20), metavar="S,S,...",
+                        help=f"uncertainty levels (m), at most {MAX_SIGMAS} of them, each 0 to "
+                             f"{MAX_POSITION_SIGMA:g} (default 0,0.05,0.1,0.15,0.2)")
     _grasp_belief(parser)
 
 
@@ -78,17 +81,17 @@ def run_robustness(args: argparse.Namespace, model: Model, choice: ExecutorChoic
 
 def accuracy_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate accuracy`."""
-    parser.add_argument("--object", type=numbers(2), default=(0.2, 1.5), metavar="DX,DPSI",
+    parser.add_argument("--object", type=numbers(2, None, (100.0, 100.0)), default=(0.2, 1.5),
+                        metavar="DX,DPSI",
                         help="the object pose (default 0.2,1.5: the paper's example)")
     parser.add_argument("--arm", choices=("right", "left"), default="right")
-    parser.add_argument("--train", type=positive, default=1000,
-                        help="random training positions (default 1000)")
-    parser.add_argument("--test", type=positive, default=150,
-                        help="random test positions (default 150, the paper's)")
-    parser.add_argument("--repeats", type=positive, default=20,
-                        help="training sets per size (default 20)")
-    parser.add_argument("--sizes", type=numbers(minimum=1.0), metavar="N,N,...",
-                        help="training-set sizes (default 10,20,...,1000)")
+    parser.add_argument("--train", **trials(1000, "random training positions"))
+    parser.add_argument("--test", **trials(150, "random test positions (the paper's 150)"))
+    parser.add_argument("--repeats", type=integer(1, MAX_REPEATS), default=20,
+                        help=f"training sets per size, 1 to {MAX_REPEATS} (default 20)")
+    parser.add_argument("--sizes", type=numbers(None, 1.0, MAX_TRIALS), metavar="N,N,...",
+                        help=f"training-set sizes, at most 100 of them, each 1 to {MAX_TRIALS:,} "
+                             "(default 10,20,...,1000)")
 
 
 def run_accuracy(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
@@ -104,15 +107,17 @@ def run_accuracy(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
 
 def calibration_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate calibration`."""
-    parser.add_argument("--poses", type=positive, default=30,
-                        help="object poses off the training grid (default 30)")
-    parser.add_argument("--trials-per-pose", type=positive, default=20,
-                        help="trials from each pose's best cell (default 20)")
-    parser.add_argument("--obj-sigma", type=numbers(3, 0.0), default=(0.03, 0.03, 0.30),
-                        metavar="SX,SY,SPSI",
-                        help="object belief standard deviations (default 0.03,0.03,0.3: the paper's)")
-    parser.add_argument("--rob-sigma", type=non_negative, default=0.05, metavar="S",
-                        help="robot position standard deviation (default 0.05)")
+    parser.add_argument("--poses", **trials(30, "object poses off the training grid"))
+    parser.add_argument("--trials-per-pose", **trials(20, "trials from each pose's best cell"))
+    parser.add_argument("--obj-sigma", type=numbers(3, 0.0, (MAX_POSITION_SIGMA, MAX_POSITION_SIGMA,
+                                                           MAX_ANGLE_SIGMA)),
+                        default=(0.03, 0.03, 0.30), metavar="SX,SY,SPSI",
+                        help="object belief standard deviations, at most "
+                             f"{MAX_POSITION_SIGMA:g},{MAX_POSITION_SIGMA:g},{MAX_ANGLE_SIGMA:.2f} "
+                             "(default 0.03,0.03,0.3: the paper's)")
+    parser.add_argument("--rob-sigma", type=number(0.0, MAX_POSITION_SIGMA), default=0.05, metavar="S",
+                        help=f"robot position standard deviation, 0 to {MAX_POSITION_SIGMA:g} m "
+                             "(default 0.05)")
     _grasp_belief(parser)
 
 
@@ -137,7 +142,8 @@ def plan_ab_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--handles", choices=("facing", "apart", "random"), default="apart",
                         help="the cups' handles: both facing the robot, turned 0.5 rad apart "
                              "(default), or random within ±1 rad")
-    parser.add_argument("--seeds", type=positive, default=3, help="seeds per distance (default 3)")
+    parser.add_argument("--seeds", type=integer(1, MAX_SEEDS), default=3,
+                        help=f"seeds per distance, 1 to {MAX_SEEDS} (default 3)")
     parser.add_argument("--threshold", type=_probability, default=0.85, metavar="P",
                         help="merged probability that merges two locations (default 0.85)")
 
@@ -215,14 +221,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         p = sub.add_parser(name, help=experiment.help, description=experiment.help)
         p.add_argument("--json", action="store_true", default=argparse.SUPPRESS,
                        help="print machine-readable JSON")
-        p.add_argument("--workers", type=positive, metavar="N",
-                       help="local worker processes (default: the number of CPUs)")
+        p.add_argument("--workers", type=integer(1, MAX_WORKERS), metavar="N",
+                       help=f"local worker processes, 1 to {MAX_WORKERS} (default: the number of CPUs)")
         p.add_argument("--scheduler", metavar="ADDR",
                        help="run trials on a dask.distributed scheduler, e.g. tcp://host:8786")
         p.add_argument("--seed", type=seed, default=0, help="seed of every random choice (default 0)")
         if experiment.uses_model:
             p.add_argument("--model", metavar="M.npz", help="model file (default: the shipped model)")
-        p.add_argument("--out", metavar="DIR",
+        p.add_argument("--out", type=output_file, metavar="DIR",
                        help="write the table, JSON, pictures and report fragment into DIR")
         experiment.add_arguments(p)
         options = [(next(s for s in a.option_strings if s.startswith("--")), a.dest)

@@ -18,7 +18,7 @@ import shlex
 import sys
 
 from rpl.cli import EXIT_FAILED, EXIT_OK, RunFailed, say
-from rpl.cli.arguments import check_outputs, positive
+from rpl.cli.arguments import MAX_WORKERS, check_outputs, integer, output_file
 
 DEFAULT_DB = "acquisition.sqlite"
 DEFAULT_MODEL = "arplace-model.npz"
@@ -28,24 +28,44 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of `rpl learn`."""
     parser.add_argument("--arm", choices=("left", "right", "both"), default="both",
                         help="which arm to learn (default both)")
-    parser.add_argument("--poses", default="4x4", metavar="NxM",
-                        help="object poses: Δx_obj x Δψ_obj values (default 4x4)")
-    parser.add_argument("--grid", default="11x17", metavar="NxM",
-                        help="base positions: Δx_rob x Δy_rob values (default 11x17)")
+    parser.add_argument("--poses", type=size(MAX_POSES), default="4x4", metavar="NxM",
+                        help=f"object poses: Δx_obj x Δψ_obj values, each 1 to {MAX_POSES} (default 4x4)")
+    parser.add_argument("--grid", type=size(MAX_GRID), default="11x17", metavar="NxM",
+                        help=f"base positions: Δx_rob x Δy_rob values, each 1 to {MAX_GRID} (default 11x17)")
     parser.add_argument("--dx-obj", type=span, default=(0.10, 0.40), metavar="FROM:TO",
                         help="range of the objects' distance from the edge, m (default 0.1:0.4)")
     parser.add_argument("--dpsi-obj", type=span, default=(-1.5, 1.5), metavar="FROM:TO",
                         help="range of the handle directions, rad (default -1.5:1.5)")
-    parser.add_argument("--workers", type=positive, metavar="N",
-                        help="local worker processes (default: the number of CPUs)")
+    parser.add_argument("--workers", type=integer(1, MAX_WORKERS), metavar="N",
+                        help=f"local worker processes, 1 to {MAX_WORKERS} (default: the number of CPUs)")
     parser.add_argument("--scheduler", metavar="ADDR",
                         help="submit trials to a dask.distributed scheduler, e.g. tcp://host:8786")
     parser.add_argument("--db", default=DEFAULT_DB, metavar="DATA.sqlite",
                         help=f"the trial store, resumed if it exists (default {DEFAULT_DB})")
-    parser.add_argument("-o", "--out", default=DEFAULT_MODEL, metavar="MODEL.npz",
+    parser.add_argument("-o", "--out", type=output_file, default=DEFAULT_MODEL, metavar="MODEL.npz",
                         help=f"where to write the model (default {DEFAULT_MODEL})")
-    parser.add_argument("--plots", metavar="DIR",
+    parser.add_argument("--plots", type=output_file, metavar="DIR",
                         help="also draw the data maps, deformation modes and an ARPlace there")
+
+
+MAX_POSES = 20
+"""Object poses along each axis of `--poses`."""
+
+MAX_GRID = 60
+"""Base positions along each axis of `--grid`."""
+
+
+def size(most: int):
+    """An option type: `NxM`, two integers from 1 to `most`."""
+    def parse(text: str) -> str:
+        parts = text.lower().split("x")
+        if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
+            raise argparse.ArgumentTypeError(f"expected NxM (e.g. 4x4), not {text!r}")
+        if not all(1 <= int(p) <= most for p in parts):
+            raise argparse.ArgumentTypeError(f"expected NxM with each from 1 to {most}, not {text!r}")
+        return text
+    parse.__name__ = "size"
+    return parse
 
 
 def span(text: str) -> tuple[float, float]:

@@ -16,24 +16,38 @@ import time
 import warnings
 
 from rpl.cli import EXIT_OK, say
-from rpl.cli.arguments import check_outputs, numbers, positive
+from rpl.cli.arguments import (MAX_ANGLE_SIGMA, MAX_POSITION_SIGMA, MAX_SAMPLES, check_outputs, integer,
+                               number, numbers, output_file, seed)
 from rpl.sexp import InputError
+
+
+MAX_DISTANCE = 100.0
+"""The largest |value| of --object and --y (metres or radians): far beyond any table."""
+
+OBJ_SIGMA_MAX = (MAX_POSITION_SIGMA, MAX_POSITION_SIGMA, MAX_ANGLE_SIGMA)
+"""The largest standard deviations of --obj-sigma."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of `rpl place`."""
-    parser.add_argument("--object", type=numbers(2), required=True, metavar="DX,DPSI",
-                        help="the object's distance from the edge (m) and handle direction (rad)")
-    parser.add_argument("--y", type=float, default=0.0, help="the object's position along the edge (m)")
-    parser.add_argument("--obj-sigma", type=numbers(3), default=(0.0, 0.0, 0.0), metavar="SX,SY,SPSI",
-                        help="standard deviations of the object belief (m, m, rad; default 0)")
-    parser.add_argument("--rob-sigma", type=float, default=0.0, metavar="S",
-                        help="standard deviation of the robot's position (m; default 0)")
+    parser.add_argument("--object", type=numbers(2, None, (MAX_DISTANCE, MAX_DISTANCE)), required=True,
+                        metavar="DX,DPSI", help="the object's distance from the edge (m) and handle "
+                                                f"direction (rad), each at most {MAX_DISTANCE:g}")
+    parser.add_argument("--y", type=number(-MAX_DISTANCE, MAX_DISTANCE), default=0.0,
+                        help=f"the object's position along the edge (m, within ±{MAX_DISTANCE:g}; default 0)")
+    parser.add_argument("--obj-sigma", type=numbers(3, 0.0, OBJ_SIGMA_MAX), default=(0.0, 0.0, 0.0),
+                        metavar="SX,SY,SPSI",
+                        help="standard deviations of the object belief (m, m, rad; default 0; at "
+                             f"most {MAX_POSITION_SIGMA:g}, {MAX_POSITION_SIGMA:g}, {MAX_ANGLE_SIGMA:.2f})")
+    parser.add_argument("--rob-sigma", type=number(0.0, MAX_POSITION_SIGMA), default=0.0, metavar="S",
+                        help=f"standard deviation of the robot's position (m, 0 to {MAX_POSITION_SIGMA:g}; "
+                             "default 0)")
     parser.add_argument("--arm", choices=("left", "right"), default="right")
-    parser.add_argument("--samples", type=positive, default=100, help="Monte Carlo samples (default 100)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the sampling (default 0)")
+    parser.add_argument("--samples", type=integer(1, MAX_SAMPLES), default=100,
+                        help=f"Monte Carlo samples, 1 to {MAX_SAMPLES:,} (default 100)")
+    parser.add_argument("--seed", type=seed, default=0, help="seed of the sampling, 0 to 2^63 - 1 (default 0)")
     parser.add_argument("--model", metavar="M.npz", help="model file (default: the shipped model)")
-    parser.add_argument("--png", metavar="P.png", help="draw the ARPlace as a heat map here")
+    parser.add_argument("--png", type=output_file, metavar="P.png", help="draw the ARPlace as a heat map here")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -47,8 +61,6 @@ def run(args: argparse.Namespace) -> int:
     from arplace.textmap import text_map
 
     check_outputs([args.model], {"--png": args.png}, {"--png": ".png"})
-    if args.rob_sigma < 0 or any(s < 0 for s in args.obj_sigma):
-        raise InputError("standard deviations must be non-negative")
     try:
         model = load_model(args.model)
     except ValueError as e:

@@ -17,7 +17,7 @@ import json
 from typing import TYPE_CHECKING
 
 from rpl.cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, say
-from rpl.cli.arguments import check_outputs, seed
+from rpl.cli.arguments import check_outputs, output_file, seed
 from rpl.sexp import InputError, ReadError
 
 if TYPE_CHECKING:
@@ -40,8 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="how pick-up locations are resolved: with the learned ARPlace model "
                              "(default) or the paper's FIXED offset from the object")
     parser.add_argument("--model", metavar="M.npz", help="ARPlace model file (default: the shipped model)")
-    parser.add_argument("--trace-out", metavar="T.jsonl", help="write the execution trace here")
-    parser.add_argument("--snapshot", metavar="P.png", help="write a PNG picture of the final scene here")
+    parser.add_argument("--trace-out", type=output_file, metavar="T.jsonl", help="write the execution trace here")
+    parser.add_argument("--snapshot", type=output_file, metavar="P.png", help="write a PNG picture of the final scene here")
 
 
 def plan_arguments(texts: list[str]) -> list:

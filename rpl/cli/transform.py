@@ -14,11 +14,20 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 
 from rpl.cli import EXIT_OK, say
-from rpl.cli.arguments import check_outputs, positive, seed
+from rpl.cli.arguments import MAX_SEEDS, check_outputs, integer, numbers, output_file, seed
 from rpl.cli.query import probability
 from rpl.sexp import InputError
+from rpl.sexp.syntax import printable
+
+
+MAX_ITERATIONS = 100
+"""Rounds of one transformation."""
+
+MAX_STEP_LIMIT = 10 ** 9
+"""The largest --step-limit (the engine's memory limit bounds a query's memory besides)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -30,8 +39,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="a rule file, besides the shipped library (repeatable)")
     parser.add_argument("--no-library", action="store_true", help="do not load the shipped rules")
     parser.add_argument("--seed", type=seed, default=0, metavar="S", help="first seed (default 0)")
-    parser.add_argument("--seeds", type=positive, default=3, metavar="K",
-                        help="number of seeds each plan is projected on (default 3)")
+    parser.add_argument("--seeds", type=integer(1, MAX_SEEDS), default=3, metavar="K",
+                        help=f"number of seeds each plan is projected on, 1 to {MAX_SEEDS} (default 3)")
     parser.add_argument("--set", action="append", default=[], metavar="K=V", dest="overrides",
                         help="override a world value, e.g. cup-2.y=0.35 (repeatable)")
     parser.add_argument("--threshold", type=probability, default=0.85, metavar="P",
@@ -39,9 +48,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--strategy", choices=("arplace", "fixed"), default="arplace",
                         help="how pick-up locations are resolved while projecting (default arplace)")
     parser.add_argument("--model", metavar="M.npz", help="ARPlace model file (default: the shipped model)")
-    parser.add_argument("--iterations", type=positive, default=5, metavar="N",
-                        help="at most N rounds of projecting and repairing (default 5)")
-    parser.add_argument("-o", "--out", metavar="OUT.rpl", help="where to write the transformed plan")
+    parser.add_argument("--iterations", type=integer(1, MAX_ITERATIONS), default=5, metavar="N",
+                        help=f"at most N rounds of projecting and repairing, 1 to {MAX_ITERATIONS} "
+                             "(default 5)")
+    parser.add_argument("--goal-tolerance", type=numbers(2, 0.0, (1.0, 3.2)), default=(0.02, 0.05),
+                        metavar="D,A", help="how far (m, rad) a navigation may end from its goal "
+                                            "before the diagnosis unachieved-goal-location reports it "
+                                            "(default 0.02,0.05)")
+    parser.add_argument("--step-limit", type=integer(1, MAX_STEP_LIMIT), default=5_000_000, metavar="N",
+                        help="inference steps each flaw query may take, 1 to 10^9 (default 5,000,000)")
+    parser.add_argument("-o", "--out", type=output_file, metavar="OUT.rpl", help="where to write the transformed plan")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,9 +77,14 @@ def run(args: argparse.Namespace) -> int:
     seeds = range(args.seed, args.seed + args.seeds)
     try:
         with WorldRunner(program, spec, plan.name.name, args.strategy, args.model, args.threshold) as runner:
-            result = Planner(program, rule_set, runner, seeds, max_iterations=args.iterations).run()
+            result = Planner(program, rule_set, runner, seeds, tuple(args.goal_tolerance),
+                             max_iterations=args.iterations, step_limit=args.step_limit,
+                             progress=None if args.json else progress_line()).run()
     except ValueError as e:  # a model file that does not load
         raise InputError(str(e)) from None
+    finally:
+        if not args.json and sys.stderr.isatty():
+            sys.stderr.write("\r\x1b[K")
     with open(args.plan_file, encoding="utf-8") as f:
         before_text = f.read()
     after_text = transformed_text(before_text, args.plan_file, out, result.replacements,
@@ -74,6 +95,20 @@ def run(args: argparse.Namespace) -> int:
     report = summary(result, out, changes)
     say(json.dumps(report, indent=2) if args.json else human(result, report, args))
     return EXIT_OK
+
+
+def progress_line():
+    """A progress callback that shows the latest step on one line of a terminal's stderr
+    (nothing when stderr is not a terminal, so that logs and pipes get only the report)."""
+    import sys
+
+    if not sys.stderr.isatty():
+        return None
+
+    def show(text: str) -> None:
+        sys.stderr.write("\r\x1b[K" + printable(text))
+        sys.stderr.flush()
+    return show
 
 
 def write_atomically(path: str, text: str) -> None:

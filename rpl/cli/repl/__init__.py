@@ -15,6 +15,8 @@ import logging
 import sys
 from typing import Callable, Iterable, TextIO
 
+from rpl.cli.arguments import seed
+
 log = logging.getLogger(__name__)
 
 
@@ -26,10 +28,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trace", metavar="T.jsonl",
                         help="query this trace (the PLAN is then loaded but not projected)")
     parser.add_argument("--rules", action="append", default=[], metavar="R",
-                        help="consult the clauses of this file (repeatable); flaw and "
-                             "transformation rule forms are skipped for now")
-    parser.add_argument("--seed", type=int, default=0, metavar="S",
-                        help="seed of the projections (default 0)")
+                        help="consult the clauses of this file and take its flaws and "
+                             "transformation rules (:flaws and :transform use them; repeatable)")
+    parser.add_argument("--seed", type=seed, default=0, metavar="S",
+                        help="seed of the projections, 0 to 2^63 - 1 (default 0)")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -12,6 +12,7 @@ import shlex
 from dataclasses import dataclass
 from typing import Callable, TextIO
 
+from rpl.cli.arguments import MAX_SEEDS, check_outputs, integer, output_file, seed
 from rpl.process import pose_term
 from rpl.sexp import InputError, to_text
 
@@ -122,7 +123,7 @@ def load(session: Session, text: str, out: TextIO) -> None:
 def project(session: Session, text: str, out: TextIO) -> None:
     """Project the loaded plan; the new trace replaces the one queried."""
     parser = _Options(prog="project", add_help=False)
-    parser.add_argument("--seed", type=int, default=None)
+    parser.add_argument("--seed", type=seed, default=None)
     options = parser.parse_args(_words(text))
     out.write(session.project(options.seed).headline() + "\n")
 
@@ -237,12 +238,10 @@ def transform(session: Session, text: str, out: TextIO) -> None:
     from rules.planner import Planner, WorldRunner
 
     options = _Options(prog="transform", add_help=False)
-    options.add_argument("--seeds", type=int, default=3)
+    options.add_argument("--seeds", type=integer(1, MAX_SEEDS), default=3)
     args = options.parse_args(_words(text))
     if session.plan is None:
         raise InputError("no plan is loaded: give rpl repl a PLAN or use :load FILE")
-    if args.seeds < 1:
-        raise InputError(":transform: --seeds must be at least 1")
     program = session.plan.program
     main = program.main_plan()
     seeds = range(session.seed, session.seed + args.seeds)
@@ -274,10 +273,13 @@ def place(session: Session, text: str, out: TextIO) -> None:
     options = _Options(prog="place", add_help=False)
     options.add_argument("object")
     options.add_argument("--arm", choices=("left", "right"), default="right")
-    options.add_argument("--png")
+    options.add_argument("--png", type=output_file)
     args = options.parse_args(_words(text))
     if session.trace is None:
         raise InputError("no trace: :project the loaded plan or give --trace")
+    inputs = [session.plan.path if session.plan else None, session.world.path if session.world else None,
+              session.trace_path]
+    check_outputs(inputs, {"--png": args.png}, {"--png": ".png"})
     belief = last_beliefs(session.trace).get(args.object)
     if belief is None:
         raise InputError(f":place: the trace has no belief about an object named {args.object}")

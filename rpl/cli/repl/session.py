@@ -103,6 +103,7 @@ class Session:
     plan: SessionPlan | None = None
     world: SessionWorld | None = None
     trace: Any = None
+    trace_path: str | None = None  # the file the trace was loaded from, if any
     hy_namespace: dict = field(default_factory=dict)
     rule_files: list[List] = field(default_factory=list)
     threshold: float = 0.85
@@ -190,6 +191,7 @@ class Session:
         from reasoning import Trace
 
         self._use_trace(Trace.load(path))
+        self.trace_path = path
 
     def project(self, seed: int | None = None) -> SessionRun:
         """Project the loaded plan (with `seed`, default the session's) and query its trace."""
@@ -201,6 +203,7 @@ class Session:
                              'file or put (use-world "FILE") in the plan file')
         run = run_session_plan(self.plan, world, self.seed if seed is None else seed)
         self._use_trace(run.trace)
+        self.trace_path = None
         return run
 
     def _use_trace(self, trace) -> None:
