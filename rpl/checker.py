@@ -71,7 +71,8 @@ class Checker:
     def collect(self, forms: List) -> None:
         """First pass: plan names and arities, goal patterns, failure classes that are raised."""
         for i, form in enumerate(forms):
-            if not (isinstance(form, List) and form is not NIL and form[0] in OWN_HEADS):
+            if not (isinstance(form, List) and form is not NIL and isinstance(form[0], Symbol)
+                    and form[0] in OWN_HEADS):
                 continue
             if not form.is_proper:
                 self.error(f"a {form[0].name} form cannot have a dotted tail", forms.span_at(i))
@@ -160,8 +161,8 @@ class Checker:
     def check(self, forms: List) -> None:
         """Second pass: the bodies of the well-formed plans and goals of `forms`."""
         for form in forms:
-            if not (isinstance(form, List) and form is not NIL and form[0] in OWN_HEADS
-                    and form.is_proper):
+            if not (isinstance(form, List) and form is not NIL and isinstance(form[0], Symbol)
+                    and form[0] in OWN_HEADS and form.is_proper):
                 continue
             if form[0] is DEF_PLAN and len(form) >= 3 and form[1] in self.plans \
                     and self.plans[form[1]][1] is form.span:

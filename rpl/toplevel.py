@@ -63,15 +63,21 @@ def check_heads(files: Sequence[List]) -> list[InputError]:
             span = forms.span_at(i)
             if not isinstance(form, List) or form is NIL:
                 errors.append(InputError("expected a top-level form such as (def-plan ...), "
-                                         f"found {to_text(form)}", span))
+                                         f"found {_short(form)}", span))
             elif not isinstance(form[0], Symbol):
                 errors.append(InputError(f"a top-level form starts with a symbol, not "
-                                         f"{to_text(form[0])}", span))
+                                         f"{_short(form[0])}", span))
             elif form[0] not in FORMS:
                 known = ", ".join(sorted(h.name for h in FORMS))
                 errors.append(InputError(f"unknown top-level form '{to_text(form[0])}' "
                                          f"(known: {known})", span))
     return errors
+
+
+def _short(term: object, width: int = 60) -> str:
+    """A term's text cut to `width` characters: an error message stays one readable line."""
+    text = to_text(term)
+    return text if len(text) <= width else text[: width - 3] + "..."
 
 
 def check_files(files: Sequence[List]) -> list[InputError]:
@@ -96,7 +102,8 @@ def count_forms(forms: List) -> dict[str, int]:
     """How many forms of each registered head a file holds, in order of first appearance."""
     counts: dict[str, int] = {}
     for form in forms:
-        if isinstance(form, List) and form is not NIL and form[0] in FORMS:
+        if isinstance(form, List) and form is not NIL and isinstance(form[0], Symbol) \
+                and form[0] in FORMS:
             counts[form[0].name] = counts.get(form[0].name, 0) + 1
     return counts
 

@@ -71,7 +71,7 @@ class RuleSet:
                 continue
             if form[0] is DEF_FLAW:
                 self.flaws[form[1]] = Flaw(form[1], form[2], form)
-            elif form[0] in CLAUSE_HEADS:
+            elif isinstance(form[0], Symbol) and form[0] in CLAUSE_HEADS:
                 self.clause_forms.append(form)
             elif form[0] is DEF_TR_RULE:
                 keys = rule_keys(form)

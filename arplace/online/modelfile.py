@@ -40,6 +40,10 @@ FORMAT_VERSION = 1
 DEFAULT_MODEL = "data/default-model.npz"
 """Where the shipped model lives inside the arplace package."""
 
+MAX_VALUE = 1e6
+"""The largest magnitude of a model array's entry (metres, radians, coefficients): beyond it a
+file is corrupt, and arithmetic on it would overflow."""
+
 ARRAYS = ("mean", "modes", "eigenvalues", "coefficients", "r2", "object_poses", "landmarks",
           "contour_points", "contour_offsets")
 
@@ -117,7 +121,8 @@ def _load(path: Path) -> Model:
     except ModelFileError:
         raise
     except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError) as e:
-        raise ModelFileError(f"{path}: not a readable ARPlace model file ({e})") from None
+        why = "not an .npz archive of arrays" if "pickle" in str(e) else " ".join(str(e).split())
+        raise ModelFileError(f"{path}: not a readable ARPlace model file ({why})") from None
     if not arms:
         raise ModelFileError(f"{path}: the model file holds no arm")
     return Model(arms, {"command": meta.get("command"), "frame": meta.get("frame"),
@@ -146,6 +151,13 @@ def _arm(path: Path, name: str, info: dict, npz: np.lib.npyio.NpzFile) -> ArmMod
     if missing:
         raise ModelFileError(f"{path}: corrupt model file ({name} arm lacks {', '.join(missing)})")
     a = {k: npz[f"{name}/{k}"] for k in ARRAYS}
+    for key, values in a.items():
+        if values.dtype.kind not in "fiu":
+            raise ModelFileError(f"{path}: corrupt model file ({name}/{key} holds {values.dtype}, "
+                                 "not numbers)")
+        if not np.all(np.isfinite(values)) or (values.size and np.abs(values).max() > MAX_VALUE):
+            raise ModelFileError(f"{path}: corrupt model file ({name}/{key} holds values that are "
+                                 f"not finite or beyond ±{MAX_VALUE:g})")
     try:
         d = int(info["d"])
         pdm = PointDistributionModel(a["mean"], a["modes"], a["eigenvalues"], d)
@@ -165,7 +177,7 @@ def _arm(path: Path, name: str, info: dict, npz: np.lib.npyio.NpzFile) -> ArmMod
                         a["landmarks"], contours, tuple(info["rect"]),
                         None if report is None else ArmReport.from_dict(report),
                         info.get("parameters", {}), info.get("data_hash", ""), info.get("grid", {}))
-    except (KeyError, TypeError, ValueError) as e:
+    except (KeyError, TypeError, ValueError, OverflowError) as e:
         raise ModelFileError(f"{path}: corrupt model file ({name} arm: {e})") from None
 
 

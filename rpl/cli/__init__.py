@@ -105,6 +105,8 @@ def main(argv: list[str] | None = None) -> int:
         return report_error(args, "interrupted", EXIT_INTERRUPTED)
     except BrokenPipeError:
         return EXIT_FAILED
+    except RecursionError:  # a term nested deeper than the checks allow, met on another path
+        return report_error(args, "the input nests lists too deeply to be processed", EXIT_BAD_INPUT)
 
 
 def say(text: str = "", file=None) -> None:
