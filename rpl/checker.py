@@ -415,3 +415,61 @@ def check_plan_files(files: Sequence[List]) -> list[InputError]:
     for form, span in checker.replacements:
         checker.check_replacement(form, span)
     return checker.errors
+
+
+RUNS_ITS_BODY = {Symbol("seq"): 1, Symbol("par"): 1, Symbol("let"): 2, Symbol("with-designators"): 2}
+"""Forms that run every form of their body, and where the body starts."""
+
+
+def unconditional_recursion(files: Sequence[List]) -> list[InputError]:
+    """A warning for every plan that calls itself, directly or through other plans, before any
+    form could stop it (`(def-plan foo () (foo))`): each run of it nests plans until the
+    interpreter's depth limit ends it."""
+    calls: dict[Symbol, set[Symbol]] = {}
+    spans: dict[Symbol, Span | None] = {}
+    for forms in files:
+        for form in forms:
+            if (isinstance(form, List) and form is not NIL and form[0] is DEF_PLAN and form.is_proper
+                    and len(form) >= 3 and isinstance(form[1], Symbol) and form[1] not in calls):
+                calls[form[1]] = _calls_first(form[3:])
+                spans[form[1]] = form.span
+    warnings = []
+    for plan in calls:
+        path = _cycle(plan, calls)
+        if path:
+            through = "" if len(path) == 1 else " through " + ", ".join(p.name for p in path[1:])
+            warnings.append(InputError(f"warning: plan '{plan.name}' calls itself{through} before "
+                                       "anything can stop it: every run of it nests until the "
+                                       "depth limit", spans[plan]))
+    return warnings
+
+
+def _calls_first(body: Sequence[Term]) -> set[Symbol]:
+    """The plans a body surely calls: its forms and those of the seq, par and let inside it."""
+    out: set[Symbol] = set()
+    stack = list(body)
+    while stack:
+        form = stack.pop()
+        if not (isinstance(form, List) and form is not NIL and isinstance(form[0], Symbol)
+                and form.is_proper):
+            continue
+        start = RUNS_ITS_BODY.get(form[0])
+        if start is not None:
+            stack.extend(form[start:])
+        elif form[0] not in FORMS:
+            out.add(form[0])
+    return out
+
+
+def _cycle(plan: Symbol, calls: dict[Symbol, set[Symbol]]) -> list[Symbol]:
+    """The plans from `plan` back to itself along sure calls ([] if there is no such cycle)."""
+    stack, seen = [(plan, [plan])], set()
+    while stack:
+        at, path = stack.pop()
+        for callee in sorted(calls.get(at, ()), key=lambda s: s.name):
+            if callee is plan:
+                return path
+            if callee in calls and callee not in seen:
+                seen.add(callee)
+                stack.append((callee, path + [callee]))
+    return []

@@ -1,7 +1,8 @@
 """Check .rpl files (plans, worlds, facts, rules) without running them.
 
 Prints one line `file:line:col: message` per error and exits 2, or one summary line per file
-and exits 0.
+and exits 0; a `file:line:col: warning: ...` line on stderr marks a plan that calls itself
+before anything can stop it (it would run until the interpreter's depth limit).
 """
 
 from __future__ import annotations
@@ -17,8 +18,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("files", nargs="+", metavar="FILE", help=".rpl files, checked together")
 
 
-def check_files(paths: list[str]) -> tuple[list, list]:
-    """(errors, [(path, form counts)]) of checking `paths` together."""
+def check_files(paths: list[str], warnings: list | None = None) -> tuple[list, list]:
+    """(errors, [(path, form counts)]) of checking `paths` together; the warnings (plans that
+    recurse without end) are added to `warnings` if given."""
     from rpl import toplevel
     from rpl.sexp import InputError, read_file
 
@@ -31,7 +33,12 @@ def check_files(paths: list[str]) -> tuple[list, list]:
             continue
         files.append(forms)
         summaries.append((path, toplevel.count_forms(forms)))
-    return errors + toplevel.check_files(files), summaries
+    errors += toplevel.check_files(files)
+    if warnings is not None and not errors:
+        from rpl.checker import unconditional_recursion
+
+        warnings += unconditional_recursion(files)
+    return errors, summaries
 
 
 def summary(counts: dict[str, int]) -> str:
@@ -44,11 +51,13 @@ def summary(counts: dict[str, int]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Check the files; report errors or summaries."""
-    errors, summaries = check_files(args.files)
+    warnings: list = []
+    errors, summaries = check_files(args.files, warnings)
     if args.json:
         print(json.dumps({
             "ok": not errors,
             "errors": [error_json(e) for e in errors],
+            "warnings": [error_json(w) for w in warnings],
             "files": [{"file": path, "forms": counts} for path, counts in summaries],
         }))
     elif errors:
@@ -57,6 +66,10 @@ def run(args: argparse.Namespace) -> int:
         for e in errors:
             print(e, file=sys.stderr)
     else:
+        import sys
+
+        for w in warnings:
+            print(w, file=sys.stderr)
         for path, counts in summaries:
             print(f"{path}: ok ({summary(counts)})")
     return EXIT_BAD_INPUT if errors else EXIT_OK

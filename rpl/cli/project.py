@@ -107,10 +107,38 @@ def summary(run: "Run", args: argparse.Namespace) -> dict:
         "failure": None if failure is None else {"class": failure.kind, "message": failure.message},
         "error": None if error is None else str(error),
         "value": to_text(value_term(result.value)) if result.success else None,
-        "tasks": [task_json(t) for t in result.tree.tasks()],
+        **reported_tasks(list(result.tree.tasks())),
         "trace": args.trace_out,
         "snapshot": args.snapshot,
     }
+
+
+MAX_REPORTED_TASKS = 1000
+"""Tasks a report lists (the failed ones where a failure started always among them); the rest
+are counted in `tasks_left_out`. The trace file keeps every task."""
+
+MAX_TABLE_LINES = 200
+"""Task lines of the printed table; the rest are counted in one line."""
+
+MAX_INDENT = 30
+"""Depth to which the table indents goals; deeper tasks show their depth as `[N]`."""
+
+
+def reported_tasks(tasks: list) -> dict:
+    """`tasks` (each as `task_json`) and `tasks_left_out`: the first MAX_REPORTED_TASKS tasks,
+    and every failed task none of whose children failed."""
+    failed = {id(t) for t in tasks if t.status == "failed"}
+    culprits = {id(t) for t in tasks if id(t) in failed} - {id(t.parent) for t in tasks if id(t) in failed}
+    kept = [t for i, t in enumerate(tasks) if i < MAX_REPORTED_TASKS or id(t) in culprits]
+    return {"tasks": [{**task_json(t), "failed_here": id(t) in culprits} for t in kept],
+            "tasks_left_out": len(tasks) - len(kept)}
+
+
+def _depth(task) -> int:
+    depth = 0
+    while task.parent is not None:
+        task, depth = task.parent, depth + 1
+    return depth
 
 
 def task_json(task) -> dict:
@@ -118,7 +146,8 @@ def task_json(task) -> dict:
     from rpl.recorder import value_term
     from rpl.sexp import to_text
 
-    return {"id": task.id, "parent": task.parent.id if task.parent else None, "goal": to_text(task.goal),
+    return {"id": task.id, "parent": task.parent.id if task.parent else None, "depth": _depth(task),
+            "goal": to_text(task.goal),
             "status": task.status, "started_at": task.time_of("running"),
             "ended_at": task.time_of(task.status), "path": to_text(task.path),
             "result": None if task.error is not None else to_text(value_term(task.result)),
@@ -135,16 +164,25 @@ def human(report: dict, why_failed: str = "") -> str:
         head = f"FAILED ({why_failed})"
     lines = [f"{head}: {report['duration_s']:.1f} s simulated, {report['wall_time_s']:.1f} s wall, "
              f"seed {report['seed']}, world {report['world']}"]
-    depth: dict[int | None, int] = {None: -1}
     culprits = failed_leaves(report["tasks"])
     width = max([6] + [len(t["status"]) for t in report["tasks"]])
-    for t in report["tasks"]:
-        depth[t["id"]] = depth[t["parent"]] + 1
+    tasks = report["tasks"]
+    shown = tasks if len(tasks) <= MAX_TABLE_LINES else \
+        [t for i, t in enumerate(tasks) if i < MAX_TABLE_LINES - len(culprits) or t["id"] in culprits]
+    left_out = len(tasks) - len(shown) + report.get("tasks_left_out", 0)
+    for k, t in enumerate(shown):
+        if left_out and k == len(shown) - len([s for s in shown if s["id"] in culprits]) \
+                and len(tasks) > MAX_TABLE_LINES:
+            lines.append(f"... {left_out} more tasks (--json lists {len(tasks)} of them, the trace all)")
+        depth = t["depth"]
+        indent = "  " * depth if depth <= MAX_INDENT else "  " * MAX_INDENT + f"[{depth}] "
         line = (f"{t['status']:>{width}} {t['started_at']:7.1f} {t['ended_at']:7.1f}  "
-                f"{'  ' * depth[t['id']]}{shorten(t['goal'])}")
+                f"{indent}{shorten(t['goal'])}")
         if t["id"] in culprits:
             line += f"  <- {shorten(t['error'], 80)}"
         lines.append(line)
+    if left_out and len(tasks) <= MAX_TABLE_LINES:
+        lines.append(f"... {left_out} more tasks (the trace lists them all)")
     if report["trace"]:
         lines.append(f"trace: {report['trace']}")
     return "\n".join(lines)
@@ -152,6 +190,8 @@ def human(report: dict, why_failed: str = "") -> str:
 
 def failed_leaves(tasks: list[dict]) -> set[int]:
     """The failed tasks none of whose children failed: where each failure started."""
+    if all("failed_here" in t for t in tasks):
+        return {t["id"] for t in tasks if t["failed_here"]}
     failed = {t["id"] for t in tasks if t["status"] == "failed"}
     parents = {t["parent"] for t in tasks if t["id"] in failed}
     return failed - parents
