@@ -37,7 +37,7 @@ def text_map(place: ARPlace, width: int = 78) -> str:
     pad = np.full((bx * block, by * block), np.nan)
     pad[:nx, :ny] = place.probabilities
     means = np.nanmean(pad.reshape(bx, block, by, block), axis=(1, 3))
-    bi, bj = np.unravel_index(int(np.argmax(place.probabilities)), place.shape)
+    bi, bj = place.best_cell()  # the cell `best()` reports, not numpy's first maximum
     best = (bi // block, bj // block)
     obj_rows = {}
     for o in place.objects:

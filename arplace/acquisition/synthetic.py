@@ -3,8 +3,8 @@
 In the package rather than the tests because it lets everything downstream of learning (the
 benchmark, the location resolution and the planner's tests, a user's first try) build a model in
 about a second, without the minutes of simulated trials. The region is shaped like the measured
-one (issue 10): an ellipse in front of the table, cut flat on the table side, whose centre, size
-and orientation vary smoothly with (Δx_obj, Δψ_obj), on the issue's acquisition grid; the left
+one: an ellipse in front of the table, cut flat on the table side, whose centre, size
+and orientation vary smoothly with (Δx_obj, Δψ_obj), on the default acquisition grid; the left
 arm's region is the mirror image of the right's. The truth is available as `in_region`.
 """
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import re
 import sys
 
 from rpl.sexp.errors import InputError
@@ -23,7 +24,8 @@ COMMANDS = {
     "transform": "find flaws in a plan's projection and repair them with transformation rules",
     "learn": "learn the ARPlace model from grasp trials in the projection",
     "place": "compute the ARPlace of an object pose belief: where to stand to grasp it",
-    "evaluate": "run the paper's experiments: robustness, accuracy, calibration",
+    "evaluate": "run the paper's experiments: robustness, accuracy, calibration, plan-ab, "
+                "least-commitment",
     "repl": "the interactive reasoning REPL: load, project and query plans",
 }
 
@@ -38,8 +40,17 @@ class UsageError(InputError):
     """A command line that does not parse: the message names the command and points at --help."""
 
 
+NEGATIVE_VALUE = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?([,:x][-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?)*$")
+"""An argument that starts with '-' but is a number or a list of them (-0.2,1.5; -1:1; -1e-3)."""
+
+
 class Parser(argparse.ArgumentParser):
     """An argument parser whose errors are one line (and a pointer to --help), exit code 2."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # a value such as -0.2,1.5 or -1:1 is a value, not an option (argparse knows only -1 and -.5)
+        self._negative_number_matcher = NEGATIVE_VALUE
 
     def error(self, message: str):
         raise UsageError(f"{self.prog}: error: {message} (see {self.prog} --help)")

@@ -10,9 +10,10 @@
 Each prints its table, the paper's numbers next to ours and the exact command (JSON with
 --json). `--out DIR` also writes, per experiment NAME, DIR/NAME.md (the table), DIR/NAME.json,
 its pictures DIR/NAME*.png and DIR/NAME-fragment.md, and DIR/report.md gathers every section
-written into DIR so far. Trials run on
-local worker processes (--workers) or a dask.distributed cluster (--scheduler); the same --seed
-gives the same results whatever the number of workers. A progress bar shows on a terminal.
+written into DIR so far (least-commitment adds its trace, DIR/least-commitment-trace.jsonl);
+every file written is listed. Trials run on local worker processes (--workers) or, for
+robustness, accuracy and calibration, on a dask.distributed cluster (--scheduler); the same
+--seed gives the same results whatever the number of workers. A progress bar shows on a terminal.
 """
 
 from __future__ import annotations
@@ -135,8 +136,8 @@ def run_calibration(args: argparse.Namespace, model: Model, choice: ExecutorChoi
 
 def plan_ab_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate plan-ab`."""
-    parser.add_argument("--plan-file", default=default_example("two-cups.rpl"), metavar="PLAN",
-                        help="Plan A (default: examples/two-cups.rpl)")
+    parser.add_argument("--plan-file", metavar="PLAN",
+                        help="Plan A (default: the shipped example two-cups.rpl)")
     parser.add_argument("--distances", metavar="FROM:TO:STEP",
                         help="distances between the cups (m; default 0.1:2.0:0.1)")
     parser.add_argument("--handles", choices=("facing", "apart", "random"), default="apart",
@@ -149,8 +150,23 @@ def plan_ab_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def default_example(name: str) -> str:
-    """The path of an example plan of the repository (run from its top folder)."""
-    return os.path.join("examples", name)
+    """The path of a shipped example plan: the installed package data `rpl.examples`, or in a
+    checkout (or an editable install) the examples/ folder beside the packages; found from
+    any current folder."""
+    from importlib import resources
+
+    try:
+        ref = resources.files("rpl.examples").joinpath(name)
+        if ref.is_file():
+            return str(ref)
+    except ModuleNotFoundError:
+        pass
+    import rpl
+
+    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(rpl.__file__))), "examples", name)
+    if not os.path.isfile(path):
+        raise InputError(f"the example plan {name} is not installed: give --plan-file PLAN")
+    return path
 
 
 def _probability(text: str) -> float:
@@ -163,15 +179,16 @@ def run_plan_ab(args: argparse.Namespace, model: Model, choice: ExecutorChoice, 
     """Plan A and Plan B over the distances."""
     from rpl.evaluation.plan_ab import distances, run_plan_ab as run
 
-    return run(model, args.plan_file, distances(args.distances), args.handles,
+    return run(model, args.plan_file or default_example("two-cups.rpl"), distances(args.distances),
+               args.handles,
                range(args.seed, args.seed + args.seeds), choice, getattr(args, "model", None),
                args.threshold, command)
 
 
 def least_commitment_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate least-commitment`."""
-    parser.add_argument("--plan-file", default=default_example("least-commitment.rpl"), metavar="PLAN",
-                        help="the plan (default: examples/least-commitment.rpl)")
+    parser.add_argument("--plan-file", metavar="PLAN",
+                        help="the plan (default: the shipped example least-commitment.rpl)")
 
 
 def run_least_commitment(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
@@ -179,7 +196,8 @@ def run_least_commitment(args: argparse.Namespace, model: Model, choice: Executo
     """Project the plan and draw each decision's ARPlace into --out."""
     from rpl.evaluation.least_commitment import run_least_commitment as run
 
-    return run(model, args.plan_file, args.seed, args.out, getattr(args, "model", None), command)
+    return run(model, args.plan_file or default_example("least-commitment.rpl"), args.seed, args.out,
+               getattr(args, "model", None), command)
 
 
 @dataclass(frozen=True)
@@ -190,6 +208,8 @@ class Experiment:
     add_arguments: Callable[[argparse.ArgumentParser], None]
     run: Callable[[argparse.Namespace, "Model", "ExecutorChoice", str], "Result"]
     uses_model: bool = True
+    uses_cluster: bool = True
+    """Whether its trials may run on a dask.distributed cluster (`--scheduler`)."""
 
 
 EXPERIMENTS = {
@@ -197,12 +217,13 @@ EXPERIMENTS = {
                              robustness_arguments, run_robustness),
     "accuracy": Experiment("SVM accuracy against training-set size (figure 18)",
                            accuracy_arguments, run_accuracy),
-    "calibration": Experiment("predicted against observed success of ARPlaces (issue 10)",
+    "calibration": Experiment("promised against delivered success of ARPlaces off the training grid",
                               calibration_arguments, run_calibration),
     "plan-ab": Experiment("Plan A against Plan B over the distance between two cups (section 6.3)",
-                          plan_ab_arguments, run_plan_ab),
+                          plan_ab_arguments, run_plan_ab, uses_cluster=False),
     "least-commitment": Experiment("where the robot decides to stand, look by look (section 1.1)",
-                                   least_commitment_arguments, run_least_commitment),
+                                   least_commitment_arguments, run_least_commitment,
+                                   uses_cluster=False),
 }
 """The experiments by name; a new one is a row here."""
 
@@ -223,8 +244,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                        help="print machine-readable JSON")
         p.add_argument("--workers", type=integer(1, MAX_WORKERS), metavar="N",
                        help=f"local worker processes, 1 to {MAX_WORKERS} (default: the number of CPUs)")
-        p.add_argument("--scheduler", metavar="ADDR",
-                       help="run trials on a dask.distributed scheduler, e.g. tcp://host:8786")
+        if experiment.uses_cluster:
+            p.add_argument("--scheduler", metavar="ADDR",
+                           help="run trials on a dask.distributed scheduler, e.g. tcp://host:8786")
         p.add_argument("--seed", type=seed, default=0, help="seed of every random choice (default 0)")
         if experiment.uses_model:
             p.add_argument("--model", metavar="M.npz", help="model file (default: the shipped model)")
@@ -249,7 +271,9 @@ def command_line(args: argparse.Namespace) -> str:
             words += [flag, ",".join(f"{v:g}" if isinstance(v, float) else str(v) for v in value)]
         else:
             words += [flag, str(value)]
-    return shlex.join(words)
+    from rpl.evaluation.results import without_folders
+
+    return without_folders(shlex.join(words))
 
 
 def _check_out(args: argparse.Namespace, pictures: list[str]) -> None:
@@ -265,6 +289,10 @@ def _check_out(args: argparse.Namespace, pictures: list[str]) -> None:
         check_outputs([getattr(args, "model", None)],
                       {f"--out {n}": os.path.join(args.out, n) for n in names})
 
+
+OUT_FILES = {"least-commitment": ["least-commitment-trace.jsonl", "least-commitment-1.png"]}
+"""Files an experiment writes into --out besides NAME.md, NAME.json and NAME-fragment.md (the
+default: NAME.png), checked before it runs."""
 
 REPORT_ORDER = ("plan-ab", "robustness", "accuracy", "calibration", "least-commitment")
 
@@ -295,8 +323,8 @@ def run(args: argparse.Namespace) -> int:
     from rpl.evaluation.results import plain, write_outputs
 
     experiment = EXPERIMENTS[args.experiment]
-    _check_out(args, [f"{args.experiment}.png"])
-    choice = ExecutorChoice(args.workers, args.scheduler)
+    _check_out(args, OUT_FILES.get(args.experiment, [f"{args.experiment}.png"]))
+    choice = ExecutorChoice(args.workers, getattr(args, "scheduler", None))
     try:
         model = load_model(getattr(args, "model", None))
     except ValueError as e:
@@ -307,7 +335,7 @@ def run(args: argparse.Namespace) -> int:
         raise RunFailed(str(e)) from None
     except ValueError as e:
         raise InputError(str(e)) from None
-    written = write_outputs(result, args.out) if args.out else []
+    written = [*getattr(result, "files", []), *(write_outputs(result, args.out) if args.out else [])]
     if args.out:
         written.append(assemble_report(args.out))
     if getattr(args, "json", False):

@@ -100,7 +100,9 @@ def run(args: argparse.Namespace) -> int:
     if report.status != "done":
         raise RunFailed(f"acquisition {report.status}")
     datasets = [load_dataset(args.db, a.arm, config=report.config) for a in report.arms]
-    command = "rpl learn " + shlex.join(sys.argv[2:] if sys.argv[1:2] == ["learn"] else [])
+    from rpl.evaluation.results import without_folders
+
+    command = without_folders("rpl learn " + shlex.join(sys.argv[2:] if sys.argv[1:2] == ["learn"] else []))
     try:
         model = learn(*datasets, command=command.strip())
     except ValueError as e:  # an object pose with no success region, ...

@@ -9,6 +9,7 @@ An error while looking for the next solution is printed after the solutions foun
 from __future__ import annotations
 
 import argparse
+import os
 import json
 import sys
 from typing import Iterable, TextIO
@@ -71,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     trace = Trace.load(args.trace) if args.trace else None
     if trace is not None:
         engine.use_trace(trace)
-    install_place_predicates(engine, args.world, args.model, args.threshold, trace)
+    install_place_predicates(engine, args.world, args.model, args.threshold, trace, args.trace)
     solutions = engine.query(args.goal)
     out = sys.stdout
     try:
@@ -98,16 +99,17 @@ def probability(text: str) -> float:
 
 
 def install_place_predicates(engine, world: str | None, model: str | None, threshold: float,
-                             trace=None) -> None:
+                             trace=None, trace_path: str | None = None) -> None:
     """Offer the ARPlace predicates (arplace, arplace-best, optimized-action-location), with
-    the world `world` or the one the trace was projected in, and the model `model`."""
+    the world `world` or the one the trace was projected in (`trace_world_file`), and the
+    model `model`."""
     from rpl.place_predicates import PlaceReasoner
 
     def load_spec():
         from projection.worldfile import load_world
 
         meta = trace.meta if trace is not None else {}
-        path = world or meta.get("world_file")
+        path = world or trace_world_file(meta.get("world_file"), trace_path)
         if path is None:
             raise ValueError("the ARPlace predicates need the world: give --world FILE")
         return load_world(path, meta.get("overrides", []) if not world else [])
@@ -118,6 +120,24 @@ def install_place_predicates(engine, world: str | None, model: str | None, thres
         return shared_model(model)
     seed = trace.meta.get("seed", 0) if trace is not None and isinstance(trace.meta.get("seed"), int) else 0
     PlaceReasoner(load_model, load_spec, threshold, seed).install(engine)
+
+
+def trace_world_file(recorded: str | None, trace_path: str | None) -> str | None:
+    """The world file a trace names, found from here: a trace records the path it was given
+    (relative to the folder the run was made in, as the user typed it), so a relative path
+    that is not found from the current folder is looked for beside the trace file, as
+    recorded and by its name alone. Not found anywhere: an InputError that asks for --world."""
+    if recorded is None or os.path.isabs(recorded) or os.path.exists(recorded) or not trace_path:
+        return recorded
+    folder = os.path.dirname(os.path.abspath(trace_path))
+    for candidate in (os.path.join(folder, recorded), os.path.join(folder, os.path.basename(recorded))):
+        if os.path.isfile(candidate):
+            return candidate
+    from rpl.sexp import InputError
+
+    raise InputError(f"{trace_path}: the trace was projected in the world file {recorded}, "
+                     "relative to the folder it was made in; it is not found from here nor beside "
+                     "the trace: give --world FILE")
 
 
 def _read(path: str):

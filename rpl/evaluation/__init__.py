@@ -1,4 +1,4 @@
-"""The paper's experiments (section 6), the least-commitment example and issue 10's calibration
+"""The paper's experiments (section 6), the least-commitment example and the calibration
 test, on the projection; what `rpl evaluate` runs.
 
 Every experiment returns a `results.Result` (name, run info, rows, table, report section,

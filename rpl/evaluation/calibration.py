@@ -1,4 +1,4 @@
-"""Calibration: does the ARPlace's promised success probability come true? (issue 10)
+"""Calibration: does the ARPlace's promised success probability come true?
 
 For object poses off the training grid (a scrambled Halton sequence over the learned range), the
 robot's belief is N(mean, Σ_obj) and its position uncertainty Σ_rob (by default the paper's
@@ -198,7 +198,7 @@ class CalibrationResult:
         v = self.model_verdicts
         bad = self.miscalibrated()
         controls = sum(not p.control for p in self.poses)
-        lines = ["## Calibration of ARPlace probabilities (issue 10)", "",
+        lines = ["## Calibration of ARPlace probabilities", "",
                  f"{len(self.poses)} object poses off the training grid (nearest training pose "
                  f"{self.min_grid_distance:.3f} away in range-normalised units), "
                  f"{self.trials_per_pose} trials each from the best cell; belief σ "

@@ -11,7 +11,7 @@ the cups better; `(location-redirected ...)` events say when the navigation chan
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Callable
 
 from projection.belief import Belief
@@ -64,20 +64,35 @@ def decisions(trace: "Trace") -> list[Decision]:
     return out
 
 
+NAME = "least-commitment"
+"""The experiment's name: its files in --out are NAME-trace.jsonl and NAME-K.png."""
+
+TRACE_FILE = f"{NAME}-trace.jsonl"
+"""The trace's file name in --out."""
+
+
+def picture_file(k: int) -> str:
+    """The file name in --out of the picture of decision `k` (from 1)."""
+    return f"{NAME}-{k}.png"
+
+
 def run(plan_file: str, seed: int = 0, out: str | None = None, model_path: str | None = None) -> tuple[list[Decision], "Trace"]:
     """Project the plan and, with `out`, draw the ARPlace of every decision there
-    (`arplace-1.png`, ...) and save the trace (`trace.jsonl`)."""
+    (`least-commitment-1.png`, ...) and save the trace (`least-commitment-trace.jsonl`). A plan
+    that does not run (a mistake found while it ran) is a ValueError."""
     from rpl.runs import load_plan_in_world, location_strategy, run_plan
 
     loaded = load_plan_in_world(plan_file)
     program, spec = loaded.program, loaded.spec
     with run_plan(program, spec, seed, resolvers=location_strategy("arplace", model_path)) as done:
-        trace = done.trace
+        trace, error = done.trace, done.result.error
+    if error is not None:
+        raise ValueError(f"the plan does not run: {error}")
     found = decisions(trace)
     if out is not None:
         os.makedirs(out, exist_ok=True)
-        trace.save(os.path.join(out, "trace.jsonl"))
-        found = [draw(trace, spec, d, os.path.join(out, f"arplace-{k}.png"), model_path)
+        trace.save(os.path.join(out, TRACE_FILE))
+        found = [draw(trace, spec, d, os.path.join(out, picture_file(k)), model_path)
                  for k, d in enumerate(found, start=1)]
     return found, trace
 
@@ -131,7 +146,8 @@ def run_least_commitment(model: "Model", plan_file: str, seed: int = 0, out: str
     found, trace = run(plan_file, seed, out, model_path)
     success = all(t.statuses[-1][0] == "done" for t in trace.tasks.values() if t.parent is None)
     info = RunInfo(command, model_info(model), seed, "this process", time.perf_counter() - started, 0)
-    return LeastCommitmentResult(found, info, success)
+    files = [] if out is None else [os.path.join(out, TRACE_FILE)] + [d.picture for d in found if d.picture]
+    return LeastCommitmentResult(found, info, success, os.path.basename(plan_file), files)
 
 
 @dataclass
@@ -142,7 +158,11 @@ class LeastCommitmentResult:
     decisions: list[Decision]
     info: RunInfo
     success: bool
-    name: str = "least-commitment"
+    plan: str = "least-commitment.rpl"
+    """The plan file's name (without its folder: no machine path goes into a report)."""
+    files: list[str] = field(default_factory=list)
+    """The files the run wrote into --out: the trace and the pictures."""
+    name: str = NAME
 
     @property
     def rows(self) -> list[Decision]:
@@ -168,7 +188,7 @@ class LeastCommitmentResult:
     def fragment(self, pictures=()) -> str:
         """The report section, with the ARPlace picture of every decision."""
         lines = ["## Least commitment (section 1.1, figure 2)", "",
-                 "Where the robot decided to stand in examples/least-commitment.rpl, and the ARPlace "
+                 f"Where the robot decided to stand in {self.plan}, and the ARPlace "
                  "of what it knew then. The paper: a wide belief from afar, the place sharpening as "
                  "the robot sees the cup better on its way.", "", self.table(), ""]
         lines += [f"![{os.path.basename(d.picture)}]({os.path.basename(d.picture)})"

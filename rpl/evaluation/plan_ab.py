@@ -211,7 +211,8 @@ def markdown(rows: Sequence[Row], test: dict) -> str:
         p = f"{r.merged_p:.2f}" if r.merged_p is not None else "-"
         after = f"{r.after_s:.1f}" if r.transformed else "-"
         lines.append(f"| {r.distance_m:.2f} | {'yes' if r.transformed else 'no'} | {p} | {r.before_s:.1f} | "
-                     f"{after} | {r.success_before:.2f} | {r.success_after:.2f} | {r.rejected_why} |")
+                     f"{after} | {r.success_before:.2f} | "
+                     f"{f'{r.success_after:.2f}' if r.transformed else '-'} | {r.rejected_why} |")
     edge = largest_merged(rows)
     merged = [r for r in rows if r.transformed]
     if merged:

@@ -61,10 +61,34 @@ def merged(*parts: dict) -> dict:
     return out
 
 
+def without_folders(command: str) -> str:
+    """A command line with every path cut to its file name (`--db /home/me/a.sqlite` ->
+    `--db a.sqlite`): provenance names files, never the folders of the machine it ran on."""
+    import shlex
+
+    try:
+        words = shlex.split(command)
+    except ValueError:
+        return command
+    return shlex.join(_file_name(w) for w in words)
+
+
+def _file_name(word: str) -> str:
+    flag, eq, value = word.partition("=")
+    if eq and flag.startswith("-"):
+        return f"{flag}={_file_name(value)}"
+    return os.path.basename(word.rstrip("/")) or word if "/" in word and "://" not in word else word
+
+
 def model_info(model: "Model") -> dict:
-    """The model's provenance: its file, the command that made it, each arm's data hash."""
-    return {"path": str(model.metadata.get("path") or "(in memory)"),
-            "command": model.metadata.get("command") or "unknown",
+    """The model's provenance: its file's name (the shipped model's place in the package), the
+    command that made it (paths cut to file names), each arm's data hash."""
+    path = model.metadata.get("path")
+    shipped = path is not None and os.path.normpath(str(path)).endswith(
+        os.path.join("arplace", "data", "default-model.npz"))
+    return {"path": "arplace/data/default-model.npz (shipped)" if shipped
+            else os.path.basename(str(path)) if path else "(in memory)",
+            "command": without_folders(model.metadata.get("command") or "unknown"),
             "package_version": model.metadata.get("package_version"),
             "data_hash": {arm: m.data_hash for arm, m in model.arms.items()}}
 

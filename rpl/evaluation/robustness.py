@@ -53,7 +53,7 @@ Y_RANGE = (-0.25, 0.25)
 """Where the true object stands along the edge (m); the table is 3 m long."""
 
 DONE_WHEN_SIGMA = 0.10
-"""Issue 12: ARPLACE at least as good as FIXED wherever σ_obj is at least this."""
+"""The goal: ARPLACE at least as good as FIXED wherever σ_obj is at least this."""
 
 PAPER = {"object": "ARPLACE > FIXED, significant at every σ_obj",
          "robot": "ARPLACE > FIXED; not significant for σ_rob > 0.10",
@@ -122,7 +122,7 @@ class RobustnessResult:
     name: str = EXPERIMENT
 
     def shortfalls(self) -> list[RobustnessRow]:
-        """Rows with σ_obj >= 0.10 where ARPLACE did worse than FIXED (issue 12's "Done when")."""
+        """Rows with σ_obj >= 0.10 where ARPLACE did worse than FIXED (the goal DONE_WHEN_SIGMA names)."""
         return [r for r in self.rows if r.obj_sigma >= DONE_WHEN_SIGMA - 1e-12
                 and r.arplace < r.fixed]
 
@@ -150,7 +150,7 @@ class RobustnessResult:
         lines += ["Paper (section 6.2; figure 19 gives its bars without numbers in the text):", ""]
         lines += [f"- {panel}: {text}" for panel, text in PAPER.items()]
         short = self.shortfalls()
-        lines += ["", "Issue 12 (ARPLACE at least as good as FIXED wherever σ_obj >= 0.10): "
+        lines += ["", "Goal (ARPLACE at least as good as FIXED wherever σ_obj >= 0.10): "
                   + ("met." if not short else "not met at " + ", ".join(
                       f"{r.vary} σ {r.sigma:.2f} ({r.arplace:.2f} vs {r.fixed:.2f}, "
                       f"p {p_text(r.p_value)})" for r in short) + ".")]
