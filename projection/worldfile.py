@@ -255,17 +255,23 @@ def check_files(files: Sequence[List]) -> list[InputError]:
     """Errors in the def-world and use-world forms of `files` (each the forms of one file)."""
     errors: list[InputError] = []
     for forms in files:
+        worlds = 0
         for i, form in enumerate(forms):
             if not isinstance(form, List) or form is NIL or form[0] not in (DEF_WORLD, USE_WORLD):
                 continue
             try:
                 if form[0] is DEF_WORLD:
+                    worlds += 1
+                    if worlds == 2:  # load_world reads a file of one world
+                        raise InputError("a world file holds one def-world; this is the second",
+                                         forms.span_at(i))
                     world_from_form(form)
                 else:
                     check_use_world(form, forms.span_at(i))
                     path = world_file_path(form)
-                    if not os.path.exists(path):
-                        raise InputError(f"world file {form[1]} not found (looked for {path})",
+                    if not os.path.isfile(path):
+                        why = "is a directory" if os.path.isdir(path) else "not found"
+                        raise InputError(f"world file {form[1]} {why} (looked for {path})",
                                          form.span_at(1))
             except InputError as e:
                 errors.append(e if e.span else InputError(e.message, forms.span_at(i)))

@@ -138,8 +138,8 @@ def _target(path: str | os.PathLike) -> tuple[str, bool]:
     real = os.path.realpath(name)
     package = _package_holding(real)
     if package is not None:
-        raise PackageDataError(errno.EPERM, f"{name} is a file of the installed package "
-                               f"'{package}', not an output; write it elsewhere", name)
+        raise PackageDataError(errno.EPERM, f"it is a file of the installed package '{package}', "
+                               "not an output; write it elsewhere", name)
     return real, False
 
 

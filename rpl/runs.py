@@ -46,7 +46,15 @@ def load_plan_in_world(plan_file: str | os.PathLike, plan: str | None = None, wo
     if path is None:
         raise InputError(f"{os.fspath(plan_file)}: no world: give --world FILE or put "
                          '(use-world "FILE") in the plan file')
-    return PlanInWorld(forms, program, definition, path, load_world(path, list(overrides)))
+    try:
+        spec = load_world(path, list(overrides))
+    except InputError as e:
+        if not overrides:
+            raise
+        load_world(path)  # an error of the file itself is reported at its line
+        message = e.message if e.message.startswith("--set ") else f"--set {' '.join(overrides)}: {e.message}"
+        raise InputError(message) from None  # else the overrides made the error'
+    return PlanInWorld(forms, program, definition, path, spec)
 
 
 STRATEGIES = ("arplace", "fixed")

@@ -88,9 +88,8 @@ def run(args: argparse.Namespace) -> int:
     from arplace.learning.learn import learn
     from arplace.online.modelfile import save_model
 
-    check_outputs([args.db], {"-o": args.out}, {"-o": ".npz"})
-    if args.plots and os.path.exists(args.plots) and not os.path.isdir(args.plots):
-        raise RunFailed(f"--plots {args.plots}: not a directory")
+    plots = plot_files(args.plots, args.arm) if args.plots else {}
+    check_outputs([args.db], {"-o": args.out, **plots}, {"-o": ".npz"})
     grid = TrialGrid(parse_size(args.poses, "object poses"), parse_size(args.grid, "base grid"),
                      dx_obj=args.dx_obj, dpsi_obj=args.dpsi_obj)
     try:
@@ -119,6 +118,25 @@ def run(args: argparse.Namespace) -> int:
         for p in plots:
             say(f"plot: {p}")
     return EXIT_OK if model.arms else EXIT_FAILED
+
+
+def plot_files(folder: str, arm: str) -> dict[str, str]:
+    """The pictures `--plots` draws for `arm` (left, right or both), as outputs to check
+    before any trial runs: the folder must be one, or creatable, and its files writable."""
+    from rpl.sexp import InputError
+
+    if os.path.exists(folder) and not os.path.isdir(folder):
+        raise InputError(f"--plots {folder}: not a directory")
+    if not os.path.isdir(folder):
+        parent = os.path.dirname(os.path.abspath(folder))
+        if not os.path.isdir(parent):
+            raise InputError(f"--plots {folder}: no such directory {parent}")
+        if not os.access(parent, os.W_OK):
+            raise InputError(f"--plots {folder}: cannot make it in {parent}: permission denied")
+        return {}
+    arms = ("left", "right") if arm == "both" else (arm,)
+    return {f"--plots {name}-{a}.png": os.path.join(folder, f"{name}-{a}.png")
+            for a in arms for name in ("data-map", "modes", "arplace")}
 
 
 def draw(model, datasets, folder: str) -> list[str]:
