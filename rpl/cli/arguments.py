@@ -76,11 +76,12 @@ MAX_POSITION_SIGMA = 1.0
 MAX_ANGLE_SIGMA = math.pi
 """Standard deviation of a handle direction, radians."""
 
-MAX_SEEDS = 1000
-"""Seeds of one transform or plan-ab run."""
+MAX_SEEDS = 50
+"""Seeds of one transform or plan-ab run (a transformation keeps every candidate's traces)."""
 
-MAX_TRIALS = 100_000
-"""Trials or positions of one experiment's bar, pose or training set."""
+MAX_TRIALS = 10_000
+"""Trials or positions of one experiment's bar or training set (every trial of a run is kept
+until its table is made)."""
 
 MAX_WORKERS = 256
 """Local worker processes."""

@@ -36,17 +36,23 @@ if TYPE_CHECKING:
     from rpl.evaluation.results import Result
 
 
-def trials(default: int, what: str) -> dict:
-    """The keyword arguments of a count option: 1 to MAX_TRIALS, `default`."""
-    return {"type": integer(1, MAX_TRIALS), "default": default,
-            "help": f"{what}, 1 to {MAX_TRIALS:,} (default {default})"}
+def trials(default: int, what: str, most: int = MAX_TRIALS) -> dict:
+    """The keyword arguments of a count option: 1 to `most`, `default`."""
+    return {"type": integer(1, most), "default": default,
+            "help": f"{what}, 1 to {most:,} (default {default})"}
 
 
-MAX_SIGMAS = 20
+MAX_SIGMAS = 10
 """Uncertainty levels of one robustness run."""
 
-MAX_REPEATS = 1000
+MAX_REPEATS = 100
 """Training sets per size of one accuracy run."""
+
+MAX_POSES = 1000
+"""Object poses of one calibration run."""
+
+MAX_TRIALS_PER_POSE = 100
+"""Trials from each pose of one calibration run (with MAX_POSES: 100,000 trials at most)."""
 
 
 # -- the experiments -----------------------------------------------------------------------
@@ -108,8 +114,9 @@ def run_accuracy(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
 
 def calibration_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate calibration`."""
-    parser.add_argument("--poses", **trials(30, "object poses off the training grid"))
-    parser.add_argument("--trials-per-pose", **trials(20, "trials from each pose's best cell"))
+    parser.add_argument("--poses", **trials(30, "object poses off the training grid", MAX_POSES))
+    parser.add_argument("--trials-per-pose", **trials(20, "trials from each pose's best cell",
+                                                      MAX_TRIALS_PER_POSE))
     parser.add_argument("--obj-sigma", type=numbers(3, 0.0, (MAX_POSITION_SIGMA, MAX_POSITION_SIGMA,
                                                            MAX_ANGLE_SIGMA)),
                         default=(0.03, 0.03, 0.30), metavar="SX,SY,SPSI",
@@ -138,8 +145,9 @@ def plan_ab_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate plan-ab`."""
     parser.add_argument("--plan-file", metavar="PLAN",
                         help="Plan A (default: the shipped example two-cups.rpl)")
-    parser.add_argument("--distances", metavar="FROM:TO:STEP",
-                        help="distances between the cups (m; default 0.1:2.0:0.1)")
+    parser.add_argument("--distances", type=_distances, metavar="FROM:TO:STEP",
+                        help="distances between the cups (m; 0 < FROM <= TO <= 10, at most 1000 "
+                             "steps; default 0.1:2.0:0.1)")
     parser.add_argument("--handles", choices=("facing", "apart", "random"), default="apart",
                         help="the cups' handles: both facing the robot, turned 0.5 rad apart "
                              "(default), or random within ±1 rad")
@@ -167,6 +175,18 @@ def default_example(name: str) -> str:
     if not os.path.isfile(path):
         raise InputError(f"the example plan {name} is not installed: give --plan-file PLAN")
     return path
+
+
+def _distances(text: str) -> str:
+    from rpl.evaluation.plan_ab import distances
+
+    try:
+        found = distances(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    if found[-1] > 10.0:
+        raise argparse.ArgumentTypeError(f"distances reach at most 10 m, not {found[-1]:g} (in {text!r})")
+    return text
 
 
 def _probability(text: str) -> float:

@@ -48,10 +48,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also draw the data maps, deformation modes and an ARPlace there")
 
 
-MAX_POSES = 20
-"""Object poses along each axis of `--poses`."""
+MAX_POSES = 10
+"""Object poses along each axis of `--poses` (with MAX_GRID: 320,000 trials for both arms)."""
 
-MAX_GRID = 60
+MAX_GRID = 40
 """Base positions along each axis of `--grid`."""
 
 

@@ -14,7 +14,17 @@ import json
 import sys
 from typing import Iterable, TextIO
 
-from rpl.cli.arguments import count, positive
+from rpl.cli.arguments import integer
+
+
+MAX_SOLUTIONS = 10 ** 6
+"""The largest --limit."""
+
+MAX_STEPS = 10 ** 12
+"""The largest --step-limit (the memory limit, not the step count, bounds a query's memory)."""
+
+MAX_MEMORY_MB = 3072
+"""The largest --memory-limit in megabytes: the process stays under 4 GB."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -25,10 +35,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trace", metavar="T.jsonl", help="query this execution trace")
     parser.add_argument("--extension", action="append", default=[], metavar="E",
                         help="load a Hy or Python extension module (repeatable)")
-    parser.add_argument("--limit", type=positive, metavar="N",
-                        help="print at most N solutions (N >= 1)")
-    parser.add_argument("--step-limit", type=count, metavar="N",
-                        help="stop the query after N inference steps")
+    parser.add_argument("--limit", type=integer(1, MAX_SOLUTIONS), metavar="N",
+                        help=f"print at most N solutions, 1 to {MAX_SOLUTIONS:,} (default: all)")
+    parser.add_argument("--step-limit", type=integer(0, MAX_STEPS), metavar="N",
+                        help="stop the query after N inference steps, 0 to 10^12 (default: no limit; "
+                             "the memory limit bounds the query besides)")
     parser.add_argument("--world", metavar="W",
                         help="the world of the ARPlace predicates (default: the trace's world file)")
     parser.add_argument("--model", metavar="M.npz",
@@ -39,17 +50,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also skip top-level forms with this head in the files (repeatable; "
                              "plans, goals, worlds and rules are always left to their readers)")
     parser.add_argument("--memory-limit", type=megabytes, default="default", metavar="MB",
-                        help="stop the query when it has grown the process by MB megabytes "
-                             "(default: a quarter of the memory, at most 2048; none: no limit)")
+                        help="stop the query when it has grown the process by MB megabytes, 1 to "
+                             f"{MAX_MEMORY_MB} (default: a quarter of the memory, at most 2048; "
+                             "none: no limit)")
 
 
 def megabytes(text: str) -> int | str | None:
     """A memory limit: MB megabytes (as bytes), `default`, or `none` for no limit."""
     if text in ("default", "none"):
         return None if text == "none" else text
-    n = count(text)
-    if n == 0:
-        raise argparse.ArgumentTypeError("0 MB is no memory at all (none: no limit)")
+    n = integer(1, MAX_MEMORY_MB)(text)
     return n << 20
 
 

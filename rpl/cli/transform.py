@@ -23,7 +23,7 @@ from rpl.sexp import InputError
 from rpl.sexp.syntax import printable
 
 
-MAX_ITERATIONS = 100
+MAX_ITERATIONS = 20
 """Rounds of one transformation."""
 
 MAX_STEP_LIMIT = 10 ** 9

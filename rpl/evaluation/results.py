@@ -62,7 +62,7 @@ def merged(*parts: dict) -> dict:
 
 
 def without_folders(command: str) -> str:
-    """A command line with every path cut to its file name (`--db /home/me/a.sqlite` ->
+    """A command line with every path cut to its file name (`--db /srv/data/a.sqlite` ->
     `--db a.sqlite`): provenance names files, never the folders of the machine it ran on."""
     import shlex
 
