@@ -7,6 +7,11 @@ repairs), and the diff of the plan file. The transformed plan is written to `-o`
 PLAN-transformed.rpl in the current folder) as the original plan plus `replace-task-code`
 forms: it loads, checks and projects again. Rules come from the shipped library
 (rules/library/) and from `--rules FILE`.
+
+A plan that does not run (what `rpl project` rejects with exit 2), a flaw query that calls an
+undefined predicate or takes more than `--step-limit` inference steps, a transformation that
+raises or calls sys.exit: each is a one-line error, exit 2, and nothing is written. On a
+terminal, one line on stderr shows which projection is running.
 """
 
 from __future__ import annotations

@@ -471,3 +471,15 @@ def test_provenance_names_files_not_folders():
     info = model_info(load_model())
     assert "/" not in info["command"].replace("tcp://", "") and not os.path.isabs(info["path"])
     assert without_folders("rpl learn --db /a/b/c.sqlite -o=/x/m.npz") == "rpl learn --db c.sqlite -o=m.npz"
+
+
+def test_keys_typed_ahead_at_an_answer_prompt_are_kept():
+    import io
+
+    from rpl.cli.repl.terminal import Keys, step_answers
+
+    reads = iter([";;", "\x1b[A", "."])
+    out = io.StringIO()
+    step_answers([{"?x": n} for n in range(5)], out, Keys(lambda: next(reads)))
+    assert out.getvalue() == ("?x = 0 ;\n?x = 1 ;\n?x = 2\n% ; or space: next solution, Enter: stop "
+                              "(not '\\x1b[A')\n?x = 2.\n")

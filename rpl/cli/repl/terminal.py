@@ -107,7 +107,8 @@ def prompt_session(session: Session, err: TextIO) -> PromptSession:
 
 
 def read_key() -> str:
-    """One key press from the terminal, without echo (Ctrl-C still interrupts)."""
+    """What the terminal has for us, without echo: one key press, or several typed ahead
+    (Ctrl-C still interrupts); `Keys` hands them out one at a time."""
     try:
         import termios
         import tty
@@ -118,18 +119,36 @@ def read_key() -> str:
     saved = termios.tcgetattr(fd)
     try:
         tty.setcbreak(fd, termios.TCSANOW)  # TCSAFLUSH would drop keys typed ahead
-        data = os.read(fd, 16)  # an arrow key is several bytes: take them as one key
+        data = os.read(fd, 16)
     finally:
         termios.tcsetattr(fd, termios.TCSADRAIN, saved)
-    return data.decode("utf-8", "replace")[:1] or "\x04"
+    return data.decode("utf-8", "replace") or "\x04"
 
 
-def step_answers(solutions: Iterable[dict], out: TextIO, key: Callable[[], str] = read_key) -> None:
+class Keys:
+    """Key presses one at a time from `read` (which may return several typed ahead: `;;;`
+    is three answers asked for, none lost); an escape sequence (an arrow key) is one key."""
+
+    def __init__(self, read: Callable[[], str] = read_key):
+        self.read, self.pending = read, ""
+
+    def __call__(self) -> str:
+        if not self.pending:
+            self.pending = self.read()
+        if self.pending.startswith("\x1b"):
+            key, self.pending = self.pending, ""
+        else:
+            key, self.pending = self.pending[:1], self.pending[1:]
+        return key
+
+
+def step_answers(solutions: Iterable[dict], out: TextIO, key: Callable[[], str] | None = None) -> None:
     """Show the solutions one at a time, as a Prolog toplevel does.
 
     Each answer is shown before the next is looked for; if there is none, it ends in `.`,
     else the user chooses: `;` (space, n, r, Tab) for the next one, Enter (`.`, c, a) to stop.
     """
+    key = key or Keys()
     it = iter(solutions)
     current = next(it, None)
     if current is None:
@@ -175,8 +194,10 @@ def interact(session: Session, evaluate: Callable[[str, Callable], bool],
     editor = prompt_session(session, err)
     err.write("rpl repl: type a query, :help for commands, Ctrl-D or :quit to leave\n")
 
+    keys = Keys()  # keys typed ahead during one query's answers wait for the next answer
+
     def answers(solutions: Iterable[dict]) -> None:
-        step_answers(solutions, out)
+        step_answers(solutions, out, keys)
 
     while True:
         try:
