@@ -40,7 +40,9 @@ def integer(lo: int, hi: int) -> Callable[[str], int]:
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
         if not lo <= n <= hi:
-            raise argparse.ArgumentTypeError(f"expected an integer from {lo:,} to {hi:,}, not {text}")
+            why = {1: "is not a positive number", 0: "is negative"}.get(lo, "is out of range") \
+                if n < lo else "is too large"
+            raise argparse.ArgumentTypeError(f"{text} {why}: expected an integer from {lo:,} to {hi:,}")
         return n
     parse.__name__ = "integer"  # argparse names the type in its messages
     return parse
@@ -54,7 +56,8 @@ def number(lo: float, hi: float) -> Callable[[str], float]:
         except ValueError:
             v = float("nan")
         if not (math.isfinite(v) and lo <= v <= hi):
-            raise argparse.ArgumentTypeError(f"expected a number from {lo:g} to {hi:g}, not {text!r}")
+            want = f"a non-negative number, at most {hi:g}" if lo == 0 else f"a number from {lo:g} to {hi:g}"
+            raise argparse.ArgumentTypeError(f"expected {want}, not {text!r}")
         return v
     parse.__name__ = "number"
     return parse

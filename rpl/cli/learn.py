@@ -28,9 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of `rpl learn`."""
     parser.add_argument("--arm", choices=("left", "right", "both"), default="both",
                         help="which arm to learn (default both)")
-    parser.add_argument("--poses", type=size(MAX_POSES), default="4x4", metavar="NxM",
+    parser.add_argument("--poses", type=size(MAX_POSES, "object poses"), default="4x4", metavar="NxM",
                         help=f"object poses: Δx_obj x Δψ_obj values, each 1 to {MAX_POSES} (default 4x4)")
-    parser.add_argument("--grid", type=size(MAX_GRID), default="11x17", metavar="NxM",
+    parser.add_argument("--grid", type=size(MAX_GRID, "base grid"), default="11x17", metavar="NxM",
                         help=f"base positions: Δx_rob x Δy_rob values, each 1 to {MAX_GRID} (default 11x17)")
     parser.add_argument("--dx-obj", type=span, default=(0.10, 0.40), metavar="FROM:TO",
                         help="range of the objects' distance from the edge, m (default 0.1:0.4)")
@@ -55,14 +55,14 @@ MAX_GRID = 40
 """Base positions along each axis of `--grid`."""
 
 
-def size(most: int):
-    """An option type: `NxM`, two integers from 1 to `most`."""
+def size(most: int, what: str):
+    """An option type: `NxM`, two integers from 1 to `most` (`what` names it in errors)."""
     def parse(text: str) -> str:
         parts = text.lower().split("x")
         if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
-            raise argparse.ArgumentTypeError(f"expected NxM (e.g. 4x4), not {text!r}")
+            raise argparse.ArgumentTypeError(f"{what} {text!r} is not of the form NxM (e.g. 4x4)")
         if not all(1 <= int(p) <= most for p in parts):
-            raise argparse.ArgumentTypeError(f"expected NxM with each from 1 to {most}, not {text!r}")
+            raise argparse.ArgumentTypeError(f"{what} {text!r}: each of N and M is from 1 to {most}")
         return text
     parse.__name__ = "size"
     return parse

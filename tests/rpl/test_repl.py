@@ -319,7 +319,7 @@ def test_commands_report_bad_input():
     with pytest.raises(InputError, match=r"unknown command :nonsense \(commands: :help :load "
                                          r":project :tasks :hy :flaws :transform :place :quit\)"):
         find_command("nonsense")
-    for text, message in [(":project", "no plan is loaded"), (":project --seed x", "invalid int"),
+    for text, message in [(":project", "no plan is loaded"), (":project --seed x", "is not an integer"),
                           (":tasks now", "takes no arguments"), (":load a b", "takes one file")]:
         with pytest.raises(InputError, match=message):
             run_command(session, text, out)
