@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import re
 import sys
 
 from rpl.sexp.errors import InputError
@@ -40,8 +41,17 @@ class UsageError(InputError):
     """A command line that does not parse: the message names the command and points at --help."""
 
 
+NEGATIVE_VALUE = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?([,:x][-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?)*$")
+"""An argument that starts with '-' but is a number or a list of them (-0.2,1.5; -1:1; -1e-3)."""
+
+
 class Parser(argparse.ArgumentParser):
     """An argument parser whose errors are one line (and a pointer to --help), exit code 2."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # a value such as -0.2,1.5 or -1:1 is a value, not an option (argparse knows only -1 and -.5)
+        self._negative_number_matcher = NEGATIVE_VALUE
 
     def error(self, message: str):
         raise UsageError(f"{self.prog}: error: {message} (see {self.prog} --help)")
@@ -107,6 +117,8 @@ def main(argv: list[str] | None = None) -> int:
         return report_error(args, "interrupted", EXIT_INTERRUPTED)
     except BrokenPipeError:
         return EXIT_FAILED
+    except RecursionError:  # a term nested deeper than the checks allow, met on another path
+        return report_error(args, "the input nests lists too deeply to be processed", EXIT_BAD_INPUT)
 
 
 def say(text: str = "", file=None) -> None:

@@ -7,16 +7,16 @@ checks that everything runs, its numbers measure nothing).
 Each prints its table, the paper's numbers next to ours and the exact command (JSON with
 --json). `--out DIR` also writes, per experiment NAME, DIR/NAME.md (the table), DIR/NAME.json,
 its pictures DIR/NAME*.png and DIR/NAME-fragment.md, and DIR/report.md gathers every section
-written into DIR so far. Trials run on
-local worker processes (--workers) or a dask.distributed cluster (--scheduler); the same --seed
-gives the same results whatever the number of workers. A progress bar shows on a terminal.
+written into DIR so far (least-commitment adds its trace, DIR/least-commitment-trace.jsonl);
+every file written is listed. Trials run on local worker processes (--workers) or, for
+robustness, accuracy and calibration, on a dask.distributed cluster (--scheduler); the same
+--seed gives the same results whatever the number of workers. A progress bar shows on a terminal.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import shlex
 import time
@@ -24,7 +24,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable
 
 from rpl.cli import EXIT_OK, Parser, RunFailed, say
-from rpl.cli.arguments import check_outputs, count, numbers, positive, seed
+from rpl.cli.arguments import (MAX_ANGLE_SIGMA, MAX_POSITION_SIGMA, MAX_SEEDS, MAX_TRIALS, MAX_WORKERS,
+                               check_outputs, integer, number, numbers, output_file, seed)
 from rpl.sexp import InputError
 
 if TYPE_CHECKING:
@@ -33,15 +34,23 @@ if TYPE_CHECKING:
     from rpl.evaluation.results import Result
 
 
-def non_negative(text: str) -> float:
-    """An option type: a finite number >= 0."""
-    try:
-        v = float(text)
-    except ValueError:
-        v = float("nan")
-    if not (math.isfinite(v) and v >= 0):
-        raise argparse.ArgumentTypeError(f"expected a non-negative number, not {text!r}")
-    return v
+def trials(default: int, what: str, most: int = MAX_TRIALS) -> dict:
+    """The keyword arguments of a count option: 1 to `most`, `default`."""
+    return {"type": integer(1, most), "default": default,
+            "help": f"{what}, 1 to {most:,} (default {default})"}
+
+
+MAX_SIGMAS = 10
+"""Uncertainty levels of one robustness run."""
+
+MAX_REPEATS = 100
+"""Training sets per size of one accuracy run."""
+
+MAX_POSES = 1000
+"""Object poses of one calibration run."""
+
+MAX_TRIALS_PER_POSE = 100
+"""Trials from each pose of one calibration run (with MAX_POSES: 100,000 trials at most)."""
 
 
 # -- the experiments -----------------------------------------------------------------------
@@ -57,10 +66,11 @@ def _grasp_belief(parser: argparse.ArgumentParser) -> None:
 
 def robustness_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate robustness`."""
-    parser.add_argument("--trials", type=positive, default=100,
-                        help="trials per bar and strategy (default 100, the paper's)")
-    parser.add_argument("--sigmas", type=numbers(minimum=0.0), default=(0.0, 0.05, 0.10, 0.15, 0.20),
-                        metavar="S,S,...", help="uncertainty levels (default 0,0.05,0.1,0.15,0.2)")
+    parser.add_argument("--trials", **trials(100, "trials per bar and strategy (the paper's 100)"))
+    parser.add_argument("--sigmas", type=numbers(None, 0.0, MAX_POSITION_SIGMA, most=MAX_SIGMAS),
+                        default=(0.0, 0.05, 0.10, 0.15, 0.20), metavar="S,S,...",
+                        help=f"uncertainty levels (m), at most {MAX_SIGMAS} of them, each 0 to "
+                             f"{MAX_POSITION_SIGMA:g} (default 0,0.05,0.1,0.15,0.2)")
     _grasp_belief(parser)
 
 
@@ -76,17 +86,17 @@ def run_robustness(args: argparse.Namespace, model: Model, choice: ExecutorChoic
 
 def accuracy_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate accuracy`."""
-    parser.add_argument("--object", type=numbers(2), default=(0.2, 1.5), metavar="DX,DPSI",
+    parser.add_argument("--object", type=numbers(2, None, (100.0, 100.0)), default=(0.2, 1.5),
+                        metavar="DX,DPSI",
                         help="the object pose (default 0.2,1.5: the paper's example)")
     parser.add_argument("--arm", choices=("right", "left"), default="right")
-    parser.add_argument("--train", type=positive, default=1000,
-                        help="random training positions (default 1000)")
-    parser.add_argument("--test", type=positive, default=150,
-                        help="random test positions (default 150, the paper's)")
-    parser.add_argument("--repeats", type=positive, default=20,
-                        help="training sets per size (default 20)")
-    parser.add_argument("--sizes", type=numbers(minimum=1.0), metavar="N,N,...",
-                        help="training-set sizes (default 10,20,...,1000)")
+    parser.add_argument("--train", **trials(1000, "random training positions"))
+    parser.add_argument("--test", **trials(150, "random test positions (the paper's 150)"))
+    parser.add_argument("--repeats", type=integer(1, MAX_REPEATS), default=20,
+                        help=f"training sets per size, 1 to {MAX_REPEATS} (default 20)")
+    parser.add_argument("--sizes", type=numbers(None, 1.0, MAX_TRIALS), metavar="N,N,...",
+                        help=f"training-set sizes, at most 100 of them, each 1 to {MAX_TRIALS:,} "
+                             "(default 10,20,...,1000)")
 
 
 def run_accuracy(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
@@ -102,15 +112,18 @@ def run_accuracy(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
 
 def calibration_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate calibration`."""
-    parser.add_argument("--poses", type=positive, default=30,
-                        help="object poses off the training grid (default 30)")
-    parser.add_argument("--trials-per-pose", type=positive, default=20,
-                        help="trials from each pose's best cell (default 20)")
-    parser.add_argument("--obj-sigma", type=numbers(3, 0.0), default=(0.03, 0.03, 0.30),
-                        metavar="SX,SY,SPSI",
-                        help="object belief standard deviations (default 0.03,0.03,0.3: the paper's)")
-    parser.add_argument("--rob-sigma", type=non_negative, default=0.05, metavar="S",
-                        help="robot position standard deviation (default 0.05)")
+    parser.add_argument("--poses", **trials(30, "object poses off the training grid", MAX_POSES))
+    parser.add_argument("--trials-per-pose", **trials(20, "trials from each pose's best cell",
+                                                      MAX_TRIALS_PER_POSE))
+    parser.add_argument("--obj-sigma", type=numbers(3, 0.0, (MAX_POSITION_SIGMA, MAX_POSITION_SIGMA,
+                                                           MAX_ANGLE_SIGMA)),
+                        default=(0.03, 0.03, 0.30), metavar="SX,SY,SPSI",
+                        help="object belief standard deviations, at most "
+                             f"{MAX_POSITION_SIGMA:g},{MAX_POSITION_SIGMA:g},{MAX_ANGLE_SIGMA:.2f} "
+                             "(default 0.03,0.03,0.3: the paper's)")
+    parser.add_argument("--rob-sigma", type=number(0.0, MAX_POSITION_SIGMA), default=0.05, metavar="S",
+                        help=f"robot position standard deviation, 0 to {MAX_POSITION_SIGMA:g} m "
+                             "(default 0.05)")
     _grasp_belief(parser)
 
 
@@ -128,27 +141,55 @@ def run_calibration(args: argparse.Namespace, model: Model, choice: ExecutorChoi
 
 def plan_ab_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate plan-ab`."""
-    parser.add_argument("--plan-file", default=default_example("two-cups.rpl"), metavar="PLAN",
-                        help="Plan A (default: examples/two-cups.rpl)")
-    parser.add_argument("--distances", metavar="FROM:TO:STEP",
-                        help="distances between the cups (m; default 0.1:2.0:0.1)")
+    parser.add_argument("--plan-file", metavar="PLAN",
+                        help="Plan A (default: the shipped example two-cups.rpl)")
+    parser.add_argument("--distances", type=_distances, metavar="FROM:TO:STEP",
+                        help="distances between the cups (m; 0 < FROM <= TO <= 10, at most 1000 "
+                             "steps; default 0.1:2.0:0.1)")
     parser.add_argument("--handles", choices=("facing", "apart", "random"), default="apart",
                         help="the cups' handles: both facing the robot, turned 0.5 rad apart "
                              "(default), or random within ±1 rad")
-    parser.add_argument("--seeds", type=positive, default=3,
-                        help="the planner's seeds per distance, from --seed, on which it decides "
-                             "(default 3)")
-    parser.add_argument("--held-out", type=count, default=10, metavar="N",
+    parser.add_argument("--seeds", type=integer(1, MAX_SEEDS), default=3,
+                        help=f"the planner's seeds per distance, from --seed, on which it decides, "
+                             f"1 to {MAX_SEEDS} (default 3)")
+    parser.add_argument("--held-out", type=integer(0, MAX_SEEDS), default=10, metavar="N",
                         help="held-out seeds per distance, from --seed + 100 (disjoint from the "
-                             "planner's), on which success and time are reported (default 10; "
-                             "0 reports on the planner's seeds)")
+                             f"planner's), on which success and time are reported, 0 to {MAX_SEEDS} "
+                             "(default 10; 0 reports on the planner's seeds)")
     parser.add_argument("--threshold", type=_probability, default=0.85, metavar="P",
                         help="merged probability that merges two locations (default 0.85)")
 
 
 def default_example(name: str) -> str:
-    """The path of an example plan of the repository (run from its top folder)."""
-    return os.path.join("examples", name)
+    """The path of a shipped example plan: the installed package data `rpl.examples`, or in a
+    checkout (or an editable install) the examples/ folder beside the packages; found from
+    any current folder."""
+    from importlib import resources
+
+    try:
+        ref = resources.files("rpl.examples").joinpath(name)
+        if ref.is_file():
+            return str(ref)
+    except ModuleNotFoundError:
+        pass
+    import rpl
+
+    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(rpl.__file__))), "examples", name)
+    if not os.path.isfile(path):
+        raise InputError(f"the example plan {name} is not installed: give --plan-file PLAN")
+    return path
+
+
+def _distances(text: str) -> str:
+    from rpl.evaluation.plan_ab import distances
+
+    try:
+        found = distances(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    if found[-1] > 10.0:
+        raise argparse.ArgumentTypeError(f"distances reach at most 10 m, not {found[-1]:g} (in {text!r})")
+    return text
 
 
 def _probability(text: str) -> float:
@@ -161,15 +202,16 @@ def run_plan_ab(args: argparse.Namespace, model: Model, choice: ExecutorChoice, 
     """Plan A and Plan B over the distances."""
     from rpl.evaluation.plan_ab import distances, held_out_seeds, run_plan_ab as run
 
-    return run(model, args.plan_file, distances(args.distances), args.handles,
+    return run(model, args.plan_file or default_example("two-cups.rpl"), distances(args.distances),
+               args.handles,
                range(args.seed, args.seed + args.seeds), choice, getattr(args, "model", None),
                args.threshold, command, held_out_seeds(args.seed, args.seeds, args.held_out))
 
 
 def least_commitment_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate least-commitment`."""
-    parser.add_argument("--plan-file", default=default_example("least-commitment.rpl"), metavar="PLAN",
-                        help="the plan (default: examples/least-commitment.rpl)")
+    parser.add_argument("--plan-file", metavar="PLAN",
+                        help="the plan (default: the shipped example least-commitment.rpl)")
 
 
 def run_least_commitment(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
@@ -177,13 +219,19 @@ def run_least_commitment(args: argparse.Namespace, model: Model, choice: Executo
     """Project the plan and draw each decision's ARPlace into --out."""
     from rpl.evaluation.least_commitment import run_least_commitment as run
 
-    return run(model, args.plan_file, args.seed, args.out, getattr(args, "model", None), command)
+    return run(model, args.plan_file or default_example("least-commitment.rpl"), args.seed, args.out,
+               getattr(args, "model", None), command)
+
+
+MAX_RUNS = 100_000
+"""Projected fetches of `rpl evaluate pipeline --runs` (a run keeps a few kilobytes)."""
 
 
 def pipeline_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate pipeline`."""
-    parser.add_argument("--runs", type=positive,
-                        help="projected fetches (default 300), layouts and noise levels in turn")
+    parser.add_argument("--runs", type=integer(1, MAX_RUNS),
+                        help=f"projected fetches, 1 to {MAX_RUNS} (default 300), layouts and noise "
+                             "levels in turn")
     if "--quick" not in parser._option_string_actions:  # `rpl evaluate` may share one --quick
         parser.add_argument("--quick", action="store_true",
                             help="a small run: two fetches per layout and noise level")
@@ -207,29 +255,16 @@ class Experiment:
     add_arguments: Callable[[argparse.ArgumentParser], None]
     run: Callable[[argparse.Namespace, "Model", "ExecutorChoice", str], "Result"]
     uses_model: bool = True
-    quick: tuple[str, ...] = ()
-
-
-EXPERIMENTS = {
-    "pipeline": Experiment("promised P against the outcome of whole projected fetches",
-                           pipeline_arguments, run_pipeline, quick=("--runs", "3")),
-    "robustness": Experiment("ARPLACE against FIXED and FIXED-BEST under growing uncertainty "
-                             "(figure 19)", robustness_arguments, run_robustness,
-                             quick=("--trials", "1", "--sigmas", "0.1")),
-    "accuracy": Experiment("SVM accuracy against training-set size, on all and on executed test "
-                           "positions (figure 18)", accuracy_arguments, run_accuracy,
-                           quick=("--train", "20", "--test", "10", "--repeats", "1",
-                                  "--sizes", "10,20")),
-    "calibration": Experiment("predicted against observed success of ARPlaces' best cells off the "
-                              "training grid",
-                              calibration_arguments, run_calibration,
-                              quick=("--poses", "1", "--trials-per-pose", "2")),
-    "plan-ab": Experiment("Plan A against Plan B over the distance between two cups, decided "
-                          "and reported on disjoint seeds (section 6.3)",
-                          plan_ab_arguments, run_plan_ab,
-                          quick=("--distances", "0.4:0.4:0.1", "--seeds", "1", "--held-out", "1")),
+    parser.add_argument("--seeds", type=integer(1, MAX_SEEDS), default=3,
+                        help=f"the planner's seeds per distance, from --seed, on which it decides, "
+                             f"1 to {MAX_SEEDS} (default 3)")
+    parser.add_argument("--held-out", type=integer(0, MAX_SEEDS), default=10, metavar="N",
+                        help="held-out seeds per distance, from --seed + 100 (disjoint from the "
+                             f"planner's), on which success and time are reported, 0 to {MAX_SEEDS} "
+                             "(default 10; 0 reports on the planner's seeds)")
     "least-commitment": Experiment("where the robot decides to stand, look by look (section 1.1)",
-                                   least_commitment_arguments, run_least_commitment),
+                                   least_commitment_arguments, run_least_commitment,
+                                   uses_cluster=False),
 }
 """The experiments by name; a new one is a row here (REPORT_ORDER places it in the report)."""
 
@@ -250,14 +285,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         p = sub.add_parser(name, help=experiment.help, description=experiment.help)
         p.add_argument("--json", action="store_true", default=argparse.SUPPRESS,
                        help="print machine-readable JSON")
-        p.add_argument("--workers", type=positive, metavar="N",
-                       help="local worker processes (default: the number of CPUs)")
-        p.add_argument("--scheduler", metavar="ADDR",
-                       help="run trials on a dask.distributed scheduler, e.g. tcp://host:8786")
+        p.add_argument("--workers", type=integer(1, MAX_WORKERS), metavar="N",
+                       help=f"local worker processes, 1 to {MAX_WORKERS} (default: the number of CPUs)")
+        if experiment.uses_cluster:
+            p.add_argument("--scheduler", metavar="ADDR",
+                           help="run trials on a dask.distributed scheduler, e.g. tcp://host:8786")
         p.add_argument("--seed", type=seed, default=0, help="seed of every random choice (default 0)")
         if experiment.uses_model:
             p.add_argument("--model", metavar="M.npz", help="model file (default: the shipped model)")
-        p.add_argument("--out", metavar="DIR",
+        p.add_argument("--out", type=output_file, metavar="DIR",
                        help="write the table, JSON, pictures and report fragment into DIR")
         experiment.add_arguments(p)
         options = [(next(s for s in a.option_strings if s.startswith("--")), a.dest)
@@ -266,12 +302,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p = sub.add_parser("all", help=ALL_HELP, description=ALL_HELP)
     p.add_argument("--json", action="store_true", default=argparse.SUPPRESS,
                    help="print machine-readable JSON")
-    p.add_argument("--out", metavar="DIR", required=True,
+    p.add_argument("--out", type=output_file, metavar="DIR", required=True,
                    help="write every experiment's files and DIR/report.md with every section")
     p.add_argument("--quick", action="store_true",
                    help="a reduced run of each experiment (well under a minute in all)")
-    p.add_argument("--workers", type=positive, metavar="N",
-                   help="local worker processes (default: the number of CPUs)")
+    p.add_argument("--workers", type=integer(1, MAX_WORKERS), metavar="N",
+                   help=f"local worker processes, 1 to {MAX_WORKERS} (default: the number of CPUs)")
     p.add_argument("--scheduler", metavar="ADDR",
                    help="run trials on a dask.distributed scheduler, e.g. tcp://host:8786")
     p.add_argument("--seed", type=seed, default=0, help="seed of every random choice (default 0)")
@@ -294,7 +330,9 @@ def command_line(args: argparse.Namespace) -> str:
             words += [flag, ",".join(f"{v:g}" if isinstance(v, float) else str(v) for v in value)]
         else:
             words += [flag, str(value)]
-    return shlex.join(words)
+    from rpl.evaluation.results import without_folders
+
+    return without_folders(shlex.join(words))
 
 
 def _check_out(args: argparse.Namespace, pictures: list[str]) -> None:
@@ -310,6 +348,10 @@ def _check_out(args: argparse.Namespace, pictures: list[str]) -> None:
         check_outputs([getattr(args, "model", None)],
                       {f"--out {n}": os.path.join(args.out, n) for n in names})
 
+
+OUT_FILES = {"least-commitment": ["least-commitment-trace.jsonl", "least-commitment-1.png"]}
+"""Files an experiment writes into --out besides NAME.md, NAME.json and NAME-fragment.md (the
+default: NAME.png), checked before it runs."""
 
 REPORT_ORDER = ("pipeline", "calibration", "robustness", "accuracy", "plan-ab", "least-commitment")
 """The sections of DIR/report.md: the whole-pipeline calibration first (the experiment a reader
@@ -370,8 +412,8 @@ def execute(args: argparse.Namespace) -> tuple[Result, list[str]]:
     from rpl.evaluation.results import write_outputs
 
     experiment = EXPERIMENTS[args.experiment]
-    _check_out(args, [f"{args.experiment}.png"])
-    choice = ExecutorChoice(args.workers, args.scheduler)
+    _check_out(args, OUT_FILES.get(args.experiment, [f"{args.experiment}.png"]))
+    choice = ExecutorChoice(args.workers, getattr(args, "scheduler", None))
     try:
         model = load_model(getattr(args, "model", None))
     except ValueError as e:
@@ -382,7 +424,7 @@ def execute(args: argparse.Namespace) -> tuple[Result, list[str]]:
         raise RunFailed(str(e)) from None
     except ValueError as e:
         raise InputError(str(e)) from None
-    written = write_outputs(result, args.out) if args.out else []
+    written = [*getattr(result, "files", []), *(write_outputs(result, args.out) if args.out else [])]
     if args.out:
         written.append(assemble_report(args.out))
     return result, written

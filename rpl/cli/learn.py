@@ -19,7 +19,7 @@ import shlex
 import sys
 
 from rpl.cli import EXIT_FAILED, EXIT_OK, RunFailed, say
-from rpl.cli.arguments import check_outputs, count, positive
+from rpl.cli.arguments import MAX_WORKERS, check_outputs, integer, output_file
 
 DEFAULT_DB = "acquisition.sqlite"
 DEFAULT_MODEL = "arplace-model.npz"
@@ -29,32 +29,60 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of `rpl learn`."""
     parser.add_argument("--arm", choices=("left", "right", "both"), default="both",
                         help="which arm to learn (default both)")
-    parser.add_argument("--poses", default="4x4", metavar="NxM",
-                        help="object poses: Δx_obj x Δψ_obj values (default 4x4)")
-    parser.add_argument("--grid", default="11x17", metavar="NxM",
-                        help="base positions: Δx_rob x Δy_rob values (default 11x17)")
+    parser.add_argument("--poses", type=size(MAX_POSES, "object poses"), default="4x4", metavar="NxM",
+                        help=f"object poses: Δx_obj x Δψ_obj values, each 1 to {MAX_POSES} (default 4x4)")
+    parser.add_argument("--grid", type=size(MAX_GRID, "base grid"), default="11x17", metavar="NxM",
+                        help=f"base positions: Δx_rob x Δy_rob values, each 1 to {MAX_GRID} (default 11x17)")
     parser.add_argument("--dx-obj", type=span, default=(0.10, 0.60), metavar="FROM:TO",
                         help="range of the objects' distance from the edge, m (default 0.1:0.6)")
     parser.add_argument("--dpsi-obj", type=span, default=(-1.5, 1.5), metavar="FROM:TO",
                         help="range of the handle directions, rad (default -1.5:1.5)")
-    parser.add_argument("--workers", type=positive, metavar="N",
-                        help="local worker processes (default: the number of CPUs)")
+    parser.add_argument("--workers", type=integer(1, MAX_WORKERS), metavar="N",
+                        help=f"local worker processes, 1 to {MAX_WORKERS} (default: the number of CPUs)")
     parser.add_argument("--scheduler", metavar="ADDR",
                         help="submit trials to a dask.distributed scheduler, e.g. tcp://host:8786")
     parser.add_argument("--db", default=DEFAULT_DB, metavar="DATA.sqlite",
                         help=f"the trial store, resumed if it exists (default {DEFAULT_DB})")
-    parser.add_argument("-o", "--out", default=DEFAULT_MODEL, metavar="MODEL.npz",
+    parser.add_argument("-o", "--out", type=output_file, default=DEFAULT_MODEL, metavar="MODEL.npz",
                         help=f"where to write the model (default {DEFAULT_MODEL})")
     parser.add_argument("--empty", choices=("exclude", "error"), default="exclude",
                         help="an object pose without a successful trial: kept as a pose where no base "
                              "is known to work (exclude, the default) or an error")
-    parser.add_argument("--tolerance-configs", type=count, default=300, metavar="N",
-                        help="stands per arm for the grasp-tolerance trials (default 300; 0: none, "
-                             "and the model's places then ignore the error of the look before a grasp)")
-    parser.add_argument("--tolerance-errors", type=positive, default=4, metavar="K",
-                        help="grasps with an erring estimate per stand (default 4)")
-    parser.add_argument("--plots", metavar="DIR",
+    parser.add_argument("--tolerance-configs", type=integer(0, MAX_TOLERANCE_CONFIGS), default=300,
+                        metavar="N",
+                        help=f"stands per arm for the grasp-tolerance trials, 0 to {MAX_TOLERANCE_CONFIGS} "
+                             "(default 300; 0: none, and the model's places then ignore the error of "
+                             "the look before a grasp)")
+    parser.add_argument("--tolerance-errors", type=integer(1, MAX_TOLERANCE_ERRORS), default=4, metavar="K",
+                        help=f"grasps with an erring estimate per stand, 1 to {MAX_TOLERANCE_ERRORS} (default 4)")
+    parser.add_argument("--plots", type=output_file, metavar="DIR",
                         help="also draw the data maps, deformation modes and an ARPlace there")
+
+
+MAX_POSES = 10
+"""Object poses along each axis of `--poses` (with MAX_GRID: 320,000 trials for both arms)."""
+
+MAX_GRID = 40
+"""Base positions along each axis of `--grid`."""
+
+MAX_TOLERANCE_CONFIGS = 5000
+"""Stands per arm of `--tolerance-configs`."""
+
+MAX_TOLERANCE_ERRORS = 20
+"""Erring grasps per stand of `--tolerance-errors`."""
+
+
+def size(most: int, what: str):
+    """An option type: `NxM`, two integers from 1 to `most` (`what` names it in errors)."""
+    def parse(text: str) -> str:
+        parts = text.lower().split("x")
+        if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
+            raise argparse.ArgumentTypeError(f"{what} {text!r} is not of the form NxM (e.g. 4x4)")
+        if not all(1 <= int(p) <= most for p in parts):
+            raise argparse.ArgumentTypeError(f"{what} {text!r}: each of N and M is from 1 to {most}")
+        return text
+    parse.__name__ = "size"
+    return parse
 
 
 def span(text: str) -> tuple[float, float]:
@@ -79,9 +107,8 @@ def run(args: argparse.Namespace) -> int:
     from arplace.learning.tolerance import report_lines
     from arplace.online.modelfile import save_model
 
-    check_outputs([args.db], {"-o": args.out}, {"-o": ".npz"})
-    if args.plots and os.path.exists(args.plots) and not os.path.isdir(args.plots):
-        raise RunFailed(f"--plots {args.plots}: not a directory")
+    plots = plot_files(args.plots, args.arm) if args.plots else {}
+    check_outputs([args.db], {"-o": args.out, **plots}, {"-o": ".npz"})
     grid = TrialGrid(parse_size(args.poses, "object poses"), parse_size(args.grid, "base grid"),
                      dx_obj=args.dx_obj, dpsi_obj=args.dpsi_obj)
     try:
@@ -91,7 +118,9 @@ def run(args: argparse.Namespace) -> int:
     if report.status != "done":
         raise RunFailed(f"acquisition {report.status}")
     datasets = [load_dataset(args.db, a.arm, config=report.config) for a in report.arms]
-    command = "rpl learn " + shlex.join(sys.argv[2:] if sys.argv[1:2] == ["learn"] else [])
+    from rpl.evaluation.results import without_folders
+
+    command = without_folders("rpl learn " + shlex.join(sys.argv[2:] if sys.argv[1:2] == ["learn"] else []))
     try:
         model = learn(*datasets, params=LearnParams(empty=args.empty), command=command.strip(),
                       conditions=TrialConditions().learned())
@@ -132,6 +161,25 @@ def with_tolerances(model, args: argparse.Namespace):
         except ValueError as e:
             raise RunFailed(f"learning the grasp tolerance failed: {e}") from None
     return Model(model.arms, model.metadata, tolerances)
+
+
+def plot_files(folder: str, arm: str) -> dict[str, str]:
+    """The pictures `--plots` draws for `arm` (left, right or both), as outputs to check
+    before any trial runs: the folder must be one, or creatable, and its files writable."""
+    from rpl.sexp import InputError
+
+    if os.path.exists(folder) and not os.path.isdir(folder):
+        raise InputError(f"--plots {folder}: not a directory")
+    if not os.path.isdir(folder):
+        parent = os.path.dirname(os.path.abspath(folder))
+        if not os.path.isdir(parent):
+            raise InputError(f"--plots {folder}: no such directory {parent}")
+        if not os.access(parent, os.W_OK):
+            raise InputError(f"--plots {folder}: cannot make it in {parent}: permission denied")
+        return {}
+    arms = ("left", "right") if arm == "both" else (arm,)
+    return {f"--plots {name}-{a}.png": os.path.join(folder, f"{name}-{a}.png")
+            for a in arms for name in ("data-map", "modes", "arplace")}
 
 
 def draw(model, datasets, folder: str) -> list[str]:

@@ -9,11 +9,22 @@ An error while looking for the next solution is printed after the solutions foun
 from __future__ import annotations
 
 import argparse
+import os
 import json
 import sys
 from typing import Iterable, TextIO
 
-from rpl.cli.arguments import count, positive
+from rpl.cli.arguments import integer
+
+
+MAX_SOLUTIONS = 10 ** 6
+"""The largest --limit."""
+
+MAX_STEPS = 10 ** 12
+"""The largest --step-limit (the memory limit, not the step count, bounds a query's memory)."""
+
+MAX_MEMORY_MB = 3072
+"""The largest --memory-limit in megabytes: the process stays under 4 GB."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -24,10 +35,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trace", metavar="T.jsonl", help="query this execution trace")
     parser.add_argument("--extension", action="append", default=[], metavar="E",
                         help="load a Hy or Python extension module (repeatable)")
-    parser.add_argument("--limit", type=positive, metavar="N",
-                        help="print at most N solutions (N >= 1)")
-    parser.add_argument("--step-limit", type=count, metavar="N",
-                        help="stop the query after N inference steps")
+    parser.add_argument("--limit", type=integer(1, MAX_SOLUTIONS), metavar="N",
+                        help=f"print at most N solutions, 1 to {MAX_SOLUTIONS:,} (default: all)")
+    parser.add_argument("--step-limit", type=integer(0, MAX_STEPS), metavar="N",
+                        help="stop the query after N inference steps, 0 to 10^12 (default: no limit; "
+                             "the memory limit bounds the query besides)")
     parser.add_argument("--world", metavar="W",
                         help="the world of the ARPlace predicates (default: the trace's world file)")
     parser.add_argument("--model", metavar="M.npz",
@@ -38,17 +50,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also skip top-level forms with this head in the files (repeatable; "
                              "plans, goals, worlds and rules are always left to their readers)")
     parser.add_argument("--memory-limit", type=megabytes, default="default", metavar="MB",
-                        help="stop the query when it has grown the process by MB megabytes "
-                             "(default: a quarter of the memory, at most 2048; none: no limit)")
+                        help="stop the query when it has grown the process by MB megabytes, 1 to "
+                             f"{MAX_MEMORY_MB} (default: a quarter of the memory, at most 2048; "
+                             "none: no limit)")
 
 
 def megabytes(text: str) -> int | str | None:
     """A memory limit: MB megabytes (as bytes), `default`, or `none` for no limit."""
     if text in ("default", "none"):
         return None if text == "none" else text
-    n = count(text)
-    if n == 0:
-        raise argparse.ArgumentTypeError("0 MB is no memory at all (none: no limit)")
+    n = integer(1, MAX_MEMORY_MB)(text)
     return n << 20
 
 
@@ -71,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     trace = Trace.load(args.trace) if args.trace else None
     if trace is not None:
         engine.use_trace(trace)
-    install_place_predicates(engine, args.world, args.model, args.threshold, trace)
+    install_place_predicates(engine, args.world, args.model, args.threshold, trace, args.trace)
     solutions = engine.query(args.goal)
     out = sys.stdout
     try:
@@ -98,16 +109,17 @@ def probability(text: str) -> float:
 
 
 def install_place_predicates(engine, world: str | None, model: str | None, threshold: float,
-                             trace=None) -> None:
+                             trace=None, trace_path: str | None = None) -> None:
     """Offer the ARPlace predicates (arplace, arplace-best, optimized-action-location), with
-    the world `world` or the one the trace was projected in, and the model `model`."""
+    the world `world` or the one the trace was projected in (`trace_world_file`), and the
+    model `model`."""
     from rpl.place_predicates import PlaceReasoner
 
     def load_spec():
         from projection.worldfile import load_world
 
         meta = trace.meta if trace is not None else {}
-        path = world or meta.get("world_file")
+        path = world or trace_world_file(meta.get("world_file"), trace_path)
         if path is None:
             raise ValueError("the ARPlace predicates need the world: give --world FILE")
         return load_world(path, meta.get("overrides", []) if not world else [])
@@ -118,6 +130,24 @@ def install_place_predicates(engine, world: str | None, model: str | None, thres
         return shared_model(model)
     seed = trace.meta.get("seed", 0) if trace is not None and isinstance(trace.meta.get("seed"), int) else 0
     PlaceReasoner(load_model, load_spec, threshold, seed).install(engine)
+
+
+def trace_world_file(recorded: str | None, trace_path: str | None) -> str | None:
+    """The world file a trace names, found from here: a trace records the path it was given
+    (relative to the folder the run was made in, as the user typed it), so a relative path
+    that is not found from the current folder is looked for beside the trace file, as
+    recorded and by its name alone. Not found anywhere: an InputError that asks for --world."""
+    if recorded is None or os.path.isabs(recorded) or os.path.exists(recorded) or not trace_path:
+        return recorded
+    folder = os.path.dirname(os.path.abspath(trace_path))
+    for candidate in (os.path.join(folder, recorded), os.path.join(folder, os.path.basename(recorded))):
+        if os.path.isfile(candidate):
+            return candidate
+    from rpl.sexp import InputError
+
+    raise InputError(f"{trace_path}: the trace was projected in the world file {recorded}, "
+                     "relative to the folder it was made in; it is not found from here nor beside "
+                     "the trace: give --world FILE")
 
 
 def _read(path: str):
