@@ -255,13 +255,29 @@ class Experiment:
     add_arguments: Callable[[argparse.ArgumentParser], None]
     run: Callable[[argparse.Namespace, "Model", "ExecutorChoice", str], "Result"]
     uses_model: bool = True
-    parser.add_argument("--seeds", type=integer(1, MAX_SEEDS), default=3,
-                        help=f"the planner's seeds per distance, from --seed, on which it decides, "
-                             f"1 to {MAX_SEEDS} (default 3)")
-    parser.add_argument("--held-out", type=integer(0, MAX_SEEDS), default=10, metavar="N",
-                        help="held-out seeds per distance, from --seed + 100 (disjoint from the "
-                             f"planner's), on which success and time are reported, 0 to {MAX_SEEDS} "
-                             "(default 10; 0 reports on the planner's seeds)")
+    quick: tuple[str, ...] = ()
+    uses_cluster: bool = True
+    """Whether its trials may run on a dask.distributed cluster (`--scheduler`)."""
+
+
+EXPERIMENTS = {
+    "pipeline": Experiment("promised P against the outcome of whole projected fetches",
+                           pipeline_arguments, run_pipeline, quick=("--runs", "3")),
+    "robustness": Experiment("ARPLACE against FIXED and FIXED-BEST under growing uncertainty "
+                             "(figure 19)", robustness_arguments, run_robustness,
+                             quick=("--trials", "1", "--sigmas", "0.1")),
+    "accuracy": Experiment("SVM accuracy against training-set size, on all and on executed test "
+                           "positions (figure 18)", accuracy_arguments, run_accuracy,
+                           quick=("--train", "20", "--test", "10", "--repeats", "1",
+                                  "--sizes", "10,20")),
+    "calibration": Experiment("predicted against observed success of ARPlaces' best cells off the "
+                              "training grid",
+                              calibration_arguments, run_calibration,
+                              quick=("--poses", "1", "--trials-per-pose", "2")),
+    "plan-ab": Experiment("Plan A against Plan B over the distance between two cups, decided "
+                          "and reported on disjoint seeds (section 6.3)",
+                          plan_ab_arguments, run_plan_ab, uses_cluster=False,
+                          quick=("--distances", "0.4:0.4:0.1", "--seeds", "1", "--held-out", "1")),
     "least-commitment": Experiment("where the robot decides to stand, look by look (section 1.1)",
                                    least_commitment_arguments, run_least_commitment,
                                    uses_cluster=False),
