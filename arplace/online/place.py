@@ -25,8 +25,11 @@ from arplace.online.raster import centres, lattice
 from projection.geometry import Pose2D, compose, wrap_angle
 
 
-TIE = 1e-9
-"""Probabilities closer than this to the maximum count as equally best."""
+TIE = 0.01
+"""Probabilities closer than this to the maximum count as equally best: among them the cell
+farthest inside is kept (the grasp-time term slopes a plateau towards the object, since a closer
+look errs less; standing in the middle of it instead costs at most this much P and keeps the
+base away from the region's edge and the camera's view clear of the held object)."""
 DEPTH_CHUNK = 4096
 """Cells of a region whose distances to its border are computed at once (bounds the memory)."""
 

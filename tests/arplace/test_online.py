@@ -9,6 +9,7 @@ from tests.arplace.conftest import PAPER_OBJ_COV, PAPER_ROB_COV
 from arplace.errors import ExtrapolationWarning
 from arplace.online.conditioning import _kernel_1d, _kernel_2d, condition_on_robot, correlate
 from arplace.online.model import gaussian_samples
+from arplace.online.place import TIE
 from arplace.online.raster import rasterise
 
 MEAN = (0.25, 0.0, 0.5)
@@ -21,7 +22,7 @@ def test_probabilities_grid_and_determinism(model):
     assert np.allclose(np.diff(p.xs), 0.025) and np.allclose(np.diff(p.ys), 0.025)
     assert p.arm == "right" and p.samples == 100
     x, y, prob = p.best()
-    assert prob == p.probabilities.max() and p.at(x, y) == prob
+    assert p.probabilities.max() - TIE <= prob <= p.probabilities.max() and p.at(x, y) == prob
     assert x < -0.3                                    # in front of the table
     again = model.arplace(MEAN, PAPER_OBJ_COV, PAPER_ROB_COV, samples=100, seed=3)
     assert np.array_equal(again.probabilities, p.probabilities)

@@ -42,7 +42,7 @@ def test_arplace_says_why_it_has_no_place():
     model, spec = shared_model(), load_world(WORLD)
     found = search_place(model, spec, [cup("cup-1", 0.75, 0.2, 1.0708)], seed=0)
     assert found.best is not None and found.unavailable == ()
-    away = search_place(model, spec, [cup("cup-1", 0.75, 0.2, 1.0708 + math.pi)], seed=0)
+    away = search_place(model, spec, [cup("cup-1", 0.75, 0.2, 4.71)], seed=0)  # handle straight away
     assert away.best is None and away.unavailable == (("cup-1", "outside-learned-range"),)
     # A mug in the middle of a 3 m table: no edge within the model's reach.
     wide = dataclasses.replace(spec, tables=(TableSpec("table-1", 2.0, 0.0, 0.0, (3.0, 3.0)),))
@@ -54,8 +54,8 @@ def test_arplace_says_why_it_has_no_place():
     none = search_place(model, blocked, both, seed=0)
     assert none.best[0].probabilities.max() == 0.0
     assert none.unavailable == (("cup-1", "no-free-cell"), ("cup-2", "no-free-cell"))
-    # Two mugs 2 m apart: each has a place, the two grasps have none in common.
-    apart = [cup("cup-1", 0.75, 1.0, 1.0708), cup("cup-2", 0.75, -1.0, 2.0708, "right")]
+    # Two mugs 2.2 m apart: each has a place, the two grasps have none in common.
+    apart = [cup("cup-1", 0.75, 1.1, 1.0708), cup("cup-2", 0.75, -1.1, 2.0708, "right")]
     common = search_place(model, spec, apart, seed=0)
     assert common.unavailable == (("cup-1", "no-common-cell"), ("cup-2", "no-common-cell"))
 
@@ -99,7 +99,7 @@ def test_rpl_project_says_so_in_one_line_and_the_trace_records_it(tmp_path, caps
 
 
 def test_rpl_transform_says_so_too(tmp_path, capsys):
-    main(["transform", str(PLAN), "--seeds", "1", "--iterations", "1", "--set", HANDLE_AWAY,
+    main(["transform", str(PLAN), "--seeds", "1", "--seed", "1", "--iterations", "1", "--set", HANDLE_AWAY,
           "-o", str(tmp_path / "t.rpl")])
     err = capsys.readouterr().err
     assert "warning: ARPlace has no place for cup-1: outside-learned-range" in err

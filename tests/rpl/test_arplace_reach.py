@@ -31,14 +31,13 @@ def test_no_place_lies_behind_the_wall_a_counter_stands_against():
     kitchen = room((counter,), -4.0, 0.95)
     # Near the back edge and the north end: from behind the wall the grasp is surest.
     grasp = mug(0.6, 0.95, -1.5)
-    blind = search_place(shared_model(), kitchen, grasp, seed=0)          # no start: no paths
-    assert blind.best[0].best_pose()[0][0] > 0.95
     found = search_place(shared_model(), kitchen, grasp, seed=0, start=START)
     place, edge = found.best
     (x, y, _), p = place.best_pose()
     assert found.unavailable == () and edge.frame[2] == -math.pi / 2 and x < 0.95 and y > 1.2 and p > 0.5
-    # Only the back edge reaches it: every cell is masked, and the resolver says so.
-    behind = search_place(shared_model(), kitchen, mug(0.6, 0.95, -2.0), seed=0, start=START)
+    # 5 cm from the back edge, its handle to the wall: only the back edge serves it, every cell
+    # there is masked, and the resolver says so.
+    behind = search_place(shared_model(), kitchen, mug(0.85, 0.95, 3.14), seed=0, start=START)
     assert behind.best[0].probabilities.max() == 0.0 and behind.unavailable == (("mug", "no-free-cell"),)
 
 

@@ -279,8 +279,9 @@ def test_every_experiment_returns_the_one_result_shape():
 def test_calibration_poses_are_off_the_grid_and_in_range(shipped):
     poses = calibration_poses(shipped, 30, 0)
     assert poses.shape == (30, 2) and np.array_equal(poses, calibration_poses(shipped, 30, 0))
-    assert poses[:, 0].min() >= 0.15 and poses[:, 0].max() <= 0.4
-    assert poses[:, 1].min() >= -1.5 and poses[:, 1].max() <= 1.5
+    (xlo, xhi), (plo, phi) = shipped.arm("right").object_range
+    assert poses[:, 0].min() >= xlo and poses[:, 0].max() <= xhi
+    assert poses[:, 1].min() >= plo and poses[:, 1].max() <= phi
     assert grid_distance(shipped, poses) > 0.005
 
 
@@ -292,7 +293,7 @@ def test_depth_is_the_signed_distance_from_the_model_boundary(shipped):
     in_range, inside, depth = model_verdict(shipped, "right", (0.25, 0.1, 0.5),
                                             (centre[0], centre[1] + 0.1))
     assert in_range and inside and depth > 0.05
-    far = model_verdict(shipped, "right", (0.25, 0.0, 2.0), (-3.0, 0.0))
+    far = model_verdict(shipped, "right", (0.25, 0.0, 3.1), (-3.0, 0.0))  # handle straight away
     assert not far[0] and not far[1] and far[2] < -1.0
 
 

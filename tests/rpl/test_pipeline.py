@@ -114,6 +114,6 @@ def test_the_same_seed_gives_the_same_runs_on_two_workers(tiny, tmp_path, capsys
                  "--out", str(out), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["outcomes"] == json.loads(json.dumps(tiny.as_dict()["outcomes"]))
-    assert data["command"] == "rpl evaluate pipeline --workers 2 --seed 11 --out " + str(out) + " --runs 3"
+    assert data["command"] == "rpl evaluate pipeline --workers 2 --seed 11 --out out --runs 3"
     assert {"pipeline.png", "pipeline.md", "pipeline.json", "pipeline-fragment.md"} <= {
         p.name for p in out.iterdir()}

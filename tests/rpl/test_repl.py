@@ -232,6 +232,15 @@ def test_a_pipe_json_answers(env):
     assert proc.stdout == '[{"?x": "1"}, {"?x": "2"}]\n[]\n'
 
 
+def tasks_of_two_cups(seed: int) -> int:
+    """How many tasks a projection of the two-cups example with `seed` has."""
+    from rpl.runs import load_plan_in_world, run_plan
+
+    loaded = load_plan_in_world(PLAN)
+    with run_plan(loaded.program, loaded.spec, seed) as run:
+        return len(run.trace.tasks)
+
+
 def test_load_project_tasks_in_a_pipe(env):
     script = (f":load {PLAN}\n:tasks\n:project --seed 2\n:tasks\n"
               "(and (task-goal ?t (achieve (entity-picked-up ?c ?arm))) (task-outcome ?t ?o))\n"
@@ -243,7 +252,7 @@ def test_load_project_tasks_in_a_pipe(env):
     assert out[2].split() == ["id", "status", "start", "end", "goal"]
     assert out[3].split()[:3] == ["1", "done", "0.0"] and out[3].endswith("(fetch-two-cups)")
     assert "?arm = left" in proc.stdout and "?arm = right" in proc.stdout
-    assert out[-1] == "11"
+    assert out[-1] == str(tasks_of_two_cups(2))  # the REPL's trace is the run's
     assert proc.stderr == "error: no trace: give rpl repl a PLAN or --trace FILE, or :load and :project\n"
 
 
