@@ -45,7 +45,7 @@ def synthetic_cells(cells, conditions, force_trial=False):
 def synthetic_trials(monkeypatch):
     """Trials labelled by the synthetic region, on threads of this process, and the tests'
     coarse learning settings."""
-    import functools
+    import dataclasses
 
     from arplace.acquisition import acquire
     from arplace.acquisition.executors import ExecutorChoice
@@ -58,12 +58,18 @@ def synthetic_trials(monkeypatch):
 
     monkeypatch.setattr(acquire, "evaluate_cells", synthetic_cells)
     monkeypatch.setattr(ExecutorChoice, "open", threads)
-    monkeypatch.setattr(learn, "learn", functools.partial(learn.learn, params=FAST))
+    original = learn.learn
+
+    def fast(*datasets, params=FAST, **kwargs):
+        return original(*datasets, params=dataclasses.replace(FAST, empty=params.empty), **kwargs)
+
+    monkeypatch.setattr(learn, "learn", fast)
 
 
 def test_learn_acquires_learns_saves_and_resumes(tmp_path, capsys, synthetic_trials):
     args = ["learn", "--arm", "right", "--poses", "2x3", "--dx-obj", "0.15:0.25", "--dpsi-obj=-0.6:0.6",
-            "--grid", "6x9", "--workers", "2", "--db", str(tmp_path / "t.sqlite"), "-o", str(tmp_path / "m.npz")]
+            "--grid", "6x9", "--workers", "2", "--tolerance-configs", "0",
+            "--db", str(tmp_path / "t.sqlite"), "-o", str(tmp_path / "m.npz")]
     assert main(args) == 0
     out = capsys.readouterr().out
     assert "arm right: 324 trials" in out and "SVM held-out" in out and "R²" in out
