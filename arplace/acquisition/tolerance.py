@@ -14,6 +14,7 @@ the number of workers.
 from __future__ import annotations
 
 import math
+from concurrent.futures import as_completed
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -116,8 +117,6 @@ def acquire_tolerance(model: "Model", arm: str, configurations: int = 300, error
     results: list = [None] * len(batches)
     with executor.open() as ex:
         futures = {ex.submit(run_configurations, conditions, arm, b): i for i, b in enumerate(batches)}
-        from concurrent.futures import as_completed
-
         for fut in as_completed(futures):
             results[futures[fut]] = fut.result()
             if bar is not None:

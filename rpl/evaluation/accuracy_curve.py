@@ -227,7 +227,7 @@ def label_positions(arm: str, pose: tuple[float, float], bases: np.ndarray,
     index = {c.key: j for j, c in enumerate(cells)}
     success = np.zeros(len(cells), dtype=bool)
     prefiltered = np.zeros(len(cells), dtype=bool)
-    bar = progress_bar(len(cells), EXPERIMENT, progress)
+    bar = progress_bar(len(cells), EXPERIMENT, enabled=progress)
 
     def record(result: CellResult) -> None:
         j = index[result.cell.key]
