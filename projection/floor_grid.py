@@ -2,7 +2,8 @@
 
 Which goals the base can drive to is decided here too (`reachable`): a goal is approached by
 backing off from it along its heading until the driving clearance is reached (`backed_off`), and
-that point must lie in the start's connected component of the inflated free space.
+that point must lie in the start's connected component of the inflated free space; the start is
+left the same way, or, where a wall behind stops that, towards the nearest free point (`leaving_point`).
 
 A grid covers only the region a trip needs: the start and the goal with a margin, grown to
 take in every obstacle that reaches into it (so a path around them fits). Its size is bounded
@@ -174,6 +175,27 @@ class FloorGrid:
         xs, ys = a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f
         return bool(np.all(clearance(self.tables, xs, ys, cap=radius + 1.0) >= radius))
 
+    def nearest_free(self, point: tuple[float, float], radius: float, limit: float,
+                     path_radius: float) -> tuple[float, float] | None:
+        """The centre of the cell with `radius` clearance nearest to `point` within `limit` m
+        that a straight line from `point` keeping `path_radius` reaches; None if none does."""
+        if not self.covers(*point):
+            return None
+        i0, j0 = self.cell(*point)
+        k = int(math.ceil(limit / self.step))
+        i1, j1 = max(0, i0 - k), max(0, j0 - k)
+        window = self.clearance[i1:i0 + k + 1, j1:j0 + k + 1] >= radius
+        ii, jj = np.nonzero(window)
+        xs, ys = self.x0 + self.step * (ii + i1), self.y0 + self.step * (jj + j1)
+        dist = np.hypot(xs - point[0], ys - point[1])
+        for n in np.argsort(dist, kind="stable")[:64]:
+            if dist[n] > limit:
+                break
+            target = (float(xs[n]), float(ys[n]))
+            if self.line_free(point, target, path_radius):
+                return target
+        return None
+
     def astar(self, start: tuple[float, float], goal: tuple[float, float],
               radius: float) -> list[tuple[float, float]] | None:
         """Shortest 8-connected grid path between two free points, shortcut; None if none."""
@@ -293,6 +315,22 @@ def backed_off(grid: FloorGrid, pose: Pose2D, radius: float, limit: float = BACK
     return compose(pose, (-d, 0.0, 0.0))
 
 
+LEAVING_MARGIN = 0.01
+"""Clearance (m) beyond the driving clearance of the free point a start slides to, so that the
+grid's rounding never leaves it just short."""
+
+
+def leaving_point(grid: FloorGrid, start: Pose2D, radius: float, limit: float = BACK_OFF_LIMIT) -> Pose2D:
+    """Where the base goes first from `start` to have `radius` clearance: straight backwards
+    (`backed_off`), or, where backing off does not get there or would pass through a wall, the nearest
+    point with that clearance within `limit` m that it can slide to in a straight line."""
+    back = backed_off(grid, start, radius, limit)
+    if grid.clearance_at(*back[:2]) >= radius and grid.line_free(start[:2], back[:2], ROBOT_RADIUS - 1e-6):
+        return back
+    near = grid.nearest_free(start[:2], radius + LEAVING_MARGIN, limit, ROBOT_RADIUS)
+    return back if near is None else (near[0], near[1], start[2])
+
+
 def approach_points(grid: FloorGrid, poses: np.ndarray, radius: float,
                     limit: float = BACK_OFF_LIMIT) -> tuple[np.ndarray, np.ndarray]:
     """Where `backed_off` takes each pose (n, 3) on the grid's floor: the points (n, 2) and
@@ -344,7 +382,7 @@ def reachable(spec: "WorldSpec", start: Pose2D | None, poses: np.ndarray) -> np.
     points, ok = approach_points(grid, poses, radius)
     if start is None or not ok.any():
         return ok
-    here = grid.free_cell_near(backed_off(grid, start, radius)[:2], radius - 1e-9)
+    here = grid.free_cell_near(leaving_point(grid, start, radius)[:2], radius - 1e-9)
     if here is None:
         return ok
     own = grid.components(radius - 1e-9)[here]

@@ -19,7 +19,7 @@ from projection import scene
 from projection.arm import motion
 from projection.arm.manipulation import stow_arms
 from projection.arm.motion import object_transform, tcp_transform
-from projection.floor_grid import CLEARANCE, REGION_MARGIN, FloorGrid, backed_off
+from projection.floor_grid import CLEARANCE, REGION_MARGIN, FloorGrid, backed_off, leaving_point
 from projection.geometry import Pose2D, compose, quat_from_matrix, relative, wrap_angle
 from projection.operation import Operation
 from projection.outcome import Outcome
@@ -76,7 +76,7 @@ def plan_path(grid: FloorGrid, start: Pose2D, goal: Pose2D) -> Path | None:
             and abs(wrap_angle(goal[2] - start[2])) < GOAL_YAW_TOLERANCE):
         return Path((start, goal), 0.0, 0.0)
     radius = ROBOT_RADIUS + CLEARANCE
-    away, before = backed_off(grid, start, radius), backed_off(grid, goal, radius)
+    away, before = leaving_point(grid, start, radius), backed_off(grid, goal, radius)
     middle = grid.astar(away[:2], before[:2], radius - 1e-9)
     if middle is None:
         return None

@@ -15,8 +15,9 @@ floor.
 
 Where ARPlace has no place (an object outside the learned range, no table edge within reach,
 no free cell), the resolver says so per object (`(arplace-unavailable TASK OBJECT REASON)`) and
-the next strategy (FIXED) answers; a table whose height the model was not learned at gets the
-note `(arplace-uncalibrated TASK OBJECT table-height)`, once per run a warning.
+the next strategy (FIXED) answers; where ARPlace's map shows that no base pose succeeds (every
+cell that could is blocked, or no cell serves every grasp), FIXED's pose carries P = 0; a table
+whose height the model was not learned at gets the note `(arplace-uncalibrated TASK OBJECT table-height)`, once per run a warning.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Sequence
 
 from projection.belief import Belief
-from projection.geometry import relative, wrap_angle
+from projection.geometry import relative
 from rpl.designators import Designator
 from rpl.failures import PlanFailure
 from rpl.locations import FixedLocation, Note, Resolution, Unavailable, is_pick_up_location
@@ -46,6 +47,10 @@ if TYPE_CHECKING:
 
 RANGE_SLACK = 0.05
 """How far (m, rad) outside the model's learned range of object poses it is still trusted."""
+
+NEGLIGIBLE = 1e-4
+"""A probability below this promises nothing: what is left of the kernels' tails in a cell far
+from every success region (a place whose best cell is no better is no place)."""
 
 CLEARANCE_MARGIN = 0.02
 """Extra clearance (m) beyond the robot's radius kept from tables other than the one faced."""
@@ -174,18 +179,18 @@ def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], se
                 places.append(model.arplace(mean, cov, rob_cov, samples=samples, seed=[seed, k],
                                             arm=g.arm, frame=edge.frame, perception=look,
                                             table_height=spec.table(edge.table).height))
-            inside[g.name] |= places[-1].probabilities.max() > 0.0   # not every sample outside
+            inside[g.name] |= places[-1].probabilities.max() > NEGLIGIBLE   # not every sample outside
         else:
             merged = merge(*places) if len(places) > 1 else places[0]
-            disjoint |= (merged.probabilities.max() <= 0.0
-                         and all(p.probabilities.max() > 0.0 for p in places))
+            disjoint |= (merged.probabilities.max() <= NEGLIGIBLE
+                         and all(p.probabilities.max() > NEGLIGIBLE for p in places))
             if best is not None and merged.probabilities.max() <= best[0].probabilities.max():
                 continue                 # masking cannot make it better than the best so far
             place = without_obstacles(merged, spec, edge, start)
-            blocked |= merged.probabilities.max() > 0.0 >= place.probabilities.max()
+            blocked |= merged.probabilities.max() > NEGLIGIBLE >= place.probabilities.max()
             if best is None or place.probabilities.max() > best[0].probabilities.max():
                 best = (place, edge)
-    if best is not None and best[0].probabilities.max() > 0.0:
+    if best is not None and best[0].probabilities.max() > NEGLIGIBLE:
         return PlaceSearch(best)
     if blocked:
         why = [(g.name, "no-free-cell") for g in grasps]
@@ -195,6 +200,18 @@ def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], se
         if not why and disjoint:
             why = [(g.name, "no-common-cell") for g in grasps]
     return PlaceSearch(best, tuple(why) or tuple((g.name, "outside-learned-range") for g in grasps))
+
+
+NOTHING_SUCCEEDS = ("no-free-cell", "no-common-cell")
+"""The reasons for which ARPlace knows that no base pose succeeds: its map covers the objects and
+every cell that could succeed is blocked, or no cell serves every grasp."""
+
+
+def knows_nothing_succeeds(found: PlaceSearch) -> float | None:
+    """0.0 if the search's map shows that no base pose lets the grasps succeed, else None (the
+    model does not speak for the objects)."""
+    reasons = {reason for _, reason in found.unavailable}
+    return 0.0 if reasons and reasons <= set(NOTHING_SUCCEEDS) else None
 
 
 def merged_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], seed: int,
@@ -264,11 +281,9 @@ def perception_of(spec: "WorldSpec") -> "Perception":
 
 def in_range(model: "Model", arm: str, mean: tuple[float, float, float]) -> bool:
     """True if an object pose in an edge frame lies within the arm's learned range (a little
-    slack), so that the model speaks for it."""
-    (xlo, xhi), (plo, phi) = model.arm(arm).object_range
-    dpsi = wrap_angle(mean[2])
-    return (xlo - RANGE_SLACK <= mean[0] <= xhi + RANGE_SLACK
-            and plo - RANGE_SLACK <= dpsi <= phi + RANGE_SLACK)
+    slack; the angle round the circle, see `arplace.online.model.ArmModel.covers`), so that
+    the model speaks for it."""
+    return model.arm(arm).covers(mean[0], mean[2], RANGE_SLACK)
 
 
 def without_obstacles(place: "ARPlace", spec: "WorldSpec", edge: "Edge",
@@ -329,7 +344,7 @@ class ARPlaceLocation:
         seed = zlib.crc32(str(location).encode()) ^ (pm.seed & 0xFFFFFFFF)
         found = search_place(self.model, pm.spec, grasps, seed, self.samples, pm.robot_pose())
         if found.unavailable or found.best is None:
-            return Unavailable(unavailable_notes(found.unavailable))
+            return Unavailable(unavailable_notes(found.unavailable), knows_nothing_succeeds(found))
         place, edge = found.best
         pose, p = place.best_pose()
         notes = height_notes(self.model, pm.spec, grasps, edge) + look_notes(self.model, pm.spec, grasps)

@@ -36,9 +36,14 @@ class Note:
 
 @dataclass(frozen=True)
 class Unavailable:
-    """A strategy's answer that it handles a location but has no pose for it, and why."""
+    """A strategy's answer that it handles a location but has no pose for it, and why.
+
+    `probability` is what the strategy still knows of every pose: 0.0 when no pose can succeed
+    (every place from which the grasp could succeed is blocked); None when it does not know.
+    The pose another strategy then chooses carries it."""
 
     notes: tuple[Note, ...]
+    probability: float | None = None
 
 
 @dataclass(frozen=True)
@@ -146,6 +151,7 @@ class ResolverChain:
     def resolve(self, location: Designator, pm: ProcessModules) -> Resolution:
         """The resolution of `location`, or a `location-not-resolved` failure (`Unresolved`)."""
         notes: list[Note] = []
+        known: float | None = None     # what an unavailable strategy knows of every pose
         for resolver in self.resolvers:
             try:
                 answer = resolver.resolve(location, pm)
@@ -156,11 +162,13 @@ class ResolverChain:
                 raise Unresolved(e.message or e.kind, tuple(notes)) from None
             if isinstance(answer, Unavailable):
                 notes += answer.notes
+                known = answer.probability if known is None else known
             elif answer is not None:
                 self.warn(notes, "standing at the FIXED offset instead" if answer.strategy == "fixed"
                           else f"resolved by the {answer.strategy or 'next'} strategy instead")
                 self.warn(answer.notes)
-                return dataclasses.replace(answer, notes=tuple(notes) + answer.notes)
+                p = answer.probability if answer.probability is not None else known
+                return dataclasses.replace(answer, probability=p, notes=tuple(notes) + answer.notes)
         self.warn(notes, "no other strategy resolves the location")
         why = "; ".join(n.text for n in notes)
         raise Unresolved(f"no strategy resolves {location}" + (f" ({why})" if why else ""), tuple(notes))

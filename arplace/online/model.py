@@ -13,6 +13,11 @@ uncertainty. A sample whose (Δx_obj, Δψ_obj) lies outside the learned range (
 a quadratic extrapolated beyond its data is not a boundary model. The probability shrinks towards
 zero with the share of such samples, whose number the place records (`ARPlace.outside`); samples
 within the tolerance are held at the range's edge.
+
+The handle's angle Δψ_obj is periodic. When the training poses' angles go round the circle but
+for one step of their grid (e.g. -2.7 to 2.7 rad in steps of 0.9), the gap across ±π is no wider
+than the model's own resolution inside the range: a sample in that gap is held at the nearer of
+the two ends (`ArmModel.yaw_slack`), as a sample between two training angles is interpolated.
 """
 
 from __future__ import annotations
@@ -87,6 +92,44 @@ class ArmModel:
         poses = np.vstack([self.object_poses, np.asarray(self.empty_poses, dtype=float).reshape(-1, 2)])
         lo, hi = poses.min(axis=0), poses.max(axis=0)
         return (float(lo[0]), float(hi[0])), (float(lo[1]), float(hi[1]))
+
+    @property
+    def yaw_slack(self) -> float:
+        """How far (rad) beyond the learned range of Δψ_obj a sample is held at the range's
+        nearer end: half the gap across ±π when the training angles go round the circle but
+        for one grid step, else `SAMPLE_TOLERANCE`'s."""
+        poses = np.vstack([self.object_poses, np.asarray(self.empty_poses, dtype=float).reshape(-1, 2)])
+        angles = np.unique(np.round(poses[:, 1], 9))
+        if len(angles) < 3:
+            return SAMPLE_TOLERANCE[1]
+        gap = 2 * math.pi - (angles[-1] - angles[0])
+        if gap <= 1.05 * float(np.max(np.diff(angles))):
+            return max(SAMPLE_TOLERANCE[1], gap / 2 + 1e-9)
+        return SAMPLE_TOLERANCE[1]
+
+    def held(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Object poses (S, 2) = (Δx_obj, Δψ_obj) held inside the learned range, and whether each
+        lay within the tolerance of it (`SAMPLE_TOLERANCE` in Δx_obj, `yaw_slack` in Δψ_obj,
+        the angle's distance measured round the circle)."""
+        poses = np.asarray(poses, dtype=float).reshape(-1, 2)
+        (xlo, xhi), (plo, phi) = self.object_range
+        psi = np.mod(poses[:, 1] + np.pi, 2 * np.pi) - np.pi
+        below = np.mod(plo - psi, 2 * np.pi)     # how far to turn up to the range's low end
+        above = np.mod(psi - phi, 2 * np.pi)     # how far beyond its high end
+        outside = (psi < plo) | (psi > phi)
+        held_psi = np.where(outside, np.where(below <= above, plo, phi), psi)
+        yaw_gap = np.where(outside, np.minimum(below, above), 0.0)
+        held_x = np.clip(poses[:, 0], xlo, xhi)
+        inside = (np.abs(held_x - poses[:, 0]) <= SAMPLE_TOLERANCE[0]) & (yaw_gap <= self.yaw_slack)
+        return np.column_stack([held_x, held_psi]), inside
+
+    def covers(self, dx_obj: float, dpsi_obj: float, slack: float = 0.0) -> bool:
+        """Whether an object pose lies within the learned range, `slack` (m, rad) beyond its
+        edges allowed, and the angle's gap across ±π within `yaw_slack`."""
+        (xlo, xhi), (plo, phi) = self.object_range
+        psi = math.remainder(dpsi_obj, 2 * math.pi)
+        yaw_gap = 0.0 if plo <= psi <= phi else min((plo - psi) % (2 * math.pi), (psi - phi) % (2 * math.pi))
+        return xlo - slack <= dx_obj <= xhi + slack and yaw_gap <= max(slack, self.yaw_slack)
 
     def in_empty_region(self, poses: np.ndarray) -> np.ndarray:
         """Whether each object pose (S, 2) is nearer a training pose without a success region
@@ -231,10 +274,9 @@ class Model:
 
     @staticmethod
     def _check_range(model: ArmModel, dx: float, dpsi: float) -> None:
-        (xlo, xhi), (plo, phi) = model.object_range
-        dpsi = math.remainder(dpsi, 2 * math.pi)
-        if not (xlo - RANGE_TOLERANCE <= dx <= xhi + RANGE_TOLERANCE
-                and plo - RANGE_TOLERANCE <= dpsi <= phi + RANGE_TOLERANCE):
+        if not model.covers(dx, dpsi, RANGE_TOLERANCE):
+            (xlo, xhi), (plo, phi) = model.object_range
+            dpsi = math.remainder(dpsi, 2 * math.pi)
             warnings.warn(f"object pose (Δx_obj {dx:.3f} m, Δψ_obj {dpsi:.3f} rad) is outside the "
                           f"{model.arm} arm's learned range (Δx_obj {xlo:.3f}..{xhi:.3f} m, "
                           f"Δψ_obj {plo:.3f}..{phi:.3f} rad): samples outside it count as "
@@ -254,14 +296,10 @@ def place_from_objects(arm_model: ArmModel, objects: np.ndarray,
                        frame: tuple[float, float, float] | None,
                        mean: tuple[float, float, float]) -> ARPlace:
     """The ARPlace of object samples (S, 3) = (Δx_obj, y, Δψ_obj), optionally weighted (S,);
-    samples outside the learned range (beyond `SAMPLE_TOLERANCE`), or nearest a training pose
+    samples outside the learned range (beyond `ArmModel.held`'s tolerance), or nearest a training pose
     without a success region, count as failures."""
-    feats = np.column_stack([objects[:, 0], np.mod(objects[:, 2] + np.pi, 2 * np.pi) - np.pi])
-    (xlo, xhi), (plo, phi) = arm_model.object_range
-    held = np.column_stack([np.clip(feats[:, 0], xlo, xhi), np.clip(feats[:, 1], plo, phi)])
-    gap = np.abs(held - feats)
-    inside = ((gap[:, 0] <= SAMPLE_TOLERANCE[0]) & (gap[:, 1] <= SAMPLE_TOLERANCE[1])
-              & ~arm_model.in_empty_region(held))
+    held, inside = arm_model.held(objects[:, [0, 2]])
+    inside &= ~arm_model.in_empty_region(held)
     polys = arm_model.boundaries(held)
     polys[:, :, 1] += objects[:, 1:2]
     rx, ry = kernel_radius(rob_cov, cell)

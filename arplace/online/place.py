@@ -104,9 +104,10 @@ class ARPlace:
     def best_cell(self) -> tuple[int, int]:
         """Indices of the most probable cell; among equally probable cells (a plateau of P = 1
         when there is no uncertainty), the one farthest inside the plateau (nearest the middle
-        of the deepest cells)."""
+        of the deepest cells). Cells count as equally probable within TIE of the best, or
+        within half the best where that is smaller (a place that promises little)."""
         p = self.probabilities
-        top = p >= p.max() - TIE
+        top = p >= p.max() - min(TIE, p.max() / 2)
         if top.sum() == 1:
             i, j = np.unravel_index(int(np.argmax(p)), self.shape)
             return int(i), int(j)

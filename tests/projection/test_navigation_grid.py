@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from projection.floor_grid import (CELL, CLEARANCE, FloorGrid, FloorMap, approach_points, backed_off, contains,
-                                   reachable, trip_region)
+                                   leaving_point, reachable, trip_region)
 from projection.geometry import compose
 from projection.navigation import plan_path
 from projection.specs import ROBOT_RADIUS, TableSpec, WallSpec, WorldSpec
@@ -114,3 +114,20 @@ def test_a_pose_whose_approach_is_too_close_to_a_wall_is_not_reachable():
         spec = dataclasses.replace(kitchen, tables=kitchen.tables[:1])
         assert reachable(spec, None, pose).tolist() == [expected]
         assert reachable(spec, (-0.5, -2.0, 0.0), pose).tolist() == [expected]
+
+
+def test_a_start_with_a_wall_behind_leaves_towards_the_nearest_free_point():
+    # 0.4 m from the north wall, facing into the room: inside the driving clearance, and
+    # backing off (along -heading, towards the wall) only gets out of it through the wall.
+    spec = walled_kitchen()
+    start = (-3.0, 3.0 - 0.4, -math.pi / 2)
+    grid = FloorMap(spec.obstacles()).grid_for([start[:2], (-3.0, 0.0)])
+    radius = ROBOT_RADIUS + CLEARANCE
+    assert backed_off(grid, start, radius)[1] > 3.0
+    away = leaving_point(grid, start, radius)
+    assert grid.clearance_at(*away[:2]) >= radius and math.dist(away[:2], start[:2]) < 0.2
+    goal = (-3.0, 0.0, 0.0)
+    assert plan_path(grid, start, goal) is not None
+    assert reachable(spec, start, np.array([goal])).tolist() == [True]
+    behind = np.array([[1.5, 0.0, math.pi]])                   # still: no path behind the east wall
+    assert reachable(spec, start, behind).tolist() == [False]

@@ -13,7 +13,7 @@ from projection.specs import TableSpec
 from projection.worldfile import load_world
 from reasoning import Engine
 from reasoning.trace import Trace
-from rpl.arplace_locations import PickUp, height_notes, search_place
+from rpl.arplace_locations import PickUp, height_notes, knows_nothing_succeeds, search_place
 from rpl.cli import main
 from rpl.locations import Note, Resolution, ResolverChain, Unavailable, Unresolved
 from rpl.program import load_program
@@ -24,12 +24,16 @@ from tests.conftest import EXAMPLES
 WORLD = EXAMPLES / "worlds" / "two-cups.rpl"
 PLAN = EXAMPLES / "two-cups.rpl"
 COV = ((0.01 ** 2, 0.0, 0.0), (0.0, 0.01 ** 2, 0.0), (0.0, 0.0, 0.05 ** 2))
-HANDLE_AWAY = "cup-1.yaw=4.71"
-"""cup-1 with its handle away from the robot: outside the learned range from every edge."""
+MIDDLE = ("table-1.size=(1.6 2.4)", "table-1.x=0.8", "cup-1.x=0.8", "cup-2.x=0.2")
+"""cup-1 in the middle of a deep table: no edge within the model's reach."""
 
 
 def cup(name: str, x: float, y: float, yaw: float, arm: str = "left") -> PickUp:
     return PickUp(name, Belief(name, (x, y, yaw), COV), arm)
+
+
+def sets(changes: tuple[str, ...]) -> list[str]:
+    return [a for change in changes for a in ("--set", change)]
 
 
 def events(trace: Trace, goal: str) -> list[dict]:
@@ -42,8 +46,12 @@ def test_arplace_says_why_it_has_no_place():
     model, spec = shared_model(), load_world(WORLD)
     found = search_place(model, spec, [cup("cup-1", 0.75, 0.2, 1.0708)], seed=0)
     assert found.best is not None and found.unavailable == ()
-    away = search_place(model, spec, [cup("cup-1", 0.75, 0.2, 4.71)], seed=0)  # handle straight away
-    assert away.best is None and away.unavailable == (("cup-1", "outside-learned-range"),)
+    edge = search_place(model, spec, [cup("cup-1", 0.62, 0.2, 1.0708)], seed=0)
+    assert edge.best is None and edge.unavailable == (("cup-1", "outside-learned-range"),)
+    # The handle straight away lies in the gap of the learned angles across ±π, no wider than
+    # their grid step: the model speaks for it.
+    away = search_place(model, spec, [cup("cup-1", 0.75, 0.2, 4.71)], seed=0)
+    assert away.unavailable == () and away.best is not None
     # A mug in the middle of a 3 m table: no edge within the model's reach.
     wide = dataclasses.replace(spec, tables=(TableSpec("table-1", 2.0, 0.0, 0.0, (3.0, 3.0)),))
     middle = search_place(model, wide, [cup("cup-1", 2.0, 0.0, math.pi / 2)], seed=0)
@@ -54,6 +62,7 @@ def test_arplace_says_why_it_has_no_place():
     none = search_place(model, blocked, both, seed=0)
     assert none.best[0].probabilities.max() == 0.0
     assert none.unavailable == (("cup-1", "no-free-cell"), ("cup-2", "no-free-cell"))
+    assert knows_nothing_succeeds(none) == 0.0 and knows_nothing_succeeds(edge) is None
     # Two mugs 2.2 m apart: each has a place, the two grasps have none in common.
     apart = [cup("cup-1", 0.75, 1.1, 1.0708), cup("cup-2", 0.75, -1.1, 2.0708, "right")]
     common = search_place(model, spec, apart, seed=0)
@@ -75,6 +84,10 @@ def test_the_chain_falls_back_with_the_notes_and_warns_once():
         resolution = chain.resolve("the location", None)
         assert resolution.strategy == "fixed" and resolution.notes == (note,)
     assert chain.warnings == ["ARPlace has no place for cup-1: no-edge; standing at the FIXED offset instead"]
+    assert resolution.probability is None              # ARPlace knew nothing of FIXED's pose
+    blocked = Note("arplace-unavailable", "cup-1", "no-free-cell", "ARPlace has no place for cup-1: no-free-cell")
+    knows = ResolverChain([Says(Unavailable((blocked,), 0.0)), Says(Resolution((1.0, 2.0, 0.0), strategy="fixed"))])
+    assert knows.resolve("the location", None).probability == 0.0
     alone = ResolverChain([Says(Unavailable((note,)))])
     with pytest.raises(Unresolved, match="no strategy resolves the location.*cup-1: no-edge") as e:
         alone.resolve("the location", None)
@@ -84,25 +97,26 @@ def test_the_chain_falls_back_with_the_notes_and_warns_once():
 
 def test_rpl_project_says_so_in_one_line_and_the_trace_records_it(tmp_path, capsys):
     out = tmp_path / "t.jsonl"
-    main(["project", str(PLAN), "--seed", "1", "--set", HANDLE_AWAY, "--trace-out", str(out)])
+    main(["project", str(PLAN), "--seed", "1", *sets(MIDDLE), "--trace-out", str(out)])
     err = capsys.readouterr().err
     lines = [line for line in err.splitlines() if line.startswith("warning:")]
-    assert len(lines) == 1 and "cup-1" in lines[0] and "outside-learned-range" in lines[0]
+    assert len(lines) == 1 and "cup-1" in lines[0] and "no-edge" in lines[0]
     assert "FIXED" in lines[0]
     trace = Trace.load(out)
     assert trace.meta["warnings"] == [lines[0].removeprefix("warning: ")]
-    [said] = events(trace, "(occurs (arplace-unavailable ?task ?object ?reason) ?t)")
-    assert said["?object"] == "cup-1" and said["?reason"] == "outside-learned-range"
+    said, *again = events(trace, "(occurs (arplace-unavailable ?task ?object ?reason) ?t)")
+    assert said["?object"] == "cup-1" and said["?reason"] == "no-edge"
+    assert all((a["?object"], a["?reason"]) == ("cup-1", "no-edge") for a in again)  # resolved again
     strategies = {r["?task"]: r["?strategy"] for r in
                   events(trace, "(occurs (location-resolved ?task ?pose ?p ?strategy) ?t)")}
     assert strategies[said["?task"]] == "fixed"
 
 
 def test_rpl_transform_says_so_too(tmp_path, capsys):
-    main(["transform", str(PLAN), "--seeds", "1", "--seed", "1", "--iterations", "1", "--set", HANDLE_AWAY,
+    main(["transform", str(PLAN), "--seeds", "1", "--seed", "1", "--iterations", "1", *sets(MIDDLE),
           "-o", str(tmp_path / "t.rpl")])
     err = capsys.readouterr().err
-    assert "warning: ARPlace has no place for cup-1: outside-learned-range" in err
+    assert "warning: ARPlace has no place for cup-1: no-edge" in err
 
 
 def test_a_table_height_the_model_was_not_learned_at_warns_once_per_run():

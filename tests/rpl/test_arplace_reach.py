@@ -35,9 +35,9 @@ def test_no_place_lies_behind_the_wall_a_counter_stands_against():
     place, edge = found.best
     (x, y, _), p = place.best_pose()
     assert found.unavailable == () and edge.frame[2] == -math.pi / 2 and x < 0.95 and y > 1.2 and p > 0.5
-    # 5 cm from the back edge, its handle to the wall: only the back edge serves it, every cell
-    # there is masked, and the resolver says so.
-    behind = search_place(shared_model(), kitchen, mug(0.85, 0.95, 3.14), seed=0, start=START)
+    # 5 cm from the back edge half way along, its handle to the wall: only the back edge serves
+    # it, every cell there is masked, and the resolver says so.
+    behind = search_place(shared_model(), kitchen, mug(0.85, 0.0, 3.14), seed=0, start=START)
     assert behind.best[0].probabilities.max() == 0.0 and behind.unavailable == (("mug", "no-free-cell"),)
 
 
