@@ -38,8 +38,9 @@ BATCH = 8
 
 @dataclass(frozen=True)
 class ToleranceData:
-    """The tolerance trials of one arm: errors (n, 3) = (e_u, e_v, e_ψ) and success (n,), and
-    how many configurations were drawn and kept (exact grasp succeeded)."""
+    """The tolerance trials of one arm: errors (n, 3) = (e_u, e_v, e_ψ), success (n,) and the
+    object's distance from the edge Δx_obj (n,) of each, and how many configurations were drawn
+    and kept (exact grasp succeeded)."""
 
     arm: str
     errors: np.ndarray
@@ -47,6 +48,7 @@ class ToleranceData:
     configurations: int
     kept: int
     max_std: tuple[float, float]
+    dx_obj: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -124,8 +126,39 @@ def acquire_tolerance(model: "Model", arm: str, configurations: int = 300, error
     if bar is not None:
         bar.close()
     flat = [r for batch in results for r in batch]
-    pairs = [t for ok, trials in flat if ok for t in trials]
-    errs = np.array([e for e, _ in pairs], dtype=float).reshape(-1, 3)
-    success = np.array([s for _, s in pairs], dtype=bool)
+    pairs = [(c.obj[0], t) for c, (ok, trials) in zip(configs, flat) if ok for t in trials]
+    errs = np.array([e for _, (e, _) in pairs], dtype=float).reshape(-1, 3)
+    success = np.array([s for _, (_, s) in pairs], dtype=bool)
+    dx = np.array([x for x, _ in pairs], dtype=float)
     return ToleranceData(arm, errs, success, len(configs), sum(ok for ok, _ in flat),
-                         (max_pos_std, max_yaw_std))
+                         (max_pos_std, max_yaw_std), dx)
+
+
+def save_tolerance(data: ToleranceData, path: str, key: str) -> None:
+    """Keep an arm's tolerance trials in `path` (an .npz written atomically), under `key` (what
+    decided them), so that a later run with the same key need not repeat them."""
+    from arplace.files import atomic_path
+
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as f:
+            np.savez(f, key=np.array(key), arm=np.array(data.arm), errors=data.errors,
+                     success=data.success, dx_obj=data.dx_obj,
+                     counts=np.array([data.configurations, data.kept]), max_std=np.array(data.max_std))
+
+
+def load_tolerance(path: str, key: str) -> ToleranceData | None:
+    """The tolerance trials kept in `path` under `key`; None if there are none, or others."""
+    import os
+
+    if not os.path.isfile(path):
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            if str(f["key"]) != key:
+                return None
+            return ToleranceData(str(f["arm"]), f["errors"], f["success"].astype(bool),
+                                 int(f["counts"][0]), int(f["counts"][1]),
+                                 tuple(float(v) for v in f["max_std"]), f["dx_obj"])
+    except (OSError, KeyError, ValueError):
+        return None
+

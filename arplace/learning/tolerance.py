@@ -1,7 +1,8 @@
 """Learning a grasp's tolerance of estimate errors from tolerance trials (scikit-learn).
 
-A logistic regression on the standardized second-order polynomial features of the error
-(`arplace.online.tolerance.features`), its regularization strength chosen by cross-validation.
+A logistic regression on the standardized second-order polynomial features of the error (with
+the object's distance from the edge and its products with the squared errors, where the trials
+record it: `arplace.online.tolerance.features`), its regularization strength chosen by cross-validation.
 The report gives the trials, their success rate, and the held-out (5-fold) Brier score and
 log-loss against the base rate's, with a reliability table of the held-out predictions.
 """
@@ -20,8 +21,10 @@ BINS = (0.0, 0.2, 0.4, 0.6, 0.8, 0.9, 1.0)
 
 
 def learn_tolerance(arm: str, errors: np.ndarray, success: np.ndarray,
-                    trained: tuple[float, float], seed: int = 0) -> GraspTolerance:
-    """The GraspTolerance of an arm from its trials' errors (n, 3) and outcomes (n,)."""
+                    trained: tuple[float, float], seed: int = 0,
+                    dx_obj: np.ndarray | None = None) -> GraspTolerance:
+    """The GraspTolerance of an arm from its trials' errors (n, 3) and outcomes (n,); with each
+    trial's object distance from the edge `dx_obj` (n,), one that depends on it (`pose_terms`)."""
     from sklearn.linear_model import LogisticRegression
     from sklearn.model_selection import GridSearchCV, StratifiedKFold, cross_val_predict
 
@@ -29,7 +32,9 @@ def learn_tolerance(arm: str, errors: np.ndarray, success: np.ndarray,
     if len(y) < 2 * FOLDS or y.all() or not y.any():
         raise ValueError(f"{arm} arm: tolerance trials need successes and failures "
                          f"({int(y.sum())} of {len(y)} succeeded)")
-    x = features(errors)
+    if dx_obj is not None and np.asarray(dx_obj).shape != y.shape:
+        raise ValueError(f"{arm} arm: {len(y)} tolerance trials but {np.asarray(dx_obj).shape} Δx_obj values")
+    x = features(errors, dx_obj)
     offset, scale = x.mean(axis=0), x.std(axis=0)
     scale[scale <= 0] = 1.0
     z = (x - offset) / scale

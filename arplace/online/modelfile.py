@@ -215,9 +215,10 @@ def _load_tolerances(path: Path, info: dict, npz: np.lib.npyio.NpzFile) -> dict[
         key = f"{arm}/{TOLERANCE_ARRAY}"
         try:
             v = np.asarray(npz[key], dtype=float)
-            if v.shape != (28,):
-                raise ValueError(f"{key} has shape {v.shape}, not (28,)")
-            out[arm] = GraspTolerance(arm, float(v[0]), v[1:10], v[10:19], v[19:28],
+            if v.shape not in ((28,), (40,)):
+                raise ValueError(f"{key} has shape {v.shape}, not (28,) or (40,)")
+            n = (len(v) - 1) // 3
+            out[arm] = GraspTolerance(arm, float(v[0]), v[1:1 + n], v[1 + n:1 + 2 * n], v[1 + 2 * n:],
                                       tuple(float(x) for x in entry["trained"]), entry.get("report") or {})
         except (KeyError, TypeError, ValueError) as e:
             raise ModelFileError(f"{path}: corrupt model file ({arm} arm's grasp tolerance: {e})") from None

@@ -19,6 +19,11 @@ expected tolerance of the look the robot would take from that cell:
     P(success | cell) = P_GSM(cell) · E_e~N(0, Σ(d(cell))) [ p(e) ]
 
 which treats the grasp-time error as independent of the pose uncertainty the GSM integrates.
+
+A grasp near the arm's reach is less forgiving than one close to the edge: a tolerance learned
+with the object's distance from the edge Δx_obj (`pose_terms`) adds Δx_obj and its products with
+the squared errors to the features, and `apply` uses the belief's mean Δx_obj. A tolerance
+without them (older model files) is the same for every object pose.
 """
 
 from __future__ import annotations
@@ -46,12 +51,28 @@ DISTANCES = np.linspace(0.0, 4.0, 81)
 _Z = np.random.default_rng(20120101).standard_normal((DRAWS, 3))
 
 
-def features(errors: np.ndarray) -> np.ndarray:
-    """Second-order polynomial features (n, 9) of errors (n, 3) = (e_u, e_v, e_ψ): the linear
-    terms, the squares, the products."""
+ERROR_FEATURES = 9
+"""Features of the error alone: the second-order polynomial of (e_u, e_v, e_ψ)."""
+
+POSE_FEATURES = 13
+"""Features with the object's distance from the edge: the error's, Δx_obj, and Δx_obj times each
+squared error."""
+
+DX_STEP = 0.05
+"""Spacing (m) of the Δx_obj values at which `apply` tabulates a tolerance with pose terms."""
+
+
+def features(errors: np.ndarray, dx_obj: np.ndarray | float | None = None) -> np.ndarray:
+    """Features of errors (n, 3) = (e_u, e_v, e_ψ): the second-order polynomial (n, 9) (the
+    linear terms, the squares, the products); with `dx_obj` (one value or n) also Δx_obj and its
+    products with the squares (n, 13)."""
     e = np.asarray(errors, dtype=float).reshape(-1, 3)
     u, v, w = e[:, 0], e[:, 1], e[:, 2]
-    return np.column_stack([u, v, w, u * u, v * v, w * w, u * v, u * w, v * w])
+    cols = [u, v, w, u * u, v * v, w * w, u * v, u * w, v * w]
+    if dx_obj is not None:
+        x = np.broadcast_to(np.asarray(dx_obj, dtype=float), u.shape)
+        cols += [x, x * u * u, x * v * v, x * w * w]
+    return np.column_stack(cols)
 
 
 @dataclass(frozen=True)
@@ -92,27 +113,40 @@ class GraspTolerance:
     report: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        n = np.asarray(self.weights).shape
+        if n not in ((ERROR_FEATURES,), (POSE_FEATURES,)):
+            raise ValueError(f"grasp tolerance weights must be {ERROR_FEATURES} or {POSE_FEATURES} "
+                             f"numbers, got {n}")
         for name in ("weights", "offset", "scale"):
             a = np.asarray(getattr(self, name), dtype=float)
-            if a.shape != (9,) or not np.all(np.isfinite(a)):
-                raise ValueError(f"grasp tolerance {name} must be 9 finite numbers, got {a.shape}")
+            if a.shape != n or not np.all(np.isfinite(a)):
+                raise ValueError(f"grasp tolerance {name} must be {n[0]} finite numbers, got {a.shape}")
             object.__setattr__(self, name, a)
         if not math.isfinite(self.intercept) or np.any(self.scale <= 0):
             raise ValueError("grasp tolerance intercept must be finite and its scales positive")
         object.__setattr__(self, "_tables", {})  # (perception, table height) -> tabulated
 
-    def success(self, errors: np.ndarray) -> np.ndarray:
-        """p(success) (n,) for estimate errors (n, 3) = (e_u, e_v, e_ψ)."""
-        z = (features(errors) - self.offset) / self.scale
+    @property
+    def pose_terms(self) -> bool:
+        """Whether the tolerance depends on the object's distance from the edge Δx_obj."""
+        return len(self.weights) == POSE_FEATURES
+
+    def success(self, errors: np.ndarray, dx_obj: np.ndarray | float | None = None) -> np.ndarray:
+        """p(success) (n,) for estimate errors (n, 3) = (e_u, e_v, e_ψ) of a grasp of an object
+        Δx_obj from the edge (needed by a tolerance with `pose_terms`, ignored by one without)."""
+        if self.pose_terms and dx_obj is None:
+            raise ValueError(f"the {self.arm} arm's grasp tolerance depends on Δx_obj: pass dx_obj")
+        z = (features(errors, dx_obj if self.pose_terms else None) - self.offset) / self.scale
         return 1.0 / (1.0 + np.exp(-np.clip(z @ self.weights + self.intercept, -50.0, 50.0)))
 
-    def expected(self, pos_std: np.ndarray | float, yaw_std: np.ndarray | float) -> np.ndarray:
-        """E[p(success)] under a Gaussian error N(0, diag(pos², pos², yaw²)), for each pair."""
+    def expected(self, pos_std: np.ndarray | float, yaw_std: np.ndarray | float,
+                 dx_obj: float | None = None) -> np.ndarray:
+        """E[p(success)] under a Gaussian error N(0, diag(pos², pos², yaw²)), for each pair (for
+        an object Δx_obj from the edge, see `success`)."""
         pos, yaw = np.broadcast_arrays(np.asarray(pos_std, float), np.asarray(yaw_std, float))
-        out = np.empty(pos.shape)
-        for k, (p, y) in enumerate(zip(pos.ravel(), yaw.ravel())):
-            out.flat[k] = float(self.success(_Z * (p, p, y)).mean())
-        return out
+        scaled = _Z[None, :, :] * np.stack([pos.ravel(), pos.ravel(), yaw.ravel()], axis=1)[:, None, :]
+        p = self.success(scaled.reshape(-1, 3), dx_obj).reshape(pos.size, DRAWS)
+        return p.mean(axis=1).reshape(pos.shape)
 
     def extrapolates(self, perception: Perception, distance: float) -> bool:
         """Whether a look from `distance` errs more than the tolerance trials ever did."""
@@ -133,13 +167,31 @@ def tolerance_map(tolerance: GraspTolerance, perception: Perception, place: ARPl
     if perception.exact:
         return np.ones(place.shape)
     at = camera_distance(DISTANCES, table_height)
-    key = (perception, round(float(table_height), 4))
-    table = tolerance._tables.get(key)  # noqa: SLF001 (its own cache)
-    if table is None:
-        table = tolerance._tables[key] = tolerance.expected(*perception.std(at))
+    table = expected_table(tolerance, perception, table_height, obj_xy[0])
     dx = place.xs[:, None] - obj_xy[0]
     dy = place.ys[None, :] - obj_xy[1]
     return np.interp(camera_distance(np.hypot(dx, dy), table_height), at, table)
+
+
+def expected_table(tolerance: GraspTolerance, perception: Perception, table_height: float,
+                   dx_obj: float) -> np.ndarray:
+    """The expected tolerance at each of DISTANCES' camera distances, for an object Δx_obj from
+    the edge (interpolated between DX_STEP's values; tabulated once per perception and height)."""
+    at = camera_distance(DISTANCES, table_height)
+    key = (perception, round(float(table_height), 4))
+    tables = tolerance._tables  # noqa: SLF001 (its own cache)
+    if not tolerance.pose_terms:
+        if key not in tables:
+            tables[key] = tolerance.expected(*perception.std(at))
+        return tables[key]
+    k = min(max(float(dx_obj), 0.0), 2.0) / DX_STEP
+    lo = int(math.floor(k))
+    rows = []
+    for i in (lo, lo + 1):
+        if (key, i) not in tables:
+            tables[(key, i)] = tolerance.expected(*perception.std(at), dx_obj=i * DX_STEP)
+        rows.append(tables[(key, i)])
+    return rows[0] + (k - lo) * (rows[1] - rows[0])
 
 
 def apply(place: ARPlace, tolerance: GraspTolerance, perception: Perception,

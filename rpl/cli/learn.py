@@ -1,7 +1,8 @@
 """Learn the ARPlace model: acquire labelled grasp trials in the projection, learn the
 Generalized Success Model from them, save it, and print the learning report.
 
-Trials go to an SQLite file as they finish (`--db`): a second run resumes and runs only what is
+Trials go to an SQLite file as they finish (`--db`), the grasp-tolerance trials beside it
+(DATA.sqlite.tolerance-ARM.npz): a second run resumes and runs only what is
 missing, so an interrupted acquisition loses nothing that had finished. Trials run on local
 processes (`--workers`) or on a dask.distributed cluster (`--scheduler tcp://HOST:PORT`). The
 report gives, per arm, the trial counts (run against pre-filtered), the SVMs' accuracy on
@@ -145,19 +146,28 @@ def run(args: argparse.Namespace) -> int:
 
 
 def with_tolerances(model, args: argparse.Namespace):
-    """The model with each arm's grasp tolerance, from tolerance trials run at its best places."""
+    """The model with each arm's grasp tolerance, from tolerance trials run at its best places
+    (kept beside the trial store, DATA.sqlite.tolerance-ARM.npz, and reused by a run that would
+    repeat them: the same learned arm, configurations and errors)."""
     from arplace.acquisition.executors import ExecutorChoice
-    from arplace.acquisition.tolerance import acquire_tolerance
+    from arplace.acquisition.acquire import code_fingerprint
+    from arplace.acquisition.tolerance import acquire_tolerance, load_tolerance, save_tolerance
     from arplace.learning.tolerance import learn_tolerance
     from arplace.online.model import Model
 
     executor = ExecutorChoice(args.workers, args.scheduler)
     tolerances = {}
     for arm in model.arms:
-        data = acquire_tolerance(model, arm, args.tolerance_configs, args.tolerance_errors,
-                                 executor=executor)
+        kept = f"{args.db}.tolerance-{arm}.npz"
+        key = f"{model.arm(arm).data_hash}:{code_fingerprint()}:{args.tolerance_configs}:{args.tolerance_errors}"
+        data = load_tolerance(kept, key)
+        if data is None:
+            data = acquire_tolerance(model, arm, args.tolerance_configs, args.tolerance_errors,
+                                     executor=executor)
+            save_tolerance(data, kept, key)
         try:
-            tolerances[arm] = learn_tolerance(arm, data.errors, data.success, data.max_std)
+            tolerances[arm] = learn_tolerance(arm, data.errors, data.success, data.max_std,
+                                              dx_obj=data.dx_obj)
         except ValueError as e:
             raise RunFailed(f"learning the grasp tolerance failed: {e}") from None
     return Model(model.arms, model.metadata, tolerances)

@@ -133,3 +133,63 @@ def test_tolerance_trials_are_repeatable_and_record_object_frame_errors(model):
         for (err, _), (ex, ey, eyaw) in zip(trials, c.errors):
             assert math.hypot(err[0], err[1]) == pytest.approx(math.hypot(ex, ey))
             assert err[2] == eyaw
+
+
+def reach_bump() -> GraspTolerance:
+    """A tolerance that narrows with the object's distance from the edge Δx_obj."""
+    w = np.zeros(13)
+    w[5] = -1.0 / 0.3 ** 2          # e_ψ² alone
+    w[12] = -20.0 / 0.3 ** 2        # Δx_obj · e_ψ²: at 0.6 m, 13 times as steep
+    return GraspTolerance("right", 4.0, w, np.zeros(13), np.ones(13), (0.05, 0.7))
+
+
+def test_a_tolerance_with_pose_terms_is_stricter_far_from_the_edge(tmp_path, model):
+    from arplace.online.model import Model
+    from arplace.online.modelfile import load_model, save_model
+    from arplace.online.tolerance import expected_table
+
+    assert features(np.array([[1.0, 2.0, 3.0]]), 0.5).tolist() == [[1, 2, 3, 1, 4, 9, 2, 3, 6, 0.5, 0.5, 2, 4.5]]
+    t = reach_bump()
+    assert t.pose_terms and not bump().pose_terms
+    with pytest.raises(ValueError, match="dx_obj"):
+        t.success(np.zeros((1, 3)))
+    near, far = t.expected(0.0, 0.2, dx_obj=0.1), t.expected(0.0, 0.2, dx_obj=0.6)
+    assert near > far + 0.2
+    look = Perception(0.0, 0.0, 0.2, 0.0)
+    # Between the tabulated distances from the edge the table interpolates.
+    mid = expected_table(t, look, 0.75, 0.125)[0]
+    lo, hi = expected_table(t, look, 0.75, 0.1)[0], expected_table(t, look, 0.75, 0.15)[0]
+    assert mid == pytest.approx((lo + hi) / 2) and lo > hi
+    save_model(Model(model.arms, model.metadata, {"right": t}), tmp_path / "m.npz")
+    back = load_model(tmp_path / "m.npz").tolerances["right"]
+    assert back.pose_terms and back.expected(0.0, 0.2, dx_obj=0.3) == pytest.approx(t.expected(0.0, 0.2, dx_obj=0.3))
+
+
+def test_learning_with_the_object_distance_recovers_it():
+    from arplace.learning.tolerance import learn_tolerance
+
+    rng = np.random.default_rng(1)
+    truth = reach_bump()
+    errors = rng.normal(0, 1, (2000, 3)) * rng.uniform(0, 1, (2000, 1)) * (0.05, 0.05, 0.6)
+    dx = rng.uniform(0.1, 0.6, 2000)
+    success = rng.uniform(size=2000) < truth.success(errors, dx)
+    learned = learn_tolerance("right", errors, success, (0.05, 0.6), dx_obj=dx)
+    assert learned.pose_terms
+    for x in (0.15, 0.5):
+        assert learned.expected(0.0, 0.2, dx_obj=x) == pytest.approx(truth.expected(0.0, 0.2, dx_obj=x), abs=0.08)
+    with pytest.raises(ValueError, match="Δx_obj values"):
+        learn_tolerance("right", errors, success, (0.05, 0.6), dx_obj=dx[:5])
+
+
+def test_tolerance_trials_are_kept_and_found_by_their_key(tmp_path):
+    from arplace.acquisition.tolerance import ToleranceData, load_tolerance, save_tolerance
+
+    data = ToleranceData("left", np.ones((3, 3)), np.array([True, False, True]), 2, 1, (0.05, 0.7),
+                         np.array([0.1, 0.2, 0.3]))
+    path = str(tmp_path / "acq.sqlite.tolerance-left.npz")
+    assert load_tolerance(path, "k") is None
+    save_tolerance(data, path, "k")
+    back = load_tolerance(path, "k")
+    assert back is not None and back.success.tolist() == [True, False, True] and back.dx_obj.tolist() == [0.1, 0.2, 0.3]
+    assert (back.configurations, back.kept, back.max_std) == (2, 1, (0.05, 0.7))
+    assert load_tolerance(path, "other") is None

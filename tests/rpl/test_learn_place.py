@@ -6,6 +6,7 @@ import contextlib
 import json
 from concurrent.futures import ThreadPoolExecutor
 
+import numpy as np
 import pytest
 
 from arplace.online.modelfile import load_model, save_model
@@ -122,3 +123,29 @@ def test_place_bad_input_is_one_line(capsys, args, message):
     assert main(["place", *args]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_learn_keeps_the_tolerance_trials_and_reuses_them(tmp_path, capsys, synthetic_trials, monkeypatch):
+    from arplace.acquisition import tolerance
+    from arplace.acquisition.tolerance import ToleranceData
+
+    calls = []
+
+    def fake(model, arm, configurations, errors, **kwargs):
+        calls.append(arm)
+        rng = np.random.default_rng(0)
+        e = rng.normal(0, 1, (200, 3)) * (0.02, 0.02, 0.3)
+        dx = rng.uniform(0.15, 0.25, 200)
+        return ToleranceData(arm, e, np.abs(e[:, 2]) < 0.25, configurations, configurations, (0.05, 0.7), dx)
+
+    monkeypatch.setattr(tolerance, "acquire_tolerance", fake)
+    args = ["learn", "--arm", "right", "--poses", "2x3", "--dx-obj", "0.15:0.25", "--dpsi-obj=-0.6:0.6",
+            "--grid", "6x9", "--workers", "2", "--tolerance-configs", "5", "--tolerance-errors", "2",
+            "--db", str(tmp_path / "t.sqlite"), "-o", str(tmp_path / "m.npz")]
+    assert main(args) == 0 and calls == ["right"]
+    assert (tmp_path / "t.sqlite.tolerance-right.npz").is_file()
+    assert main(args) == 0 and calls == ["right"]            # found, not run again
+    assert load_model(tmp_path / "m.npz").tolerances["right"].pose_terms
+    assert main(args[:-4] + ["--tolerance-errors", "3", "--db", str(tmp_path / "t.sqlite"), "-o",
+                             str(tmp_path / "m.npz")]) == 0
+    assert calls == ["right", "right"]                       # other trials: run
