@@ -34,10 +34,10 @@ if TYPE_CHECKING:
     from rpl.evaluation.results import Result
 
 
-def trials(default: int, what: str, most: int = MAX_TRIALS) -> dict:
-    """The keyword arguments of a count option: 1 to `most`, `default`."""
-    return {"type": integer(1, most), "default": default,
-            "help": f"{what}, 1 to {most:,} (default {default})"}
+def trials(default: int, what: str, most: int = MAX_TRIALS, least: int = 1) -> dict:
+    """The keyword arguments of a count option: `least` to `most`, `default`."""
+    return {"type": integer(least, most), "default": default,
+            "help": f"{what}, {least} to {most:,} (default {default})"}
 
 
 MAX_SIGMAS = 10
@@ -212,15 +212,17 @@ def least_commitment_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate least-commitment`."""
     parser.add_argument("--plan-file", metavar="PLAN",
                         help="the plan (default: the shipped example least-commitment.rpl)")
+    parser.add_argument("--seeds", **trials(40, "seeds the plan is projected on to compare the P its places "
+                                                "promised with the outcome (0: none)", most=1000, least=0))
 
 
 def run_least_commitment(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
                          command: str) -> Result:
-    """Project the plan and draw each decision's ARPlace into --out."""
+    """Project the plan and draw each decision's ARPlace into --out; its promise over seeds."""
     from rpl.evaluation.least_commitment import run_least_commitment as run
 
     return run(model, args.plan_file or default_example("least-commitment.rpl"), args.seed, args.out,
-               getattr(args, "model", None), command)
+               getattr(args, "model", None), command, args.seeds, choice)
 
 
 MAX_RUNS = 100_000
@@ -280,7 +282,7 @@ EXPERIMENTS = {
                           quick=("--distances", "0.4:0.4:0.1", "--seeds", "1", "--held-out", "1")),
     "least-commitment": Experiment("where the robot decides to stand, look by look (section 1.1)",
                                    least_commitment_arguments, run_least_commitment,
-                                   uses_cluster=False),
+                                   uses_cluster=False, quick=("--seeds", "2")),
 }
 """The experiments by name; a new one is a row here (REPORT_ORDER places it in the report)."""
 

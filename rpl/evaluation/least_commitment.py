@@ -6,10 +6,15 @@ of the trace is a decision. For each, the location's ARPlace is computed again f
 beliefs the robot had at that moment (the last `object-perceived` event of each object up to
 then) and drawn, so that a sequence of pictures shows the place sharpening as the robot sees
 the cups better; `(location-redirected ...)` events say when the navigation changed course.
+
+The promise (`promise`): the plan projected on seeds 0 to N-1, the P of each at-location's last
+resolution against whether every pick-up under it succeeded: the mean P its places promised
+against the observed success, with the observed rate's 95 % interval.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Callable
@@ -19,6 +24,7 @@ from rpl.evaluation.results import RunInfo, model_info
 from rpl.sexp import List, Symbol, to_text
 
 if TYPE_CHECKING:
+    from arplace.acquisition.executors import ExecutorChoice
     from arplace.online.model import Model
     from reasoning.trace import Trace
 
@@ -136,18 +142,104 @@ def markdown(found: list[Decision]) -> str:
     return "\n".join(lines)
 
 
+PROMISE_TOLERANCE = 0.10
+"""How far the observed success may lie from the mean promised P."""
+
+
+@dataclass(frozen=True)
+class Promise:
+    """What the plan's places promised over seeds 0 to `seeds`-1 against what came true: places
+    with a P, their mean P, the share whose pick-ups all succeeded, its 95 % interval."""
+
+    seeds: int
+    places: int
+    mean_p: float | None
+    observed: float | None
+    interval: tuple[float, float] | None
+
+    @property
+    def kept(self) -> bool | None:
+        """Whether the observed success lies within PROMISE_TOLERANCE of the mean P."""
+        if self.mean_p is None or self.observed is None:
+            return None
+        return abs(self.mean_p - self.observed) <= PROMISE_TOLERANCE
+
+    def line(self) -> str:
+        """One sentence for the report."""
+        if not self.places:
+            return f"Over seeds 0-{self.seeds - 1} no place carried a P."
+        lo, hi = self.interval or (0.0, 1.0)
+        return (f"Over seeds 0-{self.seeds - 1}: {self.places} places with a P, mean P "
+                f"{self.mean_p:.3f} against observed success {self.observed:.3f} [{lo:.2f}, {hi:.2f}]; "
+                f"within {PROMISE_TOLERANCE:.2f}: {'yes' if self.kept else 'NO'}.")
+
+
+def promised(plan_file: str, seed: int, model_path: str | None) -> list[tuple[float, bool]]:
+    """(P, every pick-up under it succeeded) of each at-location of one projection whose last
+    resolution carried a P (a worker job)."""
+    from rpl.evaluation.pipeline import is_pick_up_task
+    from rpl.runs import load_plan_in_world, location_strategy, run_plan
+
+    loaded = load_plan_in_world(plan_file)
+    with run_plan(loaded.program, loaded.spec, seed, resolvers=location_strategy("arplace", model_path)) as done:
+        trace = done.trace
+    last: dict[int, float] = {}
+    for e in trace.events:
+        if e.term[0] is S("location-resolved"):
+            p = e.term[3]
+            if isinstance(p, (int, float)) and not isinstance(p, bool):
+                last[e.term[1]] = float(p)
+            else:
+                last.pop(e.term[1], None)
+    out = []
+    for task, p in last.items():
+        picks = [t for t in trace.tasks.values() if _under(trace, t, task) and is_pick_up_task(t.goal)]
+        if picks:
+            out.append((p, all(t.statuses[-1][0] == "done" for t in picks)))
+    return out
+
+
+def _under(trace: "Trace", task, ancestor: int) -> bool:
+    while task.parent is not None:
+        if task.parent == ancestor:
+            return True
+        task = trace.tasks[task.parent]
+    return False
+
+
+def promise(plan_file: str, seeds: int, model_path: str | None = None,
+            choice: "ExecutorChoice | None" = None) -> Promise:
+    """The plan's promise over seeds 0 to `seeds`-1 (projected on `choice`'s workers)."""
+    from arplace.acquisition.executors import ExecutorChoice
+    from rpl.evaluation.stats import binomial_interval
+
+    choice = choice or ExecutorChoice(1)
+    with choice.open() as ex:
+        futures = [ex.submit(promised, plan_file, k, model_path) for k in range(seeds)]
+        pairs = [pair for f in futures for pair in f.result()]
+    if not pairs:
+        return Promise(seeds, 0, None, None, None)
+    wins = sum(ok for _, ok in pairs)
+    return Promise(seeds, len(pairs), sum(p for p, _ in pairs) / len(pairs), wins / len(pairs),
+                   binomial_interval(wins, len(pairs)))
+
+
 def run_least_commitment(model: "Model", plan_file: str, seed: int = 0, out: str | None = None,
-                         model_path: str | None = None, command: str = "") -> "LeastCommitmentResult":
+                         model_path: str | None = None, command: str = "", seeds: int = 40,
+                         choice: "ExecutorChoice | None" = None) -> "LeastCommitmentResult":
     """The experiment: the decisions of one projection (drawn into `out`), whether the plan
-    succeeded, and how it was made (`model` is the one at `model_path`, for its provenance)."""
+    succeeded, its promise over `seeds` seeds (0: none), and how it was made (`model` is the
+    one at `model_path`, for its provenance)."""
     import time
 
     started = time.perf_counter()
     found, trace = run(plan_file, seed, out, model_path)
     success = all(t.statuses[-1][0] == "done" for t in trace.tasks.values() if t.parent is None)
-    info = RunInfo(command, model_info(model), seed, "this process", time.perf_counter() - started, 0)
+    kept = promise(plan_file, seeds, model_path, choice) if seeds else None
+    executor = "this process" if choice is None or not seeds else choice.describe()
+    info = RunInfo(command, model_info(model), seed, executor, time.perf_counter() - started, 0)
     files = [] if out is None else [os.path.join(out, TRACE_FILE)] + [d.picture for d in found if d.picture]
-    return LeastCommitmentResult(found, info, success, os.path.basename(plan_file), files)
+    return LeastCommitmentResult(found, info, success, os.path.basename(plan_file), files, promise=kept)
 
 
 @dataclass
@@ -163,6 +255,8 @@ class LeastCommitmentResult:
     files: list[str] = field(default_factory=list)
     """The files the run wrote into --out: the trace and the pictures."""
     name: str = NAME
+    promise: Promise | None = None
+    """What its places promised over seeds against what came true (None: not measured)."""
 
     @property
     def rows(self) -> list[Decision]:
@@ -175,15 +269,16 @@ class LeastCommitmentResult:
 
     def as_dict(self) -> dict:
         """Plain data."""
-        return {**self.info.as_dict(), "success": self.success,
+        kept = None if self.promise is None else {**dataclasses.asdict(self.promise), "kept": self.promise.kept}
+        return {**self.info.as_dict(), "success": self.success, "promise": kept,
                 "decisions": [{"time": d.time, "task": d.task, "pose": list(d.pose),
                                "probability": d.probability, "redirected": d.redirected,
                                "picture": os.path.basename(d.picture) if d.picture else None}
                               for d in self.decisions]}
 
     def table(self) -> str:
-        """The decisions as markdown."""
-        return markdown(self.decisions)
+        """The decisions as markdown, and the promise over seeds."""
+        return markdown(self.decisions) + ("" if self.promise is None else "\n\n" + self.promise.line())
 
     def fragment(self, pictures=()) -> str:
         """The report section, with the ARPlace picture of every decision."""

@@ -310,7 +310,7 @@ def outcome_of(situation: Situation, trace: "Trace") -> Outcome:
         found["fallback_why"] = "; ".join(to_text(t[3]) if len(t) > 3 else "no reason" for t in unavailable)
     elif found.get("strategy") == "fixed":
         found["fallback_why"] = "resolved by FIXED"
-    pick = [t for t in trace.tasks.values() if _is_pick_up(t.goal)]
+    pick = [t for t in trace.tasks.values() if is_pick_up_task(t.goal)]
     success = bool(pick) and pick[-1].statuses[-1][0] == "done"
     return Outcome(**_described(situation), **found, fallback=bool(found.get("fallback_why")),
                    attempted=bool(pick), success=success, failure="" if success else failure_of(trace),
@@ -359,7 +359,8 @@ def _head(term) -> str | None:
     return term[0].name if isinstance(term, List) and term and isinstance(term[0], Symbol) else None
 
 
-def _is_pick_up(goal) -> bool:
+def is_pick_up_task(goal) -> bool:
+    """Whether a task's goal is `(perform (an action (type pick-up) ...))`."""
     if _head(goal) != "perform" or len(goal) < 2 or not isinstance(goal[1], List):
         return False
     return any(isinstance(p, List) and len(p) == 2 and _head(p) == "type" and p[1] is S("pick-up")

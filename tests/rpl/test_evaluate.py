@@ -122,9 +122,13 @@ def test_least_commitment_draws_each_decision(tmp_path, capsys):
     from tests.conftest import EXAMPLES
 
     args = ["evaluate", "least-commitment", "--json", "--plan-file", str(EXAMPLES / "least-commitment.rpl"),
-            "--out", str(tmp_path)]
+            "--out", str(tmp_path), "--seeds", "2", "--workers", "1"]
     assert main(args) == 0
     report = json.loads(capsys.readouterr().out)
+    promise = report["promise"]                  # one at-location per seed, each with its P
+    assert promise["seeds"] == 2 and promise["places"] == 2 and 0.0 < promise["mean_p"] <= 1.0
+    assert promise["observed"] in (0.0, 0.5, 1.0) and promise["kept"] == (abs(promise["mean_p"] - promise["observed"]) <= 0.1)
+    assert "Over seeds 0-1: 2 places with a P" in (tmp_path / "least-commitment.md").read_text()
     decisions = report["decisions"]
     assert len(decisions) >= 2 and decisions[0]["time"] < decisions[-1]["time"]
     assert any(d["redirected"] for d in decisions)
