@@ -31,8 +31,8 @@ def two_cups(separation: float = 0.4, handle_turn: float = 0.5,
 def single_mug(dx_obj: float = 0.15, dpsi_obj: float = 0.0,
                noise: NoiseSpec | None = None) -> WorldSpec:
     """One long table with its near edge on x = 0 and one mug at (Δx_obj, Δψ_obj), for trials;
-    1.5 m deep, so that a mug up to 0.75 m in is still nearest to the near edge."""
-    table = TableSpec("table-1", 0.75, 0.0, 0.0, (1.5, 3.0), 0.75)
+    2 m deep, so that a mug up to 1 m in is still nearest to the near edge."""
+    table = TableSpec("table-1", 1.0, 0.0, 0.0, (2.0, 3.0), 0.75)
     cup = ObjectSpec("cup-1", "table-1", dx_obj, 0.0, math.pi / 2 + dpsi_obj)
     return WorldSpec("single-mug", (table,), (cup,), RobotSpec(-1.5, 0.0, 0.0),
                      noise if noise is not None else NoiseSpec.noiseless())

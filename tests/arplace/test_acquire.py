@@ -113,8 +113,8 @@ def test_object_poses_the_world_rejects_are_skipped_not_run():
     # 5 cm from the edge with the handle towards the robot it hangs over the edge.
     assert "not fully on table" in object_pose_problem(conditions, 0.05, 0.0)
     assert object_pose_problem(conditions, 0.05, np.pi) == ""
-    assert object_pose_problem(conditions, 0.6, 0.0) == ""          # the far edge of a deep counter
-    assert "nearer to another edge" in object_pose_problem(conditions, 0.8, 0.0)
+    assert object_pose_problem(conditions, 0.85, 0.0) == ""         # the far edge of a deep counter
+    assert "nearer to another edge" in object_pose_problem(conditions, 1.05, 0.0)
     grid = TrialGrid(poses=(2, 2), bases=(2, 2), dx_obj=(0.05, 0.20), dpsi_obj=(0.0, 3.0))
     cells, skipped = plan_cells(grid, ("right", "left"), conditions)
     assert [(s.dx_obj, s.dpsi_obj) for s in skipped] == [(0.05, 0.0)]
