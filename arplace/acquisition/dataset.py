@@ -1,8 +1,9 @@
-"""Labelled trials of one arm: the data the Generalized Success Model is learned from.
+"""Labelled trials of one arm and action: the data the Generalized Success Model is learned from.
 
-A trial puts an object at a pose relative to its table edge (Δx_obj, Δψ_obj), the robot base at
-(Δx_rob, Δy_rob) in the same edge frame (see `projection.locations`), and records whether the
-navigate-reach-grasp-lift sequence succeeded. Trials that a pre-filter (capability map, robot
+A pick-up trial puts an object at a pose relative to its table edge (Δx_obj, Δψ_obj), the robot
+base at (Δx_rob, Δy_rob) in the same edge frame (see `projection.locations`), and records whether
+the navigate-reach-grasp-lift sequence succeeded; a put-down trial puts the mug held in the arm
+down at a target pose (Δx_obj, Δψ_obj), the other hand free or holding a mug. Trials that a pre-filter (capability map, robot
 radius against the table) ruled out are failures without a physics run, marked `prefiltered`.
 """
 
@@ -19,7 +20,8 @@ class Dataset:
 
     `objects` (T, 2): Δx_obj (m), Δψ_obj (rad); `bases` (T, 2): Δx_rob, Δy_rob (m);
     `success` (T,) bool; `reasons` (T,) failure reason strings ("" on success, e.g.
-    "unreachable", "collision", "blocked"); `prefiltered` (T,) bool.
+    "unreachable", "collision", "blocked"); `prefiltered` (T,) bool; `action` "pick-up" or
+    "put-down", `other_hand` "free" or "holding" (a mug, during a put-down).
     """
 
     arm: str
@@ -28,6 +30,8 @@ class Dataset:
     success: np.ndarray
     reasons: np.ndarray
     prefiltered: np.ndarray
+    action: str = "pick-up"
+    other_hand: str = "free"
 
     def __post_init__(self) -> None:
         n = len(self.success)
@@ -52,4 +56,9 @@ class Dataset:
     def subset(self, mask: np.ndarray) -> "Dataset":
         """The trials selected by a boolean mask or an index array."""
         return Dataset(self.arm, self.objects[mask], self.bases[mask], self.success[mask],
-                       self.reasons[mask], self.prefiltered[mask])
+                       self.reasons[mask], self.prefiltered[mask], self.action, self.other_hand)
+
+    @property
+    def kind(self) -> tuple[str, str, str]:
+        """(arm, action, other_hand): what model the trials are of."""
+        return (self.arm, self.action, self.other_hand)

@@ -21,7 +21,7 @@ from arplace.learning.landmarks import LandmarkParams, LandmarkSearch, place_lan
 from arplace.learning.svm import PoseClassifier, SVMParams, fit_classifier
 from arplace.online.conditions import LearnedConditions
 from arplace.online.learning_report import ArmReport, PoseReport
-from arplace.online.model import ArmModel, Model
+from arplace.online.model import ArmModel, Model, check_action
 from arplace.online.pdm import PointDistributionModel
 from arplace.online.regression import FEATURES, QuadraticRegression
 
@@ -60,8 +60,11 @@ class LearnParams:
 
 
 def dataset_hash(data: Dataset) -> str:
-    """SHA-256 over a dataset's arm and arrays, in trial order."""
+    """SHA-256 over a dataset's arm, action (put-downs only: a pick-up dataset hashes as
+    before actions existed) and arrays, in trial order."""
     h = hashlib.sha256(data.arm.encode())
+    if data.action != "pick-up":
+        h.update(f"\0{data.action}\0{data.other_hand}".encode())
     for arr in (data.objects, data.bases):
         h.update(np.ascontiguousarray(arr, dtype="<f8").tobytes())
     for arr in (data.success, data.prefiltered):
@@ -72,32 +75,39 @@ def dataset_hash(data: Dataset) -> str:
 
 def learn(*datasets: Dataset, params: LearnParams = LearnParams(), grasp: str = "side",
           command: str | None = None, conditions: LearnedConditions | None = None) -> Model:
-    """The model of the datasets' arms (one dataset per arm); its `report` says how it went.
+    """The model of the datasets (one per arm and action: pick-up datasets give `Model.arms`,
+    put-down datasets `Model.put_downs`); its `report` says how it went.
 
     `conditions` (robot, trial noise, table heights) are recorded in the model's metadata;
     None records the defaults (`arplace.online.conditions.LEGACY`)."""
     if not datasets:
         raise ValueError("learn needs at least one dataset")
-    arms = [d.arm for d in datasets]
-    if len(set(arms)) != len(arms):
-        raise ValueError(f"one dataset per arm, got arms {arms}")
+    kinds = [d.kind for d in datasets]
+    if len(set(kinds)) != len(kinds):
+        raise ValueError(f"one dataset per arm and action, got {kinds}")
+    for d in datasets:
+        check_action(d.action, d.other_hand)
     if params.empty not in ("error", "exclude"):
         raise ValueError(f"empty must be 'error' or 'exclude', got {params.empty!r}")
-    models = {d.arm: learn_arm(d, params, grasp) for d in datasets}
+    models = {d.arm: learn_arm(d, params, grasp) for d in datasets if d.action == "pick-up"}
+    put_downs = {(d.arm, d.other_hand): learn_arm(d, params, grasp)
+                 for d in datasets if d.action == "put-down"}
     meta = {"command": command, "grasp": grasp, "frame": FORMAT_FRAME,
             "conditions": (conditions or LearnedConditions()).to_dict()}
-    return Model(models, meta)
+    return Model(models, meta, put_downs=put_downs)
 
 
 def learn_arm(data: Dataset, params: LearnParams = LearnParams(), grasp: str = "side") -> ArmModel:
-    """The model of one arm from its trials."""
+    """The model of one arm and action from its trials."""
     start = time.perf_counter()
     _check(data)
+    check_action(data.action, data.other_hand)
     rect = _rect(data.bases)
     poses, boundaries, classifiers, excluded = [], [], [], []
     for pose in data.object_poses():
         trials = data.at_object_pose(pose)
-        what = f"{data.arm} arm, object pose Δx_obj {pose[0]:.3f} m, Δψ_obj {pose[1]:.3f} rad"
+        what = (f"{_name(data)}, {'object' if data.action == 'pick-up' else 'target'} pose "
+                f"Δx_obj {pose[0]:.3f} m, Δψ_obj {pose[1]:.3f} rad")
         try:
             if not trials.success.any():
                 raise EmptyRegionError(f"{what}: no successful trial")
@@ -117,7 +127,7 @@ def learn_arm(data: Dataset, params: LearnParams = LearnParams(), grasp: str = "
         boundaries.append(boundary)
         classifiers.append(clf)
     if len(poses) < len(FEATURES):
-        raise ValueError(f"{data.arm} arm: {len(poses)} object poses with a success region, the "
+        raise ValueError(f"{_name(data)}: {len(poses)} object poses with a success region, the "
                          f"second-order regression needs at least {len(FEATURES)}")
     poses = np.array(poses)
     search = place_landmarks([b.contour for b in boundaries], params.landmarks)
@@ -126,11 +136,19 @@ def learn_arm(data: Dataset, params: LearnParams = LearnParams(), grasp: str = "
     regression = QuadraticRegression.fit(poses, weights)
     model = ArmModel(data.arm, grasp, pdm, regression, poses, search.landmarks,
                      tuple(b.contour for b in boundaries), rect, None, params.to_dict(),
-                     dataset_hash(data), _grid(data), np.array(excluded, dtype=float).reshape(-1, 2))
+                     dataset_hash(data), _grid(data), np.array(excluded, dtype=float).reshape(-1, 2),
+                     data.action, data.other_hand)
     report = _report(data, model, classifiers, boundaries, search, params, excluded,
                      time.perf_counter() - start)
     object.__setattr__(model, "report", report)
     return model
+
+
+def _name(data: Dataset) -> str:
+    """How messages name the model of a dataset."""
+    if data.action == "pick-up":
+        return f"{data.arm} arm"
+    return f"{data.arm} arm's put-down (other hand {data.other_hand})"
 
 
 def _check(data: Dataset) -> None:

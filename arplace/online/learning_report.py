@@ -80,8 +80,8 @@ class ArmReport:
         data["excluded"] = [tuple(e) for e in data["excluded"]]
         return cls(**data)
 
-    def text(self) -> str:
-        """The report as lines of text."""
+    def text(self, title: str | None = None) -> str:
+        """The report as lines of text; `title` names the model (default "arm <arm>")."""
         pct = lambda v: "  n/a" if v is None or (isinstance(v, float) and math.isnan(v)) \
             else f"{100 * v:5.1f}"  # noqa: E731
         cum = 0.0
@@ -92,7 +92,7 @@ class ArmReport:
                          + (f", R² {self.r2[i]:.3f}" if i < len(self.r2) else ""))
         lm = self.landmarks
         lines = [
-            f"arm {self.arm}: {self.trials} trials, {self.successes} successes, "
+            f"{title or 'arm ' + self.arm}: {self.trials} trials, {self.successes} successes, "
             f"{self.executed} executed, {self.prefiltered} pre-filtered; {len(self.poses)} object "
             f"poses" + (f", {len(self.excluded)} excluded (empty region): "
                         + ", ".join(f"({dx:.3f}, {p:.3f})" for dx, p in self.excluded)
@@ -123,9 +123,17 @@ class ArmReport:
 
 @dataclass(frozen=True)
 class LearnReport:
-    """The reports of all arms of a model."""
+    """The reports of all arm models of a model: pick-ups by arm, put-downs by (arm, other hand)."""
 
     arms: dict[str, ArmReport]
+    put_downs: dict[tuple[str, str], ArmReport] = field(default_factory=dict)
 
     def __str__(self) -> str:
-        return "\n".join(r.text() for r in self.arms.values())
+        return "\n".join([r.text() for r in self.arms.values()]
+                         + [r.text(put_down_title(arm, other))
+                            for (arm, other), r in self.put_downs.items()])
+
+
+def put_down_title(arm: str, other_hand: str) -> str:
+    """How a report names a put-down model."""
+    return f"put-down, arm {arm}, other hand {other_hand}"

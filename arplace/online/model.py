@@ -13,6 +13,10 @@ uncertainty. A sample whose (Δx_obj, Δψ_obj) lies outside the learned range (
 a quadratic extrapolated beyond its data is not a boundary model. The probability shrinks towards
 zero with the share of such samples, whose number the place records (`ARPlace.outside`); samples
 within the tolerance are held at the range's edge.
+
+A model may also hold put-down arm models (`Model.put_downs`, keyed by arm and whether the other
+hand holds a mug): the same kind of boundary model, learned with the TARGET pose of a held mug
+in place of the object's pose; `arplace(..., action="put-down")` computes their places.
 """
 
 from __future__ import annotations
@@ -40,6 +44,12 @@ Rect = tuple[float, float, float, float]
 RANGE_TOLERANCE = 1e-9
 """How far (m or rad) an object pose may lie outside the learned range without a warning."""
 
+ACTIONS = ("pick-up", "put-down")
+"""The actions an arm model can be of."""
+
+OTHER_HAND = ("free", "holding")
+"""What the other hand does during a put-down: free, or holding a mug."""
+
 SAMPLE_TOLERANCE = (0.02, 0.05)
 """How far (m, rad) a sample's (Δx_obj, Δψ_obj) may lie outside the learned range and still be
 held at its edge; a sample beyond contributes probability 0."""
@@ -47,8 +57,10 @@ held at its edge; a sample beyond contributes probability 0."""
 
 @dataclass(frozen=True, eq=False)
 class ArmModel:
-    """The learned model of one arm and grasp, with the data it was learned from (for figures).
+    """The learned model of one arm and action, with the data it was learned from (for figures).
 
+    `action` is "pick-up" (the object's pose) or "put-down" (the target pose of the mug held in
+    this arm; `other_hand` "free" or "holding" a mug, always "free" for pick-ups).
     `object_poses` (n, 2) are the training poses, `landmarks` (n, m, 2) their boundaries'
     landmarks, `contours` their SVM boundaries, `rect` the acquisition rectangle of the bases,
     `grid` the acquisition grid's counts, `params` the learning parameters, `data_hash` the
@@ -68,8 +80,11 @@ class ArmModel:
     data_hash: str = ""
     grid: dict = field(default_factory=dict)
     empty_poses: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    action: str = "pick-up"
+    other_hand: str = "free"
 
     def __post_init__(self) -> None:
+        check_action(self.action, self.other_hand)
         d = self.pdm.d
         if self.regression.coefficients.shape != (d, 6):
             raise ValueError(f"regression has {self.regression.coefficients.shape[0]} outputs, "
@@ -125,10 +140,21 @@ class ArmModel:
         return Path(self.boundary(dx_obj, dpsi_obj)).contains_points(bases)
 
 
+def check_action(action: str, other_hand: str = "free") -> None:
+    """ValueError unless (action, other_hand) names a kind of arm model."""
+    if action not in ACTIONS:
+        raise ValueError(f"unknown action {action!r} (actions: {', '.join(ACTIONS)})")
+    if other_hand not in OTHER_HAND:
+        raise ValueError(f"unknown other_hand {other_hand!r} (one of: {', '.join(OTHER_HAND)})")
+    if action == "pick-up" and other_hand != "free":
+        raise ValueError("a pick-up model is learned with the other hand free (other_hand 'free')")
+
+
 @dataclass(frozen=True, eq=False)
 class Model:
     """A Generalized Success Model for one or more arms, and the ARPlaces it computes.
 
+    `arms` are the pick-up models by arm, `put_downs` the put-down models by (arm, other_hand).
     `metadata` holds what the model file records besides the arms: the command that made it,
     the frame, the learned conditions (`conditions`).
     """
@@ -136,12 +162,40 @@ class Model:
     arms: dict[str, ArmModel]
     metadata: dict = field(default_factory=dict)
     tolerances: dict[str, GraspTolerance] = field(default_factory=dict)
+    put_downs: dict[tuple[str, str], ArmModel] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for (arm, other), m in self.put_downs.items():
+            if m.action != "put-down" or m.arm != arm or m.other_hand != other:
+                raise ValueError(f"put_downs[{arm!r}, {other!r}] holds a {m.action} model of the "
+                                 f"{m.arm} arm (other hand {m.other_hand})")
 
     def arm(self, arm: str) -> ArmModel:
         """The model of one arm."""
         if not isinstance(arm, str) or arm not in self.arms:
             raise ValueError(f"unknown arm {arm!r} (arms: {', '.join(self.arms)})")
         return self.arms[arm]
+
+    def has_put_down(self, arm: str, other_hand: str = "free") -> bool:
+        """Whether the model holds a put-down model of `arm` with the other hand so."""
+        return (arm, other_hand) in self.put_downs
+
+    def put_down(self, arm: str, other_hand: str = "free") -> ArmModel:
+        """The put-down model of `arm` with the other hand `other_hand` ("free" or "holding")."""
+        check_action("put-down", other_hand)
+        if (arm, other_hand) in self.put_downs:
+            return self.put_downs[(arm, other_hand)]
+        if not self.put_downs:
+            raise ValueError("the model holds no put-down model (learn one with `rpl learn "
+                             "--actions put-down`)")
+        have = ", ".join(f"{a} arm with the other hand {o}" for a, o in self.put_downs)
+        raise ValueError(f"the model holds no put-down model of the {arm} arm with the other "
+                         f"hand {other_hand} (it holds: {have})")
+
+    def action_model(self, arm: str, action: str = "pick-up", other_hand: str = "free") -> ArmModel:
+        """The arm model of one arm and action (`arm` or `put_down`)."""
+        check_action(action, other_hand)
+        return self.arm(arm) if action == "pick-up" else self.put_down(arm, other_hand)
 
     @property
     def conditions(self) -> LearnedConditions:
@@ -151,8 +205,9 @@ class Model:
 
     @property
     def report(self) -> LearnReport:
-        """The learning report of every arm that has one."""
-        return LearnReport({a: m.report for a, m in self.arms.items() if m.report is not None})
+        """The learning report of every arm model that has one, the put-downs' too."""
+        return LearnReport({a: m.report for a, m in self.arms.items() if m.report is not None},
+                           {k: m.report for k, m in self.put_downs.items() if m.report is not None})
 
     def boundary(self, dx_obj: float, dpsi_obj: float, arm: str = "right") -> np.ndarray:
         """The boundary (m, 2) for an object pose, as `ArmModel.boundary`."""
@@ -162,8 +217,12 @@ class Model:
                 rob_cov: np.ndarray | None = None, samples: int = 100,
                 seed: int | np.random.Generator | None = None, cell: float = 0.025,
                 arm: str = "right", frame: tuple[float, float, float] | None = None,
-                perception: Perception | None = None, table_height: float = 0.75) -> ARPlace:
+                perception: Perception | None = None, table_height: float = 0.75,
+                action: str = "pick-up", other_hand: str = "free") -> ARPlace:
         """The ARPlace of an object belief N(obj_mean, obj_cov) over (Δx_obj, y, Δψ_obj).
+
+        For `action` "put-down" the belief is the target pose's (of the mug held in `arm`, the
+        other hand `other_hand`), and `perception` does not apply (nothing is looked at).
 
         y is the object's position along the edge; `rob_cov` (2x2, edge frame) is the robot's
         position uncertainty; None covariances are zero. `frame` is the world pose of the edge
@@ -173,7 +232,7 @@ class Model:
         high). Warns (ExtrapolationWarning) when the mean lies outside the learned range of
         (Δx_obj, Δψ_obj).
         """
-        model = self.arm(arm)
+        model = self.action_model(arm, action, other_hand)
         mean = validate.vector(obj_mean, 3, "obj_mean")
         cov = validate.covariance(obj_cov, 3, "obj_cov")
         rcov = validate.covariance(rob_cov, 2, "rob_cov")
@@ -183,6 +242,8 @@ class Model:
         self._check_range(model, mean[0], mean[2])
         pts = gaussian_samples(mean, cov, samples, np.random.default_rng(seed))
         place = place_from_objects(model, pts, None, rcov, cell, frame, tuple(mean))
+        if action == "put-down":
+            return place
         return self.at_grasp_time(place, arm, perception, (mean[0], mean[1]), table_height)
 
     def arplace_from_particles(self, particles: np.ndarray, weights: np.ndarray | None = None,
@@ -190,10 +251,12 @@ class Model:
                                arm: str = "right",
                                frame: tuple[float, float, float] | None = None,
                                perception: Perception | None = None,
-                               table_height: float = 0.75) -> ARPlace:
+                               table_height: float = 0.75, action: str = "pick-up",
+                               other_hand: str = "free") -> ARPlace:
         """The ARPlace of a particle belief (S, 3) over (Δx_obj, y, Δψ_obj), each particle one
-        Monte Carlo sample (section 4.4.3), optionally weighted (S,)."""
-        model = self.arm(arm)
+        Monte Carlo sample (section 4.4.3), optionally weighted (S,); `action` and `other_hand`
+        as for `arplace`."""
+        model = self.action_model(arm, action, other_hand)
         try:
             pts = np.asarray(particles, dtype=float)
         except (TypeError, ValueError):
@@ -213,6 +276,8 @@ class Model:
         mean = np.average(pts, axis=0, weights=w)
         self._check_range(model, mean[0], mean[2])
         place = place_from_objects(model, pts, w, rcov, cell, frame, tuple(mean))
+        if action == "put-down":
+            return place
         return self.at_grasp_time(place, arm, perception, (mean[0], mean[1]), table_height)
 
     def at_grasp_time(self, place: ARPlace, arm: str, perception: Perception | None,
@@ -235,8 +300,12 @@ class Model:
         dpsi = math.remainder(dpsi, 2 * math.pi)
         if not (xlo - RANGE_TOLERANCE <= dx <= xhi + RANGE_TOLERANCE
                 and plo - RANGE_TOLERANCE <= dpsi <= phi + RANGE_TOLERANCE):
-            warnings.warn(f"object pose (Δx_obj {dx:.3f} m, Δψ_obj {dpsi:.3f} rad) is outside the "
-                          f"{model.arm} arm's learned range (Δx_obj {xlo:.3f}..{xhi:.3f} m, "
+            what = "object pose" if model.action == "pick-up" else "put-down target"
+            whose = (f"the {model.arm} arm's learned range" if model.action == "pick-up" else
+                     f"the learned range of the {model.arm} arm's put-down (other hand "
+                     f"{model.other_hand})")
+            warnings.warn(f"{what} (Δx_obj {dx:.3f} m, Δψ_obj {dpsi:.3f} rad) is outside "
+                          f"{whose} (Δx_obj {xlo:.3f}..{xhi:.3f} m, "
                           f"Δψ_obj {plo:.3f}..{phi:.3f} rad): samples outside it count as "
                           f"failures", ExtrapolationWarning, stacklevel=3)
 

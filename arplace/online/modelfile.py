@@ -1,10 +1,12 @@
-"""The model file: one `.npz` archive holding every arm's arrays and a JSON metadata record.
+"""The model file: one `.npz` archive holding every arm model's arrays and a JSON metadata record.
 
-Arrays are stored under "<arm>/<name>"; the metadata (format name and version, the command that
-made the file, the frame, the conditions it was learned under (`arplace.online.conditions`:
-robot, trial noise, table heights; defaults for files that predate them), and per arm the
-grasp, acquisition grid, parameters, the data's SHA-256 and the learning report) is UTF-8 JSON
-in the array "metadata". Nothing is pickled.
+Pick-up arrays are stored under "<arm>/<name>", put-down arrays (version 2) under
+"put-down/<other hand>/<arm>/<name>" with their metadata in "put_downs" (a list of records like
+the arms', with "arm" and "other_hand"); version-1 files load with no put-downs. The metadata
+(format name and version, the command that made the file, the frame, the conditions it was
+learned under (`arplace.online.conditions`: robot, trial noise, table heights; defaults for
+files that predate them), and per arm model the grasp, acquisition grid, parameters, the data's
+SHA-256 and the learning report) is UTF-8 JSON in the array "metadata". Nothing is pickled.
 Files are written atomically (a temporary file in the same directory, then a rename).
 
 `shared_model(path)` is the one cache of loaded models: every user of a model file (the
@@ -38,8 +40,14 @@ from arplace.online.tolerance import GraspTolerance
 FORMAT = "rpl-planner arplace model"
 """The format name in every model file's metadata."""
 
-FORMAT_VERSION = 1
-"""The format version this code writes and reads."""
+FORMAT_VERSION = 2
+"""The format version this code writes (2: put-down models beside the pick-up ones)."""
+
+READ_VERSIONS = (1, 2)
+"""The format versions this code reads."""
+
+PUT_DOWN_PREFIX = "put-down"
+"""The first part of the array names of put-down models: "put-down/<other hand>/<arm>/<name>"."""
 
 DEFAULT_MODEL = "data/default-model.npz"
 """Where the shipped model lives inside the arplace package."""
@@ -54,32 +62,45 @@ ARRAYS = ("mean", "modes", "eigenvalues", "coefficients", "r2", "object_poses", 
 
 def save_model(model: Model, path: str | os.PathLike, command: str | None = None) -> None:
     """Write `model` to `path` atomically; `command` (the command line that made it) is recorded."""
-    arrays, arms = {}, {}
+    arrays, arms, put_downs = {}, {}, []
     for name, arm in model.arms.items():
-        if not re.fullmatch(r"[A-Za-z0-9_-]+", name):
-            raise ValueError(f"arm name {name!r} cannot be stored (letters, digits, _ and - only)")
-        lengths = [len(c) for c in arm.contours]
-        for key, value in (("mean", arm.pdm.mean), ("modes", arm.pdm.modes),
-                           ("eigenvalues", arm.pdm.eigenvalues),
-                           ("coefficients", arm.regression.coefficients), ("r2", arm.regression.r2),
-                           ("object_poses", arm.object_poses), ("landmarks", arm.landmarks),
-                           ("contour_points", np.concatenate(arm.contours)),
-                           ("contour_offsets", np.concatenate([[0], np.cumsum(lengths)]))):
-            arrays[f"{name}/{key}"] = np.asarray(value)
-        arrays[f"{name}/empty_poses"] = np.asarray(arm.empty_poses, dtype=float).reshape(-1, 2)
-        arms[name] = {"grasp": arm.grasp, "d": arm.pdm.d, "rect": list(arm.rect),
-                      "object_range": [list(r) for r in arm.object_range], "grid": arm.grid,
-                      "parameters": arm.params, "data_hash": arm.data_hash,
-                      "report": None if arm.report is None else arm.report.to_dict()}
+        arms[name] = _save_arm(arm, _stored_name(name), arrays)
+    for (name, other), arm in model.put_downs.items():
+        prefix = f"{PUT_DOWN_PREFIX}/{_stored_name(other, 'other hand')}/{_stored_name(name)}"
+        info = _save_arm(arm, prefix, arrays)
+        put_downs.append({"arm": name, "other_hand": other, **info})
     meta = {"format": FORMAT, "format_version": FORMAT_VERSION,
             "command": command if command is not None else model.metadata.get("command"),
             "frame": model.metadata.get("frame"), "conditions": model.conditions.to_dict(),
-            "package_version": _version(), "arms": arms}
+            "package_version": _version(), "arms": arms, "put_downs": put_downs}
     meta["tolerances"] = _save_tolerances(model, arrays)
     text = json.dumps(_plain(meta), ensure_ascii=False, allow_nan=False)
     arrays["metadata"] = np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
     with atomic_path(path) as tmp, open(tmp, "wb") as f:  # atomic_path fsyncs the file
         np.savez_compressed(f, **arrays)
+
+
+def _stored_name(name: str, what: str = "arm") -> str:
+    if not re.fullmatch(r"[A-Za-z0-9_-]+", name):
+        raise ValueError(f"{what} name {name!r} cannot be stored (letters, digits, _ and - only)")
+    return name
+
+
+def _save_arm(arm: ArmModel, prefix: str, arrays: dict) -> dict:
+    """Put one arm model's arrays under `prefix` into `arrays`; its metadata record."""
+    lengths = [len(c) for c in arm.contours]
+    for key, value in (("mean", arm.pdm.mean), ("modes", arm.pdm.modes),
+                       ("eigenvalues", arm.pdm.eigenvalues),
+                       ("coefficients", arm.regression.coefficients), ("r2", arm.regression.r2),
+                       ("object_poses", arm.object_poses), ("landmarks", arm.landmarks),
+                       ("contour_points", np.concatenate(arm.contours)),
+                       ("contour_offsets", np.concatenate([[0], np.cumsum(lengths)]))):
+        arrays[f"{prefix}/{key}"] = np.asarray(value)
+    arrays[f"{prefix}/empty_poses"] = np.asarray(arm.empty_poses, dtype=float).reshape(-1, 2)
+    return {"grasp": arm.grasp, "d": arm.pdm.d, "rect": list(arm.rect),
+            "object_range": [list(r) for r in arm.object_range], "grid": arm.grid,
+            "parameters": arm.params, "data_hash": arm.data_hash,
+            "report": None if arm.report is None else arm.report.to_dict()}
 
 
 def load_model(path: str | os.PathLike | None = None) -> Model:
@@ -125,13 +146,14 @@ def _load(path: Path) -> Model:
                 raise ModelFileError(f"{path}: not an ARPlace model file (no metadata)")
             meta = _metadata(path, npz["metadata"])
             arms = {name: _arm(path, name, info, npz) for name, info in meta["arms"].items()}
+            put_downs = _put_downs(path, meta.get("put_downs", []), npz)
             tolerances = _load_tolerances(path, meta.get("tolerances") or {}, npz)
     except ModelFileError:
         raise
     except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError) as e:
         why = "not an .npz archive of arrays" if "pickle" in str(e) else " ".join(str(e).split())
         raise ModelFileError(f"{path}: not a readable ARPlace model file ({why})") from None
-    if not arms:
+    if not arms and not put_downs:
         raise ModelFileError(f"{path}: the model file holds no arm")
     try:
         conditions = LearnedConditions.from_dict(meta.get("conditions"))
@@ -140,7 +162,7 @@ def _load(path: Path) -> Model:
     return Model(arms, {"command": meta.get("command"), "frame": meta.get("frame"),
                         "conditions": conditions.to_dict(), "format_version": meta["format_version"],
                         "package_version": meta.get("package_version"), "path": str(path)},
-                 tolerances)
+                 tolerances, put_downs)
 
 
 def _metadata(path: Path, raw: np.ndarray) -> dict:
@@ -151,25 +173,44 @@ def _metadata(path: Path, raw: np.ndarray) -> dict:
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise ModelFileError(f"{path}: not an ARPlace model file (format "
                              f"{meta.get('format') if isinstance(meta, dict) else None!r})")
-    if meta.get("format_version") != FORMAT_VERSION:
+    if meta.get("format_version") not in READ_VERSIONS:
         raise ModelFileError(f"{path}: model format version {meta.get('format_version')!r}; this "
-                             f"rpl-planner reads version {FORMAT_VERSION}")
+                             f"rpl-planner reads versions {', '.join(map(str, READ_VERSIONS))}")
     if not isinstance(meta.get("arms"), dict):
         raise ModelFileError(f"{path}: corrupt model file (no arms in the metadata)")
     return meta
 
 
-def _arm(path: Path, name: str, info: dict, npz: np.lib.npyio.NpzFile) -> ArmModel:
-    missing = [k for k in ARRAYS if f"{name}/{k}" not in npz.files]
+def _put_downs(path: Path, records: object,
+               npz: np.lib.npyio.NpzFile) -> dict[tuple[str, str], ArmModel]:
+    """The put-down models of the metadata's "put_downs" records (none in version-1 files)."""
+    if not isinstance(records, list) or not all(isinstance(r, dict) for r in records):
+        raise ModelFileError(f"{path}: corrupt model file (put_downs is not a list of records)")
+    out = {}
+    for info in records:
+        arm, other = info.get("arm"), info.get("other_hand")
+        if not isinstance(arm, str) or other not in ("free", "holding") or (arm, other) in out:
+            raise ModelFileError(f"{path}: corrupt model file (put-down record of arm {arm!r}, "
+                                 f"other hand {other!r})")
+        out[(arm, other)] = _arm(path, arm, info, npz, f"{PUT_DOWN_PREFIX}/{other}/{arm}",
+                                 ("put-down", other))
+    return out
+
+
+def _arm(path: Path, name: str, info: dict, npz: np.lib.npyio.NpzFile, prefix: str | None = None,
+         action: tuple[str, str] = ("pick-up", "free")) -> ArmModel:
+    prefix = prefix or name
+    what = f"{name} arm" if action[0] == "pick-up" else f"{name} arm's put-down ({action[1]})"
+    missing = [k for k in ARRAYS if f"{prefix}/{k}" not in npz.files]
     if missing:
-        raise ModelFileError(f"{path}: corrupt model file ({name} arm lacks {', '.join(missing)})")
-    a = {k: npz[f"{name}/{k}"] for k in ARRAYS}
+        raise ModelFileError(f"{path}: corrupt model file ({what} lacks {', '.join(missing)})")
+    a = {k: npz[f"{prefix}/{k}"] for k in ARRAYS}
     for key, values in a.items():
         if values.dtype.kind not in "fiu":
-            raise ModelFileError(f"{path}: corrupt model file ({name}/{key} holds {values.dtype}, "
+            raise ModelFileError(f"{path}: corrupt model file ({prefix}/{key} holds {values.dtype}, "
                                  "not numbers)")
         if not np.all(np.isfinite(values)) or (values.size and np.abs(values).max() > MAX_VALUE):
-            raise ModelFileError(f"{path}: corrupt model file ({name}/{key} holds values that are "
+            raise ModelFileError(f"{path}: corrupt model file ({prefix}/{key} holds values that are "
                                  f"not finite or beyond ±{MAX_VALUE:g})")
     try:
         d = int(info["d"])
@@ -190,9 +231,9 @@ def _arm(path: Path, name: str, info: dict, npz: np.lib.npyio.NpzFile) -> ArmMod
                         a["landmarks"], contours, tuple(info["rect"]),
                         None if report is None else ArmReport.from_dict(report),
                         info.get("parameters", {}), info.get("data_hash", ""), info.get("grid", {}),
-                        _empty_poses(npz, name))
+                        _empty_poses(npz, prefix), *action)
     except (KeyError, TypeError, ValueError, OverflowError) as e:
-        raise ModelFileError(f"{path}: corrupt model file ({name} arm: {e})") from None
+        raise ModelFileError(f"{path}: corrupt model file ({what}: {e})") from None
 
 
 TOLERANCE_ARRAY = "tolerance"
@@ -224,9 +265,9 @@ def _load_tolerances(path: Path, info: dict, npz: np.lib.npyio.NpzFile) -> dict[
     return out
 
 
-def _empty_poses(npz: np.lib.npyio.NpzFile, arm: str) -> np.ndarray:
-    """The arm's training poses without a success region (none in older files)."""
-    key = f"{arm}/empty_poses"
+def _empty_poses(npz: np.lib.npyio.NpzFile, prefix: str) -> np.ndarray:
+    """The arm model's training poses without a success region (none in older files)."""
+    key = f"{prefix}/empty_poses"
     if key not in npz.files:
         return np.zeros((0, 2))
     poses = np.asarray(npz[key], dtype=float)

@@ -34,6 +34,20 @@ def _model():
     return learn(data["right"], data["left"], params=FAST, command="pytest")
 
 
+@functools.cache
+def _put_down_model():
+    from arplace.acquisition.synthetic import synthetic_model
+
+    return synthetic_model(params=FAST)
+
+
+@pytest.fixture(scope="session")
+def put_down_model():
+    """A model of both arms with their put-downs (other hand free and holding), learned from
+    synthetic trials (`arplace.acquisition.synthetic.synthetic_model`; treat as read-only)."""
+    return _put_down_model()
+
+
 @pytest.fixture(scope="session")
 def datasets():
     """Synthetic trials of both arms on the issue's grid (4 x 4 poses x 11 x 17 bases)."""
