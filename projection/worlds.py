@@ -36,3 +36,19 @@ def single_mug(dx_obj: float = 0.15, dpsi_obj: float = 0.0,
     cup = ObjectSpec("cup-1", "table-1", dx_obj, 0.0, math.pi / 2 + dpsi_obj)
     return WorldSpec("single-mug", (table,), (cup,), RobotSpec(-1.5, 0.0, 0.0),
                      noise if noise is not None else NoiseSpec.noiseless())
+
+
+PUT_DOWN_SHELF = "shelf"
+"""The table of `put_down_trials` where the mugs wait that are not on table-1."""
+
+
+def put_down_trials(dx_obj: float = 0.15, dpsi_obj: float = 0.0,
+                    noise: NoiseSpec | None = None) -> WorldSpec:
+    """The world of put-down trials: `single_mug`'s table with cup-1 at (Δx_obj, Δψ_obj) (where
+    it is put down, for checking the target), and a shelf 2.5 m behind the robot's start where
+    cup-2 waits (it goes into the other hand when that hand holds a mug)."""
+    base = single_mug(dx_obj, dpsi_obj, noise)
+    shelf = TableSpec(PUT_DOWN_SHELF, -4.0, 0.0, 0.0, (0.6, 1.0), 0.75)
+    cup = ObjectSpec("cup-2", PUT_DOWN_SHELF, -4.0, 0.0, math.pi / 2)
+    return WorldSpec("put-down-trials", (*base.tables, shelf), (*base.objects, cup),
+                     base.robot, base.noise)

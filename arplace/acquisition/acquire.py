@@ -1,5 +1,9 @@
 """Data acquisition for ARPlace (the paper's section 3.1): labelled trials on a grid, per arm.
 
+The trials are of the conditions' action (`TrialConditions.action`): pick-ups as below, or
+put-downs of a held mug at target poses (Δx_obj, Δψ_obj), the other hand free or holding a mug
+(`projection.putdown_trials`); each action and other hand is its own configuration in the store.
+
 For each arm, N object poses (Δx_obj, Δψ_obj) times M base positions (Δx_rob, Δy_rob) in the
 table-edge frame of `projection.locations`. Object poses the world would reject are skipped.
 Each cell is pre-filtered (`arplace.acquisition.prefilter`: too close to the table, or
@@ -100,7 +104,8 @@ def _from_description(description: dict[str, object]) -> tuple[TrialGrid, TrialC
     g = description["grid"]
     c = description["conditions"]
     grid = TrialGrid(**{k: tuple(v) for k, v in g.items()})
-    return grid, TrialConditions(c["grasp"], c["solver_iterations"])
+    return grid, TrialConditions(c["grasp"], c["solver_iterations"], c.get("action", "pick-up"),
+                                 c.get("other_hand", "free"))
 
 
 # -- the report ----------------------------------------------------------------------------
@@ -163,6 +168,7 @@ class AcquisitionReport:
     cpu_workers: float
     cpu_processes: float | None
     status: str = "done"
+    action: str = "pick-up"
 
     def arm(self, name: str) -> ArmSummary:
         """The summary of one arm."""
@@ -175,7 +181,8 @@ class AcquisitionReport:
         """The report as text lines."""
         total_cells = sum(a.cells for a in self.arms)
         trials = sum(a.trials for a in self.arms)
-        out = [f"acquisition {self.config} in {self.db} (session {self.session}, {self.executor}): "
+        what = "" if self.action == "pick-up" else f" ({self.action})"
+        out = [f"acquisition{what} {self.config} in {self.db} (session {self.session}, {self.executor}): "
                f"{self.evaluated} cells evaluated now, {self.resumed} finished before"]
         out += [a.line() for a in self.arms]
         for s in self.skipped_poses:
@@ -298,7 +305,8 @@ def acquire(grid: TrialGrid = TrialGrid(), arms: str | Iterable[str] = ARMS, *,
         log.info("acquisition %s: %d cells, %d finished before, %d to evaluate on %s",
                  config, len(cells), len(cells) - len(todo), len(todo), choice.describe())
         session = store.start_session(config, arms, choice.describe())
-        bar = progress_bar(len(todo), "acquisition", "cell", progress)
+        label = "acquisition" if conditions.action == "pick-up" else conditions.action
+        bar = progress_bar(len(todo), label, "cell", progress)
 
         def record(result: CellResult) -> None:
             store.add(config, session, result)
@@ -331,7 +339,7 @@ def acquire(grid: TrialGrid = TrialGrid(), arms: str | Iterable[str] = ARMS, *,
         summaries = _summaries(store, config, arms, cells, grid, now)
     return AcquisitionReport(os.fspath(db), config, session, choice.describe(), summaries,
                              tuple(skipped), evaluated, len(cells) - len(todo), wall, cpu_workers,
-                             cpu_processes, status)
+                             cpu_processes, status, conditions.name)
 
 
 # -- checking the pre-filters --------------------------------------------------------------
@@ -453,4 +461,5 @@ def load_dataset(db: str | os.PathLike[str], arm: str, config: str | None = None
                    np.array([(r.dx_rob, r.dy_rob) for r in rows], dtype=float),
                    np.array([r.success for r in rows], dtype=bool),
                    np.array([r.reason for r in rows], dtype=str),
-                   np.array([r.prefiltered for r in rows], dtype=bool))
+                   np.array([r.prefiltered for r in rows], dtype=bool),
+                   conditions.action, conditions.other_hand)

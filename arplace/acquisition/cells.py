@@ -1,8 +1,10 @@
 """One cell of an acquisition (arm, object pose, base position) and its evaluation in a worker.
 
-A worker (a local process or a dask worker thread) builds its World once, on its first cell,
-and reuses it for every later cell: `projection.pickup_trials.run_trial` resets the world between
-trials, and every worker builds the same world, so a cell's outcome does not depend on the
+The conditions say which action the trials are of: pick-ups (`projection.pickup_trials`), or
+put-downs of a held mug at the cell's target pose, the other hand free or holding a mug
+(`projection.putdown_trials`). A worker (a local process or a dask worker thread) builds its
+World once, on its first cell, and reuses it for every later cell: the trials reset the world
+between trials, and every worker builds the same world, so a cell's outcome does not depend on the
 worker or on the order of the cells.
 """
 
@@ -13,14 +15,26 @@ import socket
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 from arplace.online.conditions import LearnedConditions
 from projection.geometry import Pose2D
 from projection.locations import Edge, base_pose_from_features, nearest_edge, object_pose_from_features
 from projection.specs import NoiseSpec, WorldSpec
 from projection.world import SOLVER_ITERATIONS, World
-from projection.worlds import single_mug
+from projection.worlds import put_down_trials, single_mug
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from projection.pickup_trials import TrialOutcome
+    from projection.putdown_trials import CarryState
+
+ACTIONS = ("pick-up", "put-down")
+"""The actions trials are run of."""
+
+OTHER_HAND = ("free", "holding")
+"""What the other hand does during a put-down trial."""
 
 
 ROBOT = "two-panda"
@@ -30,14 +44,41 @@ arms, named in the model files learned from them."""
 
 @dataclass(frozen=True)
 class TrialConditions:
-    """What decides a trial's outcome besides its cell: the world, the grasp, the solver."""
+    """What decides a trial's outcome besides its cell: the world, the grasp, the solver, the
+    action ("pick-up", or "put-down" with the other hand `other_hand`)."""
 
     grasp: str = "side"
     solver_iterations: int = SOLVER_ITERATIONS
+    action: str = "pick-up"
+    other_hand: str = "free"
+
+    def __post_init__(self) -> None:
+        if self.action not in ACTIONS:
+            raise ValueError(f"unknown action {self.action!r} (actions: {', '.join(ACTIONS)})")
+        if self.other_hand not in OTHER_HAND or (self.action == "pick-up" and self.other_hand != "free"):
+            raise ValueError(f"other_hand {self.other_hand!r}: free or holding, and free for pick-ups")
 
     def spec(self, dx_obj: float = 0.15, dpsi_obj: float = 0.0) -> WorldSpec:
-        """The trial world (one long table, its near edge on x = 0) with the mug at a pose."""
+        """The trial world (one long table, its near edge on x = 0) with the mug at a pose (of a
+        put-down: the target, and a shelf far behind with the other hand's mug)."""
+        if self.action == "put-down":
+            return put_down_trials(dx_obj, dpsi_obj)
         return single_mug(dx_obj, dpsi_obj)
+
+    def carry(self, arm: str) -> "CarryState":
+        """What a put-down trial of `arm` holds (`projection.putdown_trials.carry_state`)."""
+        from projection.putdown_trials import carry_state
+
+        return carry_state(self.spec(), arm, self.other_hand, self.solver_iterations)
+
+    def held(self, arm: str) -> "np.ndarray | None":
+        """The pose (4x4) in `arm`'s hand of the mug a put-down trial puts down; None for pick-ups."""
+        return None if self.action == "pick-up" else self.carry(arm).held[arm].tcp_to_object
+
+    @property
+    def name(self) -> str:
+        """How reports name the trials' action: "pick-up", "put-down, other hand free", ..."""
+        return self.action if self.action == "pick-up" else f"put-down, other hand {self.other_hand}"
 
     def edge(self) -> Edge:
         """The table edge all features refer to (its frame is the world frame here)."""
@@ -56,9 +97,12 @@ class TrialConditions:
         """Plain data for the configuration hash."""
         spec = self.spec()
         t = spec.tables[0]
-        return {"world": spec.name, "table": [t.x, t.y, t.yaw, list(t.size), t.height],
-                "object": {"type": spec.objects[0].type, "mass": spec.objects[0].mass},
-                "grasp": self.grasp, "solver_iterations": self.solver_iterations}
+        out = {"world": spec.name, "table": [t.x, t.y, t.yaw, list(t.size), t.height],
+               "object": {"type": spec.objects[0].type, "mass": spec.objects[0].mass},
+               "grasp": self.grasp, "solver_iterations": self.solver_iterations}
+        if self.action != "pick-up":  # a pick-up's description is as before actions existed
+            out.update(action=self.action, other_hand=self.other_hand)
+        return out
 
 
 @dataclass(frozen=True)
@@ -135,26 +179,41 @@ def evaluate_cell(cell: Cell, conditions: TrialConditions, force_trial: bool = F
     With `force_trial` the trial runs anyway and `details["prefilter"]` holds the verdict.
     """
     from arplace.acquisition.prefilter import prefilter_reason
-    from projection.pickup_trials import run_trial
 
     start, cpu0 = time.perf_counter(), time.thread_time()
     spec = conditions.spec()
     object_pose, base_pose = cell.poses(conditions)
-    verdict = prefilter_reason(spec, cell.arm, object_pose, base_pose)
+    verdict = prefilter_reason(spec, cell.arm, object_pose, base_pose, conditions.held(cell.arm))
     details: dict[str, object] = {}
     if verdict and not force_trial:
         return CellResult(cell, False, verdict, True, 0.0, time.perf_counter() - start,
                           time.thread_time() - cpu0, _worker_name(), details)
     world, build = worker_world(conditions)
-    outcome = run_trial(world, base_pose, object_pose, cell.arm, conditions.grasp)
+    outcome = run_cell_trial(world, conditions, cell.arm, object_pose, base_pose)
     details = {"collisions": [list(c) for c in outcome.collisions],
                "object_height": round(outcome.object_height, 4)}
+    if conditions.action == "put-down":
+        details["placed"] = [round(v, 4) for v in outcome.object_pose]
     if build:
         details["world_build"] = round(build, 4)
     if force_trial:
         details["prefilter"] = verdict
     return CellResult(cell, outcome.success, outcome.reason, False, outcome.duration,
                       time.perf_counter() - start, time.thread_time() - cpu0, _worker_name(), details)
+
+
+def run_cell_trial(world: World, conditions: TrialConditions, arm: str, object_pose: Pose2D,
+                   base_pose: Pose2D) -> "TrialOutcome":
+    """The physics trial of the conditions' action: a pick-up of the object at `object_pose`,
+    or a put-down of the held mug at the target `object_pose`."""
+    if conditions.action == "pick-up":
+        from projection.pickup_trials import run_trial
+
+        return run_trial(world, base_pose, object_pose, arm, conditions.grasp)
+    from projection.putdown_trials import run_put_down_trial
+
+    return run_put_down_trial(world, base_pose, object_pose, arm, conditions.other_hand,
+                              carry=conditions.carry(arm))
 
 
 def evaluate_cells(cells: Sequence[Cell], conditions: TrialConditions,

@@ -4,6 +4,8 @@ A base position is labelled a failure without running its trial when the round b
 closer to a table than the robot's radius ("too-close"), or when the capability map says that
 no configuration of the arm puts the hand at the grasp pose ("unreachable"): inverse kinematics
 of the grasp frames of `projection.arm.grasping`, without collisions, joint paths or physics.
+For a put-down the hand's pose is the one that releases the held mug (as the trial holds it,
+`projection.putdown_trials.carry_state`) at the target, turned by any of `put_down`'s yaws.
 
 The capability check must never rule out a base from which the trial succeeds, so it is more
 generous than the trial's own planner: it starts from the planner's IK starts plus more random
@@ -18,7 +20,7 @@ import functools
 import numpy as np
 
 from projection.arm import kinematics as kin
-from projection.geometry import Pose2D, invert
+from projection.geometry import Pose2D, invert, planar_transform
 from projection.specs import ROBOT_RADIUS, WorldSpec
 
 CAPABILITY_IK = kin.IKSettings(iterations=60, enough=1, pos_tol=0.01, rot_tol=0.1)
@@ -78,10 +80,41 @@ def reachable(spec: WorldSpec, arm: str, object_pose: Pose2D, base_pose: Pose2D,
     return False
 
 
-def prefilter_reason(spec: WorldSpec, arm: str, object_pose: Pose2D, base_pose: Pose2D) -> str:
-    """Why a trial is a known failure without physics ("too-close", "unreachable"), or ""."""
+def place_reachable(spec: WorldSpec, arm: str, target: Pose2D, base_pose: Pose2D,
+                    tcp_to_object: np.ndarray) -> bool:
+    """The capability map of a put-down: whether some arm configuration holds the mug (at
+    `tcp_to_object` in the hand, 4x4) at the release pose over `target` (x, y, yaw), turned by
+    any of `put_down`'s place yaws."""
+    from projection import scene
+    from projection.arm import grasping
+    from projection.arm.manipulation import PLACE_CLEARANCE, PLACE_YAWS
+
+    to_object = invert(tcp_to_object)
+    height = spec.tables[0].height  # the trials' table
+    to_arm = invert(scene.mount_transform(base_pose, arm))
+    idle = np.array(scene.IDLE_POSES[arm])
+    model = kin.panda()
+    for turn in PLACE_YAWS:
+        placed = (target[0], target[1], target[2] + turn)
+        key = to_arm @ planar_transform(placed, height + PLACE_CLEARANCE) @ to_object
+        if not kin.within_reach(key):
+            continue
+        starts = np.vstack([grasping.ik_starts(key, idle), _extra_starts()])
+        if len(kin.solve_ik(model, key, starts, CAPABILITY_IK)):
+            return True
+    return False
+
+
+def prefilter_reason(spec: WorldSpec, arm: str, object_pose: Pose2D, base_pose: Pose2D,
+                     held: np.ndarray | None = None) -> str:
+    """Why a trial is a known failure without physics ("too-close", "unreachable"), or "".
+
+    Without `held` the trial picks up the object at `object_pose`; with it (the held mug's
+    pose in the hand, 4x4) it puts the mug down at the target `object_pose`."""
     if too_close(spec, base_pose):
         return TOO_CLOSE
+    if held is not None:
+        return "" if place_reachable(spec, arm, object_pose, base_pose, held) else UNREACHABLE
     if not reachable(spec, arm, object_pose, base_pose):
         return UNREACHABLE
     return ""
