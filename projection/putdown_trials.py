@@ -9,7 +9,8 @@ back to its initial state between trials as in `projection.pickup_trials` (resto
 clearing Bullet's cached contacts, `World.reset`).
 
 A trial succeeds when `put_down` does: the mug stands upright on the table within
-`PLACE_TOLERANCE` of the target, without a collision.
+`PLACE_TOLERANCE` of the target, without a collision. A stand where the base or a held mug
+overlaps a table fails ("collision") without a put-down, as a pick-up trial's does.
 """
 
 from __future__ import annotations
@@ -139,9 +140,14 @@ def run_put_down_trial(world: World, base_pose: Pose2D, target: Pose2D, arm: str
         if not motion.fingers_touch(world, hand, held.name):
             raise RuntimeError(f"the {hand} hand lost {held.name} while its grip settled")
     world.clock.reset()  # the grip settling is not part of the trial
-    outcome = put_down(world, PICKED, arm, target)
+    standing = not motion.CollisionLog(world).add(motion.kinematic_collisions(world))
+    # A robot cannot stand where its base or what it carries overlaps a table (a plan's drive
+    # would not end there): that is a failed trial, as for a pick-up.
+    success, reason = False, "collision"
+    if standing:
+        outcome = put_down(world, PICKED, arm, target)
+        success, reason = outcome.success, outcome.reason
     hits = tuple(sorted({(r.data["link"], r.data["b"]) for r in world.log if r.kind == "collision"}))
-    pose = world.object_pose(PICKED)
-    return TrialOutcome(outcome.success, outcome.reason, round(world.clock.now(), 6), hits,
-                        world.object_height_above_table(PICKED), pose)
+    return TrialOutcome(success, reason, round(world.clock.now(), 6), hits,
+                        world.object_height_above_table(PICKED), world.object_pose(PICKED))
 

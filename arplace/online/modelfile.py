@@ -73,6 +73,8 @@ def save_model(model: Model, path: str | os.PathLike, command: str | None = None
             "command": command if command is not None else model.metadata.get("command"),
             "frame": model.metadata.get("frame"), "conditions": model.conditions.to_dict(),
             "package_version": _version(), "arms": arms, "put_downs": put_downs}
+    if model.metadata.get("base"):
+        meta["base"] = model.metadata["base"]  # the command of the file some models came from
     meta["tolerances"] = _save_tolerances(model, arrays)
     text = json.dumps(_plain(meta), ensure_ascii=False, allow_nan=False)
     arrays["metadata"] = np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
@@ -161,7 +163,8 @@ def _load(path: Path) -> Model:
         raise ModelFileError(f"{path}: corrupt model file (conditions: {e})") from None
     return Model(arms, {"command": meta.get("command"), "frame": meta.get("frame"),
                         "conditions": conditions.to_dict(), "format_version": meta["format_version"],
-                        "package_version": meta.get("package_version"), "path": str(path)},
+                        "package_version": meta.get("package_version"), "path": str(path),
+                        **({"base": meta["base"]} if meta.get("base") else {})},
                  tolerances, put_downs)
 
 

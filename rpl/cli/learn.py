@@ -1,5 +1,13 @@
-"""Learn the ARPlace model: acquire labelled grasp trials in the projection, learn the
-Generalized Success Model from them, save it, and print the learning report.
+"""Learn the ARPlace model: acquire labelled grasp and put-down trials in the projection, learn
+the Generalized Success Model from them, save it, and print the learning report.
+
+`--actions` says which models a run learns: pick-ups (`--poses`, `--grid`, `--dx-obj`,
+`--dpsi-obj`: object poses and bases) and put-downs (`--pd-poses`, `--pd-grid`, `--pd-dx-obj`,
+`--pd-dpsi-obj`: target poses and bases), the latter for each arm with the other hand free and
+holding a mug (`--other-hand`). One run with the defaults makes the whole model file; with
+`--base-model M.npz` the models the run does not learn are taken from that file (its pick-up
+models and their grasp tolerances, say, beside newly learned put-downs), each with its own data
+hash and report.
 
 Trials go to an SQLite file as they finish (`--db`): a second run resumes and runs only what is
 missing, so an interrupted acquisition loses nothing that had finished. Trials run on local
@@ -17,9 +25,15 @@ import json
 import os
 import shlex
 import sys
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from rpl.cli import EXIT_FAILED, EXIT_OK, RunFailed, say
 from rpl.cli.arguments import MAX_WORKERS, check_outputs, integer, output_file
+
+if TYPE_CHECKING:
+    from arplace.acquisition.acquire import AcquisitionReport
+    from arplace.acquisition.cells import TrialConditions
 
 DEFAULT_DB = "acquisition.sqlite"
 DEFAULT_MODEL = "arplace-model.npz"
@@ -37,6 +51,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="range of the objects' distance from the edge, m (default 0.1:0.6)")
     parser.add_argument("--dpsi-obj", type=span, default=(-1.5, 1.5), metavar="FROM:TO",
                         help="range of the handle directions, rad (default -1.5:1.5)")
+    parser.add_argument("--actions", type=actions, default=ACTIONS, metavar="A,B",
+                        help="which models to learn: pick-up, put-down or both, comma-separated "
+                             "(default pick-up,put-down)")
+    parser.add_argument("--other-hand", choices=("free", "holding", "both"), default="both",
+                        help="put-down models with the other hand free, holding a mug, or both (default)")
+    parser.add_argument("--pd-poses", type=size(MAX_POSES, "target poses"), default=PD_POSES, metavar="NxM",
+                        help=f"put-down target poses: Δx_obj x Δψ_obj values, each 1 to {MAX_POSES} "
+                             f"(default {PD_POSES})")
+    parser.add_argument("--pd-grid", type=size(MAX_GRID, "put-down base grid"), default=PD_GRID,
+                        metavar="NxM", help=f"put-down base positions: Δx_rob x Δy_rob values, each 1 "
+                                            f"to {MAX_GRID} (default {PD_GRID})")
+    parser.add_argument("--pd-dx-obj", type=span, default=(0.10, 0.60), metavar="FROM:TO",
+                        help="range of the targets' distance from the edge, m (default 0.1:0.6)")
+    parser.add_argument("--pd-dpsi-obj", type=span, default=(-2.7, 2.7), metavar="FROM:TO",
+                        help="range of the targets' handle directions, rad (default -2.7:2.7)")
+    parser.add_argument("--base-model", metavar="M.npz",
+                        help="take the models this run does not learn from this model file")
     parser.add_argument("--workers", type=integer(1, MAX_WORKERS), metavar="N",
                         help=f"local worker processes, 1 to {MAX_WORKERS} (default: the number of CPUs)")
     parser.add_argument("--scheduler", metavar="ADDR",
@@ -62,6 +93,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 MAX_POSES = 10
 """Object poses along each axis of `--poses` (with MAX_GRID: 320,000 trials for both arms)."""
 
+ACTIONS = ("pick-up", "put-down")
+"""The actions `--actions` names."""
+
+PD_POSES = "4x7"
+"""The default put-down target poses (Δx_obj x Δψ_obj)."""
+
+PD_GRID = "11x17"
+"""The default put-down base grid (Δx_rob x Δy_rob)."""
+
 MAX_GRID = 40
 """Base positions along each axis of `--grid`."""
 
@@ -85,6 +125,16 @@ def size(most: int, what: str):
     return parse
 
 
+def actions(text: str) -> tuple[str, ...]:
+    """An option type: actions, comma-separated, each pick-up or put-down."""
+    names = tuple(dict.fromkeys(a.strip() for a in text.split(",")))
+    bad = [a for a in names if a not in ACTIONS]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(f"unknown action {(bad or [text])[0]!r} in {text!r} "
+                                         f"(actions: {', '.join(ACTIONS)})")
+    return names
+
+
 def span(text: str) -> tuple[float, float]:
     """An option type: `FROM:TO`, two finite numbers."""
     import math
@@ -100,48 +150,146 @@ def span(text: str) -> tuple[float, float]:
 
 def run(args: argparse.Namespace) -> int:
     """Acquire, learn, save, report."""
-    from arplace.acquisition.acquire import AcquisitionError, acquire, load_dataset
-    from arplace.acquisition.cells import TrialConditions
-    from arplace.acquisition.grid import TrialGrid, parse_size
+    import time
+
     from arplace.learning.learn import LearnParams, learn
     from arplace.learning.tolerance import report_lines
     from arplace.online.modelfile import save_model
 
-    plots = plot_files(args.plots, args.arm) if args.plots else {}
-    check_outputs([args.db], {"-o": args.out, **plots}, {"-o": ".npz"})
-    grid = TrialGrid(parse_size(args.poses, "object poses"), parse_size(args.grid, "base grid"),
-                     dx_obj=args.dx_obj, dpsi_obj=args.dpsi_obj)
-    try:
-        report = acquire(grid, args.arm, db=args.db, workers=args.workers, scheduler=args.scheduler)
-    except AcquisitionError as e:
-        raise RunFailed(str(e)) from None
-    if report.status != "done":
-        raise RunFailed(f"acquisition {report.status}")
-    datasets = [load_dataset(args.db, a.arm, config=report.config) for a in report.arms]
+    start = time.perf_counter()
+    plots = plot_files(args.plots, args.arm, kinds(args)) if args.plots else {}
+    check_outputs([args.db, args.base_model], {"-o": args.out, **plots}, {"-o": ".npz"})
+    base = base_model(args)
+    acquisitions = [_acquire(args, conditions) for conditions in trial_conditions(args)]
+    datasets = [d for _, data in acquisitions for d in data]
     from rpl.evaluation.results import without_folders
 
     command = without_folders("rpl learn " + shlex.join(sys.argv[2:] if sys.argv[1:2] == ["learn"] else []))
     try:
         model = learn(*datasets, params=LearnParams(empty=args.empty), command=command.strip(),
-                      conditions=TrialConditions().learned())
+                      conditions=acquisitions[0][0].conditions.learned())
     except ValueError as e:  # an object pose with no success region, ...
         raise RunFailed(f"learning failed: {e}") from None
-    if args.tolerance_configs:
+    if args.tolerance_configs and model.arms:
         model = with_tolerances(model, args)
+    learned = model
+    if base is not None:
+        model = combined(model, base, base.metadata.get("command") or os.path.basename(args.base_model))
     save_model(model, args.out)
-    plots = draw(model, datasets, args.plots) if args.plots else []
+    plots = draw(learned, datasets, args.plots) if args.plots else []
+    wall = time.perf_counter() - start
     if args.json:
-        say(json.dumps({"ok": True, "acquisition": report.as_dict(), "report": {a: r.to_dict() for a, r in model.report.arms.items()},
-                        "model": args.out, "plots": plots}, indent=2, default=str))
+        reports = learned.report
+        say(json.dumps({"ok": True, "acquisition": acquisitions[0][0].report.as_dict(),
+                        "acquisitions": [a.report.as_dict() for a, _ in acquisitions],
+                        "report": {a: r.to_dict() for a, r in reports.arms.items()},
+                        "put_down_reports": {f"{a}/{o}": r.to_dict() for (a, o), r in reports.put_downs.items()},
+                        "kept": kept(learned, model), "model": args.out, "plots": plots,
+                        "wall": wall}, indent=2, default=str))
     else:
-        say("\n".join(report.lines()))
-        say(str(model.report))
-        for t in model.tolerances.values():
+        for a, _ in acquisitions:
+            say("\n".join(a.report.lines()))
+        say(str(learned.report))
+        for t in learned.tolerances.values():
             say("\n".join(report_lines(t)))
-        say(f"model: {args.out}")
+        if base is not None:
+            say(f"kept from {args.base_model}: {', '.join(kept(learned, model)) or 'nothing'}")
+        say(f"model: {args.out} (wall {wall:.1f} s)")
         for p in plots:
             say(f"plot: {p}")
-    return EXIT_OK if model.arms else EXIT_FAILED
+    return EXIT_OK if model.arms or model.put_downs else EXIT_FAILED
+
+
+@dataclass(frozen=True)
+class Acquired:
+    """One acquisition of a run: its trial conditions and report."""
+
+    conditions: "TrialConditions"
+    report: "AcquisitionReport"
+
+
+def trial_conditions(args: argparse.Namespace) -> list["TrialConditions"]:
+    """The trial conditions of the acquisitions `--actions` and `--other-hand` ask for."""
+    from arplace.acquisition.cells import TrialConditions
+
+    out = [TrialConditions()] if "pick-up" in args.actions else []
+    if "put-down" in args.actions:
+        others = ("free", "holding") if args.other_hand == "both" else (args.other_hand,)
+        out += [TrialConditions(action="put-down", other_hand=o) for o in others]
+    return out
+
+
+def kinds(args: argparse.Namespace) -> list[str]:
+    """The picture names' action parts of the models a run learns ("", "put-down-free", ...)."""
+    return [_kind(c.action, c.other_hand) for c in trial_conditions(args)]
+
+
+def _kind(action: str, other_hand: str) -> str:
+    return "" if action == "pick-up" else f"put-down-{other_hand}-"
+
+
+def _acquire(args: argparse.Namespace, conditions: "TrialConditions") -> tuple[Acquired, list]:
+    """Run (or resume) one acquisition of the run; (what it was, its datasets)."""
+    from arplace.acquisition.acquire import AcquisitionError, acquire, load_dataset
+    from arplace.acquisition.grid import TrialGrid, parse_size
+
+    if conditions.action == "pick-up":
+        grid = TrialGrid(parse_size(args.poses, "object poses"), parse_size(args.grid, "base grid"),
+                         dx_obj=args.dx_obj, dpsi_obj=args.dpsi_obj)
+    else:
+        grid = TrialGrid(parse_size(args.pd_poses, "target poses"),
+                         parse_size(args.pd_grid, "put-down base grid"),
+                         dx_obj=args.pd_dx_obj, dpsi_obj=args.pd_dpsi_obj)
+    try:
+        report = acquire(grid, args.arm, db=args.db, workers=args.workers, scheduler=args.scheduler,
+                         conditions=conditions)
+    except AcquisitionError as e:
+        raise RunFailed(str(e)) from None
+    if report.status != "done":
+        raise RunFailed(f"acquisition {report.status}")
+    data = [load_dataset(args.db, a.arm, config=report.config) for a in report.arms]
+    return Acquired(conditions, report), data
+
+
+def base_model(args: argparse.Namespace):
+    """The `--base-model` file's model (None without one), checked before any trial: it must be
+    learned in the conditions this run's trials are run in."""
+    if not args.base_model:
+        return None
+    from arplace.acquisition.cells import TrialConditions
+    from arplace.online.modelfile import load_model
+    from rpl.sexp import InputError
+
+    try:
+        base = load_model(args.base_model)
+    except ValueError as e:
+        raise InputError(f"--base-model: {e}") from None
+    have, want = base.conditions, TrialConditions().learned()
+    if (have.robot, have.noise.get("profile"), have.table_heights) != \
+            (want.robot, want.noise.get("profile"), want.table_heights):
+        raise InputError(f"--base-model {args.base_model}: learned with robot {have.robot}, "
+                         f"{have.noise.get('profile')} trials, tables {list(have.table_heights)} m, "
+                         f"not as this run's trials ({want.robot}, {want.noise.get('profile')}, "
+                         f"{list(want.table_heights)} m)")
+    return base
+
+
+def combined(learned, base, source: str):
+    """The learned model with the arm models, put-downs and grasp tolerances of `base` that it
+    does not have itself; the metadata's "base" names where they came from (`source`)."""
+    from arplace.online.model import Model
+
+    meta = dict(learned.metadata)
+    meta["base"] = source
+    return Model({**base.arms, **learned.arms}, meta,
+                 {a: t for a, t in base.tolerances.items() if a not in learned.arms} | learned.tolerances,
+                 {**base.put_downs, **learned.put_downs})
+
+
+def kept(learned, model) -> list[str]:
+    """The models of `model` that were not learned in this run, by name."""
+    out = [f"pick-up {a}" for a in model.arms if a not in learned.arms]
+    return out + [f"put-down {a} (other hand {o})" for a, o in model.put_downs if (a, o) not in learned.put_downs]
 
 
 def with_tolerances(model, args: argparse.Namespace):
@@ -153,19 +301,20 @@ def with_tolerances(model, args: argparse.Namespace):
 
     executor = ExecutorChoice(args.workers, args.scheduler)
     tolerances = {}
-    for arm in model.arms:
+    for arm in model.arms:  # pick-ups only: a put-down looks at nothing before it
         data = acquire_tolerance(model, arm, args.tolerance_configs, args.tolerance_errors,
                                  executor=executor)
         try:
             tolerances[arm] = learn_tolerance(arm, data.errors, data.success, data.max_std)
         except ValueError as e:
             raise RunFailed(f"learning the grasp tolerance failed: {e}") from None
-    return Model(model.arms, model.metadata, tolerances)
+    return Model(model.arms, model.metadata, tolerances, model.put_downs)
 
 
-def plot_files(folder: str, arm: str) -> dict[str, str]:
-    """The pictures `--plots` draws for `arm` (left, right or both), as outputs to check
-    before any trial runs: the folder must be one, or creatable, and its files writable."""
+def plot_files(folder: str, arm: str, kinds: list[str] | tuple[str, ...] = ("",)) -> dict[str, str]:
+    """The pictures `--plots` draws for `arm` (left, right or both) and each model kind (""
+    for the pick-up, "put-down-free-", ...), as outputs to check before any trial runs: the
+    folder must be one, or creatable, and its files writable."""
     from rpl.sexp import InputError
 
     if os.path.exists(folder) and not os.path.isdir(folder):
@@ -178,12 +327,13 @@ def plot_files(folder: str, arm: str) -> dict[str, str]:
             raise InputError(f"--plots {folder}: cannot make it in {parent}: permission denied")
         return {}
     arms = ("left", "right") if arm == "both" else (arm,)
-    return {f"--plots {name}-{a}.png": os.path.join(folder, f"{name}-{a}.png")
-            for a in arms for name in ("data-map", "modes", "arplace")}
+    return {f"--plots {name}-{k}{a}.png": os.path.join(folder, f"{name}-{k}{a}.png")
+            for k in kinds for a in arms for name in ("data-map", "modes", "arplace")}
 
 
 def draw(model, datasets, folder: str) -> list[str]:
-    """The learning pictures of each arm in `folder`: data map, deformation modes, an ARPlace."""
+    """The learning pictures of each arm model in `folder`: data map, deformation modes, an
+    ARPlace (of the object, or of the put-down's target, at 0.2 m, handle turned ±1.5 rad)."""
     import numpy as np
 
     from arplace import plots
@@ -191,17 +341,20 @@ def draw(model, datasets, folder: str) -> list[str]:
     os.makedirs(folder, exist_ok=True)
     paths = []
     for data in datasets:
-        arm = model.arm(data.arm)
+        arm = model.action_model(data.arm, data.action, data.other_hand)
+        kind = _kind(data.action, data.other_hand)
         for name, draw_one in (("data-map", lambda p: plots.plot_data_map(arm, data, p)),
                                ("modes", lambda p: plots.plot_modes(arm, p))):
-            path = os.path.join(folder, f"{name}-{data.arm}.png")
+            path = os.path.join(folder, f"{name}-{kind}{data.arm}.png")
             draw_one(path)
             paths.append(path)
         place = model.arplace((0.2, 0.0, 1.5 if data.arm == "right" else -1.5),
                               np.diag([0.03 ** 2, 0.03 ** 2, 0.3 ** 2]), np.diag([0.05 ** 2] * 2),
-                              seed=0, arm=data.arm)
-        path = os.path.join(folder, f"arplace-{data.arm}.png")
-        plots.plot_arplace(place, path, title=f"ARPlace, {data.arm} arm: object at 0.2 m, "
+                              seed=0, arm=data.arm, action=data.action, other_hand=data.other_hand)
+        path = os.path.join(folder, f"arplace-{kind}{data.arm}.png")
+        what = ("object" if data.action == "pick-up" else
+                f"put-down (other hand {data.other_hand}), target")
+        plots.plot_arplace(place, path, title=f"ARPlace, {data.arm} arm: {what} at 0.2 m, "
                                               f"{place.objects[0][2]:+.1f} rad")
         paths.append(path)
     return paths

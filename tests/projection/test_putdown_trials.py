@@ -55,6 +55,12 @@ def test_a_target_out_of_reach_fails_and_keeps_the_mug(world):
     assert world.held["right"].name == PICKED
 
 
+def test_a_base_inside_the_table_is_a_collision(world):
+    out = _trial(world, 0.3, 0.0, -0.25, 0.3)
+    assert not out.success and out.reason == "collision" and ("base", "table-1") in out.collisions
+    assert out.duration == 0.0
+
+
 def test_trials_are_deterministic_and_independent_of_the_previous_one(world):
     cases = [(0.3, 0.5, -0.5, 0.3, "right", "holding"), (0.15, 0.0, -0.45, 0.45, "right", "free"),
              (0.6, 1.5, -1.1, 0.0, "right", "free")]

@@ -32,9 +32,10 @@ def synthetic_cells(cells, conditions, force_trial=False):
     from projection.specs import ROBOT_RADIUS
 
     out = []
+    kind = {"action": conditions.action, "other_hand": conditions.other_hand}
     for cell in cells:
-        success = bool(in_region(cell.arm, *cell.obj, cell.base)[0])
-        filtered = not success and (not in_region(cell.arm, *cell.obj, cell.base, grow=0.15)[0]
+        success = bool(in_region(cell.arm, *cell.obj, cell.base, **kind)[0])
+        filtered = not success and (not in_region(cell.arm, *cell.obj, cell.base, grow=0.15, **kind)[0]
                                     or cell.base[0] > -ROBOT_RADIUS)
         reason = "" if success else "unreachable" if filtered else "collision"
         out.append(CellResult(cell, success, reason, filtered, 0.0, 0.0, 0.0, "synthetic"))
@@ -68,7 +69,7 @@ def synthetic_trials(monkeypatch):
 
 def test_learn_acquires_learns_saves_and_resumes(tmp_path, capsys, synthetic_trials):
     args = ["learn", "--arm", "right", "--poses", "2x3", "--dx-obj", "0.15:0.25", "--dpsi-obj=-0.6:0.6",
-            "--grid", "6x9", "--workers", "2", "--tolerance-configs", "0",
+            "--grid", "6x9", "--workers", "2", "--tolerance-configs", "0", "--actions", "pick-up",
             "--db", str(tmp_path / "t.sqlite"), "-o", str(tmp_path / "m.npz")]
     assert main(args) == 0
     out = capsys.readouterr().out
@@ -83,7 +84,48 @@ def test_learn_acquires_learns_saves_and_resumes(tmp_path, capsys, synthetic_tri
     assert report["ok"] and report["acquisition"]["evaluated"] == 0 and report["acquisition"]["resumed"] == 324
 
 
+PUT_DOWN_GRID = ["--arm", "right", "--pd-poses", "2x3", "--pd-dx-obj", "0.15:0.25",
+                 "--pd-dpsi-obj=-0.6:0.6", "--pd-grid", "6x9", "--workers", "2"]
+
+
+def test_learn_makes_put_down_models_beside_the_pick_ups(tmp_path, capsys, synthetic_trials):
+    args = ["learn", *PUT_DOWN_GRID, "--poses", "2x3", "--dx-obj", "0.15:0.25", "--dpsi-obj=-0.6:0.6",
+            "--grid", "6x9", "--tolerance-configs", "0", "--db", str(tmp_path / "t.sqlite"),
+            "-o", str(tmp_path / "m.npz"), "--plots", str(tmp_path / "plots")]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "arm right: 324 trials" in out
+    for other in ("free", "holding"):
+        assert f"acquisition (put-down, other hand {other}) " in out
+        assert f"put-down, arm right, other hand {other}: 324 trials" in out
+    assert (tmp_path / "plots" / "arplace-put-down-holding-right.png").exists()
+    model = load_model(tmp_path / "m.npz")
+    assert set(model.arms) == {"right"} and set(model.put_downs) == {("right", "free"), ("right", "holding")}
+    assert model.put_down("right", "holding").report.trials == 324
+
+
+def test_learn_keeps_a_base_model_s_pick_ups(tmp_path, capsys, synthetic_trials, model_file):
+    args = ["learn", *PUT_DOWN_GRID, "--actions", "put-down", "--other-hand", "free",
+            "--base-model", str(model_file), "--db", str(tmp_path / "t.sqlite"), "-o", str(tmp_path / "m.npz")]
+    assert main(args + ["--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["ok"] and list(report["put_down_reports"]) == ["right/free"] and report["report"] == {}
+    assert report["kept"] == ["pick-up right", "pick-up left"]
+    base, model = load_model(model_file), load_model(tmp_path / "m.npz")
+    assert set(model.put_downs) == {("right", "free")}
+    for arm in ("right", "left"):
+        assert model.arm(arm).data_hash == base.arm(arm).data_hash
+        assert (model.arm(arm).pdm.mean == base.arm(arm).pdm.mean).all()
+    assert model.metadata["base"] == "synthetic.npz"  # its command, or without one its name
+
+
 @pytest.mark.parametrize("args, message", [
+    (["--actions", "pick-up,carry"], "unknown action 'carry'"),
+    (["--pd-poses", "0x3"], "target poses"),
+    (["--pd-grid", "41x3"], "each of N and M is from 1 to 40"),
+    (["--pd-dx-obj", "0.6:0.1"], "FROM <= TO"),
+    (["--base-model", "/nonexistent.npz"], "--base-model"),
+    (["--other-hand", "left"], "invalid choice"),
     (["--poses", "4"], "object poses"),
     (["--dx-obj", "0.4:0.1"], "FROM <= TO"),
     (["-o", "model.txt"], "must end in .npz"),
