@@ -18,14 +18,16 @@ scikit-learn):
 
 Public API (imported lazily, so `import arplace` loads neither numpy nor scikit-learn):
 
-- Data: `Dataset` (labelled trials of one arm), `acquire` and `load_dataset` (trials in the
-  projection, stored in SQLite), `TrialGrid`, `synthetic_dataset` (a known region, for tests).
+- Data: `Dataset` (labelled trials of one arm and action), `acquire` and `load_dataset` (trials
+  in the projection, stored in SQLite), `TrialGrid`, `synthetic_dataset` (a known region, for
+  tests), `synthetic_model` (pick-ups and put-downs of both arms learned from it in seconds).
 - Learning: `learn(*datasets) -> Model`, `LearnParams`, `SVMParams`, `LandmarkParams`,
   `learning_curve`, `dataset_hash`; reports `LearnReport`, `ArmReport`.
 - Model files: `save_model`, `load_model(path=None)` (the default model ships with the package),
   `shared_model(path=None)` (loaded once per file and shared).
-- On-line: `Model.arplace(obj_mean, obj_cov, rob_cov, samples, seed, cell, arm)`,
-  `Model.arplace_from_particles`, `ARPlace` (`probabilities`, `xs`, `ys`, `best()`), `merge`,
+- On-line: `Model.arplace(obj_mean, obj_cov, rob_cov, samples, seed, cell, arm, ...,
+  action="pick-up", other_hand="free")` (action "put-down": the belief is the target pose's),
+  `Model.arplace_from_particles`, `Model.put_down(arm, other_hand)`, `ARPlace` (`probabilities`, `xs`, `ys`, `best()`), `merge`,
   `union`, `with_cost`, `CostMap`, `text_map`.
 - Errors: `ExtrapolationWarning`, `EmptyRegionError`, `ModelFileError`.
 - Pictures: `arplace.plots` (figures 1, 6, 8, 12, 18 of the paper).
@@ -41,6 +43,7 @@ _EXPORTS = {
     "load_dataset": "arplace.acquisition.acquire",
     "AcquisitionError": "arplace.acquisition.acquire",
     "TrialGrid": "arplace.acquisition.grid", "synthetic_dataset": "arplace.acquisition.synthetic",
+    "synthetic_model": "arplace.acquisition.synthetic",
     "learn": "arplace.learning.learn", "LearnParams": "arplace.learning.learn",
     "dataset_hash": "arplace.learning.learn", "SVMParams": "arplace.learning.svm",
     "LandmarkParams": "arplace.learning.landmarks", "learning_curve": "arplace.learning.accuracy",

@@ -116,6 +116,13 @@ def plot_merge(places: list[ARPlace], merged: ARPlace, path: str | os.PathLike) 
     save_figure(fig, path)
 
 
+def model_name(model: ArmModel) -> str:
+    """How a figure names an arm model: "right arm", "right arm, put-down (other hand free)"."""
+    if model.action == "pick-up":
+        return f"{model.arm} arm"
+    return f"{model.arm} arm, put-down (other hand {model.other_hand})"
+
+
 def plot_data_map(model: ArmModel, data: Dataset, path: str | os.PathLike) -> None:
     """The trials of each object pose and the learned boundaries (figure 6).
 
@@ -146,9 +153,10 @@ def plot_data_map(model: ArmModel, data: Dataset, path: str | os.PathLike) -> No
         ax.set_aspect("equal")
         _draw_table(ax, 0.05 + dx + MUG_RADIUS)
         _draw_object(ax, dx, 0.0, dpsi)
-        ax.set_title(f"Δx_obj {dx:.2f}, Δψ_obj {dpsi:.2f}", fontsize=8)
+        what = "" if model.action == "pick-up" else "target "
+        ax.set_title(f"{what}Δx_obj {dx:.2f}, Δψ_obj {dpsi:.2f}", fontsize=8)
         ax.tick_params(labelsize=6)
-    fig.suptitle(f"{model.arm} arm: trials and boundaries", fontsize=10)
+    fig.suptitle(f"{model_name(model)}: trials and boundaries", fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)
 
@@ -176,6 +184,7 @@ def plot_modes(model: ArmModel, path: str | os.PathLike, modes: int = 3, steps: 
         ax.set_title(f"mode {j + 1}: {100 * model.pdm.energy[j]:.1f} % of the energy", fontsize=9)
         ax.set_xlabel("Δx_rob (m)")
         ax.set_ylabel("Δy_rob (m)")
+    fig.suptitle(f"{model_name(model)}: deformation modes", fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)
 

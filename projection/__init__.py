@@ -25,7 +25,8 @@ Public API (imported lazily, so `import projection` does not load pybullet or nu
 - Locations (`projection.locations`): `Edge`, `nearest_edge`, `object_features`,
   `object_pose_from_features`, `base_features`, `base_pose_from_features`, `fixed_base_pose`.
 - Learning trials (`projection.pickup_trials`): `run_trial(world, base_pose, object_pose, arm,
-  grasp)` -> `TrialOutcome`.
+  grasp)` -> `TrialOutcome`; put-downs (`projection.putdown_trials`):
+  `run_put_down_trial(world, base_pose, target, arm, other_hand)` -> `TrialOutcome`.
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ _EXPORTS = {
     "base_features": "projection.locations", "base_pose_from_features": "projection.locations",
     "fixed_base_pose": "projection.locations",
     "run_trial": "projection.pickup_trials", "TrialOutcome": "projection.pickup_trials",
+    "run_put_down_trial": "projection.putdown_trials",
     "navigate": "projection.navigation", "perceive": "projection.perception",
     "pick_up": "projection.arm.manipulation", "put_down": "projection.arm.manipulation",
     "BeliefStore": "projection.belief", "MAX_SEED": "projection.seeds",

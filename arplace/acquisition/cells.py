@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Sequence
 
 from arplace.online.conditions import LearnedConditions
+from arplace.online.model import check_action
 from projection.geometry import Pose2D
 from projection.locations import Edge, base_pose_from_features, nearest_edge, object_pose_from_features
 from projection.specs import NoiseSpec, WorldSpec
@@ -29,12 +30,6 @@ if TYPE_CHECKING:
 
     from projection.pickup_trials import TrialOutcome
     from projection.putdown_trials import CarryState
-
-ACTIONS = ("pick-up", "put-down")
-"""The actions trials are run of."""
-
-OTHER_HAND = ("free", "holding")
-"""What the other hand does during a put-down trial."""
 
 
 ROBOT = "two-panda"
@@ -53,10 +48,7 @@ class TrialConditions:
     other_hand: str = "free"
 
     def __post_init__(self) -> None:
-        if self.action not in ACTIONS:
-            raise ValueError(f"unknown action {self.action!r} (actions: {', '.join(ACTIONS)})")
-        if self.other_hand not in OTHER_HAND or (self.action == "pick-up" and self.other_hand != "free"):
-            raise ValueError(f"other_hand {self.other_hand!r}: free or holding, and free for pick-ups")
+        check_action(self.action, self.other_hand)
 
     def spec(self, dx_obj: float = 0.15, dpsi_obj: float = 0.0) -> WorldSpec:
         """The trial world (one long table, its near edge on x = 0) with the mug at a pose (of a

@@ -27,7 +27,7 @@ def test_conditions_name_the_action_and_keep_the_pick_up_description():
     assert HOLDING.name == "put-down, other hand holding" and TrialConditions().name == "pick-up"
     with pytest.raises(ValueError, match="unknown action"):
         TrialConditions(action="throw")
-    with pytest.raises(ValueError, match="free for pick-ups"):
+    with pytest.raises(ValueError, match="pick-up model is learned with the other hand free"):
         TrialConditions(other_hand="holding")
 
 
