@@ -44,9 +44,10 @@ class RunInfo:
     def lines(self) -> list[str]:
         """Markdown lines: the command and the model."""
         hashes = ", ".join(f"{arm} `{h[:16]}`" for arm, h in sorted(self.model["data_hash"].items()))
+        base = self.model.get("base_command")
+        made = f"`{self.model['command']}`" + (f", its other models by `{base}`" if base else "")
         return [f"Command: `{self.command}`  ",
-                f"Model: `{self.model['path']}` (made by `{self.model['command']}`; data SHA-256 "
-                f"{hashes})  ",
+                f"Model: `{self.model['path']}` (made by {made}; data SHA-256 {hashes})  ",
                 f"{self.trials} physical trials on {self.executor}, {self.wall:.0f} s wall."]
 
 
@@ -82,15 +83,19 @@ def _file_name(word: str) -> str:
 
 def model_info(model: "Model") -> dict:
     """The model's provenance: its file's name (the shipped model's place in the package), the
-    command that made it (paths cut to file names), each arm's data hash."""
+    command that made it and that of the file its other models came from (paths cut to file
+    names), each arm's data hash (pick-ups by arm, put-downs as `put-down/HAND/ARM`)."""
     path = model.metadata.get("path")
     shipped = path is not None and os.path.normpath(str(path)).endswith(
         os.path.join("arplace", "data", "default-model.npz"))
     return {"path": "arplace/data/default-model.npz (shipped)" if shipped
             else os.path.basename(str(path)) if path else "(in memory)",
             "command": without_folders(model.metadata.get("command") or "unknown"),
+            "base_command": without_folders(model.metadata["base"]) if model.metadata.get("base") else None,
             "package_version": model.metadata.get("package_version"),
-            "data_hash": {arm: m.data_hash for arm, m in model.arms.items()}}
+            "data_hash": {**{arm: m.data_hash for arm, m in model.arms.items()},
+                          **{f"put-down/{hand}/{arm}": m.data_hash
+                             for (arm, hand), m in getattr(model, "put_downs", {}).items()}}}
 
 
 def plain(value: object) -> object:
