@@ -174,10 +174,10 @@ class ResolverChain:
 
 
 def is_pick_up_location(location: Designator) -> bool:
-    """True for `(a location (to pick-up) ...)`."""
-    return location.get("to") is Symbol("pick-up")
+    """True for `(a location (to pick-up) ...)` for pick-ups only (no put-down with them)."""
+    return set(location.get_all("to")) == {Symbol("pick-up")}
 
 
 def is_put_down_location(location: Designator) -> bool:
-    """True for `(a location (to put-down) ...)`."""
-    return location.get("to") is Symbol("put-down")
+    """True for `(a location (to put-down) ...)` for put-downs only (no pick-up with them)."""
+    return set(location.get_all("to")) == {Symbol("put-down")}

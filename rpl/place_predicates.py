@@ -1,18 +1,26 @@
 """ARPlace as reasoning predicates over an execution trace (the paper's Listing 1).
 
-    (arplace ?location ?place)              ; the ARPlace of a pick-up location designator
+    (arplace ?location ?place)              ; the ARPlace of a location designator
     (arplace-best ?place ?pose ?p)          ; its best base pose and probability of success
     (optimized-action-location ?object-1 ?object-2 ?location)
+    (optimized-action-location ?location-1 ?location-2 ?location)
 
-Object beliefs come from the trace: the last `object-perceived` event of the object before it
-was lifted (the robot's best estimate of where it stood). `optimized-action-location` takes
-the arms the objects were picked up with from the trace's `(achieve (entity-picked-up O ARM))`
-tasks (two different arms: one hand cannot hold both), and succeeds only if the merged
-ARPlace's best probability exceeds the threshold (0.85 by default), binding `?location` to a
-location designator the plan can run: `(a location (to pick-up) O1 (arm A1) O2 (arm A2))`, the
-object picked up first first (so both orders of the question give the same location). Every
-answer is kept in `evaluations`, so that a planner can say why it did not merge. A place is a handle term
-`(arplace-map N)` valid in the engine that made it.
+`arplace` takes a pick-up, a put-down, or a location of several actions (see
+`rpl.put_down_locations`). Object beliefs come from the trace: the last `object-perceived`
+event of the object before it was lifted (the robot's best estimate of where it stood); a
+put-down's target is its pose, and the other hand's load is what the robot held when the
+location's first at-location started (the actions before it in the same location included).
+
+`optimized-action-location` of two objects takes the arms they were picked up with from the
+trace's `(achieve (entity-picked-up O ARM))` tasks (two different arms: one hand cannot hold
+both) and binds `?location` to `(a location (to pick-up) O1 (arm A1) O2 (arm A2))`, the object
+picked up first first (so both orders of the question give the same location). Of two location
+designators (pick-up, put-down, or several actions each), done in that order, it binds the
+location of both their actions, written in order (`(to pick-up) O (arm A) (to put-down) L (arm
+A)` for a pick here and a put-down there); a hand picking up while it holds something cannot.
+Either succeeds only if the merged ARPlace's best probability exceeds the threshold (0.85 by
+default). Every answer is kept in `evaluations`, so that a planner can say why it did not merge.
+A place is a handle term `(arplace-map N)` valid in the engine that made it.
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ from typing import TYPE_CHECKING, Any, Callable
 from projection.belief import Belief
 from rpl.arplace_locations import PickUp, merged_place
 from rpl.process import numbers, pose_term
+from rpl.put_down_locations import PICK_UP, PUT_DOWN, ZERO_COV, Action, Part, has_put_down, parts, search
 from rpl.sexp import NIL, List, Symbol, Term, to_text
 
 if TYPE_CHECKING:
@@ -39,22 +48,32 @@ THRESHOLD = 0.85
 
 @dataclass(frozen=True)
 class MergeEvaluation:
-    """One question `optimized-action-location` answered: two pick-ups, their merged ARPlace's
-    best probability, the threshold, and so the answer."""
+    """One question `optimized-action-location` answered: the actions (objects picked up or put
+    down, the arms, and `kinds`, "pick-up" or "put-down" each; empty: pick-ups), their merged
+    ARPlace's best probability, the threshold, and so the answer."""
 
-    objects: tuple[str, str]
-    arms: tuple[str, str]
+    objects: tuple[str, ...]
+    arms: tuple[str, ...]
     probability: float | None
     threshold: float
+    kinds: tuple[str, ...] = ()
 
     @property
     def merged(self) -> bool:
         """True if one base pose serves both pick-ups well enough."""
         return self.probability is not None and self.probability > self.threshold
 
+    @property
+    def pick_ups_only(self) -> bool:
+        """True if every action is a pick-up."""
+        return all(k == PICK_UP for k in self.kinds)
+
     def describe(self) -> str:
         """One line for explanations."""
-        pair = f"{self.objects[0]} ({self.arms[0]} arm) and {self.objects[1]} ({self.arms[1]} arm)"
+        kinds = self.kinds or (PICK_UP,) * len(self.objects)
+        named = [f"{o} ({a} arm)" if k == PICK_UP else f"{o} put down ({a} arm)"
+                 for o, a, k in zip(self.objects, self.arms, kinds)]
+        pair = ", ".join(named[:-1]) + " and " + named[-1] if len(named) > 1 else named[0]
         if self.probability is None:
             return f"{pair}: no merged ARPlace (an object outside the model's range, or unseen)"
         relation = ">" if self.merged else "<="
@@ -97,13 +116,13 @@ class PlaceReasoner:
     # -- predicates
 
     def arplace(self, engine: "Engine", args: tuple) -> list[tuple]:
-        """`(arplace LOCATION ?place)`: LOCATION must be a pick-up location designator."""
+        """`(arplace LOCATION ?place)`: LOCATION must be a pick-up or put-down location
+        designator (or one of several actions)."""
         location, _ = args
         if location is None:
             raise ValueError("arplace needs a location designator as its first argument")
-        grasps = self.grasps(engine, location)
-        found = merged_place(self.model, self.spec, grasps, self.seed) if grasps else None
-        if found is None:
+        found, _ = self.merged(engine, location)
+        if not found:
             return []
         self.places.append(found[0])
         return [(None, List((S("arplace-map"), len(self.places))))]
@@ -119,6 +138,8 @@ class PlaceReasoner:
         o1, o2, _ = args
         if o1 is None or o2 is None:
             raise ValueError("optimized-action-location needs both objects bound")
+        if is_location(o1) or is_location(o2):
+            return self.optimized_location(engine, o1, o2)
         arms = picked_up_with(engine.trace)
         a1, a2 = arms.get(o1), arms.get(o2)
         if a1 is None or a2 is None or a1 is a2 or o1 == o2:
@@ -135,7 +156,75 @@ class PlaceReasoner:
             self.evaluations.append(evaluation)
         return [(None, None, location)] if evaluation.merged else []
 
+    def optimized_location(self, engine: "Engine", l1: Term, l2: Term) -> list[tuple]:
+        """`(optimized-action-location L1 L2 ?location)` of two location designators: the
+        actions of both, in order, from one base pose."""
+        p1, p2 = location_parts(l1), location_parts(l2)
+        if p1 is None or p2 is None:
+            raise ValueError("optimized-action-location takes two objects or two location designators")
+        if l1 == l2 or not p1 or not p2 or any(p.arm is None for p in p1 + p2):
+            return []
+        location = location_term(p1 + p2)
+        found, actions = self.merged(engine, location, since=l1)
+        if found is False:
+            return []  # a hand would pick up while it holds something
+        kinds = tuple(a.kind for a in actions)
+        p = found[0].best_pose()[1] if found is not None else None
+        evaluation = MergeEvaluation(tuple(a.name for a in actions), tuple(a.arm for a in actions), p,
+                                     self.threshold, () if all(k == PICK_UP for k in kinds) else kinds)
+        if evaluation not in self.evaluations:
+            self.evaluations.append(evaluation)
+        return [(None, None, location)] if evaluation.merged else []
+
     # -- helpers
+
+    def merged(self, engine: "Engine", location: Term, since: Term | None = None) -> tuple[Any, list[Action]]:
+        """The (place, edge) of a location term's merged ARPlace (None if it has none, False
+        if its actions cannot be done in order: a hand full at a pick-up), and its actions.
+        The other hand's load is taken at the first at-location of `since` (default: the
+        location)."""
+        found_parts = location_parts(location)
+        if not found_parts:
+            raise ValueError(f"{to_text(location)} is not a pick-up or put-down location designator")
+        if not has_put_down(found_parts):
+            grasps = self.grasps(engine, location)
+            actions = [Action(PICK_UP, g.name, g.belief, g.arm) for g in grasps]
+            if len({g.arm for g in grasps}) < len(grasps):
+                return False, actions
+            return (merged_place(self.model, self.spec, grasps, self.seed) if grasps else None), actions
+        actions = self.actions(engine, found_parts, since if since is not None else location)
+        if actions is None:
+            return False, []
+        if not actions:
+            return None, actions
+        return search(self.model, self.spec, actions, self.seed).best, actions
+
+    def actions(self, engine: "Engine", found_parts: list[Part], since: Term) -> list[Action] | None:
+        """The actions of a location's parts with beliefs from the trace ([] if an object was
+        not seen), None if a hand would pick up while it holds something."""
+        if any(p.arm is None for p in found_parts):
+            raise ValueError("a location of several actions names the arm of each")
+        beliefs = last_beliefs(engine.trace)
+        hands = held_at(engine.trace, first_start(engine.trace, since))
+        out = []
+        for part in found_parts:
+            other = "left" if part.arm == "right" else "right"
+            if part.kind == PICK_UP:
+                name = object_name(part.item) or to_text(part.item)
+                if part.arm in hands:
+                    return None
+                hands[part.arm] = name
+                if name not in beliefs:
+                    return []
+                out.append(Action(PICK_UP, name, beliefs[name], part.arm))
+                continue
+            pose = target_pose(part.item)
+            if pose is None:
+                raise ValueError(f"{to_text(part.item)}: a put-down's target is (a location (pose X Y YAW))")
+            name = hands.pop(part.arm, None) or put_down_object(engine.trace, part.arm, part.item)
+            out.append(Action(PUT_DOWN, name, Belief(name, pose, ZERO_COV), part.arm,
+                              "holding" if other in hands else "free"))
+        return out
 
     def place(self, term: Term) -> "ARPlace":
         """The ARPlace a handle term names."""
@@ -163,6 +252,86 @@ class PlaceReasoner:
                 return []
             out.append(PickUp(belief.name, belief, arm.name))
         return out
+
+
+def is_location(term: Term) -> bool:
+    """True for a location designator term `(a location ...)`."""
+    return isinstance(term, List) and len(term) >= 2 and term[1] is S("location")
+
+
+def location_parts(location: Term) -> list[Part] | None:
+    """The parts (pick-ups, put-downs) of a location designator term, None if it is none."""
+    if not is_location(location):
+        return None
+    props: list[tuple[str, Term]] = []
+    for item in list(location)[2:]:
+        if not isinstance(item, List) or len(item) < 2:
+            continue
+        if item[0] in (S("to"), S("arm")) and len(item) == 2 and isinstance(item[1], Symbol):
+            props.append((item[0].name, item[1].name))
+        elif item[1] in (S("object"), S("location")):
+            props.append((item[1].name, item))
+    return parts(props)
+
+
+def location_term(found_parts: list[Part]) -> List:
+    """The location designator term of parts in order: each purpose's `(to ...)` once per run
+    of parts of that purpose, each object or target followed by its arm."""
+    items: list[Term] = [S("a"), S("location")]
+    purpose = None
+    for part in found_parts:
+        if part.kind != purpose:
+            items.append(List((S("to"), S(part.kind))))
+            purpose = part.kind
+        items += [part.item, List((S("arm"), S(part.arm)))]
+    return List(tuple(items))
+
+
+def target_pose(place: Term) -> tuple[float, float, float] | None:
+    """The pose of a target location term `(a location (pose X Y YAW))`."""
+    for item in list(place)[2:] if is_location(place) else []:
+        if isinstance(item, List) and len(item) == 4 and item[0] is S("pose") \
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in item[1:]):
+            return (float(item[1]), float(item[2]), float(item[3]))
+    return None
+
+
+def first_start(trace: Any, location: Term) -> float | None:
+    """When the first at-location task of `location` started (None if none did)."""
+    for task in trace.tasks.values():
+        goal = task.goal
+        if isinstance(goal, List) and len(goal) >= 2 and goal[0] is S("at-location") \
+                and goal[1] == List((location,)):
+            return next((t for status, t in task.statuses if status == "running"), None)
+    return None
+
+
+def held_at(trace: Any, time: float | None) -> dict[str, str]:
+    """Object names by the arm holding them at `time` (nothing at None)."""
+    if time is None:
+        return {}
+    out = {}
+    for interval in trace.intervals():
+        f = interval.fluent
+        if isinstance(f, List) and len(f) == 3 and f[0] is S("object-in-hand") \
+                and interval.start <= time and (interval.end is None or interval.end > time):
+            out[f[2].name] = f[1].name
+    return out
+
+
+def put_down_object(trace: Any, arm: str, place: Term) -> str:
+    """The name of the object a trace's put-down with `arm` at `place` puts down ("target" if
+    no task does)."""
+    for task in trace.tasks.values():
+        goal = task.goal
+        if isinstance(goal, List) and len(goal) == 2 and goal[0] is S("perform") and isinstance(goal[1], List):
+            items = list(goal[1])
+            if List((S("type"), S("put-down"))) in items and List((S("arm"), S(arm))) in items \
+                    and place in items:
+                obj = next((i for i in items if isinstance(i, List) and len(i) >= 2 and i[1] is S("object")), None)
+                if obj is not None and object_name(obj):
+                    return object_name(obj)
+    return "target"
 
 
 def _name(description: Term) -> str:

@@ -58,20 +58,26 @@ def load_plan_in_world(plan_file: str | os.PathLike, plan: str | None = None, wo
 
 
 STRATEGIES = ("arplace", "fixed")
-"""How a run resolves pick-up locations: with ARPlace (the default) or the paper's FIXED
-offset (the baseline)."""
+"""How a run resolves pick-up and put-down locations: with ARPlace (the default) or the
+paper's FIXED offset (the baseline)."""
 
 
 def location_strategy(strategy: str = "arplace", model_path: str | None = None) -> tuple[LocationResolver, ...]:
     """The location resolvers of a strategy, in the order they are tried: explicit poses first;
-    with ARPlace, pick-ups through the learned model (`model_path`, default: the shipped
-    model), and FIXED for what the model does not cover: put-downs, and (with a warning of the
-    run, see `ResolverChain`) pick-ups that ARPlace has no place for."""
+    with ARPlace, locations that name a put-down (alone or with other actions), then pick-ups,
+    through the learned model (`model_path`, default: the shipped model), and FIXED for what
+    the model has no place for (with a warning of the run, see `ResolverChain`)."""
     if strategy == "fixed":
         return (ExplicitPose(), FixedLocation())
     if strategy != "arplace":
         raise ValueError(f"unknown location strategy {strategy!r} (strategies: {', '.join(STRATEGIES)})")
-    return (ExplicitPose(), _arplace(model_path), FixedLocation())
+    return (ExplicitPose(), _put_down(model_path), _arplace(model_path), FixedLocation())
+
+
+def _put_down(model_path: str | None) -> LocationResolver:
+    from rpl.put_down_locations import default_strategy
+
+    return default_strategy(model_path)
 
 
 def _arplace(model_path: str | None) -> LocationResolver:

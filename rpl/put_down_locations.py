@@ -1,0 +1,316 @@
+"""Put-down locations resolved with ARPlace, alone and composed with pick-ups.
+
+`(a location (to put-down) (the location ?place) (arm A))` resolves to the best cell of the
+put-down ARPlace of the target (the pose the mug is to stand at, in the frame of a table edge):
+every edge of the target's table within the model's reach is considered, cells where the base
+would touch a table or wall, or that it cannot drive to, are removed (as for pick-ups, see
+`rpl.arplace_locations`). A target given as a pose in the plan has no uncertainty. The model
+is the one of the arm's put-down with the other hand as it will be then: "holding" if the other
+arm holds something at that moment, else "free".
+
+A location may name several actions to be done from one base pose, each `(to PURPOSE)` opening
+a group in which every object (pick-up) or target location (put-down) is followed by its arm,
+the groups in the order the actions are done; its ARPlace is the merged ARPlace (section 4.4):
+
+    (a location (to put-down) (the location ?place-1) (arm left) (the location ?place-2) (arm right))
+    (a location (to pick-up) (the object ?cup) (arm right) (to put-down) (the location ?place) (arm right))
+
+(two put-downs, one per arm; pick here and place there without moving the base). Pick-up-only
+locations are left to `rpl.arplace_locations`. Actions done already (an object in hand, a
+put-down whose arm holds nothing and picks nothing up before it) are left out.
+
+Where ARPlace has no place, the resolver says so per action with the note `(arplace-unavailable
+TASK OBJECT REASON)` (OBJECT: the object picked up, or the one put down) and the next strategy
+(FIXED) answers; FIXED has no answer for a location of several actions.
+"""
+
+from __future__ import annotations
+
+import warnings
+import zlib
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Iterable, Sequence
+
+from projection.belief import Belief
+from projection.geometry import wrap_angle
+from rpl.arplace_locations import (RANGE_SLACK, REASONS, UNAVAILABLE, PickUp, PlaceSearch, candidate_edges,
+                                   edge_belief, height_notes, look_notes, perception_of, without_obstacles)
+from rpl.designators import Designator
+from rpl.failures import PlanFailure
+from rpl.locations import FixedLocation, Note, Resolution, Unavailable
+from rpl.process import ProcessModules
+from rpl.sexp import List, Symbol
+
+if TYPE_CHECKING:
+    from arplace.online.model import ArmModel, Model
+    from arplace.online.place import ARPlace
+    from projection.geometry import Pose2D
+    from projection.locations import Edge
+    from projection.specs import WorldSpec
+
+PICK_UP, PUT_DOWN = "pick-up", "put-down"
+ZERO_COV = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
+
+@dataclass(frozen=True)
+class Action:
+    """One action a location is for: a pick-up of an object (`belief` of the object) or a
+    put-down at a target (`belief` of the target pose); `name` the object picked up or put down,
+    `other_hand` the other hand's load during a put-down ("free" or "holding")."""
+
+    kind: str
+    name: str
+    belief: Belief
+    arm: str
+    other_hand: str = "free"
+
+    def describe(self) -> str:
+        """`cup-2 put down at (0.80, -0.60)` or `cup-2 picked up`, for notes."""
+        if self.kind == PICK_UP:
+            return f"{self.name} (picked up with the {self.arm} arm)"
+        x, y = self.belief.mean[0], self.belief.mean[1]
+        return f"{self.name} (put down at ({x:.2f}, {y:.2f}) with the {self.arm} arm, other hand {self.other_hand})"
+
+
+@dataclass(frozen=True)
+class Part:
+    """One item of a location as written: the purpose, the object's name or the target, the arm
+    (None if the location leaves it to the robot)."""
+
+    kind: str
+    item: Any
+    arm: str | None
+
+
+def parts(items: Iterable[tuple[str, Any]]) -> list[Part]:
+    """The parts of a location from its properties in written order, (key, value) with keys
+    `to`, `object`, `location`, `arm` (others ignored): each object or location followed by its
+    arm, in the purpose of the `(to ...)` before it."""
+    out: list[Part] = []
+    purpose = None
+    for key, value in items:
+        if key == "to":
+            purpose = value
+        elif key in ("object", "location") and purpose in (PICK_UP, PUT_DOWN):
+            if (key == "object") == (purpose == PICK_UP):
+                out.append(Part(purpose, value, None))
+        elif key == "arm" and out and out[-1].arm is None:
+            out[-1] = Part(out[-1].kind, out[-1].item, value)
+    return out
+
+
+def has_put_down(items: Sequence[Part]) -> bool:
+    """True if some part of a location is a put-down."""
+    return any(p.kind == PUT_DOWN for p in items)
+
+
+def still_to_do(items: Sequence[tuple[str, str, Belief | None, str]],
+                held: dict[str, str]) -> list[Action]:
+    """The actions (kind, name, belief, arm) still to do, in order, with the other hand's load
+    of each put-down; a pick-up of an object in hand is done, and so is a put-down whose arm
+    holds nothing and picks nothing up before it. `held`: object names by the arm holding them."""
+    hands = dict(held)
+    picked = {name for name in held.values()}
+    out = []
+    for kind, name, belief, arm in items:
+        if kind == PICK_UP:
+            if name in picked:
+                continue
+            hands[arm] = name
+        else:
+            if arm not in hands:
+                continue
+            name = hands.pop(arm)
+        other = "left" if arm == "right" else "right"
+        if belief is None:
+            raise PlanFailure("location-not-resolved", f"{name} has not been perceived")
+        out.append(Action(kind, name, belief, arm, "holding" if other in hands and kind == PUT_DOWN else "free"))
+    return out
+
+
+def target_belief(place: Any) -> Belief | None:
+    """The target of a put-down as a belief: a location designator `(a location (pose X Y
+    YAW))` (or one resolved already) is that pose, without uncertainty; None for anything else."""
+    from rpl.process import pose_of
+
+    pose = place.pose if isinstance(place, Designator) else None
+    if pose is None and isinstance(place, Designator):
+        value = place.get("pose")
+        if value is None or place.get("to") is not None:
+            return None
+        pose = pose_of(tuple(value) if isinstance(value, List) and len(value) == 3 else value, place.span)
+    if pose is None:
+        return None
+    return Belief("target", tuple(float(v) for v in pose), ZERO_COV)  # type: ignore[arg-type]
+
+
+def actions_of(location: Designator, pm: ProcessModules) -> list[Action] | None:
+    """The actions still to do of a location that names a put-down, in order; None for a
+    location without one (pick-ups only: `rpl.arplace_locations`) or whose target is no pose."""
+    props = [(key.name, value) for key, values in location.properties for value in values]
+    items = parts((k, v.name if k in ("to", "arm") and isinstance(v, Symbol) else v) for k, v in props)
+    if not has_put_down(items):
+        return None
+    if len(items) > 1 and any(p.arm is None for p in items):
+        raise PlanFailure("location-not-resolved", f"{location}: a location for several actions "
+                                                   "names the arm of each")
+    out = []
+    for part in items:
+        arm = part.arm or FixedLocation.arm(location, pm)
+        if part.kind == PICK_UP:
+            obj = part.item
+            if not isinstance(obj, Designator):
+                return None
+            belief = pm.known_belief(obj)
+            out.append((PICK_UP, belief.name if belief is not None else str(obj.name), belief, arm))
+        else:
+            target = target_belief(part.item)
+            if target is None:
+                return None
+            out.append((PUT_DOWN, "", target, arm))
+    return still_to_do(out, pm.holding())
+
+
+def arm_model(model: "Model", action: Action) -> "ArmModel | None":
+    """The model of an action's arm: its pick-up, or its put-down with the other hand's load
+    (None if the model has no such put-down)."""
+    if action.kind == PICK_UP:
+        return model.arm(action.arm)
+    if not model.has_put_down(action.arm, action.other_hand):
+        return None
+    return model.put_down(action.arm, action.other_hand)
+
+
+def in_range(arm: "ArmModel", mean: tuple[float, float, float]) -> bool:
+    """True if a pose in an edge frame lies within an arm model's learned range (a little
+    slack), so that the model speaks for it."""
+    (xlo, xhi), (plo, phi) = arm.object_range
+    dpsi = wrap_angle(mean[2])
+    return (xlo - RANGE_SLACK <= mean[0] <= xhi + RANGE_SLACK
+            and plo - RANGE_SLACK <= dpsi <= phi + RANGE_SLACK)
+
+
+def search(model: "Model", spec: "WorldSpec", actions: Sequence[Action], seed: int,
+           samples: int = 100, start: "Pose2D | None" = None) -> PlaceSearch:
+    """The best merged ARPlace of the actions over the candidate edges of their objects and
+    targets, cells where the base would touch an obstacle or that it cannot drive to from
+    `start` removed, and why it promises nothing if it does not (as `search_place` for
+    pick-ups; the reason `no-put-down-model` for a put-down the model has no model of)."""
+    import numpy as np
+
+    from arplace.errors import ExtrapolationWarning
+    from arplace.online.place import merge
+
+    models = [arm_model(model, a) for a in actions]
+    missing = tuple((a.name, "no-put-down-model") for a, m in zip(actions, models) if m is None)
+    if missing:
+        return PlaceSearch(None, missing)
+    rob_std = spec.noise.loc_std
+    rob_cov = np.diag([rob_std[0] ** 2, rob_std[1] ** 2])
+    look = perception_of(spec)
+    reach = max(m.object_range[0][1] for m in models) + RANGE_SLACK
+    near = [False] * len(actions)
+    inside = [False] * len(actions)
+    best = None
+    blocked = disjoint = False
+    for edge in candidate_edges(spec, [a.belief for a in actions], reach):
+        beliefs = [edge_belief(edge, a.belief) for a in actions]
+        for k, (mean, _) in enumerate(beliefs):
+            near[k] |= -RANGE_SLACK <= mean[0] <= reach
+        places = []
+        for k, (a, m, (mean, cov)) in enumerate(zip(actions, models, beliefs)):
+            if not in_range(m, mean):
+                break
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ExtrapolationWarning)
+                places.append(place_of(model, a, mean, cov, rob_cov, samples, [seed, k], edge,
+                                       look, spec.table(edge.table).height))
+            inside[k] |= places[-1].probabilities.max() > 0.0
+        else:
+            merged = merge(*places) if len(places) > 1 else places[0]
+            disjoint |= (merged.probabilities.max() <= 0.0
+                         and all(p.probabilities.max() > 0.0 for p in places))
+            if best is not None and merged.probabilities.max() <= best[0].probabilities.max():
+                continue
+            place = without_obstacles(merged, spec, edge, start)
+            blocked |= merged.probabilities.max() > 0.0 >= place.probabilities.max()
+            if best is None or place.probabilities.max() > best[0].probabilities.max():
+                best = (place, edge)
+    if best is not None and best[0].probabilities.max() > 0.0:
+        return PlaceSearch(best)
+    if blocked:
+        why = [(a.name, "no-free-cell") for a in actions]
+    else:
+        why = [(a.name, "no-edge" if not near[k] else "outside-learned-range")
+               for k, a in enumerate(actions) if not inside[k]]
+        if not why and disjoint:
+            why = [(a.name, "no-common-cell") for a in actions]
+    return PlaceSearch(best, tuple(why) or tuple((a.name, "outside-learned-range") for a in actions))
+
+
+def place_of(model: "Model", action: Action, mean, cov, rob_cov, samples: int, seed, edge: "Edge",
+             look, table_height: float) -> "ARPlace":
+    """The ARPlace of one action in an edge frame: a pick-up's with the look before the grasp,
+    a put-down's with the other hand's load."""
+    if action.kind == PICK_UP:
+        return model.arplace(mean, cov, rob_cov, samples=samples, seed=seed, arm=action.arm,
+                             frame=edge.frame, perception=look, table_height=table_height)
+    return model.arplace(mean, cov, rob_cov, samples=samples, seed=seed, arm=action.arm,
+                         frame=edge.frame, action=PUT_DOWN, other_hand=action.other_hand)
+
+
+PUT_DOWN_REASONS = {
+    **REASONS,
+    "no-put-down-model": "the model has no put-down model of that arm with the other hand so loaded",
+}
+"""Why ARPlace has no place for an action, by the REASON of its `arplace-unavailable` event."""
+
+
+def unavailable_notes(actions: Sequence[Action], unavailable: Sequence[tuple[str, str]]) -> tuple[Note, ...]:
+    """The one-line notes of the actions ARPlace has no place for: (object, REASON) pairs."""
+    by_name = {a.name: a for a in actions}
+    return tuple(Note(UNAVAILABLE, obj, reason,
+                      f"ARPlace has no place for {by_name[obj].describe() if obj in by_name else obj}: "
+                      f"{reason} ({PUT_DOWN_REASONS[reason]})")
+                 for obj, reason in unavailable)
+
+
+class PutDownLocation:
+    """Resolves locations that name a put-down (alone, two of them, or with a pick-up) to the
+    best cell of their (merged) ARPlace; pick-up-only locations are left to the next strategy.
+
+    `model` is an `arplace.Model` with put-down models; `samples` Monte Carlo samples per
+    action. Seeded from the world's seed and the location, as pick-ups are.
+    """
+
+    def __init__(self, model: "Model", samples: int = 100):
+        self.model = model
+        self.samples = samples
+
+    def resolve(self, location: Designator, pm: ProcessModules) -> Resolution | Unavailable | None:
+        """The best base pose of the location's ARPlace and its probability of success."""
+        if pm.spec is None:
+            return None
+        actions = actions_of(location, pm)
+        if actions is None:
+            return None
+        if not actions:  # every action done already: nowhere else to go
+            return Resolution(pm.robot_pose(), 1.0, strategy="arplace")
+        seed = zlib.crc32(str(location).encode()) ^ (pm.seed & 0xFFFFFFFF)
+        found = search(self.model, pm.spec, actions, seed, self.samples, pm.robot_pose())
+        if found.unavailable or found.best is None:
+            return Unavailable(unavailable_notes(actions, found.unavailable))
+        place, edge = found.best
+        pose, p = place.best_pose()
+        grasps = [PickUp(a.name, a.belief, a.arm) for a in actions if a.kind == PICK_UP]
+        notes = (height_notes(self.model, pm.spec, grasps, edge) + look_notes(self.model, pm.spec, grasps)
+                 if grasps else ())
+        return Resolution(tuple(float(v) for v in pose), p, strategy="arplace",  # type: ignore[arg-type]
+                          notes=notes)
+
+
+def default_strategy(model_path: str | None = None) -> PutDownLocation:
+    """Put-downs with the model at `model_path` (default: the model shipped with the package)."""
+    from arplace.online.modelfile import shared_model
+
+    return PutDownLocation(shared_model(model_path))
