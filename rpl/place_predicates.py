@@ -162,9 +162,10 @@ class PlaceReasoner:
         p1, p2 = location_parts(l1), location_parts(l2)
         if p1 is None or p2 is None:
             raise ValueError("optimized-action-location takes two objects or two location designators")
-        if l1 == l2 or not p1 or not p2 or any(p.arm is None for p in p1 + p2):
+        if not p1 or not p2 or any(p.arm is None for p in p1 + p2):
             return []
-        location = location_term(p1 + p2)
+        # One location for both (merged already): its place is weighed, nothing to merge.
+        location = l1 if l1 == l2 else location_term(p1 + p2)
         found, actions = self.merged(engine, location, since=l1)
         if found is False:
             return []  # a hand would pick up while it holds something
@@ -174,7 +175,7 @@ class PlaceReasoner:
                                      self.threshold, () if all(k == PICK_UP for k in kinds) else kinds)
         if evaluation not in self.evaluations:
             self.evaluations.append(evaluation)
-        return [(None, None, location)] if evaluation.merged else []
+        return [(None, None, location)] if evaluation.merged and l1 != l2 else []
 
     # -- helpers
 
