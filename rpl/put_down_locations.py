@@ -19,6 +19,11 @@ the groups in the order the actions are done; its ARPlace is the merged ARPlace 
 locations are left to `rpl.arplace_locations`. Actions done already (an object in hand, a
 put-down whose arm holds nothing and picks nothing up before it) are left out.
 
+`(avoid X Y YAW)` in a location (repeatable) rules out the cells within `AVOID_RADIUS` of that
+base position: the repair of a put-down that failed where it stood (`rules/library`) resolves
+the location again without the place that failed, so that the next best cell, on the same edge
+or another side of the table, answers.
+
 Where ARPlace has no place, the resolver says so per action with the note `(arplace-unavailable
 TASK OBJECT REASON)` (OBJECT: the object picked up, or the one put down) and the next strategy
 (FIXED) answers; FIXED has no answer for a location of several actions.
@@ -49,6 +54,8 @@ if TYPE_CHECKING:
     from projection.specs import WorldSpec
 
 PICK_UP, PUT_DOWN = "pick-up", "put-down"
+AVOID_RADIUS = 0.15
+"""Cells whose centre lies this close (m) to an avoided base position are ruled out."""
 ZERO_COV = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
 
@@ -190,12 +197,45 @@ def in_range(arm: "ArmModel", mean: tuple[float, float, float]) -> bool:
             and plo - RANGE_SLACK <= dpsi <= phi + RANGE_SLACK)
 
 
+def avoided(location: Designator) -> tuple[tuple[float, float], ...]:
+    """The base positions a location's `(avoid X Y YAW)` properties rule out."""
+    out = []
+    for value in location.get_all("avoid"):
+        items = tuple(value) if isinstance(value, List) else (value,)
+        if len(items) == 3 and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in items):
+            out.append((float(items[0]), float(items[1])))
+        else:
+            raise PlanFailure("location-not-resolved", f"{location}: (avoid X Y YAW) takes a base pose")
+    return tuple(out)
+
+
+def without_positions(place: "ARPlace", edge: "Edge", positions: Sequence[tuple[float, float]],
+                      radius: float = AVOID_RADIUS) -> "ARPlace":
+    """The place with the cells within `radius` of the world positions removed."""
+    import dataclasses
+
+    import numpy as np
+
+    if not positions:
+        return place
+    fx, fy, fyaw = edge.frame
+    c, s = np.cos(fyaw), np.sin(fyaw)
+    ex, ey = np.meshgrid(np.asarray(place.xs), np.asarray(place.ys), indexing="ij")
+    wx, wy = fx + c * ex - s * ey, fy + s * ex + c * ey
+    near = np.zeros(wx.shape, dtype=bool)
+    for x, y in positions:
+        near |= np.hypot(wx - x, wy - y) < radius
+    return dataclasses.replace(place, probabilities=np.where(near, 0.0, place.probabilities))
+
+
 def search(model: "Model", spec: "WorldSpec", actions: Sequence[Action], seed: int,
-           samples: int = 100, start: "Pose2D | None" = None) -> PlaceSearch:
+           samples: int = 100, start: "Pose2D | None" = None,
+           avoid: Sequence[tuple[float, float]] = ()) -> PlaceSearch:
     """The best merged ARPlace of the actions over the candidate edges of their objects and
-    targets, cells where the base would touch an obstacle or that it cannot drive to from
-    `start` removed, and why it promises nothing if it does not (as `search_place` for
-    pick-ups; the reason `no-put-down-model` for a put-down the model has no model of)."""
+    targets, cells where the base would touch an obstacle, that it cannot drive to from
+    `start` or near an `avoid` position removed, and why it promises nothing if it does not
+    (as `search_place` for pick-ups; the reason `no-put-down-model` for a put-down the model
+    has no model of)."""
     import numpy as np
 
     from arplace.errors import ExtrapolationWarning
@@ -232,7 +272,7 @@ def search(model: "Model", spec: "WorldSpec", actions: Sequence[Action], seed: i
                          and all(p.probabilities.max() > 0.0 for p in places))
             if best is not None and merged.probabilities.max() <= best[0].probabilities.max():
                 continue
-            place = without_obstacles(merged, spec, edge, start)
+            place = without_obstacles(without_positions(merged, edge, avoid), spec, edge, start)
             blocked |= merged.probabilities.max() > 0.0 >= place.probabilities.max()
             if best is None or place.probabilities.max() > best[0].probabilities.max():
                 best = (place, edge)
@@ -297,7 +337,7 @@ class PutDownLocation:
         if not actions:  # every action done already: nowhere else to go
             return Resolution(pm.robot_pose(), 1.0, strategy="arplace")
         seed = zlib.crc32(str(location).encode()) ^ (pm.seed & 0xFFFFFFFF)
-        found = search(self.model, pm.spec, actions, seed, self.samples, pm.robot_pose())
+        found = search(self.model, pm.spec, actions, seed, self.samples, pm.robot_pose(), avoided(location))
         if found.unavailable or found.best is None:
             return Unavailable(unavailable_notes(actions, found.unavailable))
         place, edge = found.best
