@@ -8,8 +8,9 @@
 
 Rule files hold `(def-flaw NAME QUERY)` and `(def-tr-rule NAME :flaw FLAW :input-schema (...)
 [:transformation HY] :output-plan (...))` forms (and helper clauses); the shipped library
-(`rules/library/`) has the paper's unoptimized-locations flaw and its repair, a failed-grasp
-repair, and Listing 2 as a diagnosis. Importing the package registers the two heads with the
+(`rules/library/`) has the paper's unoptimized-locations flaw (over any two consecutive
+at-locations: pick-ups and put-downs) and its repair, failed-grasp and failed-put-down repairs,
+and Listing 2 as a diagnosis. Importing the package registers the two heads with the
 top-level-form registry (`rpl.toplevel`), so that `rpl check` knows them.
 """
 

@@ -146,7 +146,7 @@ def test_pick_and_place_example(tmp_path, capsys):
     engine = Engine()
     engine.use_trace(Trace.load(tmp_path / "t.jsonl"))
     [s] = engine.query("(and (task-ended-at 1 ?t) (holds (loc cup-2 (pose ?x ?y ?z ?yaw)) (at ?t)))")
-    assert abs(s["?x"] - 0.8) < 0.03 and abs(s["?y"] + 0.6) < 0.03
+    assert abs(s["?x"] - 0.75) < 0.03 and abs(s["?y"] + 0.5) < 0.03
     assert list(engine.query("(and (task-ended-at 1 ?t) (holds (object-in-hand ?o ?a) (at ?t)))")) == []
 
 

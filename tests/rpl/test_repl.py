@@ -409,7 +409,7 @@ def test_flaws_place_and_transform_in_a_pipe(env):
     script = ":flaws\n:place cup-1 --arm left\n:transform --seeds 1\n:project\n:place nothing\n"
     proc = repl_pipe(env, script, PLAN)
     out = proc.stdout
-    assert "unoptimized-locations (?task-1 = 2" in out and "repaired by: fix-unoptimized-locations" in out
+    assert "unoptimized-locations (?task-1 = 4" in out and "repaired by: fix-unoptimized-locations" in out
     assert "merged ARPlace best P" in out
     assert "cup-1 (left arm): best base pose (pose " in out and "'**' best" in out
     assert "rule fix-unoptimized-locations: kept:" in out and "the transformed plan is now the loaded plan" in out

@@ -148,8 +148,7 @@ def test_of_three_cups_only_the_close_pair_is_merged(tmp_path, capsys):
     [applied] = report["applied"]
     location = applied["bindings"]["?optimized-location"]
     assert "cup-1" in location and "cup-2" in location and "cup-3" not in location
-    assert any(n.startswith("cup-1 (left arm) and cup-3 (right arm)") and "one place serves both" not in n
-               for n in report["notes"])
+    assert any("and cup-3 (right arm)" in n and "one place serves both" not in n for n in report["notes"])
     assert report["after"]["duration_s"] < report["before"]["duration_s"]
     assert report["after"]["success"] == report["before"]["success"] == 1.0
     assert main(["check", str(out)]) == 0

@@ -26,8 +26,10 @@ def check(tmp_path, capsys, text):
 
 def test_the_shipped_library_loads_and_checks():
     rules = load_rules()
-    assert {f.name for f in rules.flaws} == {"unoptimized-locations", "unachieved-goal-location", "failed-grasp"}
-    assert {r.name.name for r in rules.rules} == {"fix-unoptimized-locations", "perceive-again-and-retry-grasp"}
+    assert {f.name for f in rules.flaws} == {"unoptimized-locations", "unachieved-goal-location", "failed-grasp",
+                                             "failed-put-down"}
+    assert {r.name.name for r in rules.rules} == {"fix-unoptimized-locations", "perceive-again-and-retry-grasp",
+                                                  "put-down-elsewhere"}
     assert [r.flaw.name for r in rules.rules_for(rules.rules[0].flaw)] == [rules.rules[0].flaw.name]
 
 
