@@ -75,7 +75,7 @@ class MergeEvaluation:
                  for o, a, k in zip(self.objects, self.arms, kinds)]
         pair = ", ".join(named[:-1]) + " and " + named[-1] if len(named) > 1 else named[0]
         if self.probability is None:
-            return f"{pair}: no merged ARPlace (an object outside the model's range, or unseen)"
+            return f"{pair}: no merged ARPlace (an object or target outside the model's range, or unseen)"
         relation = ">" if self.merged else "<="
         return (f"{pair}: merged ARPlace best P {self.probability:.2f} {relation} threshold "
                 f"{self.threshold:.2f}: {'one place serves both' if self.merged else 'not merged'}")

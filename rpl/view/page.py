@@ -156,7 +156,8 @@ def transform_page(result: "Result", spec: "WorldSpec", model: "Model | None", t
     merged = []
     the_scene = scene(before, spec)
     for evaluation in result.evaluations:
-        found = merged_map(before, spec, model, evaluation.objects, evaluation.arms) if model else None
+        found = merged_map(before, spec, model, evaluation.objects, evaluation.arms) \
+            if model and evaluation.pick_ups_only else None
         if found is not None:
             merged.append({"caption": evaluation.describe(), "figure": place_figure(found, the_scene)})
     facts = [("seeds", ", ".join(map(str, result.before.seeds))), ("before", result.before.summary()),
