@@ -17,7 +17,7 @@ from typing import Protocol, Sequence
 
 from rpl.designators import Designator
 from rpl.failures import PlanFailure
-from rpl.poses import Pose2D
+from rpl.poses import Belief, Pose2D
 from rpl.process import ProcessModules, pose_of
 from rpl.sexp import List, Symbol
 
@@ -70,15 +70,36 @@ class LocationResolver(Protocol):
 
 
 class ExplicitPose:
-    """Resolves `(a location (pose X Y YAW))` to that pose (a location with no purpose `to`)."""
+    """Resolves `(a location (pose X Y YAW))` to that pose (a location with no purpose `to`),
+    and `(a location (pose DX DY YAW) (relative-to O))` to the pose DX, DY (world axes) from
+    where the robot believes the object O is now, turned to YAW: a place given relative to an
+    object (a target the object's uncertainty carries over to)."""
 
-    def resolve(self, location: Designator, pm: ProcessModules) -> Resolution | None:
+    def resolve(self, location: Designator, pm: ProcessModules | None) -> Resolution | None:
         """The given pose, if the designator has one and names no purpose."""
         pose = location.get("pose")
         if pose is None or location.get("to") is not None:
             return None
         value = tuple(pose) if isinstance(pose, List) and len(pose) == 3 else pose
-        return Resolution(pose_of(value, location.span), strategy="pose")
+        given = pose_of(value, location.span)
+        anchor = anchor_belief(location, pm)
+        if anchor is not None:
+            given = (anchor.mean[0] + given[0], anchor.mean[1] + given[1], given[2])
+        return Resolution(given, strategy="pose")
+
+
+def anchor_belief(location: Designator, pm: ProcessModules | None) -> Belief | None:
+    """What the robot believes of the object a location is given `(relative-to O)`; None for a
+    location given in the world; a failure if O has not been perceived."""
+    anchor = location.get("relative-to")
+    if anchor is None:
+        return None
+    if not isinstance(anchor, Designator) or anchor.kind is not Symbol("object"):
+        raise PlanFailure("location-not-resolved", f"{location}: (relative-to O) takes an object designator")
+    belief = anchor.belief if pm is None else pm.known_belief(anchor)
+    if belief is None:
+        raise PlanFailure("location-not-resolved", f"{anchor} has not been perceived")
+    return belief
 
 
 class FixedLocation:

@@ -219,12 +219,11 @@ class PlaceReasoner:
                     return []
                 out.append(Action(PICK_UP, name, beliefs[name], part.arm))
                 continue
-            pose = target_pose(part.item)
-            if pose is None:
-                raise ValueError(f"{to_text(part.item)}: a put-down's target is (a location (pose X Y YAW))")
+            target = target_of(part.item, beliefs)
+            if target is None:
+                return []
             name = hands.pop(part.arm, None) or put_down_object(engine.trace, part.arm, part.item)
-            out.append(Action(PUT_DOWN, name, Belief(name, pose, ZERO_COV), part.arm,
-                              "holding" if other in hands else "free"))
+            out.append(Action(PUT_DOWN, name, target, part.arm, "holding" if other in hands else "free"))
         return out
 
     def place(self, term: Term) -> "ARPlace":
@@ -288,13 +287,27 @@ def location_term(found_parts: list[Part]) -> List:
     return List(tuple(items))
 
 
-def target_pose(place: Term) -> tuple[float, float, float] | None:
-    """The pose of a target location term `(a location (pose X Y YAW))`."""
+def target_of(place: Term, beliefs: dict[str, Belief]) -> Belief | None:
+    """A put-down's target as a belief: `(a location (pose X Y YAW))` without uncertainty,
+    `(a location (pose DX DY YAW) (relative-to O))` from O's last belief (None if O was not
+    seen); a ValueError for any other term."""
+    pose, anchor = None, None
     for item in list(place)[2:] if is_location(place) else []:
         if isinstance(item, List) and len(item) == 4 and item[0] is S("pose") \
                 and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in item[1:]):
-            return (float(item[1]), float(item[2]), float(item[3]))
-    return None
+            pose = (float(item[1]), float(item[2]), float(item[3]))
+        elif isinstance(item, List) and len(item) == 2 and item[0] is S("relative-to"):
+            anchor = object_name(item[1]) if isinstance(item[1], List) else None
+    if pose is None:
+        raise ValueError(f"{to_text(place)}: a put-down's target is (a location (pose X Y YAW) "
+                         "[(relative-to O)])")
+    if anchor is None:
+        return Belief("target", pose, ZERO_COV)
+    if anchor not in beliefs:
+        return None
+    b = beliefs[anchor]
+    cov = ((b.cov[0][0], b.cov[0][1], 0.0), (b.cov[1][0], b.cov[1][1], 0.0), (0.0, 0.0, 0.0))
+    return Belief("target", (b.mean[0] + pose[0], b.mean[1] + pose[1], pose[2]), cov)
 
 
 def first_start(trace: Any, location: Term) -> float | None:

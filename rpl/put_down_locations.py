@@ -4,7 +4,9 @@
 put-down ARPlace of the target (the pose the mug is to stand at, in the frame of a table edge):
 every edge of the target's table within the model's reach is considered, cells where the base
 would touch a table or wall, or that it cannot drive to, are removed (as for pick-ups, see
-`rpl.arplace_locations`). A target given as a pose in the plan has no uncertainty. The model
+`rpl.arplace_locations`). A target given as a pose in the plan has no uncertainty; one given
+relative to an object, `(a location (pose DX DY YAW) (relative-to O))`, has the uncertainty of
+the robot's belief about where O stands (see `rpl.locations.ExplicitPose`). The model
 is the one of the arm's put-down with the other hand as it will be then: "holding" if the other
 arm holds something at that moment, else "free".
 
@@ -42,7 +44,7 @@ from rpl.arplace_locations import (RANGE_SLACK, REASONS, UNAVAILABLE, PickUp, Pl
                                    edge_belief, height_notes, look_notes, perception_of, without_obstacles)
 from rpl.designators import Designator
 from rpl.failures import PlanFailure
-from rpl.locations import FixedLocation, Note, Resolution, Unavailable
+from rpl.locations import ExplicitPose, FixedLocation, Note, Resolution, Unavailable, anchor_belief
 from rpl.process import ProcessModules
 from rpl.sexp import List, Symbol
 
@@ -135,20 +137,22 @@ def still_to_do(items: Sequence[tuple[str, str, Belief | None, str]],
     return out
 
 
-def target_belief(place: Any) -> Belief | None:
+def target_belief(place: Any, pm: ProcessModules) -> Belief | None:
     """The target of a put-down as a belief: a location designator `(a location (pose X Y
-    YAW))` (or one resolved already) is that pose, without uncertainty; None for anything else."""
-    from rpl.process import pose_of
-
-    pose = place.pose if isinstance(place, Designator) else None
-    if pose is None and isinstance(place, Designator):
-        value = place.get("pose")
-        if value is None or place.get("to") is not None:
-            return None
-        pose = pose_of(tuple(value) if isinstance(value, List) and len(value) == 3 else value, place.span)
-    if pose is None:
+    YAW))` (or one resolved already) is that pose, without uncertainty; one given `(relative-to
+    O)` is where the robot believes O is now plus the offset, with the position uncertainty of
+    that belief; None for anything else."""
+    if not isinstance(place, Designator):
         return None
-    return Belief("target", tuple(float(v) for v in pose), ZERO_COV)  # type: ignore[arg-type]
+    if place.pose is not None:
+        return Belief("target", tuple(float(v) for v in place.pose), ZERO_COV)  # type: ignore[arg-type]
+    resolved = ExplicitPose().resolve(place, pm)
+    if resolved is None:
+        return None
+    anchor = anchor_belief(place, pm)
+    cov = ZERO_COV if anchor is None else (
+        (anchor.cov[0][0], anchor.cov[0][1], 0.0), (anchor.cov[1][0], anchor.cov[1][1], 0.0), (0.0, 0.0, 0.0))
+    return Belief("target", tuple(float(v) for v in resolved.pose), cov)  # type: ignore[arg-type]
 
 
 def actions_of(location: Designator, pm: ProcessModules) -> list[Action] | None:
@@ -171,7 +175,7 @@ def actions_of(location: Designator, pm: ProcessModules) -> list[Action] | None:
             belief = pm.known_belief(obj)
             out.append((PICK_UP, belief.name if belief is not None else str(obj.name), belief, arm))
         else:
-            target = target_belief(part.item)
+            target = target_belief(part.item, pm)
             if target is None:
                 return None
             out.append((PUT_DOWN, "", target, arm))

@@ -249,3 +249,41 @@ def test_rpl_place_draws_a_put_down_and_a_pick_and_place(model_file, tmp_path, c
     assert "put-down, other hand holding" in capsys.readouterr().out
     assert main(["place", "--object", "0.2,0", "--pick", "0.1,0,0"]) == 2
     assert "--pick and --other-hand go with --to put-down" in capsys.readouterr().err
+
+
+def test_a_target_given_relative_to_an_object_carries_its_uncertainty():
+    from rpl.locations import ExplicitPose
+    from rpl.put_down_locations import target_belief
+
+    plate = cup("cup-1", 0.75, 0.2, 1.0708)
+    beside = location(("pose", (0.0, -0.3, 1.5708)), ("relative-to", (plate,)))
+    target = target_belief(beside, robot({}))
+    assert target.mean == pytest.approx((0.75, -0.1, 1.5708))
+    assert target.cov[0][0] == pytest.approx(1e-4) and target.cov[2][2] == 0.0
+    assert ExplicitPose().resolve(beside, robot({})).pose == pytest.approx((0.75, -0.1, 1.5708))
+    answer = PutDownLocation(model()).resolve(put_down(beside), robot({"right": "cup-2"}))
+    exact = PutDownLocation(model()).resolve(put_down(place(0.75, -0.1, 1.5708)), robot({"right": "cup-2"}))
+    assert answer.strategy == "arplace" and answer.probability <= exact.probability + 1e-9
+    unseen = Designator(S("object"), ((S("name"), (S("cup-9"),)),))
+    with pytest.raises(Exception, match="has not been perceived"):
+        ExplicitPose().resolve(location(("pose", (0.0, 0.1, 0.0)), ("relative-to", (unseen,))), robot({}))
+
+
+def test_a_plan_puts_a_mug_down_beside_another(tmp_path, model_file):
+    plan = tmp_path / "beside.rpl"
+    plan.write_text(f"""(use-world "{WORLD}")
+(def-plan beside ()
+  (with-designators ((?c1 (an object (type cup) (name cup-1))) (?c2 (an object (type cup) (name cup-2)))
+                     (?place (a location (pose 0.0 -0.7 1.5708) (relative-to ?c1))))
+    (perceive ?c1) (perceive ?c2)
+    (at-location ((a location (to pick-up) (the object ?c2) (arm right)))
+      (perform (an action (type pick-up) (object ?c2) (arm right))))
+    (at-location ((a location (to put-down) (the location ?place) (arm right)))
+      (perform (an action (type put-down) (object ?c2) (arm right) (location ?place))))))""")
+    spec = load_world(WORLD)
+    with run_plan(load_program([plan]), spec, 0, resolvers=location_strategy("arplace", str(model_file))) as run:
+        assert run.result.success, run.result.why_failed()
+        found = answers(engine_for(run.trace, spec), "(occurs (location-resolved ?t ?pose ?p ?s) ?time)")
+        assert [r["?s"] for r in found] == ["arplace", "arplace", "pose"]
+        x, y = (float(v) for v in found[-1]["?pose"].split()[1:3])
+        assert abs(x - 0.75) < 0.05 and abs(y - (0.2 - 0.7)) < 0.05
