@@ -97,7 +97,7 @@ def place_map(trace: Trace, spec: "WorldSpec", model: "Model", event: Term, time
         return "its task is not an at-location"
     location = goal[1][0]
     items = list(location) if isinstance(location, List) else []
-    if List((S("to"), S("pick-up"))) not in items:
+    if List((S("to"), S("pick-up"))) not in items or List((S("to"), S("put-down"))) in items:
         return "not a pick-up location"
     objects = [_name(i) for i in items[2:] if isinstance(i, List) and len(i) >= 2 and i[1] is S("object")]
     arms = [i[1].name for i in items[2:] if isinstance(i, List) and len(i) == 2 and i[0] is S("arm")
