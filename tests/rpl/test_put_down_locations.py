@@ -287,3 +287,15 @@ def test_a_plan_puts_a_mug_down_beside_another(tmp_path, model_file):
         assert [r["?s"] for r in found] == ["arplace", "arplace", "pose"]
         x, y = (float(v) for v in found[-1]["?pose"].split()[1:3])
         assert abs(x - 0.75) < 0.05 and abs(y - (0.2 - 0.7)) < 0.05
+
+
+def test_two_put_downs_are_one_location_with_both_targets(pick_and_place):
+    run, spec = pick_and_place
+    engine = engine_for(run.trace, spec, threshold=0.0)
+    one = "(a location (to put-down) (a location (pose 0.75 -0.6 1.5708)) (arm right))"
+    two = "(a location (to put-down) (a location (pose 0.75 -0.3 1.5708)) (arm left))"
+    [s] = engine.query(f"(optimized-action-location {one} {two} ?location)")
+    assert to_text(s["?location"]) == ("(a location (to put-down) (a location (pose 0.75 -0.6 1.5708)) (arm right) "
+                                       "(a location (pose 0.75 -0.3 1.5708)) (arm left))")
+    # One location given twice is weighed, not merged with itself.
+    assert answers(engine, f"(optimized-action-location {one} {one} ?location)") == []
