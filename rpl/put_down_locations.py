@@ -74,7 +74,8 @@ class Action:
     other_hand: str = "free"
 
     def describe(self) -> str:
-        """`cup-2 put down at (0.80, -0.60)` or `cup-2 picked up`, for notes."""
+        """`cup-2 (picked up with the right arm)` or `cup-2 (put down at (0.80, -0.60) with the
+        right arm, other hand free)`, for notes."""
         if self.kind == PICK_UP:
             return f"{self.name} (picked up with the {self.arm} arm)"
         x, y = self.belief.mean[0], self.belief.mean[1]
