@@ -41,7 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--set", action="append", default=[], metavar="K=V", dest="overrides",
                         help="override a world value, e.g. cup-2.y=0.35 (repeatable)")
     parser.add_argument("--strategy", choices=("arplace", "fixed"), default="arplace",
-                        help="how pick-up locations are resolved: with the learned ARPlace model "
+                        help="how pick-up and put-down locations are resolved: with the learned ARPlace model "
                              "(default) or the paper's FIXED offset from the object")
     parser.add_argument("--model", metavar="M.npz", help="ARPlace model file (default: the shipped model)")
     parser.add_argument("--trace-out", type=output_file, metavar="T.jsonl", help="write the execution trace here")

@@ -51,7 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--threshold", type=probability, default=0.85, metavar="P",
                         help="merged ARPlace probability that merges two locations (default 0.85)")
     parser.add_argument("--strategy", choices=("arplace", "fixed"), default="arplace",
-                        help="how pick-up locations are resolved while projecting (default arplace)")
+                        help="how pick-up and put-down locations are resolved while projecting (default arplace)")
     parser.add_argument("--model", metavar="M.npz", help="ARPlace model file (default: the shipped model)")
     parser.add_argument("--iterations", type=integer(1, MAX_ITERATIONS), default=5, metavar="N",
                         help=f"at most N rounds of projecting and repairing, 1 to {MAX_ITERATIONS} "
