@@ -21,6 +21,13 @@ the groups in the order the actions are done; its ARPlace is the merged ARPlace 
 locations are left to `rpl.arplace_locations`. Actions done already (an object in hand, a
 put-down whose arm holds nothing and picks nothing up before it) are left out.
 
+The robot sets the mug down where it believes the target is, from where it believes it stands:
+its localization error at the stand (the world's noise model: forward, left, yaw) moves the mug
+by that error and the yaw error times the reach, and a mug farther than the put-down's tolerance
+from its target is misplaced. The put-down trials the model was learned from are noiseless, so
+each cell of a put-down place is multiplied by the probability that this error stays within the
+tolerance (`with_placement_error`), as a pick-up place carries its grasp tolerance.
+
 `(avoid X Y YAW)` in a location (repeatable) rules out the cells within `AVOID_RADIUS` of that
 base position: the repair of a put-down that failed where it stood (`rules/library`) resolves
 the location again without the place that failed, so that the next best cell, on the same edge
@@ -59,6 +66,8 @@ PICK_UP, PUT_DOWN = "pick-up", "put-down"
 AVOID_RADIUS = 0.15
 """Cells whose centre lies this close (m) to an avoided base position are ruled out."""
 ZERO_COV = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+PLACEMENT_SAMPLES = 512
+"""Localization errors sampled (with a fixed generator) for the placement term of each cell."""
 
 
 @dataclass(frozen=True)
@@ -269,7 +278,7 @@ def search(model: "Model", spec: "WorldSpec", actions: Sequence[Action], seed: i
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ExtrapolationWarning)
                 places.append(place_of(model, a, mean, cov, rob_cov, samples, [seed, k], edge,
-                                       look, spec.table(edge.table).height))
+                                       look, spec.table(edge.table).height, rob_std))
             inside[k] |= places[-1].probabilities.max() > 0.0
         else:
             merged = merge(*places) if len(places) > 1 else places[0]
@@ -294,14 +303,45 @@ def search(model: "Model", spec: "WorldSpec", actions: Sequence[Action], seed: i
 
 
 def place_of(model: "Model", action: Action, mean, cov, rob_cov, samples: int, seed, edge: "Edge",
-             look, table_height: float) -> "ARPlace":
+             look, table_height: float, loc_std: Sequence[float] = (0.0, 0.0, 0.0)) -> "ARPlace":
     """The ARPlace of one action in an edge frame: a pick-up's with the look before the grasp,
-    a put-down's with the other hand's load."""
+    a put-down's with the other hand's load and the placement error of the robot's
+    localization (`loc_std`: forward, left, yaw)."""
     if action.kind == PICK_UP:
         return model.arplace(mean, cov, rob_cov, samples=samples, seed=seed, arm=action.arm,
                              frame=edge.frame, perception=look, table_height=table_height)
-    return model.arplace(mean, cov, rob_cov, samples=samples, seed=seed, arm=action.arm,
-                         frame=edge.frame, action=PUT_DOWN, other_hand=action.other_hand)
+    place = model.arplace(mean, cov, rob_cov, samples=samples, seed=seed, arm=action.arm,
+                          frame=edge.frame, action=PUT_DOWN, other_hand=action.other_hand)
+    return with_placement_error(place, (mean[0], mean[1]), loc_std)
+
+
+def with_placement_error(place: "ARPlace", target: tuple[float, float], loc_std: Sequence[float],
+                         tolerance: float | None = None) -> "ARPlace":
+    """The put-down place with each cell times the probability that the robot's localization
+    error there (N(0, diag(loc_std)²) in the base's frame: forward, left, yaw) leaves the mug
+    within `tolerance` (default: the put-down's, `manipulation.PLACE_TOLERANCE`) of the target
+    at `target` (the grid's frame, in which the base faces along x)."""
+    import dataclasses
+
+    import numpy as np
+
+    if not any(loc_std):
+        return place
+    if tolerance is None:
+        from projection.arm.manipulation import PLACE_TOLERANCE as tolerance
+    prob = place.probabilities.copy()
+    i, j = np.nonzero(prob > 0)
+    if len(i) == 0:
+        return place
+    yaw = np.zeros(len(i)) if place.yaw is None else place.yaw[i, j]
+    dx, dy = target[0] - np.asarray(place.xs)[i], target[1] - np.asarray(place.ys)[j]
+    c, s = np.cos(yaw), np.sin(yaw)
+    u, v = c * dx + s * dy, -s * dx + c * dy                  # the target in the base's frame
+    z = np.random.default_rng(0).standard_normal((PLACEMENT_SAMPLES, 3)) * np.asarray(loc_std, dtype=float)
+    ex = z[:, :1] - z[:, 2:] * v[None, :]                      # a small turn moves the reach
+    ey = z[:, 1:2] + z[:, 2:] * u[None, :]
+    prob[i, j] *= np.mean(ex * ex + ey * ey < tolerance * tolerance, axis=0)
+    return dataclasses.replace(place, probabilities=prob)
 
 
 PUT_DOWN_REASONS = {

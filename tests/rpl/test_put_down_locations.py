@@ -11,6 +11,7 @@ import functools
 import json
 import math
 
+import numpy as np
 import pytest
 
 from arplace.online.modelfile import save_model, shared_model
@@ -135,7 +136,7 @@ def test_without_an_answer_it_says_why_and_fixed_stands_in():
     assert (note.kind, note.obj, note.reason) == ("arplace-unavailable", "cup-2", "outside-learned-range")
     assert "put down at (0.75, -0.50)" in chain.warnings[0] and "FIXED" in chain.warnings[0]
     # A model without put-downs says so, once per kind of put-down.
-    bare = ResolverChain([PutDownLocation(shared_model()), FixedLocation()])
+    bare = ResolverChain([PutDownLocation(dataclasses.replace(shared_model(), put_downs={})), FixedLocation()])
     assert bare.resolve(put_down(place(*TARGET)), pm).notes[0].reason == "no-put-down-model"
 
 
@@ -299,3 +300,20 @@ def test_two_put_downs_are_one_location_with_both_targets(pick_and_place):
                                        "(a location (pose 0.75 -0.3 1.5708)) (arm left))")
     # One location given twice is weighed, not merged with itself.
     assert answers(engine, f"(optimized-action-location {one} {one} ?location)") == []
+
+
+def test_the_localization_error_at_the_stand_can_misplace_the_mug():
+    from rpl.put_down_locations import with_placement_error
+
+    place = model().arplace((0.2, 0.0, 0.0), None, None, arm="right", action="put-down")
+    assert with_placement_error(place, (0.2, 0.0), (0.0, 0.0, 0.0)) is place
+    # 5 cm std forward and left, no turn: P(|error| < 5 cm) = 1 - exp(-1/2) = 0.39
+    shifted = with_placement_error(place, (0.2, 0.0), (0.05, 0.05, 0.0), tolerance=0.05)
+    inside = place.probabilities > 0
+    assert shifted.probabilities[inside] / place.probabilities[inside] == pytest.approx(0.393, abs=0.05)
+    # A turn moves the mug by its reach: cells farther from the target lose more.
+    turned = with_placement_error(place, (0.2, 0.0), (0.0, 0.0, 0.1), tolerance=0.05)
+    i, j = np.nonzero(inside)
+    reach = np.hypot(0.2 - place.xs[i], place.ys[j])
+    ratio = turned.probabilities[i, j] / place.probabilities[i, j]
+    assert ratio[reach.argmin()] > ratio[reach.argmax()]
