@@ -140,15 +140,17 @@ def test_a_replaced_task_keeps_its_path_and_its_original_code_in_the_trace(tmp_p
     assert [to_text(x["?o"]) for x in engine.query(picks)] == ["failed", "done"]
 
 
-def test_of_three_cups_only_the_close_pair_is_merged(tmp_path, capsys):
+def test_of_three_cups_the_close_pair_and_the_put_down_beside_cup_3_are_merged(tmp_path, capsys):
     out = tmp_path / "three-b.rpl"
     args = ["transform", "--json", str(EXAMPLES / "three-cups.rpl"), "--seed", "1", "--seeds", "1", "-o", str(out)]
     assert main(args) == 0
     report = json.loads(capsys.readouterr().out)
-    [applied] = report["applied"]
-    location = applied["bindings"]["?optimized-location"]
-    assert "cup-1" in location and "cup-2" in location and "cup-3" not in location
-    assert any("and cup-3 (right arm)" in n and "one place serves both" not in n for n in report["notes"])
+    counter, side = (a["bindings"]["?optimized-location"] for a in report["applied"])
+    assert "cup-1" in counter and "cup-2" in counter and "cup-3" not in counter
+    # cup-2 is put down on the side table and cup-3 taken from it without moving the base
+    assert side.startswith("(a location (to put-down)") and "(to pick-up) (an object (type cup) (name cup-3))" in side
+    assert any(n.startswith("cup-1 (left arm), cup-2 (right arm), cup-2 put down (right arm) and cup-3")
+               and "one place serves both" not in n for n in report["notes"])
     assert report["after"]["duration_s"] < report["before"]["duration_s"]
     assert report["after"]["success"] == report["before"]["success"] == 1.0
     assert main(["check", str(out)]) == 0
