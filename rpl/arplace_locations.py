@@ -26,7 +26,7 @@ import math
 import warnings
 import zlib
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 from projection.belief import Belief
 from projection.geometry import relative
@@ -38,7 +38,7 @@ from rpl.process import ProcessModules
 if TYPE_CHECKING:
     import numpy as np
 
-    from arplace.online.model import Model
+    from arplace.online.model import ArmModel, Model
     from arplace.online.place import ARPlace
     from arplace.online.tolerance import Perception
     from projection.geometry import Pose2D
@@ -148,45 +148,60 @@ class PlaceSearch:
     unavailable: tuple[tuple[str, str], ...] = ()
 
 
-def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], seed: int,
-                 samples: int = 100, start: "Pose2D | None" = None) -> PlaceSearch:
+def pick_up_place(model: "Model", grasp: PickUp, mean, cov, rob_cov, samples: int, seed,
+                  edge: "Edge", look: "Perception", table_height: float,
+                  loc_std: Sequence[float] = (0.0, 0.0, 0.0)) -> "ARPlace":
+    """The ARPlace of one grasp in an edge frame, with the look before it."""
+    return model.arplace(mean, cov, rob_cov, samples=samples, seed=seed, arm=grasp.arm,
+                         frame=edge.frame, perception=look, table_height=table_height)
+
+
+def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence, seed: int,
+                 samples: int = 100, start: "Pose2D | None" = None, *,
+                 models: Sequence["ArmModel"] | None = None, place_of: Callable = pick_up_place,
+                 mask: Callable[["ARPlace", "Edge"], "ARPlace"] | None = None) -> PlaceSearch:
     """The best merged ARPlace of the grasps over their candidate edges, cells where the base
     would touch an obstacle or that it cannot drive to from `start` (the robot's believed pose,
-    if known) removed, and why it promises nothing if it does not."""
+    if known) removed, and why it promises nothing if it does not.
+
+    The grasps are pick-ups by default; other actions (`rpl.put_down_locations`) bring their
+    arm models (`models`, one per action: range and reach), the function computing each one's
+    place in an edge frame (`place_of`, called as `pick_up_place` is) and cells to rule out
+    (`mask`)."""
     import numpy as np
 
     from arplace.errors import ExtrapolationWarning
     from arplace.online.place import merge
 
+    models = list(models) if models is not None else [model.arm(g.arm) for g in grasps]
     rob_std = spec.noise.loc_std
     rob_cov = np.diag([rob_std[0] ** 2, rob_std[1] ** 2])
     look = perception_of(spec)
     best = None
-    reach = max(model.arm(g.arm).object_range[0][1] for g in grasps) + RANGE_SLACK
-    near = {g.name: False for g in grasps}        # some edge within reach
-    inside = {g.name: False for g in grasps}      # in the learned range from some edge
+    reach = max(m.object_range[0][1] for m in models) + RANGE_SLACK
+    near = [False] * len(grasps)       # some edge within reach
+    inside = [False] * len(grasps)     # in the learned range from some edge
     blocked = disjoint = False
     for edge in candidate_edges(spec, [g.belief for g in grasps], reach):
         beliefs = [edge_belief(edge, g.belief) for g in grasps]
-        for g, (mean, _) in zip(grasps, beliefs):
-            near[g.name] |= -RANGE_SLACK <= mean[0] <= reach
+        for k, (mean, _) in enumerate(beliefs):
+            near[k] |= -RANGE_SLACK <= mean[0] <= reach
         places = []
-        for k, (g, (mean, cov)) in enumerate(zip(grasps, beliefs)):
-            if not in_range(model, g.arm, mean):
+        for k, (g, m, (mean, cov)) in enumerate(zip(grasps, models, beliefs)):
+            if not m.covers(mean[0], mean[2], RANGE_SLACK):
                 break
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ExtrapolationWarning)
-                places.append(model.arplace(mean, cov, rob_cov, samples=samples, seed=[seed, k],
-                                            arm=g.arm, frame=edge.frame, perception=look,
-                                            table_height=spec.table(edge.table).height))
-            inside[g.name] |= places[-1].probabilities.max() > NEGLIGIBLE   # not every sample outside
+                places.append(place_of(model, g, mean, cov, rob_cov, samples, [seed, k], edge, look,
+                                       spec.table(edge.table).height, rob_std))
+            inside[k] |= places[-1].probabilities.max() > NEGLIGIBLE   # not every sample outside
         else:
             merged = merge(*places) if len(places) > 1 else places[0]
             disjoint |= (merged.probabilities.max() <= NEGLIGIBLE
                          and all(p.probabilities.max() > NEGLIGIBLE for p in places))
             if best is not None and merged.probabilities.max() <= best[0].probabilities.max():
                 continue                 # masking cannot make it better than the best so far
-            place = without_obstacles(merged, spec, edge, start)
+            place = without_obstacles(merged if mask is None else mask(merged, edge), spec, edge, start)
             blocked |= merged.probabilities.max() > NEGLIGIBLE >= place.probabilities.max()
             if best is None or place.probabilities.max() > best[0].probabilities.max():
                 best = (place, edge)
@@ -195,8 +210,8 @@ def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp], se
     if blocked:
         why = [(g.name, "no-free-cell") for g in grasps]
     else:
-        why = [(g.name, "no-edge" if not near[g.name] else "outside-learned-range")
-               for g in grasps if not inside[g.name]]
+        why = [(g.name, "no-edge" if not near[k] else "outside-learned-range")
+               for k, g in enumerate(grasps) if not inside[k]]
         if not why and disjoint:
             why = [(g.name, "no-common-cell") for g in grasps]
     return PlaceSearch(best, tuple(why) or tuple((g.name, "outside-learned-range") for g in grasps))
@@ -277,13 +292,6 @@ def perception_of(spec: "WorldSpec") -> "Perception":
 
     n = spec.noise
     return Perception(n.pos_std, n.pos_std_per_m, n.yaw_std, n.yaw_std_per_m)
-
-
-def in_range(model: "Model", arm: str, mean: tuple[float, float, float]) -> bool:
-    """True if an object pose in an edge frame lies within the arm's learned range (a little
-    slack; the angle round the circle, see `arplace.online.model.ArmModel.covers`), so that
-    the model speaks for it."""
-    return model.arm(arm).covers(mean[0], mean[2], RANGE_SLACK)
 
 
 def without_obstacles(place: "ARPlace", spec: "WorldSpec", edge: "Edge",

@@ -40,15 +40,13 @@ TASK OBJECT REASON)` (OBJECT: the object picked up, or the one put down) and the
 
 from __future__ import annotations
 
-import warnings
 import zlib
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Iterable, Sequence
 
 from projection.belief import Belief
-from projection.geometry import wrap_angle
-from rpl.arplace_locations import (RANGE_SLACK, REASONS, UNAVAILABLE, PickUp, PlaceSearch, candidate_edges,
-                                   edge_belief, height_notes, look_notes, perception_of, without_obstacles)
+from rpl.arplace_locations import (REASONS, UNAVAILABLE, PickUp, PlaceSearch, height_notes,
+                                   knows_nothing_succeeds, look_notes, search_place)
 from rpl.designators import Designator
 from rpl.failures import PlanFailure
 from rpl.locations import ExplicitPose, FixedLocation, Note, Resolution, Unavailable, anchor_belief
@@ -202,15 +200,6 @@ def arm_model(model: "Model", action: Action) -> "ArmModel | None":
     return model.put_down(action.arm, action.other_hand)
 
 
-def in_range(arm: "ArmModel", mean: tuple[float, float, float]) -> bool:
-    """True if a pose in an edge frame lies within an arm model's learned range (a little
-    slack), so that the model speaks for it."""
-    (xlo, xhi), (plo, phi) = arm.object_range
-    dpsi = wrap_angle(mean[2])
-    return (xlo - RANGE_SLACK <= mean[0] <= xhi + RANGE_SLACK
-            and plo - RANGE_SLACK <= dpsi <= phi + RANGE_SLACK)
-
-
 def avoided(location: Designator) -> tuple[tuple[float, float], ...]:
     """The base positions a location's `(avoid X Y YAW)` properties rule out."""
     out = []
@@ -248,58 +237,14 @@ def search(model: "Model", spec: "WorldSpec", actions: Sequence[Action], seed: i
     """The best merged ARPlace of the actions over the candidate edges of their objects and
     targets, cells where the base would touch an obstacle, that it cannot drive to from
     `start` or near an `avoid` position removed, and why it promises nothing if it does not
-    (as `search_place` for pick-ups; the reason `no-put-down-model` for a put-down the model
-    has no model of)."""
-    import numpy as np
-
-    from arplace.errors import ExtrapolationWarning
-    from arplace.online.place import merge
-
+    (`rpl.arplace_locations.search_place`; the reason `no-put-down-model` for a put-down the
+    model has no model of)."""
     models = [arm_model(model, a) for a in actions]
     missing = tuple((a.name, "no-put-down-model") for a, m in zip(actions, models) if m is None)
     if missing:
         return PlaceSearch(None, missing)
-    rob_std = spec.noise.loc_std
-    rob_cov = np.diag([rob_std[0] ** 2, rob_std[1] ** 2])
-    look = perception_of(spec)
-    reach = max(m.object_range[0][1] for m in models) + RANGE_SLACK
-    near = [False] * len(actions)
-    inside = [False] * len(actions)
-    best = None
-    blocked = disjoint = False
-    for edge in candidate_edges(spec, [a.belief for a in actions], reach):
-        beliefs = [edge_belief(edge, a.belief) for a in actions]
-        for k, (mean, _) in enumerate(beliefs):
-            near[k] |= -RANGE_SLACK <= mean[0] <= reach
-        places = []
-        for k, (a, m, (mean, cov)) in enumerate(zip(actions, models, beliefs)):
-            if not in_range(m, mean):
-                break
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", ExtrapolationWarning)
-                places.append(place_of(model, a, mean, cov, rob_cov, samples, [seed, k], edge,
-                                       look, spec.table(edge.table).height, rob_std))
-            inside[k] |= places[-1].probabilities.max() > 0.0
-        else:
-            merged = merge(*places) if len(places) > 1 else places[0]
-            disjoint |= (merged.probabilities.max() <= 0.0
-                         and all(p.probabilities.max() > 0.0 for p in places))
-            if best is not None and merged.probabilities.max() <= best[0].probabilities.max():
-                continue
-            place = without_obstacles(without_positions(merged, edge, avoid), spec, edge, start)
-            blocked |= merged.probabilities.max() > 0.0 >= place.probabilities.max()
-            if best is None or place.probabilities.max() > best[0].probabilities.max():
-                best = (place, edge)
-    if best is not None and best[0].probabilities.max() > 0.0:
-        return PlaceSearch(best)
-    if blocked:
-        why = [(a.name, "no-free-cell") for a in actions]
-    else:
-        why = [(a.name, "no-edge" if not near[k] else "outside-learned-range")
-               for k, a in enumerate(actions) if not inside[k]]
-        if not why and disjoint:
-            why = [(a.name, "no-common-cell") for a in actions]
-    return PlaceSearch(best, tuple(why) or tuple((a.name, "outside-learned-range") for a in actions))
+    return search_place(model, spec, actions, seed, samples, start, models=models, place_of=place_of,
+                        mask=lambda place, edge: without_positions(place, edge, avoid))
 
 
 def place_of(model: "Model", action: Action, mean, cov, rob_cov, samples: int, seed, edge: "Edge",
@@ -384,7 +329,7 @@ class PutDownLocation:
         seed = zlib.crc32(str(location).encode()) ^ (pm.seed & 0xFFFFFFFF)
         found = search(self.model, pm.spec, actions, seed, self.samples, pm.robot_pose(), avoided(location))
         if found.unavailable or found.best is None:
-            return Unavailable(unavailable_notes(actions, found.unavailable))
+            return Unavailable(unavailable_notes(actions, found.unavailable), knows_nothing_succeeds(found))
         place, edge = found.best
         pose, p = place.best_pose()
         grasps = [PickUp(a.name, a.belief, a.arm) for a in actions if a.kind == PICK_UP]
