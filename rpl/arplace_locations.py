@@ -15,9 +15,11 @@ floor.
 
 Where ARPlace has no place (an object outside the learned range, no table edge within reach,
 no free cell), the resolver says so per object (`(arplace-unavailable TASK OBJECT REASON)`) and
-the next strategy (FIXED) answers; where ARPlace's map shows that no base pose succeeds (every
-cell that could is blocked, or no cell serves every grasp), FIXED's pose carries P = 0; a table
-whose height the model was not learned at gets the note `(arplace-uncalibrated TASK OBJECT table-height)`, once per run a warning.
+the next strategy (FIXED) answers; where ARPlace's map shows that no base pose succeeds (the
+object lies where the trials found no base that works, every cell that could succeed is
+blocked, or no cell serves every grasp), FIXED's pose carries P = 0; a table whose height the
+model was not learned at gets the note `(arplace-uncalibrated TASK OBJECT table-height)`, once
+per run a warning.
 """
 
 from __future__ import annotations
@@ -131,6 +133,8 @@ REASONS = {
     "outside-learned-range": "its pose lies outside the model's learned range of object poses "
                              "from every table edge within reach",
     "no-edge": "no edge of its table lies within the model's reach",
+    "out-of-reach": "its pose lies where the model's trials found no base position from which "
+                    "the grasp succeeds",
     "no-free-cell": "every base position from which the grasp can succeed touches a table or wall "
                     "or cannot be driven to",
     "no-common-cell": "no base position lets every grasp of the location succeed",
@@ -181,6 +185,8 @@ def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence, seed: int,
     reach = max(m.object_range[0][1] for m in models) + RANGE_SLACK
     near = [False] * len(grasps)       # some edge within reach
     inside = [False] * len(grasps)     # in the learned range from some edge
+    empty = [False] * len(grasps)      # in it, where the trials found no base that works
+    unknown = [False] * len(grasps)    # within reach of an edge, outside the learned range
     blocked = disjoint = False
     for edge in candidate_edges(spec, [g.belief for g in grasps], reach):
         beliefs = [edge_belief(edge, g.belief) for g in grasps]
@@ -189,12 +195,14 @@ def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence, seed: int,
         places = []
         for k, (g, m, (mean, cov)) in enumerate(zip(grasps, models, beliefs)):
             if not m.covers(mean[0], mean[2], RANGE_SLACK):
+                unknown[k] |= -RANGE_SLACK <= mean[0] <= reach
                 break
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ExtrapolationWarning)
                 places.append(place_of(model, g, mean, cov, rob_cov, samples, [seed, k], edge, look,
                                        spec.table(edge.table).height, rob_std))
             inside[k] |= places[-1].probabilities.max() > NEGLIGIBLE   # not every sample outside
+            empty[k] |= places[-1].empty * 2 > places[-1].samples
         else:
             merged = merge(*places) if len(places) > 1 else places[0]
             disjoint |= (merged.probabilities.max() <= NEGLIGIBLE
@@ -210,16 +218,18 @@ def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence, seed: int,
     if blocked:
         why = [(g.name, "no-free-cell") for g in grasps]
     else:
-        why = [(g.name, "no-edge" if not near[k] else "outside-learned-range")
+        why = [(g.name, "no-edge" if not near[k] else "out-of-reach" if empty[k] and not unknown[k]
+                else "outside-learned-range")
                for k, g in enumerate(grasps) if not inside[k]]
         if not why and disjoint:
             why = [(g.name, "no-common-cell") for g in grasps]
     return PlaceSearch(best, tuple(why) or tuple((g.name, "outside-learned-range") for g in grasps))
 
 
-NOTHING_SUCCEEDS = ("no-free-cell", "no-common-cell")
-"""The reasons for which ARPlace knows that no base pose succeeds: its map covers the objects and
-every cell that could succeed is blocked, or no cell serves every grasp."""
+NOTHING_SUCCEEDS = ("out-of-reach", "no-free-cell", "no-common-cell")
+"""The reasons for which ARPlace knows that no base pose succeeds: the object lies where the
+trials found no base that works, every cell that could succeed is blocked, or no cell serves
+every grasp."""
 
 
 def knows_nothing_succeeds(found: PlaceSearch) -> float | None:

@@ -368,7 +368,8 @@ def place_from_objects(arm_model: ArmModel, objects: np.ndarray,
     samples outside the learned range (beyond `ArmModel.held`'s tolerance), or nearest a training pose
     without a success region, count as failures."""
     held, inside = arm_model.held(objects[:, [0, 2]])
-    inside &= ~arm_model.in_empty_region(held)
+    empty = inside & arm_model.in_empty_region(held)
+    inside &= ~empty
     polys = arm_model.boundaries(held)
     polys[:, :, 1] += objects[:, 1:2]
     rx, ry = kernel_radius(rob_cov, cell)
@@ -380,4 +381,5 @@ def place_from_objects(arm_model: ArmModel, objects: np.ndarray,
     counted = rasterise(polys[inside], xs, ys, None if weights is None else weights[inside])
     prob = condition_on_robot(counted / total, cell, rob_cov)
     return ARPlace(prob, xs, ys, arm_model.arm, cell, frame, None, len(objects),
-                   int(np.count_nonzero(~inside)), (tuple(float(v) for v in mean),))
+                   int(np.count_nonzero(~inside)), (tuple(float(v) for v in mean),),
+                   int(np.count_nonzero(empty)))

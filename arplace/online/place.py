@@ -63,9 +63,10 @@ class ARPlace:
     `frame` is the world pose of the grid's frame (an edge frame), None if not anchored; `yaw`
     (nx, ny) is the base yaw per cell in that frame, None meaning 0 (facing the edge: the grid
     is an edge frame; a place from `union` has a yaw map); `samples` is the Monte Carlo sample
-    count, `outside` how many samples lay outside the learned range of object poses (counted as
-    failures); `objects` the object beliefs' means (Δx, y, Δψ) in the grid frame (the handle points
-    along π + Δψ), for drawing.
+    count, `outside` how many samples lay outside the learned range of object poses or where no
+    base is known to work (counted as failures), `empty` how many of those were the latter (inside
+    the range, nearest a training pose without a success region); `objects` the object beliefs'
+    means (Δx, y, Δψ) in the grid frame (the handle points along π + Δψ), for drawing.
     """
 
     probabilities: np.ndarray
@@ -78,6 +79,7 @@ class ARPlace:
     samples: int = 0
     outside: int = 0
     objects: tuple[tuple[float, float, float], ...] = field(default_factory=tuple)
+    empty: int = 0
 
     def __post_init__(self) -> None:
         p = self.probabilities
@@ -192,7 +194,7 @@ def merge(*places: ARPlace) -> ARPlace:
     return ARPlace(prob, centres(x0, x1 - x0, cell), centres(y0, y1 - y0, cell),
                    "+".join(p.arm for p in places), cell, first.frame, yaw,
                    min(p.samples for p in places), sum(p.outside for p in places),
-                   tuple(o for p in places for o in p.objects))
+                   tuple(o for p in places for o in p.objects), sum(p.empty for p in places))
 
 
 def union(*places: ARPlace, frame: Pose2D = (0.0, 0.0, 0.0), cell: float | None = None) -> ARPlace:
@@ -245,7 +247,7 @@ def union(*places: ARPlace, frame: Pose2D = (0.0, 0.0, 0.0), cell: float | None 
                 objects.append(o)
     return ARPlace(np.clip(pick(layers), 0.0, 1.0), xs, ys, "|".join(arms), cell, frame,
                    pick(yaws), min(p.samples for p in places), sum(p.outside for p in places),
-                   tuple(objects))
+                   tuple(objects), sum(p.empty for p in places))
 
 
 def with_cost(place: ARPlace, robot_pose: tuple[float, ...], failure_cost: float = 5.0,

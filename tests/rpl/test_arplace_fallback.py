@@ -52,6 +52,10 @@ def test_arplace_says_why_it_has_no_place():
     # their grid step: the model speaks for it.
     away = search_place(model, spec, [cup("cup-1", 0.75, 0.2, 4.71)], seed=0)
     assert away.unavailable == () and away.best is not None
+    # 0.6 m in on a deep table, its handle away: the trials found no base that works there.
+    deep = dataclasses.replace(spec, tables=(TableSpec("table-1", 1.35, 0.0, 0.0, (1.5, 2.4)), spec.tables[1]))
+    far = search_place(model, deep, [cup("cup-1", 1.2, 0.0, math.pi / 2 + 2.7)], seed=0)
+    assert far.unavailable == (("cup-1", "out-of-reach"),) and knows_nothing_succeeds(far) == 0.0
     # A mug in the middle of a 3 m table: no edge within the model's reach.
     wide = dataclasses.replace(spec, tables=(TableSpec("table-1", 2.0, 0.0, 0.0, (3.0, 3.0)),))
     middle = search_place(model, wide, [cup("cup-1", 2.0, 0.0, math.pi / 2)], seed=0)
