@@ -21,7 +21,7 @@ import re
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
-from rpl.sexp import NIL, InputError, Keyword, List, Span, Symbol, Term, read, read_file, to_text
+from rpl.sexp import NIL, InputError, Keyword, List, Span, Symbol, Term, read, read_all, read_file, to_text
 
 DEF_WORLD, USE_WORLD = Symbol("def-world"), Symbol("use-world")
 TOP_LEVEL_FORMS = {"def-world": "world", "use-world": "world reference"}
@@ -216,10 +216,19 @@ def world_forms(forms: List) -> list[int]:
 
 def load_world(path: str | os.PathLike, overrides: Sequence[str] = ()):
     """The WorldSpec of the one def-world in the file at `path`, with overrides applied."""
-    forms = read_file(path)
+    return _one_world(read_file(path), os.fspath(path), overrides)
+
+
+def world_from_source(text: str, file: str, overrides: Sequence[str] = ()):
+    """The WorldSpec of the one def-world in `text`, the source of the world file `file` (as a
+    trace keeps it; messages point into `file`), with overrides applied."""
+    return _one_world(read_all(text, file), file, overrides)
+
+
+def _one_world(forms: List, file: str, overrides: Sequence[str]):
     found = world_forms(forms)
     if len(found) != 1:
-        raise InputError(f"{os.fspath(path)}: expected one def-world, found {len(found)}")
+        raise InputError(f"{file}: expected one def-world, found {len(found)}")
     return world_from_form(forms[found[0]], overrides)
 
 

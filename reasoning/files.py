@@ -26,12 +26,20 @@ The rule, for a target path P:
 - A directory is IsADirectoryError; other failures are the OSError that caused them.
 
 `check_target(P)` applies the same rule without writing, for a command that checks its outputs
-before it starts; `Written` collects the paths a command writes, so that it can list them all.
+before it starts. Every file written is noted in the innermost `recording()` block around the
+write (the `rpl` command runs each subcommand in one and lists what it collected, so that no
+command can forget a file); a writer other than these two (an SQLite store) notes its file
+with `record_written`.
+
+    with recording() as written:
+        run_the_command()
+    for path in written.paths: ...
 """
 
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import errno
 import os
 import secrets
@@ -48,15 +56,41 @@ class PackageDataError(PermissionError):
 
 @dataclass
 class Written:
-    """The files a command wrote, in order: `record(path)` each; `paths` lists them."""
+    """The files a command wrote, in the order first written: `record(path)` each (a file
+    written twice is listed once); `paths` lists them, as their writers named them."""
 
     paths: list[str] = field(default_factory=list)
 
     def record(self, path: str | os.PathLike) -> str:
         """Note that `path` was written; return it as a string."""
         name = os.fspath(path)
-        self.paths.append(name)
+        if name not in self.paths:
+            self.paths.append(name)
         return name
+
+
+_RECORDING: contextvars.ContextVar[Written | None] = contextvars.ContextVar("written", default=None)
+"""The `Written` of the innermost `recording()` block of this thread, if any."""
+
+
+@contextlib.contextmanager
+def recording() -> Iterator[Written]:
+    """A `Written` that collects every file written inside the `with` block (by `atomic_write`,
+    `atomic_path` and `record_written`; a block inside it collects its own files instead)."""
+    written = Written()
+    token = _RECORDING.set(written)
+    try:
+        yield written
+    finally:
+        _RECORDING.reset(token)
+
+
+def record_written(path: str | os.PathLike) -> None:
+    """Note in the innermost `recording()` block, if any, that `path` was written (for writers
+    that do not use `atomic_write`, such as a database that grows as it goes)."""
+    written = _RECORDING.get()
+    if written is not None:
+        written.record(path)
 
 
 def check_target(path: str | os.PathLike) -> None:
@@ -80,6 +114,7 @@ def _atomic_write(path: str | os.PathLike, mode: str, encoding: str) -> Iterator
     if in_place:
         with open(target, mode, **_text_options(mode, encoding)) as f:
             yield f
+        record_written(path)
         return
     fd, tmp = _create_beside(target)
     try:
@@ -91,6 +126,7 @@ def _atomic_write(path: str | os.PathLike, mode: str, encoding: str) -> Iterator
     except BaseException:
         _remove(tmp)
         raise
+    record_written(path)
 
 
 @contextlib.contextmanager
@@ -100,6 +136,7 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     target, in_place = _target(path)
     if in_place:
         yield Path(target)
+        record_written(path)
         return
     fd, tmp = _create_beside(target)
     os.close(fd)
@@ -114,6 +151,7 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     except BaseException:
         _remove(tmp)
         raise
+    record_written(path)
 
 
 def _text_options(mode: str, encoding: str) -> dict:
@@ -205,4 +243,5 @@ def _remove(tmp: str) -> None:
         pass
 
 
-__all__ = ["PackageDataError", "Written", "atomic_path", "atomic_write", "check_target"]
+__all__ = ["PackageDataError", "Written", "atomic_path", "atomic_write", "check_target", "record_written",
+           "recording"]

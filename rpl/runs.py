@@ -23,13 +23,55 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class PlanInWorld:
-    """A plan file read and checked for a run: its forms, program, plan, world file and world."""
+    """A plan file read and checked for a run: its forms, program, plan, world file and world,
+    and what a trace of a run records of them (`meta`)."""
 
     forms: List
     program: Program
     plan: PlanDef
     world_file: str
     spec: "WorldSpec"
+    meta: dict
+
+
+def world_meta(path: str | os.PathLike, overrides: Sequence[str] = ()) -> dict:
+    """What a trace's meta records of the world file a run was made in: its absolute path
+    (`world_file`), its source text (`world_source`) and the overrides, so that the trace
+    finds its world (`recorded_world`) from any folder, after it or the file was moved, and
+    as it was when the run was made."""
+    name = os.fspath(path)
+    try:
+        with open(name, encoding="utf-8-sig") as f:
+            source = f.read()
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(f"{name}: cannot read file: {getattr(e, 'strerror', None) or e}") from None
+    return {"world_file": os.path.abspath(name), "world_source": source, "overrides": list(overrides)}
+
+
+def recorded_world(meta: Mapping[str, Any], trace_path: str | os.PathLike | None = None) -> "WorldSpec | None":
+    """The world a trace was projected in, from its meta (`world_meta`): the world file's
+    source it keeps, with its overrides. A trace that keeps no source (one saved before traces
+    kept it) names its file, looked for as recorded, then beside the trace file (a relative
+    name was relative to the folder the run was made in). None if the meta names no world; an
+    InputError if the world cannot be read, or the file is not found (asking for --world)."""
+    from projection.worldfile import load_world, world_from_source
+
+    name, source = meta.get("world_file"), meta.get("world_source")
+    overrides = [str(o) for o in meta.get("overrides") or []]
+    if isinstance(source, str):
+        return world_from_source(source, name if isinstance(name, str) else "<trace's world>", overrides)
+    if not isinstance(name, str):
+        return None
+    candidates = [name]
+    if trace_path is not None and not os.path.isabs(name):
+        folder = os.path.dirname(os.path.abspath(trace_path))
+        candidates += [os.path.join(folder, name), os.path.join(folder, os.path.basename(name))]
+    found = next((c for c in candidates if os.path.isfile(c)), None)
+    if found is None:
+        where = f"{os.fspath(trace_path)}: " if trace_path is not None else ""
+        raise InputError(f"{where}the trace was projected in the world file {name}, which is not "
+                         "found from here nor beside the trace: give --world FILE")
+    return load_world(found, overrides)
 
 
 def load_plan_in_world(plan_file: str | os.PathLike, plan: str | None = None, world: str | None = None,
@@ -54,7 +96,8 @@ def load_plan_in_world(plan_file: str | os.PathLike, plan: str | None = None, wo
         load_world(path)  # an error of the file itself is reported at its line
         message = e.message if e.message.startswith("--set ") else f"--set {' '.join(overrides)}: {e.message}"
         raise InputError(message) from None  # else the overrides made the error'
-    return PlanInWorld(forms, program, definition, path, spec)
+    meta = {"plan_file": os.fspath(plan_file), **world_meta(path, overrides)}
+    return PlanInWorld(forms, program, definition, path, spec, meta)
 
 
 STRATEGIES = ("arplace", "fixed")

@@ -17,6 +17,7 @@ import time
 from typing import Iterator, NamedTuple
 
 from arplace.acquisition.cells import CellResult
+from reasoning.files import record_written
 from rpl.sexp import InputError
 
 SCHEMA_VERSION = 1
@@ -74,6 +75,8 @@ class TrialStore:
         parent = os.path.dirname(os.path.abspath(self.path))
         if not os.path.isdir(parent):
             raise InputError(f"cannot create database {self.path}: no such directory {parent}")
+        if not os.path.exists(self.path):
+            record_written(self.path)  # sqlite creates it, among the files the command wrote
         try:
             self.db = sqlite3.connect(self.path, timeout=30.0)
             version = self.db.execute("PRAGMA user_version").fetchone()[0]
@@ -126,6 +129,7 @@ class TrialStore:
 
     def start_session(self, config_hash: str, arms: tuple[str, ...], executor: str) -> int:
         """Open a session of `acquire`; refuses while another live process writes here."""
+        record_written(self.path)
         host, pid = socket.gethostname(), os.getpid()
         for other, opid in self.db.execute(
                 "SELECT id, pid FROM sessions WHERE status = 'running' AND host = ?", (host,)):

@@ -4,7 +4,10 @@ Each subcommand lives in its own module here with `add_arguments(parser)` and `r
 (and `HELP`, its line in `rpl --help`, where it is made from what the module holds);
 modules import heavy libraries inside `run`, so that `rpl --help` stays fast. Everything the
 command prints goes through `say`, which escapes control characters, so that no input can
-write raw escape codes to the user's terminal.
+write raw escape codes to the user's terminal. Every file a subcommand writes goes through the
+one writer (`reasoning.files`), which notes it; after the subcommand (also when it fails) each
+is listed on its own `wrote: PATH` line, on stdout (on stderr with --json, whose stdout is the
+JSON alone).
 """
 
 from __future__ import annotations
@@ -106,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
         import rules  # noqa: F401 (registers the rule files' top-level forms with rpl.toplevel)
 
-        return args.run(args)
+        return run_listing_files(args)
     except SystemExit as e:  # --help and --version
         return e.code if isinstance(e.code, int) else EXIT_OK
     except InputError as e:
@@ -119,6 +122,18 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_FAILED
     except RecursionError:  # a term nested deeper than the checks allow, met on another path
         return report_error(args, "the input nests lists too deeply to be processed", EXIT_BAD_INPUT)
+
+
+def run_listing_files(args: argparse.Namespace) -> int:
+    """Run the parsed subcommand; then (also when it raised) list every file it wrote."""
+    from reasoning.files import recording
+
+    with recording() as written:
+        try:
+            return args.run(args)
+        finally:
+            for path in written.paths:
+                say(f"wrote: {path}", file=sys.stderr if getattr(args, "json", False) else None)
 
 
 def say(text: str = "", file=None) -> None:

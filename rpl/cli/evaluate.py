@@ -414,8 +414,6 @@ def run(args: argparse.Namespace) -> int:
                        allow_nan=False))
         return EXIT_OK
     say(result.fragment())
-    for path in written:
-        say(f"wrote: {path}")
     return EXIT_OK
 
 
@@ -485,8 +483,6 @@ def run_all(args: argparse.Namespace) -> int:
     if getattr(args, "json", False):
         say(json.dumps({"ok": not failed, "experiments": done, "failed": failed, "report": report},
                        indent=2))
-    else:
-        say(f"wrote: {report}")
     if failed:
         raise RunFailed("; ".join(failed))
     return EXIT_OK

@@ -138,9 +138,6 @@ def run(args: argparse.Namespace) -> int:
         say(str(model.report))
         for t in model.tolerances.values():
             say("\n".join(report_lines(t)))
-        say(f"model: {args.out}")
-        for p in plots:
-            say(f"plot: {p}")
     return EXIT_OK if model.arms else EXIT_FAILED
 
 

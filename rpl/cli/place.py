@@ -93,6 +93,4 @@ def run(args: argparse.Namespace) -> int:
         f"{place.probabilities.shape[0]} x {place.probabilities.shape[1]} cells, {elapsed:.1f} ms)")
     if sys.stdout.isatty():
         say(text_map(place))
-    if args.png:
-        say(f"picture: {args.png}")
     return EXIT_OK

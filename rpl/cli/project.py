@@ -84,8 +84,7 @@ def run(args: argparse.Namespace) -> int:
         resolvers = location_strategy(args.strategy, args.model)
     except ValueError as e:  # a model file that does not load
         raise InputError(str(e)) from None
-    meta = {"plan_file": args.plan_file, "world_file": path, "overrides": list(args.overrides),
-            "strategy": args.strategy}
+    meta = {**loaded.meta, "strategy": args.strategy}
     recording = video_recording(args, spec)
     try:
         with run_plan(program, spec, args.seed, plan.name.name, meta, args=plan_args,
@@ -219,13 +218,9 @@ def human(report: dict, why_failed: str = "") -> str:
         lines.append(line)
     if left_out and len(tasks) <= MAX_TABLE_LINES:
         lines.append(f"... {left_out} more tasks (the trace lists them all)")
-    if report["trace"]:
-        lines.append(f"trace: {report['trace']}")
-    if report.get("html"):
-        lines.append(f"page: {report['html']}")
     if report.get("video"):
         v = report["video"]
-        lines.append(f"video: {v['path']} ({v['frames']} frames, {v['bytes'] / 1e6:.1f} MB)")
+        lines.append(f"video: {v['frames']} frames, {v['bytes'] / 1e6:.1f} MB")
     return "\n".join(lines)
 
 

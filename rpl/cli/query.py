@@ -9,7 +9,6 @@ An error while looking for the next solution is printed after the solutions foun
 from __future__ import annotations
 
 import argparse
-import os
 import json
 import sys
 from typing import Iterable, TextIO
@@ -41,7 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="stop the query after N inference steps, 0 to 10^12 (default: no limit; "
                              "the memory limit bounds the query besides)")
     parser.add_argument("--world", metavar="W",
-                        help="the world of the ARPlace predicates (default: the trace's world file)")
+                        help="the world of the ARPlace predicates (default: the world the trace "
+                             "was projected in, which it keeps)")
     parser.add_argument("--model", metavar="M.npz",
                         help="the ARPlace model of the ARPlace predicates (default: the shipped model)")
     parser.add_argument("--threshold", type=probability, default=0.85, metavar="P",
@@ -52,13 +52,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--memory-limit", type=megabytes, default="default", metavar="MB",
                         help="stop the query when it has grown the process by MB megabytes, 1 to "
                              f"{MAX_MEMORY_MB} (default: a quarter of the memory, at most 2048; "
-                             "none: no limit)")
+                             "there is no unlimited setting)")
 
 
-def megabytes(text: str) -> int | str | None:
-    """A memory limit: MB megabytes (as bytes), `default`, or `none` for no limit."""
-    if text in ("default", "none"):
-        return None if text == "none" else text
+def megabytes(text: str) -> int | str:
+    """A memory limit: MB megabytes (as bytes) from 1 to MAX_MEMORY_MB, or `default`. No
+    value turns the limit off: every accepted value keeps a query's process under 4 GB."""
+    if text == "default":
+        return text
+    if text.strip().lower() in ("none", "off", "inf", "unlimited", "0"):
+        raise argparse.ArgumentTypeError(f"a query always has a memory limit: give 1 to {MAX_MEMORY_MB} "
+                                         f"(MB), not {text!r}")
     n = integer(1, MAX_MEMORY_MB)(text)
     return n << 20
 
@@ -111,18 +115,20 @@ def probability(text: str) -> float:
 def install_place_predicates(engine, world: str | None, model: str | None, threshold: float,
                              trace=None, trace_path: str | None = None) -> None:
     """Offer the ARPlace predicates (arplace, arplace-best, optimized-action-location), with
-    the world `world` or the one the trace was projected in (`trace_world_file`), and the
-    model `model`."""
+    the world file `world` or the world the trace was projected in (`rpl.runs.recorded_world`:
+    the trace keeps it), and the model `model`."""
     from rpl.place_predicates import PlaceReasoner
 
     def load_spec():
         from projection.worldfile import load_world
+        from rpl.runs import recorded_world
 
-        meta = trace.meta if trace is not None else {}
-        path = world or trace_world_file(meta.get("world_file"), trace_path)
-        if path is None:
+        if world:
+            return load_world(world)
+        spec = recorded_world(trace.meta, trace_path) if trace is not None else None
+        if spec is None:
             raise ValueError("the ARPlace predicates need the world: give --world FILE")
-        return load_world(path, meta.get("overrides", []) if not world else [])
+        return spec
 
     def load_model():
         from arplace.online.modelfile import shared_model
@@ -130,24 +136,6 @@ def install_place_predicates(engine, world: str | None, model: str | None, thres
         return shared_model(model)
     seed = trace.meta.get("seed", 0) if trace is not None and isinstance(trace.meta.get("seed"), int) else 0
     PlaceReasoner(load_model, load_spec, threshold, seed).install(engine)
-
-
-def trace_world_file(recorded: str | None, trace_path: str | None) -> str | None:
-    """The world file a trace names, found from here: a trace records the path it was given
-    (relative to the folder the run was made in, as the user typed it), so a relative path
-    that is not found from the current folder is looked for beside the trace file, as
-    recorded and by its name alone. Not found anywhere: an InputError that asks for --world."""
-    if recorded is None or os.path.isabs(recorded) or os.path.exists(recorded) or not trace_path:
-        return recorded
-    folder = os.path.dirname(os.path.abspath(trace_path))
-    for candidate in (os.path.join(folder, recorded), os.path.join(folder, os.path.basename(recorded))):
-        if os.path.isfile(candidate):
-            return candidate
-    from rpl.sexp import InputError
-
-    raise InputError(f"{trace_path}: the trace was projected in the world file {recorded}, "
-                     "relative to the folder it was made in; it is not found from here nor beside "
-                     "the trace: give --world FILE")
 
 
 def _read(path: str):

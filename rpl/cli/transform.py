@@ -218,6 +218,5 @@ def human(result, report: dict, args: argparse.Namespace) -> str:
         lines.append(report["diff"].rstrip("\n"))
     change = (result.after.duration - result.before.duration) / result.before.duration * 100 \
         if result.before.duration else 0.0
-    lines.append(f"after: {result.after.summary()} ({change:+.1f} % time)")
-    lines.append(f"written: {report['plan_out']} ({result.wall_time:.1f} s wall)")
+    lines.append(f"after: {result.after.summary()} ({change:+.1f} % time; {result.wall_time:.1f} s wall)")
     return "\n".join(lines)

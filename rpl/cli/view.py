@@ -6,9 +6,10 @@ they stood and as the robot believed them, with uncertainty ellipses, the robot'
 stands), and for every location resolved with ARPlace the heat map that decided it. Choosing a
 task or an event in one shows it in the others.
 
-The world is the one the trace names (its meta's `world_file`, as recorded or beside the
-trace) unless `--world W` gives another; the ARPlace model is the shipped one, else `--model M`. The page goes to `-o`
-(default: the trace's name with .html, in the current folder).
+The world is the one the trace was projected in (the trace keeps the world file's text, so it
+is found from any folder) unless `--world W` gives another; the ARPlace model is the shipped
+one, else `--model M`. The page goes to `-o` (default: the trace's name with .html, in the
+current folder).
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     report = {"ok": True, "page": out, "bytes": len(html.encode()), "tasks": len(trace.tasks),
               "wall_time_s": round(time.perf_counter() - started, 3)}
     say(json.dumps(report) if args.json else
-        f"written: {out} ({report['bytes'] / 1e6:.1f} MB, {report['tasks']} tasks, {report['wall_time_s']:.1f} s)")
+        f"page: {report['bytes'] / 1e6:.1f} MB, {report['tasks']} tasks, {report['wall_time_s']:.1f} s")
     return EXIT_OK
 
 

@@ -84,7 +84,8 @@ def run(plan_file: str, seed: int = 0, out: str | None = None, model_path: str |
 
     loaded = load_plan_in_world(plan_file)
     program, spec = loaded.program, loaded.spec
-    with run_plan(program, spec, seed, resolvers=location_strategy("arplace", model_path)) as done:
+    with run_plan(program, spec, seed, meta=loaded.meta,
+                  resolvers=location_strategy("arplace", model_path)) as done:
         trace, error = done.trace, done.result.error
     if error is not None:
         raise ValueError(f"the plan does not run: {error}")

@@ -83,8 +83,10 @@ def view_notes(trace: Trace, spec: "WorldSpec | None", tasks: int, shown: int) -
 
 
 def run_facts(trace: Trace, rows: list[TaskRow], end: float) -> list[tuple[str, str]]:
-    """The header line of a run: its meta (seed, world, plan file...), duration, task counts."""
-    facts = [(k, str(v)) for k, v in trace.meta.items() if isinstance(v, (str, int, float)) and k != "overrides"]
+    """The header line of a run: its meta (seed, world, plan file...; files by name, not
+    folder), duration, task counts."""
+    facts = [(k, os.path.basename(v) if k.endswith("_file") else str(v)) for k, v in trace.meta.items()
+             if isinstance(v, (str, int, float)) and k not in ("overrides", "world_source")]
     statuses = {s: sum(r.status == s for r in rows) for s in STATUSES_SHOWN}
     return facts + [("duration", f"{end:.1f} s simulated"),
                     ("tasks", ", ".join(f"{n} {s}" for s, n in statuses.items() if n)),
@@ -204,21 +206,11 @@ def write_page(path: str | os.PathLike, html: str) -> None:
 
 
 def world_of(trace: Trace, trace_path: str | os.PathLike | None = None) -> "WorldSpec | None":
-    """The world a trace was run in, from its meta's `world_file` (as recorded, else beside the
-    trace file) and `overrides`; None if the trace names none or it cannot be read."""
-    from projection.worldfile import load_world
+    """The world a trace was run in (`rpl.runs.recorded_world`: the trace keeps its source and
+    overrides); None if the trace names none or it cannot be read."""
+    from rpl.runs import recorded_world
 
-    name = trace.meta.get("world_file")
-    if not isinstance(name, str):
+    try:
+        return recorded_world(trace.meta, trace_path)
+    except (InputError, ValueError):
         return None
-    candidates = [name]
-    if trace_path is not None and not os.path.isabs(name):
-        candidates.append(os.path.join(os.path.dirname(os.fspath(trace_path)), name))
-    overrides = trace.meta.get("overrides") or []
-    for candidate in candidates:
-        if os.path.isfile(candidate):
-            try:
-                return load_world(candidate, [str(o) for o in overrides])
-            except (InputError, ValueError):
-                return None
-    return None

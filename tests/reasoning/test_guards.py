@@ -124,9 +124,11 @@ def test_the_cli_takes_a_memory_limit(capsys, tmp_path):
     code = main(["query", "--memory-limit", "40", "-f", str(rules), "(p ?x)"])
     err = capsys.readouterr().err
     assert code == 1 and one_line(err) and "memory limit of 40 MB" in err
-    assert main(["query", "--memory-limit", "none", "(true)"]) == 0
-    for bad in ("0", "-1", "lots"):
+    assert main(["query", "--memory-limit", "default", "(true)"]) == 0
+    capsys.readouterr()
+    for bad in ("none", "off", "0", "-1", "3073", "lots"):  # no value turns the limit off
         assert main(["query", "--memory-limit", bad, "(true)"]) == 2
+        assert one_line(capsys.readouterr().err)
 
 
 # -- Ctrl-C stops a query at once

@@ -417,22 +417,50 @@ def test_default_plans_are_found_from_any_folder(tmp_path, monkeypatch):
         assert os.path.isfile(default_example(name))
 
 
-def test_a_trace_finds_its_world_from_another_folder(tmp_path, capsys, monkeypatch):
-    from rpl.cli.query import trace_world_file
+PLACE_QUERY = "(and (task-goal ?t (at-location (?l) . ?_)) (arplace ?l ?p) (arplace-best ?p ?pose ?prob))"
 
+
+def test_a_trace_needs_neither_its_folder_nor_its_world_file(tmp_path, capsys, monkeypatch):
+    """A trace keeps the world it was projected in (its absolute path, source and overrides):
+    moved, and with the world file moved away, it still answers ARPlace queries and draws its
+    map from any folder."""
     made = tmp_path / "made"
     (made / "worlds").mkdir(parents=True)
     (made / "worlds" / "w.rpl").write_text(Path(WORLD).read_text())
     (made / "p.rpl").write_text(Path(PLAN).read_text().replace("worlds/two-cups.rpl", "worlds/w.rpl"))
     monkeypatch.chdir(made)
-    assert run_cli(capsys, "project", "p.rpl", "--trace-out", "t.jsonl")[0] == 0
+    assert run_cli(capsys, "project", "p.rpl", "--trace-out", "t.jsonl", "--set", "cup-2.y=-0.25")[0] == 0
+    meta = json.loads((made / "t.jsonl").read_text().splitlines()[0])["meta"]
+    assert meta["world_file"] == str(made / "worlds" / "w.rpl") and "(def-world" in meta["world_source"]
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    os.replace(made / "t.jsonl", elsewhere / "t.jsonl")
+    os.replace(made, tmp_path / "gone")
     monkeypatch.chdir(tmp_path)
-    assert os.path.samefile(trace_world_file("worlds/w.rpl", "made/t.jsonl"), made / "worlds" / "w.rpl")
-    code, out, err = run_cli(capsys, "query", "--trace", "made/t.jsonl", "--json",
-                             "(and (task-goal ?t (at-location (?l) . ?_)) (arplace ?l ?p) "
-                             "(arplace-best ?p ?pose ?prob))", "--limit", "1")
+    code, out, err = run_cli(capsys, "query", "--trace", "elsewhere/t.jsonl", "--json", PLACE_QUERY,
+                             "--limit", "1")
+    assert code == 0 and json.loads(out), err
+    code, out, err = run_cli(capsys, "view", "elsewhere/t.jsonl", "-o", "t.html", "--json")
     assert code == 0, err
-    assert json.loads(out), out
+    assert "could not be read" not in (tmp_path / "t.html").read_text()
+    from reasoning.trace import Trace
+    from rpl.runs import recorded_world
+
+    spec = recorded_world(Trace.load(elsewhere / "t.jsonl").meta)
+    assert next(o for o in spec.objects if o.name == "cup-2").y == -0.25  # with its overrides
+
+
+def test_an_old_trace_finds_its_world_file_beside_it(tmp_path, capsys, monkeypatch):
+    """A trace from before traces kept their world names a file relative to where it was made."""
+    from rpl.runs import recorded_world
+
+    (tmp_path / "made" / "worlds").mkdir(parents=True)
+    (tmp_path / "made" / "worlds" / "w.rpl").write_text(Path(WORLD).read_text())
+    monkeypatch.chdir(tmp_path)
+    meta = {"world_file": "worlds/w.rpl", "overrides": []}
+    assert recorded_world(meta, "made/t.jsonl").name == "two-cups"
+    with pytest.raises(InputError, match="give --world"):
+        recorded_world(meta, "t.jsonl")
 
 
 # -- 7. docs and texts that are not true -------------------------------------------------------

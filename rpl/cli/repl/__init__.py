@@ -71,23 +71,31 @@ def start(session, args: argparse.Namespace, err: TextIO) -> None:
 
 def evaluate_input(session, text: str, answers: Callable[[Iterable[dict]], None],
                    out: TextIO, err: TextIO) -> bool:
-    """Run one whole input, a command or a query; an error is one line on `err` (False).
+    """Run one whole input, a command or a query; an error is one line on `err` (False). Each
+    file the input wrote is listed after it, one `wrote: PATH` line on `out`.
 
     Only `:quit` (QuitRepl) gets out of here.
     """
     from reasoning import ReasoningError
+    from reasoning.files import recording
     from rpl.sexp import InputError
+    from rpl.sexp.syntax import printable
 
     from rpl.cli.repl.commands import QuitRepl, run_command
     from rpl.cli.repl.reading import Incomplete, is_command, read_query
 
     try:
-        if is_command(text):
-            run_command(session, text, out)
-        else:
-            query = read_query(text)
-            if query is not None:
-                answers(session.engine.query(query))
+        with recording() as written:
+            try:
+                if is_command(text):
+                    run_command(session, text, out)
+                else:
+                    query = read_query(text)
+                    if query is not None:
+                        answers(session.engine.query(query))
+            finally:
+                for path in written.paths:
+                    out.write(f"wrote: {printable(path)}\n")
         return True
     except QuitRepl:
         raise

@@ -295,7 +295,6 @@ def place(session: Session, text: str, out: TextIO) -> None:
         from arplace.plots import plot_arplace
 
         plot_arplace(arplace, args.png)
-        out.write(f"picture: {args.png}\n")
 
 
 @command("quit", ":quit", "end the session (so does Ctrl-D)")

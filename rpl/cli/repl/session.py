@@ -79,14 +79,14 @@ def load_session_world(path: str) -> SessionWorld:
 
 def run_session_plan(plan: SessionPlan, world: SessionWorld, seed: int) -> SessionRun:
     """Run the plan's first def-plan in `world` with `seed`; the world is closed after."""
-    from rpl.runs import run_plan
+    from rpl.runs import run_plan, world_meta
 
     main = plan.program.main_plan()
     if main.params:
         raise InputError(f"plan '{main.name.name}' takes {len(main.params)} argument(s); "
                          "the REPL projects plans without arguments (use rpl project --arg)")
     with run_plan(plan.program, world.spec, seed, None,
-                  {"plan_file": plan.path, "world_file": world.path}) as run:
+                  {"plan_file": plan.path, **world_meta(world.path)}) as run:
         return SessionRun(trace=run.trace, success=run.result.success,
                           failure=run.result.why_failed() or None, duration=run.duration,
                           wall_time=run.wall_time, seed=seed, world=world.spec.name)
@@ -187,10 +187,20 @@ class Session:
         self._names = None
 
     def use_trace_file(self, path: str) -> None:
-        """Query the trace saved at `path`."""
+        """Query the trace saved at `path`; with no world loaded, the world it was projected in
+        (`rpl.runs.recorded_world`) becomes the session's."""
         from reasoning import Trace
+        from rpl.runs import recorded_world
 
-        self._use_trace(Trace.load(path))
+        trace = Trace.load(path)
+        if self.world is None:
+            try:
+                spec = recorded_world(trace.meta, path)
+            except InputError:  # an old trace whose world file is gone: :place asks for a world
+                spec = None
+            if spec is not None:
+                self.world = SessionWorld(str(trace.meta.get("world_file", path)), spec)
+        self._use_trace(trace)
         self.trace_path = path
 
     def project(self, seed: int | None = None) -> SessionRun:
