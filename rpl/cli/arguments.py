@@ -45,6 +45,7 @@ def integer(lo: int, hi: int) -> Callable[[str], int]:
             raise argparse.ArgumentTypeError(f"{text} {why}: expected an integer from {lo:,} to {hi:,}")
         return n
     parse.__name__ = "integer"  # argparse names the type in its messages
+    parse.range = (lo, hi)  # type: ignore[attr-defined]  (the tests check every option's range)
     return parse
 
 
@@ -60,6 +61,7 @@ def number(lo: float, hi: float) -> Callable[[str], float]:
             raise argparse.ArgumentTypeError(f"expected {want}, not {text!r}")
         return v
     parse.__name__ = "number"
+    parse.range = (lo, hi)  # type: ignore[attr-defined]
     return parse
 
 

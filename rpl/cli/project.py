@@ -141,7 +141,7 @@ def summary(run: "Run", args: argparse.Namespace) -> dict:
         "failure": None if failure is None else {"class": failure.kind, "message": failure.message},
         "error": None if error is None else str(error),
         "value": to_text(value_term(result.value)) if result.success else None,
-        **reported_tasks(list(result.tree.tasks())),
+        **reported_tasks(list(result.tree.tasks()), MAX_REPORTED_TASKS if args.json else MAX_TABLE_LINES),
         "trace": args.trace_out,
         "snapshot": args.snapshot,
         "warnings": run.warnings,
@@ -159,12 +159,14 @@ MAX_INDENT = 30
 """Depth to which the table indents goals; deeper tasks show their depth as `[N]`."""
 
 
-def reported_tasks(tasks: list) -> dict:
-    """`tasks` (each as `task_json`) and `tasks_left_out`: the first MAX_REPORTED_TASKS tasks,
-    and every failed task none of whose children failed."""
+def reported_tasks(tasks: list, most: int = MAX_REPORTED_TASKS) -> dict:
+    """`tasks` (each as `task_json`) and `tasks_left_out`: the first `most` tasks, and every
+    failed task none of whose children failed (the table shows MAX_TABLE_LINES, so it asks for
+    no more: a task's path is as long as it is deep, and printing a thousand deep ones took
+    half a minute)."""
     failed = {id(t) for t in tasks if t.status == "failed"}
     culprits = {id(t) for t in tasks if id(t) in failed} - {id(t.parent) for t in tasks if id(t) in failed}
-    kept = [t for i, t in enumerate(tasks) if i < MAX_REPORTED_TASKS or id(t) in culprits]
+    kept = [t for i, t in enumerate(tasks) if i < most or id(t) in culprits]
     return {"tasks": [{**task_json(t), "failed_here": id(t) in culprits} for t in kept],
             "tasks_left_out": len(tasks) - len(kept)}
 
@@ -208,7 +210,7 @@ def human(report: dict, why_failed: str = "") -> str:
     for k, t in enumerate(shown):
         if left_out and k == len(shown) - len([s for s in shown if s["id"] in culprits]) \
                 and len(tasks) > MAX_TABLE_LINES:
-            lines.append(f"... {left_out} more tasks (--json lists {len(tasks)} of them, the trace all)")
+            lines.append(f"... {left_out} more tasks (--json lists up to {MAX_REPORTED_TASKS:,}, the trace all)")
         depth = t["depth"]
         indent = "  " * depth if depth <= MAX_INDENT else "  " * MAX_INDENT + f"[{depth}] "
         line = (f"{t['status']:>{width}} {t['started_at']:7.1f} {t['ended_at']:7.1f}  "

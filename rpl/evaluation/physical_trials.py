@@ -17,10 +17,11 @@ a generator seeded from those four values alone, never from a worker's state.
 
 from __future__ import annotations
 
+import itertools
 import logging
 import time
 import zlib
-from concurrent.futures import as_completed
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -34,6 +35,11 @@ log = logging.getLogger(__name__)
 
 BATCH = 4
 """Trials per executor task: a trial costs 2-250 ms, a task a few ms of overhead."""
+
+IN_FLIGHT = 512
+"""Tasks submitted and not yet finished, at most: twice the most local workers, so that every
+worker stays busy, while the executor's bookkeeping (a future and its arguments per task, or a
+dask task each) stays a few megabytes however many trials a run has."""
 
 
 class ExperimentError(RuntimeError):
@@ -88,7 +94,8 @@ def run_batch(trials: Sequence[PhysicalTrial], conditions: TrialConditions) -> l
 def run_trials(trials: Sequence[PhysicalTrial], choice: ExecutorChoice = ExecutorChoice(), *,
                conditions: TrialConditions = TrialConditions(), progress: bool | None = None,
                desc: str = "trials", batch: int = BATCH) -> list[TrialResult]:
-    """The results of the trials, in their order, from the executor's workers."""
+    """The results of the trials, in their order, from the executor's workers (at most
+    IN_FLIGHT tasks of `batch` trials submitted at a time)."""
     from concurrent.futures.process import BrokenProcessPool
 
     trials = list(trials)
@@ -98,22 +105,26 @@ def run_trials(trials: Sequence[PhysicalTrial], choice: ExecutorChoice = Executo
     bar = progress_bar(len(trials), desc, enabled=progress)
     try:
         with choice.open() as ex:
+            starts = iter(range(0, len(trials), batch))
             futures = {ex.submit(run_batch, trials[i:i + batch], conditions): i
-                       for i in range(0, len(trials), batch)}
-            for fut in as_completed(futures):
-                start = futures[fut]
-                try:
-                    batch_results = fut.result()
-                except BrokenProcessPool:
-                    raise ExperimentError("the worker processes died (see their errors above; a "
-                                          "script read from standard input cannot start worker "
-                                          "processes)") from None
-                except Exception as e:
-                    raise ExperimentError(f"trial {start} or one of the {batch - 1} after it "
-                                          f"failed ({type(e).__name__}: {e})") from e
-                results[start:start + len(batch_results)] = batch_results
-                if bar is not None:
-                    bar.update(len(batch_results))
+                       for i in itertools.islice(starts, IN_FLIGHT)}
+            while futures:
+                for fut in wait(futures, return_when=FIRST_COMPLETED).done:
+                    start = futures.pop(fut)
+                    for i in itertools.islice(starts, 1):
+                        futures[ex.submit(run_batch, trials[i:i + batch], conditions)] = i
+                    try:
+                        batch_results = fut.result()
+                    except BrokenProcessPool:
+                        raise ExperimentError("the worker processes died (see their errors above; a "
+                                              "script read from standard input cannot start worker "
+                                              "processes)") from None
+                    except Exception as e:
+                        raise ExperimentError(f"trial {start} or one of the {batch - 1} after it "
+                                              f"failed ({type(e).__name__}: {e})") from e
+                    results[start:start + len(batch_results)] = batch_results
+                    if bar is not None:
+                        bar.update(len(batch_results))
     finally:
         if bar is not None:
             bar.close()

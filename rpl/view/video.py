@@ -13,7 +13,8 @@ whenever simulated time passes a frame time the scene is drawn. Drawing reads th
 poses and joint angles and writes nothing into it (a visual copy of the scene, in a client of
 its own, is posed and drawn), so the run and its trace are the same as without a video.
 MP4 frames go to the encoder as they are taken, into a temporary file beside the video (memory
-stays flat however long the run); GIF frames are kept until `write` (GIFs are for short runs).
+stays flat however long the run); GIF frames are kept until `write`, at most MAX_GIF_FRAMES
+of them (a longer run's GIF keeps every second frame, then every fourth..., each shown longer).
 """
 
 from __future__ import annotations
@@ -40,6 +41,11 @@ CHASE_DISTANCE, CHASE_PITCH, CHASE_HEIGHT = 2.6, -28.0, 0.7
 """The camera: metres behind the robot, degrees of looking down, and the height it looks at."""
 TURN_SMOOTHING = 0.35
 """How far the camera turns towards the robot's heading per frame (0-1): no jerk on a turn."""
+MAX_GIF_FRAMES = 400
+"""Frames a GIF keeps until it is encoded (0.6 MB each; encoding takes about three times as
+much again): when a run makes more, every second one is dropped and the others shown twice as
+long, so that memory stays under a gigabyte however long the run and however many frames per
+second were asked for (at 30 frames per second, Plan A's GIF took 1.9 GB before)."""
 
 
 def video_format(path: str) -> str:
@@ -64,6 +70,7 @@ class VideoRecording:
         self.frames = 0
         self.render_time = 0.0
         self._gif: list["np.ndarray"] = []  # a GIF is encoded at the end; an MP4 as frames come
+        self._gif_step = 1  # the GIF keeps frame k if k % _gif_step == 0
         self._file = self._mp4 = None
         self._progress = _progress_bar(progress)
         self._wrap_clock()
@@ -99,13 +106,20 @@ class VideoRecording:
         image = self.camera.image()
         self.render_time += time.perf_counter() - started
         if self.format == ".gif":
-            self._gif.extend([image] * count)
+            self._keep_for_gif(image, count)
         else:
             self._mp4_writer().send(image.tobytes())
             for _ in range(count - 1):
                 self._mp4.send(image.tobytes())
         self.frames += count
         self._progress.update(count)
+
+    def _keep_for_gif(self, image: "np.ndarray", count: int) -> None:
+        """Keep the frames self.frames ... + count - 1 (one image) that the GIF's step keeps;
+        past MAX_GIF_FRAMES, keep every second one and double the step."""
+        self._gif += [image] * sum(k % self._gif_step == 0 for k in range(self.frames, self.frames + count))
+        while len(self._gif) > MAX_GIF_FRAMES:
+            self._gif, self._gif_step = self._gif[::2], self._gif_step * 2
 
     def _mp4_writer(self):
         """The encoder, writing into a temporary file beside the video (`reasoning.files`)."""
@@ -135,7 +149,7 @@ class VideoRecording:
         try:
             if self.format == ".gif":
                 with atomic_path(self.path) as tmp:
-                    _write_gif(tmp, self._gif, self.fps)
+                    _write_gif(tmp, self._gif, self.fps / self._gif_step)
             else:
                 self._mp4.close()
                 self._mp4, file, self._file = None, self._file, None

@@ -211,6 +211,31 @@ def test_sigma_ranges_are_checked_at_parse_time(row, value):
     assert parses([*words, option, template.format(repr(value))]) == (0.0 <= value <= hi)
 
 
+PREFIXES = {"place": ["place", "--object", "0.2,1.5"], "project": ["project", PLAN],
+            "transform": ["transform", PLAN], "query": ["query", "(true)"], "view": ["view", "t.jsonl"]}
+"""What each subcommand needs besides the option under test (the others need nothing)."""
+
+RANGED = [(PREFIXES.get(p[0], list(p)) if len(p) == 1 else list(p), option, action.type.range)
+          for p, option, action in subcommand_options() if hasattr(action.type, "range")]
+
+
+def test_the_range_net_covers_every_subcommand():
+    covered = {words[0] if words[0] != "evaluate" else " ".join(words[:2]) for words, _, _ in RANGED}
+    assert {"place", "project", "transform", "query", "learn", "evaluate robustness", "evaluate accuracy",
+            "evaluate calibration", "evaluate plan-ab", "evaluate pipeline"} <= covered
+
+
+@given(row=st.sampled_from(RANGED), where=st.floats(-0.5, 1.5), far=st.booleans())
+def test_every_ranged_option_accepts_exactly_its_range(row, where, far):
+    """A net over every option of every subcommand that takes a number: a value is accepted
+    at parse time exactly when it lies in the option's range."""
+    words, option, (lo, hi) = row
+    value = lo + where * (hi - lo) if not far else (hi + 1) * 10 ** 6 * where
+    if isinstance(lo, int) and isinstance(hi, int):
+        value = round(value)
+    assert parses([*words, option, repr(value)]) == (lo <= value <= hi)
+
+
 def test_robustness_takes_at_most_ten_levels():
     assert parses(["evaluate", "robustness", "--sigmas", ",".join(["0.1"] * 10)])
     assert not parses(["evaluate", "robustness", "--sigmas", ",".join(["0.1"] * 11)])
@@ -225,6 +250,64 @@ def test_the_largest_place_fits_in_four_gigabytes():
                           timeout=300)
     assert done.returncode == 0, done.stderr[-500:]
     assert json.loads(done.stdout)["ok"]
+
+
+def test_trials_are_submitted_a_window_at_a_time(monkeypatch):
+    """However many trials an experiment has, the executor holds at most IN_FLIGHT tasks: the
+    trial count scales the time, not the executor's memory."""
+    import contextlib
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from arplace.acquisition.executors import ExecutorChoice
+    from rpl.evaluation import physical_trials
+
+    lock, running, most = threading.Lock(), [0], [0]
+
+    def batch(trials, conditions):
+        return [physical_trials.TrialResult(t % 3 == 0, "", float(t), 0.0) for t in trials]
+
+    class Counting(ThreadPoolExecutor):
+        def submit(self, *args):
+            with lock:
+                running[0] += 1
+                most[0] = max(most[0], running[0])
+            future = super().submit(*args)
+            future.add_done_callback(lambda _: done())
+            return future
+
+    def done():
+        with lock:
+            running[0] -= 1
+
+    @contextlib.contextmanager
+    def threads(self):
+        with Counting(4) as ex:
+            yield ex
+
+    monkeypatch.setattr(physical_trials, "run_batch", batch)
+    monkeypatch.setattr(physical_trials, "IN_FLIGHT", 5)
+    monkeypatch.setattr(ExecutorChoice, "open", threads)
+    results = physical_trials.run_trials(list(range(1003)), ExecutorChoice(), progress=False)
+    assert [r.duration for r in results] == [float(t) for t in range(1003)]
+    assert most[0] <= 5 + 1  # (a task's done callback may run just after the next is submitted)
+
+
+def test_a_gif_keeps_a_bounded_number_of_frames():
+    """A GIF is encoded at the end: however long the run and however many frames a second, it
+    keeps at most MAX_GIF_FRAMES, evenly spaced, each shown as long as the frames it stands for."""
+    from rpl.view import video
+
+    recording = video.VideoRecording.__new__(video.VideoRecording)
+    recording.frames, recording._gif, recording._gif_step = 0, [], 1
+    for n in range(3000):  # frame n drawn once, standing for 1 or 3 frames
+        count = 1 + 2 * (n % 2)
+        recording._keep_for_gif(recording.frames, count)
+        recording.frames += count
+    kept, step = recording._gif, recording._gif_step
+    assert video.MAX_GIF_FRAMES // 2 < len(kept) <= video.MAX_GIF_FRAMES
+    assert len(kept) == -(-recording.frames // step)  # every step-th frame of the run
+    assert kept == sorted(kept) and kept[1] - kept[0] <= step
 
 
 # -- 3. parts whose errors escape --------------------------------------------------------------
@@ -330,6 +413,21 @@ def test_a_deep_task_tree_prints_a_capped_table():
     lines = text.splitlines()
     assert len(lines) <= MAX_TABLE_LINES + 3 and max(map(len, lines)) < 300
     assert f"{n - MAX_TABLE_LINES} more tasks" in text and "[4999] (foo)  <- " in lines[-1]
+
+
+def test_the_repl_task_table_is_capped_like_the_commands():
+    from types import SimpleNamespace
+
+    from rpl.cli.project import MAX_TABLE_LINES
+    from rpl.cli.repl.commands import task_table
+    from rpl.sexp import read
+
+    n = 5000
+    tasks = {i: SimpleNamespace(id=i, parent=i - 1 if i else None, statuses=[("failed", 0.0)],
+                                goal=read("(foo)"), error=None) for i in range(n)}
+    lines = task_table(SimpleNamespace(tasks=tasks), width=120).splitlines()
+    assert len(lines) == MAX_TABLE_LINES + 2 and max(map(len, lines)) <= 120
+    assert lines[-1].startswith(f"... {n - MAX_TABLE_LINES} more tasks") and "[199] (foo)" in lines[-2]
 
 
 # -- 5. wrong or misleading output -------------------------------------------------------------

@@ -138,28 +138,34 @@ def tasks(session: Session, text: str, out: TextIO) -> None:
 
 
 def task_table(trace, width: int | None = None) -> str:
-    """The task tree of `trace` as a table, one task per line, goals shortened to fit `width`."""
+    """The task tree of `trace` as a table, one task per line, goals shortened to fit `width`:
+    the first MAX_TABLE_LINES tasks (the rest counted), indented to MAX_INDENT levels (deeper
+    ones show their depth as `[N]`), as `rpl project` prints it."""
+    import itertools
     import shutil
 
     from rpl.sexp import to_text
 
-    from rpl.cli.project import shorten
+    from rpl.cli.project import MAX_INDENT, MAX_TABLE_LINES, shorten
 
     width = width or shutil.get_terminal_size((120, 24)).columns
     lines = [f"{'id':>4} {'status':>7} {'start':>7} {'end':>7}  goal"]
     depth: dict[int | None, int] = {None: -1}
-    for task in trace.tasks.values():
-        depth[task.id] = depth.get(task.parent, -1) + 1
+    for task in itertools.islice(trace.tasks.values(), MAX_TABLE_LINES):
+        depth[task.id] = d = depth.get(task.parent, -1) + 1
         status = task.statuses[-1][0] if task.statuses else "-"
         started = _time_of(task, ("running",))
         ended = _time_of(task, ("done", "failed"))
-        prefix = f"{task.id:>4} {status:>7} {_time(started)} {_time(ended)}  {'  ' * depth[task.id]}"
+        indent = "  " * d if d <= MAX_INDENT else "  " * MAX_INDENT + f"[{d}] "
+        prefix = f"{task.id:>4} {status:>7} {_time(started)} {_time(ended)}  {indent}"
         goal = to_text(task.goal)
         if task.error is not None:
             goal += f"  ! {to_text(task.error)}"
         lines.append(prefix + shorten(goal, max(20, width - len(prefix) - 1)))
     if not trace.tasks:
         lines.append("(no tasks)")
+    if len(trace.tasks) > MAX_TABLE_LINES:
+        lines.append(f"... {len(trace.tasks) - MAX_TABLE_LINES} more tasks (the trace has them all: query them)")
     return "\n".join(lines)
 
 
