@@ -7,8 +7,9 @@ as the largest resident size of the whole process tree (the command and its work
 processes), sampled every 0.1 s. Options that only scale the time (the number of trials,
 seeds, distances, runs: each trial's data is a few hundred bytes, and trials are submitted a
 window at a time, `rpl.evaluation.physical_trials.IN_FLIGHT`) are kept small, the others at
-their largest values. `learn` learns at its largest grid from trials labelled by the synthetic
-success region (`arplace.acquisition.synthetic`): the physics of 320,000 trials would take hours.
+their largest values. `learn` and `accuracy` label their base positions by the synthetic success
+region (`arplace.acquisition.synthetic`) instead of the physics, which for 320,000 and 20,000
+positions would take hours; their learning, SVMs, models and plots are real.
 Prints one markdown row per command: exit code, peak of the tree, wall time; then what one
 trial of an experiment keeps until its table is made (its inputs, its result, the model's
 prediction), measured on 100,000 of them, and so what the largest trial counts add.
@@ -33,7 +34,7 @@ SIGMAS = ",".join(f"{0.1 * k:.1f}" for k in range(1, 11))  # ten levels, the lar
 
 LEFT_RECURSION = "(<- (p ?x) (p ?y) (q ?y ?x))\n(<- (q 1 2))\n"
 
-SYNTHETIC_LEARN = """
+SYNTHETIC = """
 import contextlib, sys
 from concurrent.futures import ThreadPoolExecutor
 from arplace.acquisition import acquire
@@ -58,12 +59,15 @@ COMMANDS = {  # name: (arguments of `python -m rpl`, or of a script with "-c"; w
     "robustness": (["evaluate", "robustness", "--sigmas", SIGMAS, "--trials", "2", "--workers", "2",
                     "--out", "{tmp}/rob"],
                    "10 sigmas up to 1.0 (30 bars), 2 trials per bar"),
-    "calibration": (["evaluate", "calibration", "--poses", "1000", "--trials-per-pose", "1",
-                     "--obj-sigma", "1,1,3.14159", "--rob-sigma", "1", "--workers", "2"],
-                    "--poses 1,000 (2 ARPlaces each), every sigma at its largest, 1 trial per pose"),
-    "accuracy": (["evaluate", "accuracy", "--train", "10000", "--test", "150", "--repeats", "1",
-                  "--sizes", "10000", "--workers", "2"],
-                 "--train 10,000 (one SVM on 10,000 positions), --test 150"),
+    "calibration": (["evaluate", "calibration", "--poses", "1000", "--trials-per-pose", "1", "--workers", "2"],
+                    "--poses 1,000 (2 ARPlaces each), 1 trial per pose"),
+    "calibration-sigmas": (["evaluate", "calibration", "--poses", "20", "--trials-per-pose", "1",
+                            "--obj-sigma", "1,1,3.14159", "--rob-sigma", "1", "--workers", "2"],
+                           "every sigma at its largest (a second an ARPlace), 20 poses"),
+    "accuracy": (["-c", SYNTHETIC, "evaluate", "accuracy", "--train", "10000", "--test", "10000",
+                  "--repeats", "1", "--sizes", "10000", "--workers", "1"],
+                 "--train 10,000 --test 10,000 (SVMs on 10,000 positions), synthetic labels"),
+    "pipeline": (["evaluate", "pipeline", "--runs", "4", "--workers", "2"], "4 runs (a run keeps a few KB)"),
     "plan-ab": (["evaluate", "plan-ab", "--distances", "0.4:0.4:0.1", "--seeds", "50",
                  "--held-out", "50"], "--seeds 50 --held-out 50 (every trace kept), one distance"),
     "transform": (["transform", EXAMPLE, "--seeds", "50", "--iterations", "20", "-o", "{tmp}/b.rpl",
@@ -72,7 +76,7 @@ COMMANDS = {  # name: (arguments of `python -m rpl`, or of a script with "-c"; w
                        "--html", "{tmp}/r.html"], "--video-fps 30 as GIF (frames kept until written)"),
     "query": (["query", "--memory-limit", "3072", "-f", "{tmp}/left.rpl", "(p ?x)"],
               "--memory-limit 3072 against a runaway left recursion"),
-    "learn": (["-c", SYNTHETIC_LEARN, "learn", "--arm", "right", "--poses", "10x10", "--grid", "40x40",
+    "learn": (["-c", SYNTHETIC, "learn", "--arm", "right", "--poses", "10x10", "--grid", "40x40",
                "--workers", "1", "--tolerance-configs", "0", "--db", "{tmp}/d.sqlite", "-o",
                "{tmp}/m.npz", "--plots", "{tmp}/plots"],
               "--poses 10x10 --grid 40x40 (160,000 cells), synthetic labels"),

@@ -37,6 +37,7 @@ from arplace.acquisition.grid import object_pose_problem
 from arplace.errors import ExtrapolationWarning
 from arplace.online.model import Model
 from arplace.plots import new_figure, save_figure
+from projection.locations import object_pose_from_features
 from rpl.evaluation import stats
 from rpl.evaluation.decisions import DecisionTrial, Uncertainty, physical_trial
 from rpl.evaluation.physical_trials import run_trials, trial_rng
@@ -302,11 +303,14 @@ def grid_distance(model: Model, poses: np.ndarray) -> float:
 
 def sample_truth(rng: np.random.Generator, mean: tuple[float, float, float],
                  uncertainty: Uncertainty, conditions: TrialConditions) -> tuple[tuple, int]:
-    """A true object pose from N(mean, Σ_obj) that the world accepts, and how many were redrawn."""
+    """A true object pose from N(mean, Σ_obj) that the world accepts (on the table, its place
+    along the edge too), and how many were redrawn."""
     sigma = np.array(uncertainty.obj_sigma)
+    table, edge = conditions.spec().tables[0], conditions.edge()
     for redrawn in range(MAX_REDRAWS):
         dx, y, dpsi = (float(v) for v in np.asarray(mean) + rng.standard_normal(3) * sigma)
-        if not object_pose_problem(conditions, dx, math.remainder(dpsi, 2 * math.pi)):
+        on_table = table.contains(*object_pose_from_features(edge, dx, dpsi, y)[:2])
+        if on_table and not object_pose_problem(conditions, dx, math.remainder(dpsi, 2 * math.pi)):
             return (dx, y, dpsi), redrawn
     raise ValueError(f"no valid object pose drawn from N({list(mean)}, σ {list(sigma)}) in "
                      f"{MAX_REDRAWS} tries")

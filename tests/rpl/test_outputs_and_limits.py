@@ -310,6 +310,22 @@ def test_a_gif_keeps_a_bounded_number_of_frames():
     assert kept == sorted(kept) and kept[1] - kept[0] <= step
 
 
+def test_calibration_draws_true_poses_on_the_table_at_the_largest_sigmas():
+    """At σ_y = 1 m a drawn mug stood beyond the table's end and the run failed (exit 1)."""
+    from arplace.acquisition.cells import TrialConditions
+    from projection.locations import object_pose_from_features
+    from rpl.evaluation.calibration import sample_truth
+    from rpl.evaluation.decisions import Uncertainty
+    from rpl.evaluation.physical_trials import trial_rng
+
+    conditions = TrialConditions()
+    table, edge = conditions.spec().tables[0], conditions.edge()
+    for k in range(20):
+        (dx, y, dpsi), _ = sample_truth(trial_rng(0, "test", "c", k), (0.3, 0.0, 0.0),
+                                        Uncertainty((1.0, 1.0, 3.14159), 1.0), conditions)
+        assert table.contains(*object_pose_from_features(edge, dx, dpsi, y)[:2])
+
+
 # -- 3. parts whose errors escape --------------------------------------------------------------
 
 RULES = {
