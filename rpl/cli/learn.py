@@ -195,9 +195,7 @@ def run(args: argparse.Namespace) -> int:
             say("\n".join(report_lines(t)))
         if base is not None:
             say(f"kept from {args.base_model}: {', '.join(kept(learned, model)) or 'nothing'}")
-        say(f"model: {args.out} (wall {wall:.1f} s)")
-        for p in plots:
-            say(f"plot: {p}")
+        say(f"wall {wall:.1f} s")
     return EXIT_OK if model.arms or model.put_downs else EXIT_FAILED
 
 

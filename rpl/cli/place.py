@@ -131,6 +131,4 @@ def run(args: argparse.Namespace) -> int:
         f"{shown.probabilities.shape[0]} x {shown.probabilities.shape[1]} cells, {elapsed:.1f} ms)")
     if sys.stdout.isatty():
         say(text_map(shown))
-    if args.png:
-        say(f"picture: {args.png}")
     return EXIT_OK
