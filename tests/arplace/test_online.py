@@ -195,10 +195,10 @@ def test_the_handle_angle_is_held_round_the_circle():
     arm = shared_model().arm("right")                    # angles -2.7 .. 2.7 rad in 0.9 steps
     assert arm.yaw_slack == pytest.approx((2 * math.pi - 5.4) / 2, abs=1e-6)
     held, inside = arm.held(np.array([[0.3, 2.9], [0.3, -2.9], [0.3, 3.1], [0.3, 3.0 - 2 * math.pi],
-                                      [0.3, 0.1], [0.7, 0.1]]))
+                                      [0.3, 0.1], [1.0, 0.1]]))
     assert held[:, 1].tolist() == pytest.approx([2.7, -2.7, 2.7, 2.7, 0.1, 0.1])
     assert inside.tolist() == [True, True, True, True, True, False]
-    assert arm.covers(0.3, 4.71) and arm.covers(0.3, -math.pi) and not arm.covers(0.7, 0.0)
+    assert arm.covers(0.3, 4.71) and arm.covers(0.3, -math.pi) and not arm.covers(1.0, 0.0)
     # Angles that leave a gap wider than their step do not wrap: beyond them is unknown.
     narrow = dataclasses.replace(arm, object_poses=arm.object_poses[np.abs(arm.object_poses[:, 1]) < 1.0],
                                  empty_poses=np.zeros((0, 2)))

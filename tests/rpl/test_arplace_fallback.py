@@ -24,7 +24,7 @@ from tests.conftest import EXAMPLES
 WORLD = EXAMPLES / "worlds" / "two-cups.rpl"
 PLAN = EXAMPLES / "two-cups.rpl"
 COV = ((0.01 ** 2, 0.0, 0.0), (0.0, 0.01 ** 2, 0.0), (0.0, 0.0, 0.05 ** 2))
-MIDDLE = ("table-1.size=(1.6 2.4)", "table-1.x=0.8", "cup-1.x=0.8", "cup-2.x=0.2")
+MIDDLE = ("table-1.size=(2.0 2.4)", "table-1.x=1.0", "cup-1.x=1.0", "cup-2.x=0.2", "robot.y=0.9")
 """cup-1 in the middle of a deep table: no edge within the model's reach."""
 
 

@@ -54,7 +54,7 @@ def test_robustness_json_and_out(tmp_path, capsys):
     assert data["ok"] and data["experiment"] == "robustness" and data["trials"] == 1
     assert [r["vary"] for r in data["rows"]] == ["object", "robot", "both"]
     assert {"vary", "sigma", "arplace", "fixed", "p_value"} <= set(data["rows"][0])
-    assert set(data["model"]["data_hash"]) == {"left", "right"}
+    assert {"left", "right"} <= set(data["model"]["data_hash"])        # and the put-down models'
     assert data["command"].startswith("rpl evaluate robustness ") and "--seed 3" in data["command"]
     assert sorted(p.name for p in out_dir.iterdir()) == [
         "report.md", "robustness-fragment.md", "robustness.json", "robustness.md", "robustness.png"]
