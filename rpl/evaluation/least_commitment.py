@@ -98,6 +98,8 @@ def run(plan_file: str, seed: int = 0, out: str | None = None, model_path: str |
     found = decisions(trace)
     if out is not None:
         os.makedirs(out, exist_ok=True)
+        if trace.meta.get("world_file"):   # a report names files, not the folders of its machine
+            trace.meta["world_file"] = os.path.basename(trace.meta["world_file"])
         trace.save(os.path.join(out, TRACE_FILE))
         found = [draw(trace, spec, d, os.path.join(out, picture_file(k)), model_path)
                  for k, d in enumerate(found, start=1)]
