@@ -335,15 +335,14 @@ def without_obstacles(place: "ARPlace", spec: "WorldSpec", edge: "Edge",
     return dataclasses.replace(place, probabilities=prob)
 
 
-class ARPlaceLocation:
-    """Resolves pick-up locations to the best cell of their (merged) ARPlace.
+class PlaceResolver:
+    """What every ARPlace resolver does: the actions a location asks for, their best merged
+    place, and the pose of its best cell with its P, or why there is none.
 
-    `model` is an `arplace.Model`; `samples` Monte Carlo samples per object. The random choices
-    are seeded from the world's seed and the location, so a run is repeatable. A pick-up
-    location ARPlace has no place for (an object outside the learned range or beyond the reach
-    of every table edge, no free cell, no cell common to all its grasps) is `Unavailable`, with the reason per object, and left
-    to the next strategy; a place at a table whose height the model was not learned at carries
-    a note that its probabilities are not calibrated.
+    `model` is an `arplace.Model`; `samples` Monte Carlo samples per action. The random choices
+    are seeded from the world's seed and the location, so a run is repeatable. A subclass says
+    which actions a location names (`actions`: None if it does not handle it), how their place is
+    searched (`search`) and what its notes are (`unavailable`, `notes`).
     """
 
     def __init__(self, model: "Model", samples: int = 100):
@@ -354,20 +353,57 @@ class ARPlaceLocation:
         """The best base pose of the location's ARPlace and its probability of success."""
         if pm.spec is None:
             return None
-        grasps = pick_ups(location, pm)
-        if grasps is None:
+        actions = self.actions(location, pm)
+        if actions is None:
             return None
-        if not grasps:  # every object named is in a hand already: nowhere else to go
+        if not actions:  # every action done already: nowhere else to go
             return Resolution(pm.robot_pose(), 1.0, strategy="arplace")
         seed = zlib.crc32(str(location).encode()) ^ (pm.seed & 0xFFFFFFFF)
-        found = search_place(self.model, pm.spec, grasps, seed, self.samples, pm.robot_pose())
+        found = self.search(location, pm, actions, seed)
         if found.unavailable or found.best is None:
-            return Unavailable(unavailable_notes(found.unavailable), knows_nothing_succeeds(found))
+            return Unavailable(self.unavailable(actions, found.unavailable), knows_nothing_succeeds(found))
         place, edge = found.best
         pose, p = place.best_pose()
-        notes = height_notes(self.model, pm.spec, grasps, edge) + look_notes(self.model, pm.spec, grasps)
         return Resolution(tuple(float(v) for v in pose), p, strategy="arplace",  # type: ignore[arg-type]
-                          notes=notes)
+                          notes=self.notes(pm, actions, edge))
+
+    def actions(self, location: Designator, pm: ProcessModules) -> list | None:
+        """The actions still to do at the location; None if this resolver does not handle it."""
+        raise NotImplementedError
+
+    def search(self, location: Designator, pm: ProcessModules, actions: list, seed: int) -> PlaceSearch:
+        """The best merged place of the actions, or why there is none."""
+        raise NotImplementedError
+
+    def unavailable(self, actions: list, why: Sequence[tuple[str, str]]) -> tuple[Note, ...]:
+        """The notes of the actions ARPlace has no place for."""
+        return unavailable_notes(why)
+
+    def notes(self, pm: ProcessModules, actions: list, edge: "Edge") -> tuple[Note, ...]:
+        """What the place's probability does not account for."""
+        grasps = [a for a in actions if isinstance(a, PickUp)]
+        if not grasps:
+            return ()
+        return height_notes(self.model, pm.spec, grasps, edge) + look_notes(self.model, pm.spec, grasps)
+
+
+class ARPlaceLocation(PlaceResolver):
+    """Resolves pick-up locations to the best cell of their (merged) ARPlace.
+
+    A pick-up location ARPlace has no place for (an object outside the learned range or beyond
+    the reach of every table edge, out of reach within it, no free cell, no cell common to all
+    its grasps) is `Unavailable`, with the reason per object, and left to the next strategy; a
+    place at a table whose height the model was not learned at carries a note that its
+    probabilities are not calibrated.
+    """
+
+    def actions(self, location: Designator, pm: ProcessModules) -> list[PickUp] | None:
+        """The location's grasps still to do."""
+        return pick_ups(location, pm)
+
+    def search(self, location: Designator, pm: ProcessModules, actions: list, seed: int) -> PlaceSearch:
+        """The best merged place of the grasps."""
+        return search_place(self.model, pm.spec, actions, seed, self.samples, pm.robot_pose())
 
 
 def default_strategy(model_path: str | None = None) -> ARPlaceLocation:

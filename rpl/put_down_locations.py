@@ -40,16 +40,14 @@ TASK OBJECT REASON)` (OBJECT: the object picked up, or the one put down) and the
 
 from __future__ import annotations
 
-import zlib
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Iterable, Sequence
 
 from projection.belief import Belief
-from rpl.arplace_locations import (REASONS, UNAVAILABLE, PickUp, PlaceSearch, height_notes,
-                                   knows_nothing_succeeds, look_notes, search_place)
+from rpl.arplace_locations import REASONS, UNAVAILABLE, PickUp, PlaceResolver, PlaceSearch, search_place
 from rpl.designators import Designator
 from rpl.failures import PlanFailure
-from rpl.locations import ExplicitPose, FixedLocation, Note, Resolution, Unavailable, anchor_belief
+from rpl.locations import ExplicitPose, FixedLocation, Note, anchor_belief
 from rpl.process import ProcessModules
 from rpl.sexp import List, Symbol
 
@@ -305,7 +303,7 @@ def unavailable_notes(actions: Sequence[Action], unavailable: Sequence[tuple[str
                  for obj, reason in unavailable)
 
 
-class PutDownLocation:
+class PutDownLocation(PlaceResolver):
     """Resolves locations that name a put-down (alone, two of them, or with a pick-up) to the
     best cell of their (merged) ARPlace; pick-up-only locations are left to the next strategy.
 
@@ -313,30 +311,22 @@ class PutDownLocation:
     action. Seeded from the world's seed and the location, as pick-ups are.
     """
 
-    def __init__(self, model: "Model", samples: int = 100):
-        self.model = model
-        self.samples = samples
+    def actions(self, location: Designator, pm: ProcessModules) -> list[Action] | None:
+        """The location's actions still to do."""
+        return actions_of(location, pm)
 
-    def resolve(self, location: Designator, pm: ProcessModules) -> Resolution | Unavailable | None:
-        """The best base pose of the location's ARPlace and its probability of success."""
-        if pm.spec is None:
-            return None
-        actions = actions_of(location, pm)
-        if actions is None:
-            return None
-        if not actions:  # every action done already: nowhere else to go
-            return Resolution(pm.robot_pose(), 1.0, strategy="arplace")
-        seed = zlib.crc32(str(location).encode()) ^ (pm.seed & 0xFFFFFFFF)
-        found = search(self.model, pm.spec, actions, seed, self.samples, pm.robot_pose(), avoided(location))
-        if found.unavailable or found.best is None:
-            return Unavailable(unavailable_notes(actions, found.unavailable), knows_nothing_succeeds(found))
-        place, edge = found.best
-        pose, p = place.best_pose()
+    def search(self, location: Designator, pm: ProcessModules, actions: list, seed: int) -> PlaceSearch:
+        """The best merged place of the actions, away from the location's `(avoid ...)` poses."""
+        return search(self.model, pm.spec, actions, seed, self.samples, pm.robot_pose(), avoided(location))
+
+    def unavailable(self, actions: list, why: Sequence[tuple[str, str]]) -> tuple[Note, ...]:
+        """The notes of the actions ARPlace has no place for, a put-down's naming its target."""
+        return unavailable_notes(actions, why)
+
+    def notes(self, pm: ProcessModules, actions: list, edge: "Edge") -> tuple[Note, ...]:
+        """The height and look notes of the location's pick-ups."""
         grasps = [PickUp(a.name, a.belief, a.arm) for a in actions if a.kind == PICK_UP]
-        notes = (height_notes(self.model, pm.spec, grasps, edge) + look_notes(self.model, pm.spec, grasps)
-                 if grasps else ())
-        return Resolution(tuple(float(v) for v in pose), p, strategy="arplace",  # type: ignore[arg-type]
-                          notes=notes)
+        return super().notes(pm, grasps, edge)
 
 
 def default_strategy(model_path: str | None = None) -> PutDownLocation:

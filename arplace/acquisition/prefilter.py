@@ -70,14 +70,8 @@ def reachable(spec: WorldSpec, arm: str, object_pose: Pose2D, base_pose: Pose2D,
     to_arm = invert(scene.mount_transform(base_pose, arm))
     idle = np.array(scene.IDLE_POSES[arm])
     model = kin.panda()
-    for task in grasping.pick_tasks(obj.name, object_pose, height):
-        key = to_arm @ task.main[-1]
-        if not kin.within_reach(key):
-            continue
-        starts = np.vstack([grasping.ik_starts(key, idle), _extra_starts()])
-        if len(kin.solve_ik(model, key, starts, CAPABILITY_IK)):
-            return True
-    return False
+    return any(_solvable(model, to_arm @ task.main[-1], idle)
+               for task in grasping.pick_tasks(obj.name, object_pose, height))
 
 
 def place_reachable(spec: WorldSpec, arm: str, target: Pose2D, base_pose: Pose2D,
@@ -86,7 +80,6 @@ def place_reachable(spec: WorldSpec, arm: str, target: Pose2D, base_pose: Pose2D
     `tcp_to_object` in the hand, 4x4) at the release pose over `target` (x, y, yaw), turned by
     any of `put_down`'s place yaws."""
     from projection import scene
-    from projection.arm import grasping
     from projection.arm.manipulation import PLACE_CLEARANCE, PLACE_YAWS
 
     to_object = invert(tcp_to_object)
@@ -94,15 +87,19 @@ def place_reachable(spec: WorldSpec, arm: str, target: Pose2D, base_pose: Pose2D
     to_arm = invert(scene.mount_transform(base_pose, arm))
     idle = np.array(scene.IDLE_POSES[arm])
     model = kin.panda()
-    for turn in PLACE_YAWS:
-        placed = (target[0], target[1], target[2] + turn)
-        key = to_arm @ planar_transform(placed, height + PLACE_CLEARANCE) @ to_object
-        if not kin.within_reach(key):
-            continue
-        starts = np.vstack([grasping.ik_starts(key, idle), _extra_starts()])
-        if len(kin.solve_ik(model, key, starts, CAPABILITY_IK)):
-            return True
-    return False
+    return any(_solvable(model, to_arm @ planar_transform((target[0], target[1], target[2] + turn),
+                                                          height + PLACE_CLEARANCE) @ to_object, idle)
+               for turn in PLACE_YAWS)
+
+
+def _solvable(model, key: np.ndarray, idle: np.ndarray) -> bool:
+    """Whether the arm reaches the hand pose `key` (4x4, arm frame) from some IK start."""
+    from projection.arm import grasping
+
+    if not kin.within_reach(key):
+        return False
+    starts = np.vstack([grasping.ik_starts(key, idle), _extra_starts()])
+    return bool(len(kin.solve_ik(model, key, starts, CAPABILITY_IK)))
 
 
 def prefilter_reason(spec: WorldSpec, arm: str, object_pose: Pose2D, base_pose: Pose2D,
