@@ -99,7 +99,7 @@ def situation(seed: int, index: int, model: str | None) -> dict:
     program = program_from_forms(read_all(text, "<put-down calibration>"))
     try:
         with run_plan(program, case.spec, case.seed, resolvers=location_strategy("arplace", model)) as run:
-            picks = [t for t in run.trace.tasks.values() if pipeline._is_pick_up(t.goal)]
+            picks = [t for t in run.trace.tasks.values() if pipeline.is_pick_up_task(t.goal)]
             fetched = bool(picks) and picks[-1].statuses[-1][0] == "done"
             return {"index": index, "level": case.level, "fetched": fetched,
                     "puts": put_down_outcomes(run.trace), "why": "" if run.result.success else run.result.why_failed()}
