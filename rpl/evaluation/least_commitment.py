@@ -98,12 +98,34 @@ def run(plan_file: str, seed: int = 0, out: str | None = None, model_path: str |
     found = decisions(trace)
     if out is not None:
         os.makedirs(out, exist_ok=True)
-        if trace.meta.get("world_file"):   # a report names files, not the folders of its machine
-            trace.meta["world_file"] = os.path.basename(trace.meta["world_file"])
         trace.save(os.path.join(out, TRACE_FILE))
+        names_only(os.path.join(out, TRACE_FILE))
         found = [draw(trace, spec, d, os.path.join(out, picture_file(k)), model_path)
                  for k, d in enumerate(found, start=1)]
     return found, trace
+
+
+def names_only(path: str) -> None:
+    """Rewrite a saved trace so that it names its plan and world files without their folders:
+    a report's trace travels, and the folders are those of the machine it was made on (the
+    world's text is in the trace, so queries and pages need no file)."""
+    import json
+
+    from reasoning.files import atomic_path
+
+    with open(path, encoding="utf-8") as f:
+        records = [json.loads(line) for line in f]
+    for record in records:
+        meta = record.get("meta") or {}
+        for key in ("plan_file", "world_file"):
+            if meta.get(key):
+                meta[key] = os.path.basename(meta[key])
+        spans = record.get("spans")
+        if isinstance(spans, dict) and isinstance(spans.get("files"), list):
+            spans["files"] = [os.path.basename(f) for f in spans["files"]]
+    with atomic_path(path) as tmp:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.writelines(json.dumps(r) + "\n" for r in records)
 
 
 def draw(trace: "Trace", spec, decision: Decision, path: str, model_path: str | None) -> Decision:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import pytest
 
@@ -129,6 +130,9 @@ def test_least_commitment_draws_each_decision(tmp_path, capsys):
     assert promise["seeds"] == 2 and promise["places"] == 2 and 0.0 < promise["mean_p"] <= 1.0
     assert promise["observed"] in (0.0, 0.5, 1.0) and promise["kept"] == (abs(promise["mean_p"] - promise["observed"]) <= 0.1)
     assert "Over seeds 0-1: 2 places with a P" in (tmp_path / "least-commitment.md").read_text()
+    first, *rest = [json.loads(line) for line in (tmp_path / "least-commitment-trace.jsonl").open()]
+    assert first["meta"]["plan_file"] == "least-commitment.rpl"      # no folders of this machine
+    assert all(os.sep not in f for r in rest for f in (r.get("spans") or {}).get("files", []))
     decisions = report["decisions"]
     assert len(decisions) >= 2 and decisions[0]["time"] < decisions[-1]["time"]
     assert any(d["redirected"] for d in decisions)
