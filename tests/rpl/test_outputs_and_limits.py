@@ -212,10 +212,11 @@ def test_sigma_ranges_are_checked_at_parse_time(row, value):
 
 
 PREFIXES = {"place": ["place", "--object", "0.2,1.5"], "project": ["project", PLAN],
-            "transform": ["transform", PLAN], "query": ["query", "(true)"], "view": ["view", "t.jsonl"]}
+            "transform": ["transform", PLAN], "query": ["query", "(true)"], "view": ["view", "t.jsonl"],
+            "evaluate all": ["evaluate", "all", "--out", "out"]}
 """What each subcommand needs besides the option under test (the others need nothing)."""
 
-RANGED = [(PREFIXES.get(p[0], list(p)) if len(p) == 1 else list(p), option, action.type.range)
+RANGED = [(PREFIXES.get(" ".join(p), list(p)), option, action.type.range)
           for p, option, action in subcommand_options() if hasattr(action.type, "range")]
 
 
