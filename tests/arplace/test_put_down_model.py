@@ -177,7 +177,9 @@ def test_the_shipped_model_holds_both_arms_put_downs_beside_the_pick_ups():
     assert set(shipped.put_downs) == {(a, o) for a in ("right", "left") for o in ("free", "holding")}
     for pd in shipped.put_downs.values():
         assert pd.report.trials == 5236 and pd.data_hash and pd.report.svm_cv_accuracy_executed > 0.8
-    assert shipped.metadata["base"].startswith("rpl learn ")   # where the pick-ups came from
+    command = shipped.metadata["command"]                     # one run made both actions' models
+    assert command.startswith("rpl learn ") and "--pd-poses" in command and "--poses" in command
+    assert "base" not in shipped.metadata
 
 
 def test_corrupt_put_down_records_are_clear_errors(put_down_model, tmp_path):
