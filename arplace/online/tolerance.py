@@ -178,7 +178,7 @@ def expected_table(tolerance: GraspTolerance, perception: Perception, table_heig
     """The expected tolerance at each of DISTANCES' camera distances, for an object Δx_obj from
     the edge (interpolated between DX_STEP's values; tabulated once per perception and height)."""
     at = camera_distance(DISTANCES, table_height)
-    key = (perception, round(float(table_height), 4))
+    key = (perception, float(table_height))   # exact: a rounded key would share one height's table
     tables = tolerance._tables  # noqa: SLF001 (its own cache)
     if not tolerance.pose_terms:
         if key not in tables:

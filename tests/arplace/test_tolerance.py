@@ -193,3 +193,13 @@ def test_tolerance_trials_are_kept_and_found_by_their_key(tmp_path):
     assert back is not None and back.success.tolist() == [True, False, True] and back.dx_obj.tolist() == [0.1, 0.2, 0.3]
     assert (back.configurations, back.kept, back.max_std) == (2, 1, (0.05, 0.7))
     assert load_tolerance(path, "other") is None
+
+
+def test_the_expected_tolerance_does_not_depend_on_what_was_asked_before():
+    from arplace.online.tolerance import expected_table
+
+    look = Perception(0.005, 0.01, 0.03, 0.1)
+    first = bump()
+    expected_table(first, look, 0.83376, 0.2)                  # a height that rounds alike
+    after = expected_table(first, look, 0.83379, 0.2)
+    assert np.array_equal(after, expected_table(bump(), look, 0.83379, 0.2))
