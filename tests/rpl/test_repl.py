@@ -150,7 +150,7 @@ def test_ctrl_c_stops_a_runaway_query(env, rules):
                              ("(or (== ?x 1) (and (between 1 inf ?y) fail))", "?x = 1")]:
         run_line(child, runaway)
         if running is None:
-            time.sleep(0.25)  # well into the search
+            time.sleep(1.0)  # well into the search, on a loaded machine too
         else:
             child.expect_exact(running)  # looking for the next answer from now on
         started = time.monotonic()
@@ -173,7 +173,7 @@ def test_ctrl_c_while_looking_ahead_keeps_the_answer(env):
     child = spawn(env)
     run_line(child, "(or (== ?x 1) (and (between 1 inf ?y) fail))")
     child.expect_exact("?x = 1")
-    time.sleep(0.3)
+    time.sleep(1.0)  # looking ahead by now, on a loaded machine too
     child.send("\x03")
     child.expect_exact(" ;")
     child.expect_exact("% interrupted")
