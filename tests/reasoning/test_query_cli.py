@@ -113,10 +113,16 @@ def test_ctrl_c_stops_a_runaway_query_with_one_line(tmp_path):
     rules = tmp_path / "loop.rpl"
     rules.write_text("(<- (loop) (loop))\n")
     proc = subprocess.Popen([sys.executable, "-m", "rpl", "query", "-f", str(rules), "(loop)"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    busy_for(proc.pid, 1.5)  # well into the search, however loaded the machine is
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=30)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # even if ours is ignored
+    try:
+        busy_for(proc.pid, 1.5)  # well into the search, however loaded the machine is
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:  # not stopped: never leave a runaway search behind the test
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 130
     assert err.strip() == "rpl query: error: interrupted" and "Traceback" not in err
 

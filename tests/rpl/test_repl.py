@@ -50,11 +50,20 @@ def rules(tmp_path):
     return str(path)
 
 
+def default_sigint() -> None:
+    """Give the child Ctrl-C's default action: a test run started in the background (SIGINT
+    ignored, and inherited) must not make the REPL deaf to it."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def spawn(env, *argv):
     pytest.importorskip("prompt_toolkit")
     pexpect = pytest.importorskip("pexpect")
     child = pexpect.spawn(sys.executable, ["-m", "rpl", "repl", *argv], env=env, cwd=str(ROOT),
-                          dimensions=(30, 120), encoding="utf-8", timeout=TIMEOUT)
+                          dimensions=(30, 120), encoding="utf-8", timeout=TIMEOUT,
+                          preexec_fn=default_sigint)
     child.expect_exact("?-")  # the prompt ("?- ": the space is a cursor move on a terminal)
     return child
 
