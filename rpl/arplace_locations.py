@@ -254,16 +254,15 @@ def unavailable_notes(unavailable: Sequence[tuple[str, str]]) -> tuple[Note, ...
                  for obj, reason in unavailable)
 
 
-def height_notes(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp],
-                 edge: "Edge") -> tuple[Note, ...]:
-    """Notes for the grasps of a place at a table whose height the model was not learned at."""
-    conditions = model.conditions
+def height_notes(model: "Model", spec: "WorldSpec", grasps: Sequence,
+                 edge: "Edge", action: str = "pick-up") -> tuple[Note, ...]:
+    """Notes for the actions (each with a `name`) of a place at a table whose height the model
+    does not know for `action`."""
     height = spec.table(edge.table).height
-    if conditions.knows_height(height):
+    if model.knows_height(height, action):
         return ()
-    learned = ", ".join(f"{h:.2f}" for h in conditions.table_heights)
     text = (f"ARPlace's probabilities are not calibrated for {edge.table}: it is {height:.2f} m "
-            f"high, the model was learned at {learned} m")
+            f"high, the model was learned at {model.conditions.describe_heights()}")
     return tuple(Note(UNCALIBRATED, g.name, "table-height", text) for g in grasps)
 
 

@@ -44,7 +44,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Iterable, Sequence
 
 from projection.belief import Belief
-from rpl.arplace_locations import REASONS, UNAVAILABLE, PickUp, PlaceResolver, PlaceSearch, search_place
+from rpl.arplace_locations import (REASONS, UNAVAILABLE, PickUp, PlaceResolver, PlaceSearch, height_notes,
+                                  search_place)
 from rpl.designators import Designator
 from rpl.failures import PlanFailure
 from rpl.locations import ExplicitPose, FixedLocation, Note, anchor_belief
@@ -324,9 +325,12 @@ class PutDownLocation(PlaceResolver):
         return unavailable_notes(actions, why)
 
     def notes(self, pm: ProcessModules, actions: list, edge: "Edge") -> tuple[Note, ...]:
-        """The height and look notes of the location's pick-ups."""
+        """The height and look notes of the location's pick-ups, the height notes of its
+        put-downs."""
         grasps = [PickUp(a.name, a.belief, a.arm) for a in actions if a.kind == PICK_UP]
-        return super().notes(pm, grasps, edge)
+        put_downs = [a for a in actions if a.kind == PUT_DOWN]
+        return super().notes(pm, grasps, edge) + (
+            height_notes(self.model, pm.spec, put_downs, edge, PUT_DOWN) if put_downs else ())
 
 
 def default_strategy(model_path: str | None = None) -> PutDownLocation:

@@ -7,8 +7,10 @@ an exact estimate succeeds there (the GSM's part of the promise); then `errors` 
 from the same stand, each with the object believed at its true pose plus an error drawn from a
 Gaussian whose standard deviations are themselves drawn up to `max_pos_std` and `max_yaw_std`.
 The position error is recorded in the object's frame (along and across the handle), the yaw
-error as it is. Every draw comes from one seed: the same seed gives the same trials, whatever
-the number of workers.
+error as it is; a kept configuration's exact grasp is among the trials, with no error (without
+it, a fit would not know that a grasp from such a stand succeeds when the estimate is right).
+Every draw comes from one seed: the same seed gives the same trials, whatever the number of
+workers.
 """
 
 from __future__ import annotations
@@ -39,8 +41,9 @@ BATCH = 8
 @dataclass(frozen=True)
 class ToleranceData:
     """The tolerance trials of one arm: errors (n, 3) = (e_u, e_v, e_ψ), success (n,) and the
-    object's distance from the edge Δx_obj (n,) of each, and how many configurations were drawn
-    and kept (exact grasp succeeded)."""
+    object's distance from the edge Δx_obj (n,) of each (the kept configurations' exact grasps
+    among them, with zero error), and how many configurations were drawn and kept (exact grasp
+    succeeded)."""
 
     arm: str
     errors: np.ndarray
@@ -63,22 +66,32 @@ def draw_configurations(model: "Model", arm: str, n: int, errors: int, seed: int
                         max_yaw_std: float = MAX_YAW_STD) -> list[_Config]:
     """n configurations of an arm, each with `errors` world-frame estimate errors."""
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0 if arm == "right" else 1]))
-    (xlo, xhi), (plo, phi) = model.arm(arm).object_range
     out = []
     for _ in range(n):
-        dx, dpsi = rng.uniform(xlo, xhi), rng.uniform(plo, phi)
-        obj_std = rng.uniform(0.0, 1.0) * np.array([0.05, 0.05, 0.4])
-        rob_std = rng.uniform(0.0, 0.1)
-        place = model.arplace((dx, 0.0, dpsi), np.diag(obj_std ** 2), np.eye(2) * rob_std ** 2,
-                              samples=50, seed=int(rng.integers(2 ** 32)), arm=arm)
-        bx, by, _ = place.best()
-        base = (bx + rng.normal(0.0, rob_std), by + rng.normal(0.0, rob_std))
+        obj, base = draw_stand(model, arm, rng)
         draws = []
         for _ in range(errors):
             s_pos, s_yaw = rng.uniform(0.0, max_pos_std), rng.uniform(0.0, max_yaw_std)
             draws.append(tuple(float(v) for v in rng.normal(0.0, 1.0, 3) * (s_pos, s_pos, s_yaw)))
-        out.append(_Config((float(dx), float(dpsi)), (float(base[0]), float(base[1])), tuple(draws)))
+        out.append(_Config(obj, base, tuple(draws)))
     return out
+
+
+def draw_stand(model: "Model", arm: str, rng: np.random.Generator, action: str = "pick-up",
+               other_hand: str = "free") -> tuple[tuple[float, float], tuple[float, float]]:
+    """A place the robot would stand at, ((Δx_obj, Δψ_obj), (Δx_rob, Δy_rob)): an object pose
+    drawn over the arm's learned range, the best cell of its ARPlace under a drawn belief and
+    robot uncertainty, and an arrival error drawn from that uncertainty."""
+    (xlo, xhi), (plo, phi) = model.action_model(arm, action, other_hand).object_range
+    dx, dpsi = rng.uniform(xlo, xhi), rng.uniform(plo, phi)
+    obj_std = rng.uniform(0.0, 1.0) * np.array([0.05, 0.05, 0.4])
+    rob_std = rng.uniform(0.0, 0.1)
+    place = model.arplace((dx, 0.0, dpsi), np.diag(obj_std ** 2), np.eye(2) * rob_std ** 2,
+                          samples=50, seed=int(rng.integers(2 ** 32)), arm=arm, action=action,
+                          other_hand=other_hand)
+    bx, by, _ = place.best()
+    base = (bx + rng.normal(0.0, rob_std), by + rng.normal(0.0, rob_std))
+    return (float(dx), float(dpsi)), (float(base[0]), float(base[1]))
 
 
 def run_configurations(conditions: TrialConditions, arm: str,
@@ -126,7 +139,8 @@ def acquire_tolerance(model: "Model", arm: str, configurations: int = 300, error
     if bar is not None:
         bar.close()
     flat = [r for batch in results for r in batch]
-    pairs = [(c.obj[0], t) for c, (ok, trials) in zip(configs, flat) if ok for t in trials]
+    exact = ((0.0, 0.0, 0.0), True)  # a kept stand's exact grasp: a trial with no error
+    pairs = [(c.obj[0], t) for c, (ok, trials) in zip(configs, flat) if ok for t in (exact, *trials)]
     errs = np.array([e for _, (e, _) in pairs], dtype=float).reshape(-1, 3)
     success = np.array([s for _, (_, s) in pairs], dtype=bool)
     dx = np.array([x for x, _ in pairs], dtype=float)

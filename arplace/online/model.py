@@ -19,6 +19,10 @@ for one step of their grid (e.g. -2.7 to 2.7 rad in steps of 0.9), the gap acros
 than the model's own resolution inside the range: a sample in that gap is held at the nearer of
 the two ends (`ArmModel.yaw_slack`), as a sample between two training angles is interpolated.
 
+A model learned at one table height may carry a height term per action (`Model.heights`,
+`arplace.online.height`): at another table's height, a place's probabilities are scaled by the
+chance that the action still succeeds there from a stand that works at the learned height.
+
 A model may also hold put-down arm models (`Model.put_downs`, keyed by arm and whether the other
 hand holds a mug): the same kind of boundary model, learned with the TARGET pose of a held mug
 in place of the object's pose; `arplace(..., action="put-down")` computes their places.
@@ -28,7 +32,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -36,6 +40,7 @@ from arplace.errors import ExtrapolationWarning
 from arplace.online import validate
 from arplace.online.conditions import LearnedConditions
 from arplace.online.conditioning import condition_on_robot, kernel_radius
+from arplace.online.height import HeightTerm
 from arplace.online.learning_report import ArmReport, LearnReport
 from arplace.online.pdm import PointDistributionModel
 from arplace.online.place import ARPlace
@@ -199,15 +204,21 @@ class Model:
 
     `arms` are the pick-up models by arm, `put_downs` the put-down models by (arm, other_hand).
     `metadata` holds what the model file records besides the arms: the command that made it,
-    the frame, the learned conditions (`conditions`).
+    the frame, the learned conditions (`conditions`). `tolerances` are the grasp tolerances by
+    arm, `heights` the height terms by action.
     """
 
     arms: dict[str, ArmModel]
     metadata: dict = field(default_factory=dict)
     tolerances: dict[str, GraspTolerance] = field(default_factory=dict)
     put_downs: dict[tuple[str, str], ArmModel] = field(default_factory=dict)
+    heights: dict[str, HeightTerm] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        for action, term in self.heights.items():
+            check_action(action)
+            if term.action != action:
+                raise ValueError(f"heights[{action!r}] holds the height term of a {term.action}")
         for (arm, other), m in self.put_downs.items():
             if m.action != "put-down" or m.arm != arm or m.other_hand != other:
                 raise ValueError(f"put_downs[{arm!r}, {other!r}] holds a {m.action} model of the "
@@ -246,6 +257,12 @@ class Model:
         "conditions"; the defaults for a model that does not record them)."""
         return LearnedConditions.from_dict(self.metadata.get("conditions"))
 
+    def knows_height(self, height: float, action: str = "pick-up") -> bool:
+        """Whether the model's places are calibrated at a table `height` m high for `action`:
+        near a height it was learned at, or within the span of its height term."""
+        term = self.heights.get(action)
+        return self.conditions.knows_height(height) or (term is not None and term.covers(height))
+
     @property
     def report(self) -> LearnReport:
         """The learning report of every arm model that has one, the put-downs' too."""
@@ -272,7 +289,8 @@ class Model:
         frame, kept on the place for `best_pose` and `union`. With `perception` (the noise of
         the look the robot takes at its stand) each cell also carries the grasp's tolerance of
         that look's error (`arplace.online.tolerance`; the object on a table `table_height` m
-        high). Warns (ExtrapolationWarning) when the mean lies outside the learned range of
+        high; with a height term for the action (`heights`), the table's height scales every
+        cell). Warns (ExtrapolationWarning) when the mean lies outside the learned range of
         (Δx_obj, Δψ_obj).
         """
         model = self.action_model(arm, action, other_hand)
@@ -282,9 +300,11 @@ class Model:
         samples = validate.count(samples, "samples")
         cell = validate.positive(cell, "cell")
         frame = None if frame is None else validate.pose(frame, "frame")
+        table_height = validate.positive(table_height, "table_height")
         self._check_range(model, mean[0], mean[2])
         pts = gaussian_samples(mean, cov, samples, np.random.default_rng(seed))
         place = place_from_objects(model, pts, None, rcov, cell, frame, tuple(mean))
+        place = self.at_height(place, action, table_height, mean[0], mean[2])
         if action == "put-down":
             return place
         return self.at_grasp_time(place, arm, perception, (mean[0], mean[1]), table_height)
@@ -316,12 +336,24 @@ class Model:
         rcov = validate.covariance(rob_cov, 2, "rob_cov")
         cell = validate.positive(cell, "cell")
         frame = None if frame is None else validate.pose(frame, "frame")
+        table_height = validate.positive(table_height, "table_height")
         mean = np.average(pts, axis=0, weights=w)
         self._check_range(model, mean[0], mean[2])
         place = place_from_objects(model, pts, w, rcov, cell, frame, tuple(mean))
+        place = self.at_height(place, action, table_height, mean[0], mean[2])
         if action == "put-down":
             return place
         return self.at_grasp_time(place, arm, perception, (mean[0], mean[1]), table_height)
+
+    def at_height(self, place: ARPlace, action: str, table_height: float, dx_obj: float,
+                  dpsi_obj: float) -> ARPlace:
+        """`place` at a table `table_height` m high: scaled by the action's height term
+        (unchanged without one, or at the learned height)."""
+        term = self.heights.get(action)
+        if term is None:
+            return place
+        factor = term.factor(float(table_height), float(dx_obj), float(dpsi_obj))
+        return place if factor == 1.0 else replace(place, probabilities=place.probabilities * factor)
 
     def at_grasp_time(self, place: ARPlace, arm: str, perception: Perception | None,
                       obj_xy: tuple[float, float], table_height: float) -> ARPlace:

@@ -2,7 +2,9 @@
 
 Pick-up arrays are stored under "<arm>/<name>", put-down arrays (version 2) under
 "put-down/<other hand>/<arm>/<name>" with their metadata in "put_downs" (a list of records like
-the arms', with "arm" and "other_hand"); version-1 files load with no put-downs. The metadata
+the arms', with "arm" and "other_hand"); version-1 files load with no put-downs. Height terms
+(version 3) are stored under "height/<action>/knots" and "height/<action>/coefficients" with
+their learned height and report in "heights"; older files load with none. The metadata
 (format name and version, the command that made the file, the frame, the conditions it was
 learned under (`arplace.online.conditions`: robot, trial noise, table heights; defaults for
 files that predate them), and per arm model the grasp, acquisition grid, parameters, the data's
@@ -32,7 +34,8 @@ from arplace.errors import ModelFileError
 from arplace.files import atomic_path
 from arplace.online.conditions import LearnedConditions
 from arplace.online.learning_report import ArmReport
-from arplace.online.model import ArmModel, Model
+from arplace.online.height import FACTORS, HeightTerm
+from arplace.online.model import ArmModel, Model, check_action
 from arplace.online.pdm import PointDistributionModel
 from arplace.online.regression import QuadraticRegression
 from arplace.online.tolerance import GraspTolerance
@@ -40,10 +43,11 @@ from arplace.online.tolerance import GraspTolerance
 FORMAT = "rpl-planner arplace model"
 """The format name in every model file's metadata."""
 
-FORMAT_VERSION = 2
-"""The format version this code writes (2: put-down models beside the pick-up ones)."""
+FORMAT_VERSION = 3
+"""The format version this code writes (2: put-down models beside the pick-up ones; 3: height
+terms)."""
 
-READ_VERSIONS = (1, 2)
+READ_VERSIONS = (1, 2, 3)
 """The format versions this code reads."""
 
 PUT_DOWN_PREFIX = "put-down"
@@ -76,6 +80,7 @@ def save_model(model: Model, path: str | os.PathLike, command: str | None = None
     if model.metadata.get("base"):
         meta["base"] = model.metadata["base"]  # the command of the file some models came from
     meta["tolerances"] = _save_tolerances(model, arrays)
+    meta["heights"] = _save_heights(model, arrays)
     text = json.dumps(_plain(meta), ensure_ascii=False, allow_nan=False)
     arrays["metadata"] = np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
     with atomic_path(path) as tmp, open(tmp, "wb") as f:  # atomic_path fsyncs the file
@@ -150,6 +155,7 @@ def _load(path: Path) -> Model:
             arms = {name: _arm(path, name, info, npz) for name, info in meta["arms"].items()}
             put_downs = _put_downs(path, meta.get("put_downs", []), npz)
             tolerances = _load_tolerances(path, meta.get("tolerances") or {}, npz)
+            heights = _load_heights(path, meta.get("heights") or {}, npz)
     except ModelFileError:
         raise
     except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError) as e:
@@ -165,7 +171,7 @@ def _load(path: Path) -> Model:
                         "conditions": conditions.to_dict(), "format_version": meta["format_version"],
                         "package_version": meta.get("package_version"), "path": str(path),
                         **({"base": meta["base"]} if meta.get("base") else {})},
-                 tolerances, put_downs)
+                 tolerances, put_downs, heights)
 
 
 def _metadata(path: Path, raw: np.ndarray) -> dict:
@@ -266,6 +272,41 @@ def _load_tolerances(path: Path, info: dict, npz: np.lib.npyio.NpzFile) -> dict[
                                       tuple(float(x) for x in entry["trained"]), entry.get("report") or {})
         except (KeyError, TypeError, ValueError) as e:
             raise ModelFileError(f"{path}: corrupt model file ({arm} arm's grasp tolerance: {e})") from None
+    return out
+
+
+HEIGHT_PREFIX = "height"
+"""The first part of the height terms' array names: "height/<action>/knots", ".../coefficients"
+(intercept, weights, offsets, scales)."""
+
+
+def _save_heights(model: Model, arrays: dict) -> dict:
+    out = {}
+    for action, t in model.heights.items():
+        arrays[f"{HEIGHT_PREFIX}/{action}/knots"] = t.knots
+        arrays[f"{HEIGHT_PREFIX}/{action}/coefficients"] = np.concatenate(
+            [[t.intercept], t.weights, t.offset, t.scale])
+        out[action] = {"learned": t.learned, "report": t.report}
+    return out
+
+
+def _load_heights(path: Path, info: dict, npz: np.lib.npyio.NpzFile) -> dict[str, HeightTerm]:
+    if not isinstance(info, dict):
+        raise ModelFileError(f"{path}: corrupt model file (heights are not a table)")
+    out = {}
+    for action, entry in info.items():
+        try:
+            check_action(action)
+            knots = np.asarray(npz[f"{HEIGHT_PREFIX}/{action}/knots"], dtype=float)
+            v = np.asarray(npz[f"{HEIGHT_PREFIX}/{action}/coefficients"], dtype=float)
+            n = FACTORS * len(knots)
+            if v.shape != (1 + 3 * n,):
+                raise ValueError(f"coefficients have shape {v.shape}, not ({1 + 3 * n},)")
+            out[action] = HeightTerm(action, float(entry["learned"]), knots, float(v[0]),
+                                     v[1:1 + n], v[1 + n:1 + 2 * n], v[1 + 2 * n:],
+                                     entry.get("report") or {})
+        except (KeyError, TypeError, ValueError) as e:
+            raise ModelFileError(f"{path}: corrupt model file ({action} height term: {e})") from None
     return out
 
 

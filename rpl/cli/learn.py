@@ -9,8 +9,12 @@ holding a mug (`--other-hand`). One run with the defaults makes the whole model 
 models and their grasp tolerances, say, beside newly learned put-downs), each with its own data
 hash and report.
 
-Trials go to an SQLite file as they finish (`--db`), the grasp-tolerance trials beside it
-(DATA.sqlite.tolerance-ARM.npz): a second run resumes and runs only what is
+The models are learned at the trial table's height; height trials (`--height-stands`,
+`--height-trials`, `--heights`) run the same stands at tables of other heights, for a height
+term per action that carries the places to every table a world file allows.
+
+Trials go to an SQLite file as they finish (`--db`), the grasp-tolerance and height trials beside
+it (DATA.sqlite.tolerance-ARM.npz, DATA.sqlite.heights-ACTION.npz): a second run resumes and runs only what is
 missing, so an interrupted acquisition loses nothing that had finished. Trials run on local
 processes (`--workers`) or on a dask.distributed cluster (`--scheduler tcp://HOST:PORT`). The
 report gives, per arm, the trial counts (run against pre-filtered), the SVMs' accuracy on
@@ -54,7 +58,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="range of the handle directions, rad (default -1.5:1.5)")
     parser.add_argument("--actions", type=actions, default=ACTIONS, metavar="A,B",
                         help="which models to learn: pick-up, put-down or both, comma-separated "
-                             "(default pick-up,put-down)")
+                             "(default pick-up,put-down); none: only the height term of the "
+                             "--base-model's models")
     parser.add_argument("--other-hand", choices=("free", "holding", "both"), default="both",
                         help="put-down models with the other hand free, holding a mug, or both (default)")
     parser.add_argument("--pd-poses", type=size(MAX_POSES, "target poses"), default=PD_POSES, metavar="NxM",
@@ -87,6 +92,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "the look before a grasp)")
     parser.add_argument("--tolerance-errors", type=integer(1, MAX_TOLERANCE_ERRORS), default=4, metavar="K",
                         help=f"grasps with an erring estimate per stand, 1 to {MAX_TOLERANCE_ERRORS} (default 4)")
+    parser.add_argument("--height-stands", type=integer(0, MAX_HEIGHT_STANDS), default=150, metavar="N",
+                        help=f"stands per arm and action for the height trials, 0 to {MAX_HEIGHT_STANDS} "
+                             "(default 150; 0: none, and the places are known at the trial table's "
+                             "height only)")
+    parser.add_argument("--height-trials", type=integer(1, MAX_HEIGHT_TRIALS), default=4, metavar="K",
+                        help=f"tables of other heights per stand, 1 to {MAX_HEIGHT_TRIALS} (default 4)")
+    parser.add_argument("--heights", type=table_heights, default=HEIGHTS, metavar="FROM:TO",
+                        help="the table heights the height trials draw from, m (default "
+                             f"{HEIGHTS[0]}:{HEIGHTS[1]}, every height a world file allows)")
     parser.add_argument("--plots", type=output_file, metavar="DIR",
                         help="also draw the data maps, deformation modes and an ARPlace there")
 
@@ -112,6 +126,15 @@ MAX_TOLERANCE_CONFIGS = 5000
 MAX_TOLERANCE_ERRORS = 20
 """Erring grasps per stand of `--tolerance-errors`."""
 
+MAX_HEIGHT_STANDS = 5000
+"""Stands per arm and action of `--height-stands`."""
+
+MAX_HEIGHT_TRIALS = 20
+"""Tables of other heights per stand of `--height-trials`."""
+
+HEIGHTS = (0.3, 1.2)
+"""The default span of `--heights` (m): the table heights world files allow."""
+
 
 def size(most: int, what: str):
     """An option type: `NxM`, two integers from 1 to `most` (`what` names it in errors)."""
@@ -127,7 +150,9 @@ def size(most: int, what: str):
 
 
 def actions(text: str) -> tuple[str, ...]:
-    """An option type: actions, comma-separated, each pick-up or put-down."""
+    """An option type: actions, comma-separated, each pick-up or put-down; or none."""
+    if text.strip() == "none":
+        return ()
     names = tuple(dict.fromkeys(a.strip() for a in text.split(",")))
     bad = [a for a in names if a not in ACTIONS]
     if bad or not names:
@@ -149,42 +174,69 @@ def span(text: str) -> tuple[float, float]:
     return (lo, hi)
 
 
+def table_heights(text: str) -> tuple[float, float]:
+    """An option type: `FROM:TO`, table heights in m with 0 < FROM < TO <= 3."""
+    lo, hi = span(text)
+    if not 0 < lo < hi <= 3:
+        raise argparse.ArgumentTypeError(f"expected table heights FROM:TO with 0 < FROM < TO <= 3 m, "
+                                         f"not {text!r}")
+    return (lo, hi)
+
+
 def run(args: argparse.Namespace) -> int:
     """Acquire, learn, save, report."""
     import time
 
     from arplace.learning.learn import LearnParams, learn
+    from arplace.learning.height import report_lines as height_lines
     from arplace.learning.tolerance import report_lines
+    from arplace.online.model import Model
     from arplace.online.modelfile import save_model
+    from rpl.sexp import InputError
 
     start = time.perf_counter()
     plots = plot_files(args.plots, args.arm, kinds(args)) if args.plots else {}
     check_outputs([args.db, args.base_model], {"-o": args.out, **plots}, {"-o": ".npz"})
     base = base_model(args)
+    if not args.actions and (base is None or not args.height_stands or args.plots):
+        raise InputError("--actions none learns only the height term of the --base-model's models: "
+                         "give --base-model and --height-stands N, and no --plots")
     acquisitions = [_acquire(args, conditions) for conditions in trial_conditions(args)]
     datasets = [d for _, data in acquisitions for d in data]
     from rpl.evaluation.results import without_folders
 
     command = without_folders("rpl learn " + shlex.join(sys.argv[2:] if sys.argv[1:2] == ["learn"] else []))
-    try:
-        model = learn(*datasets, params=LearnParams(empty=args.empty), command=command.strip(),
-                      conditions=acquisitions[0][0].conditions.learned())
-    except ValueError as e:  # an object pose with no success region, ...
-        raise RunFailed(f"learning failed: {e}") from None
-    if args.tolerance_configs and model.arms:
-        model = with_tolerances(model, args)
-    learned = model
-    if base is not None:
-        model = combined(model, base, base.metadata.get("command") or os.path.basename(args.base_model))
+    source = None if base is None else base.metadata.get("command") or os.path.basename(args.base_model)
+    if not args.actions:
+        meta = {**base.metadata, "command": command.strip(), "base": source}
+        model = with_heights(Model(base.arms, meta, base.tolerances, base.put_downs), args)
+        learned = Model({}, model.metadata, {}, {}, model.heights)
+    else:
+        try:
+            model = learn(*datasets, params=LearnParams(empty=args.empty), command=command.strip(),
+                          conditions=acquisitions[0][0].conditions.learned())
+        except ValueError as e:  # an object pose with no success region, ...
+            raise RunFailed(f"learning failed: {e}") from None
+        if args.tolerance_configs and model.arms:
+            model = with_tolerances(model, args)
+        learned = model
+        if base is not None:
+            model = combined(model, base, source)
+        if args.height_stands:  # every action the file holds, the base's models' too
+            model = with_heights(model, args)
+            learned = Model(learned.arms, model.metadata, learned.tolerances, learned.put_downs,
+                            model.heights)
     save_model(model, args.out)
     plots = draw(learned, datasets, args.plots) if args.plots else []
     wall = time.perf_counter() - start
     if args.json:
         reports = learned.report
-        say(json.dumps({"ok": True, "acquisition": acquisitions[0][0].report.as_dict(),
+        say(json.dumps({"ok": True,
+                        "acquisition": acquisitions[0][0].report.as_dict() if acquisitions else None,
                         "acquisitions": [a.report.as_dict() for a, _ in acquisitions],
                         "report": {a: r.to_dict() for a, r in reports.arms.items()},
                         "put_down_reports": {f"{a}/{o}": r.to_dict() for (a, o), r in reports.put_downs.items()},
+                        "heights": {a: t.report for a, t in learned.heights.items()},
                         "kept": kept(learned, model), "model": args.out, "plots": plots,
                         "wall": wall}, indent=2, default=str))
     else:
@@ -193,6 +245,8 @@ def run(args: argparse.Namespace) -> int:
         say(str(learned.report))
         for t in learned.tolerances.values():
             say("\n".join(report_lines(t)))
+        for t in learned.heights.values():
+            say("\n".join(height_lines(t)))
         if base is not None:
             say(f"kept from {args.base_model}: {', '.join(kept(learned, model)) or 'nothing'}")
         say(f"wall {wall:.1f} s")
@@ -282,7 +336,7 @@ def combined(learned, base, source: str):
     meta["base"] = source
     return Model({**base.arms, **learned.arms}, meta,
                  {a: t for a, t in base.tolerances.items() if a not in learned.arms} | learned.tolerances,
-                 {**base.put_downs, **learned.put_downs})
+                 {**base.put_downs, **learned.put_downs}, {**base.heights, **learned.heights})
 
 
 def kept(learned, model) -> list[str]:
@@ -316,7 +370,48 @@ def with_tolerances(model, args: argparse.Namespace):
                                               dx_obj=data.dx_obj)
         except ValueError as e:
             raise RunFailed(f"learning the grasp tolerance failed: {e}") from None
-    return Model(model.arms, model.metadata, tolerances, model.put_downs)
+    return Model(model.arms, model.metadata, tolerances, model.put_downs, model.heights)
+
+
+def with_heights(model, args: argparse.Namespace):
+    """The model with a height term per action it holds, from height trials at its best places
+    (kept beside the trial store, DATA.sqlite.heights-ACTION.npz, and reused by a run that would
+    repeat them); the conditions record the span of heights."""
+    import hashlib
+
+    from arplace.acquisition.acquire import code_fingerprint
+    from arplace.acquisition.cells import TrialConditions
+    from arplace.acquisition.executors import ExecutorChoice
+    from arplace.acquisition.heights import acquire_heights, load_heights, save_heights
+    from arplace.learning.height import learn_height
+    from arplace.online.model import Model
+
+    executor = ExecutorChoice(args.workers, args.scheduler)
+    runs = [(TrialConditions(), list(model.arms.values()))] if model.arms else []
+    free = [m for (_, o), m in model.put_downs.items() if o == "free"]
+    if free:  # one put-down term, from the trials with the other hand free
+        runs.append((TrialConditions(action="put-down", other_hand="free"), free))
+    heights = dict(model.heights)
+    for conditions, arms in runs:
+        hashes = hashlib.sha256(":".join(sorted(m.data_hash or "" for m in arms)).encode()).hexdigest()[:16]
+        key = (f"{hashes}:{code_fingerprint()}:{args.height_stands}:{args.height_trials}:"
+               f"{args.heights[0]}:{args.heights[1]}")
+        kept = f"{args.db}.heights-{conditions.action}.npz"
+        data = load_heights(kept, key)
+        if data is None:
+            try:
+                data = acquire_heights(model, conditions, args.height_stands, args.height_trials,
+                                       span=args.heights, executor=executor)
+            except ValueError as e:
+                raise RunFailed(f"height trials: {e}") from None
+            save_heights(data, kept, key)
+        try:
+            heights[conditions.action] = learn_height(data)
+        except ValueError as e:
+            raise RunFailed(f"learning the height term failed: {e}") from None
+    meta = dict(model.metadata)
+    meta["conditions"] = {**model.conditions.to_dict(), "height_span": list(args.heights)}
+    return Model(model.arms, meta, model.tolerances, model.put_downs, heights)
 
 
 def plot_files(folder: str, arm: str, kinds: list[str] | tuple[str, ...] = ("",)) -> dict[str, str]:

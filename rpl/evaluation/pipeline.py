@@ -3,14 +3,14 @@ the time in the full projection?
 
 Situations are sampled: a world of one of LAYOUTS (a free-standing table; a walled kitchen whose
 deep counter has its back to a wall, the mug often towards that far edge; a table in a walled
-room close to one wall), a
-table height of 0.72-0.85 m, the mug anywhere on the table, near an edge or near a corner with
-its handle turned at random, the robot 2-4 m away, and one of NOISE_LEVELS. In each, the fetch
-plan PLAN is projected with ARPlace: perceive the mug from afar, go to the pick-up place (resolved
-again on the way from a closer look), pick the mug up. The P of the place the robot went to (the
-last `(location-resolved TASK POSE P STRATEGY)` of the pick-up's at-location task) is compared
-with whether the pick-up succeeded: a reliability table, the Brier score against the base
-rate's, the mean P against the observed success, per noise level and per layout.
+room close to one wall), a table height of 0.55-1.10 m (a low coffee table to a high bar
+counter), the mug anywhere on the table, near an edge or near a corner with its handle turned at
+random, the robot 2-4 m away, and one of NOISE_LEVELS. In each, the fetch plan PLAN is projected
+with ARPlace: perceive the mug from afar, go to the pick-up place (resolved again on the way
+from a closer look), pick the mug up. The P of the place the robot went to (the last
+`(location-resolved TASK POSE P STRATEGY)` of the pick-up's at-location task) is compared with whether the
+pick-up succeeded: a reliability table, the Brier score against the base rate's, the mean P
+against the observed success, per noise level, per layout and per band of table heights.
 
 A run falls back when its place was resolved by FIXED although the strategy was ARPlace, or its
 trace has an `(arplace-unavailable TASK OBJECT REASON)` event; fallbacks are counted, and those
@@ -80,8 +80,12 @@ default one's, its range 6 m so that the mug is seen from the start."""
 BINS = (0.0, 0.2, 0.4, 0.6, 0.8, 0.9, 0.95, 1.0)
 """Edges of the bins of promised probability."""
 
-HEIGHTS = (0.72, 0.85)
+HEIGHTS = (0.55, 1.10)
 """Range of the table heights (m)."""
+
+HEIGHT_BANDS = (("0.55-0.70 m", 0.55), ("0.70-0.80 m", 0.70), ("0.80-0.95 m", 0.80),
+                ("0.95-1.10 m", 0.95))
+"""The bands of table heights the report groups runs by: (name, lowest height)."""
 
 START_DISTANCES = (2.0, 4.0)
 """Range of the robot's start distance from the mug (m)."""
@@ -269,6 +273,11 @@ class Outcome:
     def calibrated(self) -> bool:
         """True if the run has a promised P to compare with its outcome."""
         return self.probability is not None
+
+    @property
+    def band(self) -> str:
+        """The name of the band of table heights the mug's table lies in (`HEIGHT_BANDS`)."""
+        return [name for name, low in HEIGHT_BANDS if self.height >= low - 1e-9][-1]
 
 
 def fetch_program():
@@ -520,8 +529,10 @@ class PipelineResult:
         return self.bins
 
     def groups(self, key: str) -> list[Group]:
-        """The runs by noise level (`level`) or by layout (`layout`), in the experiment's order."""
-        order = list(NOISE_LEVELS) if key == "level" else list(LAYOUTS)
+        """The runs by noise level (`level`), layout (`layout`) or band of table heights (`band`),
+        in the experiment's order."""
+        order = {"level": list(NOISE_LEVELS), "layout": list(LAYOUTS),
+                 "band": [name for name, _ in HEIGHT_BANDS]}[key]
         return [group(name, [o for o in self.outcomes if getattr(o, key) == name]) for name in order
                 if any(getattr(o, key) == name for o in self.outcomes)]
 
@@ -537,6 +548,7 @@ class PipelineResult:
                 "noise_levels": {name: _noise_dict(spec) for name, spec in NOISE_LEVELS.items()},
                 "by_noise": [asdict(g) for g in self.groups("level")],
                 "by_layout": [asdict(g) for g in self.groups("layout")],
+                "by_height": [asdict(g) for g in self.groups("band")],
                 "outcomes": [asdict(o) for o in self.outcomes]}
 
     def table(self) -> str:
@@ -548,7 +560,8 @@ class PipelineResult:
                  if bins else "No run has a promised P.", ""]
         lines += self.summary_lines()
         lines += ["", "Per noise level:", "", _groups_table(self.groups("level"), "noise"),
-                  "", "Per layout:", "", _groups_table(self.groups("layout"), "layout")]
+                  "", "Per layout:", "", _groups_table(self.groups("layout"), "layout"),
+                  "", "Per table height:", "", _groups_table(self.groups("band"), "table")]
         return "\n".join(lines)
 
     def summary_lines(self) -> list[str]:
@@ -586,7 +599,8 @@ class PipelineResult:
         levels = "; ".join(f"{name}: {_noise_text(spec)}" for name, spec in NOISE_LEVELS.items())
         lines = ["## The whole pipeline: does a promised P come true?", "",
                  "Sampled situations (a free-standing table, a deep counter with its back to a "
-                 "kitchen's wall, a table in a walled room; tables 0.72-0.85 m high; the mug anywhere, near an edge or a "
+                 f"kitchen's wall, a table in a walled room; tables {HEIGHTS[0]:.2f}-{HEIGHTS[1]:.2f} m high; "
+                 "the mug anywhere, near an edge or a "
                  "corner, its handle turned at random; the robot 2-4 m away) at four noise levels "
                  f"({levels}). In each, the fetch plan is projected with ARPlace: perceive the mug, "
                  "go to the pick-up place (resolved again from a closer look), pick it up. The P of "

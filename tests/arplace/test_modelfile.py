@@ -87,7 +87,7 @@ def test_clear_errors_for_bad_files(model, tmp_path):
     newer = tmp_path / "newer.npz"
     rewrite_metadata(good, newer, lambda m, a: m.update(format_version=FORMAT_VERSION + 1))
     with pytest.raises(ModelFileError, match=f"format version {FORMAT_VERSION + 1}; this "
-                                             f"rpl-planner reads versions 1, {FORMAT_VERSION}"):
+                                             f"rpl-planner reads versions 1, 2, {FORMAT_VERSION}"):
         load_model(newer)
     alien = tmp_path / "alien.npz"
     rewrite_metadata(good, alien, lambda m, a: m.update(format="something else"))

@@ -130,7 +130,7 @@ def test_model_file_round_trip_keeps_the_put_downs(put_down_model, tmp_path):
     path = tmp_path / "model.npz"
     save_model(put_down_model, path, command="rpl learn --actions pick-up,put-down")
     back = load_model(path)
-    assert back.metadata["format_version"] == FORMAT_VERSION == 2
+    assert back.metadata["format_version"] == FORMAT_VERSION >= 2
     assert set(back.put_downs) == set(put_down_model.put_downs)
     for key, a in put_down_model.put_downs.items():
         b = back.put_downs[key]

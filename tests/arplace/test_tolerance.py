@@ -203,3 +203,27 @@ def test_the_expected_tolerance_does_not_depend_on_what_was_asked_before():
     expected_table(first, look, 0.83376, 0.2)                  # a height that rounds alike
     after = expected_table(first, look, 0.83379, 0.2)
     assert np.array_equal(after, expected_table(bump(), look, 0.83379, 0.2))
+
+
+def test_a_kept_stand_s_exact_grasp_is_a_trial_without_error(model, monkeypatch):
+    import contextlib
+    from concurrent.futures import ThreadPoolExecutor
+
+    from arplace.acquisition import tolerance
+    from arplace.acquisition.executors import ExecutorChoice
+
+    def fake(conditions, arm, configs):  # every other stand kept; its erring grasps all fail
+        return [(k % 2 == 0, [(e, False) for e in c.errors] if k % 2 == 0 else [])
+                for k, c in enumerate(configs)]
+
+    @contextlib.contextmanager
+    def threads(self):
+        with ThreadPoolExecutor(1) as ex:
+            yield ex
+
+    monkeypatch.setattr(tolerance, "run_configurations", fake)
+    monkeypatch.setattr(ExecutorChoice, "open", threads)
+    data = tolerance.acquire_tolerance(model, "right", configurations=6, errors=3, progress=False)
+    exact = np.all(data.errors == 0.0, axis=1)
+    assert data.kept == 3 and len(data.success) == 3 * (1 + 3)
+    assert exact.sum() == 3 and data.success[exact].all() and not data.success[~exact].any()

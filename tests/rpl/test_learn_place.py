@@ -43,13 +43,19 @@ def synthetic_cells(cells, conditions, force_trial=False):
     return out
 
 
+def synthetic_stands(conditions, stands):
+    """`run_stands` with every stand working at the learned height and failing on tables above
+    1.0 m (farther objects sooner) or below 0.4 m."""
+    return [(True, [0.4 <= h <= 1.1 - 0.3 * s.obj[0] for h in s.heights]) for s in stands]
+
+
 @pytest.fixture
 def synthetic_trials(monkeypatch):
     """Trials labelled by the synthetic region, on threads of this process, and the tests'
     coarse learning settings."""
     import dataclasses
 
-    from arplace.acquisition import acquire
+    from arplace.acquisition import acquire, heights
     from arplace.acquisition.executors import ExecutorChoice
     from arplace.learning import learn
 
@@ -59,6 +65,7 @@ def synthetic_trials(monkeypatch):
             yield ex
 
     monkeypatch.setattr(acquire, "evaluate_cells", synthetic_cells)
+    monkeypatch.setattr(heights, "run_stands", synthetic_stands)
     monkeypatch.setattr(ExecutorChoice, "open", threads)
     original = learn.learn
 
@@ -70,7 +77,7 @@ def synthetic_trials(monkeypatch):
 
 def test_learn_acquires_learns_saves_and_resumes(tmp_path, capsys, synthetic_trials):
     args = ["learn", "--arm", "right", "--poses", "2x3", "--dx-obj", "0.15:0.25", "--dpsi-obj=-0.6:0.6",
-            "--grid", "6x9", "--workers", "2", "--tolerance-configs", "0", "--actions", "pick-up",
+            "--grid", "6x9", "--workers", "2", "--tolerance-configs", "0", "--height-stands", "0", "--actions", "pick-up",
             "--db", str(tmp_path / "t.sqlite"), "-o", str(tmp_path / "m.npz")]
     assert main(args) == 0
     out = capsys.readouterr().out
@@ -91,7 +98,7 @@ PUT_DOWN_GRID = ["--arm", "right", "--pd-poses", "2x3", "--pd-dx-obj", "0.15:0.2
 
 def test_learn_makes_put_down_models_beside_the_pick_ups(tmp_path, capsys, synthetic_trials):
     args = ["learn", *PUT_DOWN_GRID, "--poses", "2x3", "--dx-obj", "0.15:0.25", "--dpsi-obj=-0.6:0.6",
-            "--grid", "6x9", "--tolerance-configs", "0", "--db", str(tmp_path / "t.sqlite"),
+            "--grid", "6x9", "--tolerance-configs", "0", "--height-stands", "0", "--db", str(tmp_path / "t.sqlite"),
             "-o", str(tmp_path / "m.npz"), "--plots", str(tmp_path / "plots")]
     assert main(args) == 0
     out = capsys.readouterr().out
@@ -131,6 +138,9 @@ def test_learn_keeps_a_base_model_s_pick_ups(tmp_path, capsys, synthetic_trials,
     (["--dx-obj", "0.4:0.1"], "FROM <= TO"),
     (["-o", "model.txt"], "must end in .npz"),
     (["--workers", "0"], "not a positive number"),
+    (["--heights", "0.8:0.8"], "0 < FROM < TO <= 3"),
+    (["--heights", "0:1"], "0 < FROM < TO <= 3"),
+    (["--height-trials", "0"], "--height-trials"),
 ])
 def test_learn_bad_input_is_one_line(capsys, args, message):
     assert main(["learn", *args]) == 2
@@ -182,7 +192,7 @@ def test_learn_keeps_the_tolerance_trials_and_reuses_them(tmp_path, capsys, synt
 
     monkeypatch.setattr(tolerance, "acquire_tolerance", fake)
     args = ["learn", "--arm", "right", "--poses", "2x3", "--dx-obj", "0.15:0.25", "--dpsi-obj=-0.6:0.6",
-            "--grid", "6x9", "--workers", "2", "--tolerance-configs", "5", "--tolerance-errors", "2",
+            "--grid", "6x9", "--workers", "2", "--tolerance-configs", "5", "--tolerance-errors", "2", "--height-stands", "0",
             "--db", str(tmp_path / "t.sqlite"), "-o", str(tmp_path / "m.npz")]
     assert main(args) == 0 and calls == ["right"]
     assert (tmp_path / "t.sqlite.tolerance-right.npz").is_file()
@@ -191,3 +201,51 @@ def test_learn_keeps_the_tolerance_trials_and_reuses_them(tmp_path, capsys, synt
     assert main(args[:-4] + ["--tolerance-errors", "3", "--db", str(tmp_path / "t.sqlite"), "-o",
                              str(tmp_path / "m.npz")]) == 0
     assert calls == ["right", "right"]                       # other trials: run
+
+
+def test_learn_adds_a_height_term_and_keeps_its_trials(tmp_path, capsys, synthetic_trials, monkeypatch):
+    from arplace.acquisition import heights
+
+    calls = []
+    original = heights.acquire_heights
+
+    def counted(*args, **kwargs):
+        calls.append(args[1].action)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(heights, "acquire_heights", counted)
+    args = ["learn", "--poses", "2x3", "--dx-obj", "0.15:0.25", "--dpsi-obj=-0.6:0.6",
+            "--grid", "6x9", "--pd-poses", "2x3", "--pd-grid", "6x9", "--pd-dx-obj", "0.15:0.25",
+            "--pd-dpsi-obj=-0.6:0.6", "--other-hand", "free", "--tolerance-configs", "0",
+            "--height-stands", "12", "--height-trials", "3", "--heights", "0.3:1.2",
+            "--db", str(tmp_path / "t.sqlite"), "-o", str(tmp_path / "m.npz")]
+    assert main(args) == 0 and calls == ["pick-up", "put-down"]
+    out = capsys.readouterr().out
+    assert "pick-up height term:" in out and "put-down height term:" in out
+    model = load_model(tmp_path / "m.npz")
+    assert set(model.heights) == {"pick-up", "put-down"}
+    assert model.conditions.height_span == (0.3, 1.2)
+    assert model.knows_height(1.1) and model.knows_height(1.1, "put-down")
+    assert model.heights["pick-up"].factor(1.15, 0.25, 0.0) < 0.5
+    assert (tmp_path / "t.sqlite.heights-pick-up.npz").is_file()
+    assert main(args) == 0 and calls == ["pick-up", "put-down"]      # found, not run again
+
+
+def test_learn_adds_only_a_height_term_to_a_base_model(tmp_path, capsys, synthetic_trials, model_file):
+    out = tmp_path / "m.npz"
+    args = ["learn", "--actions", "none", "--base-model", str(model_file), "--height-stands", "10",
+            "--height-trials", "3", "--db", str(tmp_path / "t.sqlite"), "-o", str(out)]
+    assert main(args) == 0
+    assert "pick-up height term:" in capsys.readouterr().out
+    base, model = load_model(model_file), load_model(out)
+    assert set(model.heights) == {"pick-up"} and model.metadata["base"]
+    for arm in base.arms:
+        assert model.arm(arm).data_hash == base.arm(arm).data_hash
+
+
+@pytest.mark.parametrize("extra", [[], ["--height-stands", "0"]])
+def test_learn_none_needs_a_base_model_and_height_trials(tmp_path, capsys, model_file, extra):
+    base = [] if not extra else ["--base-model", str(model_file)]
+    assert main(["learn", "--actions", "none", *base, *extra, "-o", str(tmp_path / "m.npz")]) == 2
+    err = capsys.readouterr().err
+    assert "--actions none learns only the height term" in err and len(err.strip().splitlines()) == 1

@@ -173,6 +173,8 @@ RANGES = [  # (command words, option, lowest, highest accepted); each value is a
     (["transform", PLAN], "--seeds", 1, 50),
     (["transform", PLAN], "--iterations", 1, 20),
     (["learn"], "--workers", 1, 256),
+    (["learn"], "--height-stands", 0, 5000),
+    (["learn"], "--height-trials", 1, 20),
     (["evaluate", "robustness"], "--trials", 1, 10_000),
     (["evaluate", "accuracy"], "--train", 1, 10_000),
     (["evaluate", "accuracy"], "--repeats", 1, 100),

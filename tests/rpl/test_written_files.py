@@ -42,7 +42,7 @@ COMMANDS = {  # each writes every output it has, into the current folder
     "view": ["view", "t.jsonl", "-o", "t.html"],
     "evaluate": ["evaluate", "least-commitment", "--out", "out"],
     "learn": ["learn", "--arm", "right", "--poses", "2x3", "--dx-obj", "0.15:0.25", "--dpsi-obj=-0.6:0.6", "--grid", "6x9",
-              "--workers", "1", "--tolerance-configs", "0", "--db", "d.sqlite", "-o", "m.npz",
+              "--workers", "1", "--tolerance-configs", "0", "--height-stands", "0", "--db", "d.sqlite", "-o", "m.npz",
               "--plots", "plots"],
 }
 
