@@ -1,6 +1,9 @@
 """What the robot believes: where it stands, and a planar pose with its covariance per object.
 
-Perception produces beliefs, the robot's belief store (`BeliefStore`, a World's `beliefs`)
+Where it stands is known exactly at the start of a projection (the world's robot pose) and to
+within the localization error Σ_rob after each arrival (`BeliefStore.robot_cov`): a look
+expresses what it sees through that believed pose, so an object's belief carries as much of
+Σ_rob as the robot's pose has. Perception produces beliefs, the robot's belief store (`BeliefStore`, a World's `beliefs`)
 keeps one per object name together with the estimate relative to the robot it came from, the
 plan's object designators carry them, and ARPlace turns them into places to stand.
 """
@@ -51,10 +54,12 @@ class View:
 
 class BeliefStore(Mapping[str, Belief]):
     """The robot's beliefs: a read-only mapping of object names to their latest Belief, where
-    the robot believes it stands (`robot`), and which stand that is (`stand`)."""
+    the robot believes it stands (`robot`), how uncertain that is (`robot_cov`), and which
+    stand that is (`stand`)."""
 
     def __init__(self, robot: Pose2D) -> None:
         self._robot = robot
+        self._robot_cov = ZERO_COV
         self._stand = 0
         self._objects: dict[str, Belief] = {}
         self._views: dict[str, View] = {}
@@ -80,6 +85,12 @@ class BeliefStore(Mapping[str, Belief]):
         return self._robot
 
     @property
+    def robot_cov(self) -> Covariance:
+        """The covariance (x, y, yaw, robot frame) of the true base pose about the believed one:
+        zero at the start (the pose is known), the arrival's error after a drive."""
+        return self._robot_cov
+
+    @property
     def stand(self) -> int:
         """How many times the robot has arrived somewhere; looks from one stand share one
         localization error."""
@@ -90,9 +101,11 @@ class BeliefStore(Mapping[str, Belief]):
         from perception."""
         return self._views.get(name)
 
-    def arrive(self, pose: Pose2D) -> None:
-        """The robot believes it stands at `pose`, a new stand."""
+    def arrive(self, pose: Pose2D, cov: Covariance = ZERO_COV) -> None:
+        """The robot believes it stands at `pose`, a new stand, with its true pose off by an
+        error of covariance `cov` (robot frame; zero: placed exactly, as in a trial)."""
         self._robot = pose
+        self._robot_cov = cov
         self._stand += 1
 
     def update(self, name: str, belief: Belief, view: View | None = None) -> None:
@@ -107,6 +120,7 @@ class BeliefStore(Mapping[str, Belief]):
     def clear(self, robot: Pose2D) -> None:
         """Believe nothing but that the robot stands at `robot` (a new projection begins)."""
         self._robot = robot
+        self._robot_cov = ZERO_COV
         self._stand = 0
         self._objects.clear()
         self._views.clear()

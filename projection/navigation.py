@@ -4,7 +4,8 @@ The path is planned on the map (the tables) with A* over a floor grid, inflated 
 radius plus a clearance, from the robot's believed pose. The base is kinematic: it is moved along
 the path, every sample is checked for overlaps with tables and objects, and the clock advances by
 path length / speed + turning / angular speed + a settle time. At arrival the true pose is the
-goal plus a seeded Gaussian localization error Σ_rob (robot frame); the belief is the goal.
+goal plus a seeded Gaussian localization error Σ_rob (robot frame); the belief is the goal, off
+by Σ_rob (`BeliefStore.robot_cov`).
 """
 
 from __future__ import annotations
@@ -184,7 +185,7 @@ def navigate(world: "World", goal: Pose2D, stop_before: float = 0.0) -> Outcome:
             world.log.record_robot_pose(true_pose, world.beliefs.robot)
     arrival = compose(goal, localization_error(world))
     teleport(world, arrival)
-    world.beliefs.arrive(goal)
+    world.beliefs.arrive(goal, tuple(tuple(float(v) for v in row) for row in world.noise.localization_cov))
     world.clock.advance_to(t0 + path.duration - SETTLE_STEPPED)
     _settle(world, collisions)
     world.log.record_robot_pose(world.robot_pose(), world.beliefs.robot)

@@ -10,10 +10,13 @@ An object is measured relative to the robot's *true* pose (the camera sees what 
 Gaussian noise growing with the distance from the camera, worst in yaw (the handle is hard to
 see), and expressed in the world through the robot's *believed* pose, so localization error
 propagates into object beliefs as on a real robot. The reported covariance is the measurement
-noise plus the robot's localization uncertainty Σ_rob propagated through the pose composition.
+noise plus the uncertainty of the robot's believed pose propagated through the pose
+composition: none at the start, where the robot knows its pose, Σ_rob after an arrival
+(`BeliefStore.robot_cov`; adding Σ_rob to a look from the start made those beliefs twice as wide
+in position as their error at high noise, and the places' P too low).
 
 Repeated looks from one stand (the robot has not driven in between) fuse in the robot frame:
-an information (Kalman) update of the relative estimates, Σ_rob added once, the new estimate
+an information (Kalman) update of the relative estimates, the pose uncertainty added once, the new estimate
 alone if the two disagree beyond the 99.9 % gate (the object moved). A look from a new stand
 replaces the old estimate: the two carry different localization errors, and a world-frame
 fusion that treated them as independent noise put a mix of both into the grasp's frame (it
@@ -74,13 +77,14 @@ def fuse(prior: View, new: View) -> View:
 
 
 def belief_of(world: "World", name: str, view: View) -> Belief:
-    """The world-frame belief of a view through the robot's believed pose, Σ_rob included."""
+    """The world-frame belief of a view through the robot's believed pose, that pose's
+    uncertainty included."""
     belief = world.beliefs.robot
     mean = compose(belief, view.mean)
     ja, jb = compose_jacobians(belief, view.mean)
     c, s = math.cos(belief[2]), math.sin(belief[2])
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    cov_rob = rot @ world.noise.localization_cov @ rot.T
+    cov_rob = rot @ np.array(world.beliefs.robot_cov) @ rot.T
     cov = ja @ cov_rob @ ja.T + jb @ view.cov @ jb.T
     return Belief(name, mean, tuple(tuple(float(v) for v in row) for row in cov))  # type: ignore[arg-type]
 

@@ -268,10 +268,11 @@ def _set_down(world: "World", arm: str, name: str, table: str, allow: motion.All
 
 def _believe_placed(world: "World", name: str, target: Pose2D) -> None:
     """After letting go, the robot believes the object is where it put it (in its own frame,
-    so with its localization uncertainty); no perception from this stand has seen it there."""
+    so with the uncertainty of its believed pose); no perception from this stand has seen it
+    there."""
     c, s = math.cos(world.beliefs.robot[2]), math.sin(world.beliefs.robot[2])
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    cov = rot @ world.noise.localization_cov @ rot.T
+    cov = rot @ np.array(world.beliefs.robot_cov) @ rot.T
     cov = tuple(tuple(float(v) for v in row) for row in cov)
     world.beliefs.update(name, Belief(name, tuple(target), cov))  # type: ignore[arg-type]
 
