@@ -90,3 +90,38 @@ def test_out_of_range_fails_cleanly():
     with World(spec, seed=0) as w:
         out = perceive(w, "cup-1")
         assert not out.success and out.reason == "out-of-range" and "cup-1" not in w.beliefs
+
+
+def _mahalanobis(belief, truth) -> float:
+    import numpy as np
+
+    err = np.array(belief.mean) - np.array(truth)
+    err[2] = math.remainder(err[2], 2 * math.pi)
+    return float(err @ np.linalg.solve(belief.cov_matrix, err))
+
+
+def test_a_belief_is_as_wide_as_its_error_from_the_start_and_after_a_drive():
+    """The robot knows its start pose: a look from there carries the measurement's noise alone,
+    not the localization error Σ_rob, which only an arrival brings (the beliefs of a look from
+    the start were several times too wide in position at a large Σ_rob, and ARPlace's P too
+    low). Over many seeds the error's squared Mahalanobis distance averages about 3 (x, y, yaw)
+    both ways."""
+    import numpy as np
+
+    from projection.navigation import navigate
+
+    spec = _cups_in_front()
+    spec = WorldSpec(spec.name, spec.tables, spec.objects, spec.robot,
+                     NoiseSpec((0.1, 0.1, 0.05), 0.01, 0.005, 0.05, 0.02, 6.0))
+    start, driven = [], []
+    with World(spec, seed=0) as w:
+        for seed in range(40):
+            w.reset(seed)
+            assert np.allclose(w.beliefs.robot_cov, 0.0)
+            assert perceive(w, "cup-1").success
+            start.append(_mahalanobis(w.beliefs["cup-1"], spec.object("cup-1").pose))
+            assert navigate(w, (-0.3, 0.1, 0.0)).success
+            assert np.allclose(np.diag(w.beliefs.robot_cov), np.square(spec.noise.loc_std))
+            assert perceive(w, "cup-1").success
+            driven.append(_mahalanobis(w.beliefs["cup-1"], spec.object("cup-1").pose))
+    assert 2.0 < np.mean(start) < 4.2 and 2.0 < np.mean(driven) < 4.2, (np.mean(start), np.mean(driven))
