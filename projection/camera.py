@@ -1,6 +1,7 @@
 """The robot's pan-tilt head camera: where it looks and what it can see from there.
 
-A Kinect-like camera on a head above the base centre (the paper's PR2 has one). The head pans
+A Kinect-like camera on a head above the base centre (the paper's PR2 has one), where the
+robot's description puts it (`projection.robots.Camera`). The head pans
 and tilts towards a point; an object is seen when its centre lies in the field of view, within
 range, and at least MIN_VISIBLE_FRACTION of the rays from the camera to points inside the
 object (pybullet's batched ray test) reach it first: a wall, a table, another object or the
@@ -15,23 +16,26 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from projection.geometry import Pose2D, compose, wrap_angle
+from projection.robotfile import shipped_robot
 
 if TYPE_CHECKING:
     from projection.world import World
 
-HEAD_POSITION = (0.0, 0.0, 1.4)
-"""The camera in the base frame (m). Lower, the tucked arms hide a mug on a table in front
-from some stands (at 1.3 m from 4 of 20 measured ones)."""
+CAMERA = shipped_robot().camera
+"""The default robot's camera, as its description gives it."""
 
-FIELD_OF_VIEW = (math.radians(58.0), math.radians(45.0))
-"""Horizontal and vertical opening angles (rad), as a Kinect's."""
+HEAD_POSITION = CAMERA.position
+"""The camera in the base frame (m)."""
 
-PAN_LIMITS = (-2.9, 2.9)
-TILT_LIMITS = (-1.2, 0.8)
+FIELD_OF_VIEW = (math.radians(CAMERA.fov[0]), math.radians(CAMERA.fov[1]))
+"""Horizontal and vertical opening angles (rad)."""
+
+PAN_LIMITS = CAMERA.pan
+TILT_LIMITS = CAMERA.tilt
 """The head's joint ranges (rad): pan about the vertical (0 straight ahead, positive to the
 left), tilt about the horizontal (negative looks down)."""
 
-HEAD_SPEED = 2.0
+HEAD_SPEED = CAMERA.speed
 """rad/s of the head's pan and tilt joints; a turn takes its larger angle over this."""
 
 SIGHT_POINTS = ((0.0, 0.0, 0.02), (0.0, 0.0, 0.05), (0.0, 0.0, 0.08), (0.0, 0.077, 0.05))

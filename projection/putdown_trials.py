@@ -80,7 +80,7 @@ def carry_state(spec: WorldSpec, arm: str, other_hand: str = "free",
         for hand, name in order:
             _reference_pick(world, edge, hand, name)
         fingers = {a: float(np.mean([s[0] for s in p.getJointStates(
-            world.robot.arms[a], scene.FINGER_JOINTS, physicsClientId=world.client)]))
+            world.robot.arms[a], world.robot.indices[a].fingers, physicsClientId=world.client)]))
             for a in world.held}
         return CarryState({a: world.commanded[a].copy() for a in scene.ARMS}, fingers,
                           dict(world.held))
@@ -106,8 +106,8 @@ def hold(world: World, carry: CarryState) -> None:
     """Put the carry state into a reset world whose robot stands where the trial wants it."""
     for arm, q in carry.configs.items():
         held = carry.held.get(arm)
-        fingers = carry.fingers[arm] if held else scene.FINGER_OPEN
-        scene.set_arm_config(world.client, world.robot.arms[arm], q, fingers)
+        fingers = carry.fingers[arm] if held else world.robot.robot.arm(arm).gripper.open
+        scene.set_arm_config(world.client, world.robot, arm, q, fingers)
         world.command_arm(arm, q)
         world.command_gripper(arm, closed=held is not None)
     for arm, held in carry.held.items():

@@ -1,7 +1,9 @@
-"""Building pybullet bodies (tables, mugs, the two-armed robot) in a given client.
+"""Building pybullet bodies (tables, mugs, the robot of a description) in a given client.
 
 Shared by the physics world and the robot's planning scene, so both hold the same geometry.
-pybullet is imported here, not in the package's `__init__`.
+The robot comes from its description (`projection.robots`); the module-level names below are
+the default robot's (`two-panda`), for code that has no world at hand. pybullet is imported
+here, not in the package's `__init__`.
 """
 
 from __future__ import annotations
@@ -12,49 +14,39 @@ from dataclasses import dataclass
 
 import numpy as np
 from projection.bullet import pybullet as p
-import pybullet_data
 
 from projection.geometry import Pose2D, compose, matrix_from_quat, quat_from_yaw, yaw_from_quat
-from projection.specs import ROBOT_RADIUS, ObjectSpec, TableSpec
+from projection.robotfile import shipped_robot
+from projection.robots import ArmIndices, Robot, joint_infos, resolve_arm
+from projection.specs import ObjectSpec, TableSpec
 
 DATA_DIR = os.path.join(os.path.dirname(__file__), "data")
 """Meshes and URDFs shipped with the package."""
 
-ARMS = ("left", "right")
-"""Names of the robot's arms."""
+DEFAULT = shipped_robot()
+"""The default robot's description (projection/data/robots/two-panda.rpl)."""
 
-BASE_HEIGHT = 0.5
-ARM_MOUNTS = {"left": (0.12, 0.2, BASE_HEIGHT), "right": (0.12, -0.2, BASE_HEIGHT)}
-"""Panda link0 positions in the base frame (x forward, y left)."""
+ARMS = DEFAULT.arm_names
+"""Names of the default robot's arms."""
 
-ARM_JOINTS = tuple(range(7))
-FINGER_JOINTS = (9, 10)
-TCP_LINK_INDEX = 11
-FINGER_OPEN = 0.04
-ARM_LINKS = (-1, *range(7))
-"""The Panda links a held object must not touch: link0 to link7 (the hand and fingers may)."""
+BASE_HEIGHT = DEFAULT.base.height
+ARM_MOUNTS = {a.name: a.mount for a in DEFAULT.arms}
+"""Arm root link positions in the base frame (x forward, y left)."""
 
-IDLE_POSES = {"left": (0.0, -1.76, 0.0, -3.0, 0.0, 1.4, 0.785),
-              "right": (0.0, -1.76, 0.0, -3.0, 0.0, 1.4, 0.785)}
-"""Idle (tucked) arm configurations: folded above the base, within about 0.45 m of its centre.
+IDLE_POSES = {a.name: a.idle for a in DEFAULT.arms}
+"""Idle (tucked) arm configurations (see the description for why)."""
 
-Measured on the 11 x 17 grid (mug 15 cm from the edge, handle facing the robot, right arm):
-with the left arm tucked 64 cells succeed, with it leaning outward
-(±1.57, 0.8, 0, -2.0, 0, 2.5, 0.785) only 49, and outward arms hit tables while driving.
-"""
-
-CARRY_TCP = {"left": (0.30, 0.28, 1.05), "right": (0.30, -0.28, 1.05)}
+CARRY_TCP = {a.name: a.carry for a in DEFAULT.arms}
 """TCP position (base frame) an arm holding an object is pulled back to before driving."""
 
 TABLE_FRICTION = 0.6
-FINGER_FRICTION = 1.0
 
 
-def arm_link_points(client: int, held: int, arm: int, distance: float) -> list:
+def arm_link_points(client: int, held: int, arm: int, links: tuple[int, ...], distance: float) -> list:
     """Closest points (within `distance`) of a held object to the links of its arm it must not
-    touch (ARM_LINKS: all but the hand)."""
+    touch (`links`: its chain, not the hand)."""
     held_box = p.getAABB(held, -1, physicsClientId=client)
-    return [cp for link in ARM_LINKS
+    return [cp for link in links
             if boxes_overlap(held_box, p.getAABB(arm, link, physicsClientId=client), distance)
             for cp in p.getClosestPoints(held, arm, distance, linkIndexB=link, physicsClientId=client)]
 
@@ -84,11 +76,14 @@ def boxes_overlap(a: Box, b: Box, margin: float = 0.0) -> bool:
 
 @dataclass
 class RobotBodies:
-    """pybullet ids of the robot's parts in one client."""
+    """pybullet ids of the robot's parts in one client, its description, and each arm's
+    joint and link indices."""
 
     base: int
     arms: dict[str, int]
     link_names: dict[tuple[int, int], str]
+    robot: Robot
+    indices: dict[str, ArmIndices]
 
 
 def set_frame_pose(client: int, body: int, position: tuple[float, float, float],
@@ -102,7 +97,7 @@ def set_frame_pose(client: int, body: int, position: tuple[float, float, float],
 
 def tcp_transform(client: int, bodies: RobotBodies, arm: str) -> np.ndarray:
     """World transform (4x4) of an arm's TCP as the arm stands in `client`."""
-    state = p.getLinkState(bodies.arms[arm], TCP_LINK_INDEX, computeForwardKinematics=1,
+    state = p.getLinkState(bodies.arms[arm], bodies.indices[arm].tool, computeForwardKinematics=1,
                            physicsClientId=client)
     t = np.eye(4)
     t[:3, :3] = np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
@@ -176,65 +171,70 @@ def build_mug(client: int, spec: ObjectSpec, z: float, static: bool = False) -> 
     return body
 
 
-def _base_body(client: int, visual: bool, height: float) -> int:
-    col = p.createCollisionShape(p.GEOM_CYLINDER, radius=ROBOT_RADIUS, height=height,
+def _base_body(client: int, visual: bool, height: float, robot: Robot) -> int:
+    col = p.createCollisionShape(p.GEOM_CYLINDER, radius=robot.radius, height=height,
                                  collisionFramePosition=(0, 0, height / 2), physicsClientId=client)
     vis = -1
     if visual:
-        vis = p.createVisualShape(p.GEOM_CYLINDER, radius=ROBOT_RADIUS, length=BASE_HEIGHT,
-                                  visualFramePosition=(0, 0, BASE_HEIGHT / 2),
+        full = robot.base.height
+        vis = p.createVisualShape(p.GEOM_CYLINDER, radius=robot.radius, length=full,
+                                  visualFramePosition=(0, 0, full / 2),
                                   rgbaColor=(0.3, 0.3, 0.35, 1.0), physicsClientId=client)
     return p.createMultiBody(0, col, vis, physicsClientId=client)
 
 
-def build_robot(client: int, pose: Pose2D, visual: bool = True,
-                base_height: float = BASE_HEIGHT) -> RobotBodies:
-    """The round base (mass 0, moved kinematically) with a Panda arm per side, idle poses set.
+def build_robot(client: int, pose: Pose2D, visual: bool = True, base_height: float | None = None,
+                robot: Robot = DEFAULT) -> RobotBodies:
+    """The round base (mass 0, moved kinematically) with the description's arms, idle poses set.
 
-    Without `visual` the Panda's visual meshes are not loaded (they are 90 % of its load time
-    and only pictures need them). `base_height` below BASE_HEIGHT leaves a gap under the arm
-    mounts (for collision queries).
+    Without `visual` the arms' visual meshes are not loaded (they are 90 % of a Panda's load
+    time and only pictures need them). `base_height` below the description's leaves a gap under
+    the arm mounts (for collision queries).
     """
-    base = _base_body(client, visual, base_height)
-    urdf = os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf")
+    base = _base_body(client, visual, robot.base.height if base_height is None else base_height, robot)
     flags = p.URDF_USE_INERTIA_FROM_FILE | (0 if visual else p.URDF_IGNORE_VISUAL_SHAPES)
-    arms, names = {}, {(base, -1): "base"}
-    for arm in ARMS:
-        body = p.loadURDF(urdf, useFixedBase=True, flags=flags, physicsClientId=client)
-        arms[arm] = body
-        names[(body, -1)] = f"{arm}_panda_link0"
-        for j in range(p.getNumJoints(body, physicsClientId=client)):
-            link = p.getJointInfo(body, j, physicsClientId=client)[12].decode()
-            names[(body, j)] = f"{arm}_{link}"
-        for j in FINGER_JOINTS:
-            p.changeDynamics(body, j, lateralFriction=FINGER_FRICTION, physicsClientId=client)
-    bodies = RobotBodies(base, arms, names)
+    arms, names, indices = {}, {(base, -1): "base"}, {}
+    for arm in robot.arms:
+        body = p.loadURDF(arm.urdf, useFixedBase=True, flags=flags, physicsClientId=client)
+        arms[arm.name] = body
+        root = p.getBodyInfo(body, physicsClientId=client)[0].decode()
+        names[(body, -1)] = f"{arm.name}_{root}"
+        joints = joint_infos(p, client, body)
+        for j, info in enumerate(joints):
+            names[(body, j)] = f"{arm.name}_{info.link}"
+        indices[arm.name] = resolve_arm(arm, root, joints)
+        for j in indices[arm.name].fingers:
+            p.changeDynamics(body, j, lateralFriction=arm.gripper.friction, physicsClientId=client)
+    bodies = RobotBodies(base, arms, names, robot, indices)
     place_robot(client, bodies, pose)
-    for arm in ARMS:
-        set_arm_config(client, bodies.arms[arm], IDLE_POSES[arm], FINGER_OPEN)
+    for arm in robot.arms:
+        set_arm_config(client, bodies, arm.name, arm.idle, arm.gripper.open)
     return bodies
 
 
 def place_robot(client: int, bodies: RobotBodies, pose: Pose2D) -> None:
-    """Teleport the base and both arm mounts to a planar pose (joint angles unchanged)."""
+    """Teleport the base and every arm mount to a planar pose (joint angles unchanged)."""
     set_frame_pose(client, bodies.base, (pose[0], pose[1], 0.0), quat_from_yaw(pose[2]))
     for arm, body in bodies.arms.items():
-        mx, my, mz = ARM_MOUNTS[arm]
+        mx, my, mz = bodies.robot.arm(arm).mount
         x, y, _ = compose(pose, (mx, my, 0.0))
         set_frame_pose(client, body, (x, y, mz), quat_from_yaw(pose[2]))
 
 
-def set_arm_config(client: int, body: int, q: tuple[float, ...] | np.ndarray, fingers: float) -> None:
-    """Reset the arm's joints (and both fingers to `fingers` each) with zero velocity."""
-    for j, v in zip(ARM_JOINTS, q):
+def set_arm_config(client: int, bodies: RobotBodies, arm: str, q: tuple[float, ...] | np.ndarray,
+                   fingers: float) -> None:
+    """Reset an arm's chain joints (and each finger to `fingers`) with zero velocity."""
+    body, indices = bodies.arms[arm], bodies.indices[arm]
+    for j, v in zip(indices.joints, q):
         p.resetJointState(body, j, float(v), 0.0, physicsClientId=client)
-    for j in FINGER_JOINTS:
+    for j in indices.fingers:
         p.resetJointState(body, j, fingers, 0.0, physicsClientId=client)
 
 
-def arm_config(client: int, body: int) -> np.ndarray:
-    """Current joint positions (7) of an arm."""
-    return np.array([s[0] for s in p.getJointStates(body, ARM_JOINTS, physicsClientId=client)])
+def arm_config(client: int, bodies: RobotBodies, arm: str) -> np.ndarray:
+    """Current positions of an arm's chain joints."""
+    return np.array([s[0] for s in p.getJointStates(bodies.arms[arm], bodies.indices[arm].joints,
+                                                    physicsClientId=client)])
 
 
 def mount_transform(pose: Pose2D, arm: str) -> np.ndarray:

@@ -242,22 +242,20 @@ class World:
 
     def command_arm(self, arm: str, q: np.ndarray, force: float = 240.0) -> None:
         """Set position-control targets for an arm's seven joints."""
-        from projection.scene import ARM_JOINTS
-
         p = self._p
+        joints = self.robot.indices[arm].joints
         self._commanded[arm] = np.asarray(q, dtype=float)
-        p.setJointMotorControlArray(self.robot.arms[arm], ARM_JOINTS, p.POSITION_CONTROL,
+        p.setJointMotorControlArray(self.robot.arms[arm], joints, p.POSITION_CONTROL,
                                     targetPositions=[float(v) for v in q],
-                                    forces=[force] * 7, physicsClientId=self.client)
+                                    forces=[force] * len(joints), physicsClientId=self.client)
 
     def command_gripper(self, arm: str, closed: bool, force: float = 40.0) -> None:
         """Close (force-limited) or open an arm's two fingers."""
-        from projection.scene import FINGER_JOINTS, FINGER_OPEN
-
         p = self._p
-        target = 0.0 if closed else FINGER_OPEN
-        p.setJointMotorControlArray(self.robot.arms[arm], FINGER_JOINTS, p.POSITION_CONTROL,
-                                    targetPositions=[target, target], forces=[force, force],
+        fingers = self.robot.indices[arm].fingers
+        target = 0.0 if closed else self.robot.robot.arm(arm).gripper.open
+        p.setJointMotorControlArray(self.robot.arms[arm], fingers, p.POSITION_CONTROL,
+                                    targetPositions=[target] * len(fingers), forces=[force] * len(fingers),
                                     physicsClientId=self.client)
 
     def turn_head(self, head: tuple[float, float]) -> None:

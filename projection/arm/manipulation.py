@@ -77,7 +77,7 @@ def _sync_planning(world: "World", overrides: dict[str, Pose2D]) -> None:
             table = world.table_under(pose[0], pose[1])
             z = table.height if table else world.table_height(world.spec.object(name).table)
             beliefs[name] = (pose[0], pose[1], z, pose[2])
-    configs = {arm: scene.arm_config(world.client, world.robot.arms[arm]) for arm in scene.ARMS}
+    configs = {arm: scene.arm_config(world.client, world.robot, arm) for arm in scene.ARMS}
     world.planning_scene.sync(world.beliefs.robot, configs, beliefs, dict(world.held))
 
 
@@ -156,7 +156,7 @@ def _back_out(world: "World", arm: str, executed: list[np.ndarray],
     motion.wait(world, CLOSE_TIME, allow, collisions)
     if dropped is not None:
         world.log.record("object-dropped", object=dropped, arm=arm)
-    current = scene.arm_config(world.client, world.robot.arms[arm])
+    current = scene.arm_config(world.client, world.robot, arm)
     world.command_arm(arm, current)  # where it is: the motion back starts from there
     path = [q for q in reversed(executed[:-1])] + [np.array(scene.IDLE_POSES[arm])]
     motion.transit(world, arm, path, allow, collisions, stop_on_collision=False, physical=True)

@@ -33,7 +33,6 @@ CARTESIAN_SPEED = 0.75  # rad/s, approach, lift and place
 CHECK_INTERVAL = 1.0 / 120.0  # s of physics between contact checks
 SETTLE_LIMIT = 0.2      # s an arm is given to reach its commanded configuration
 KINEMATIC_CHECK_STEP = 0.04  # rad between overlap checks of a kinematic transit
-FINGER_LINKS = frozenset(scene.FINGER_JOINTS)
 
 
 def check_every(world: "World") -> int:
@@ -86,11 +85,11 @@ def robot_collisions(world: "World", allow: Allowance) -> list[tuple[str, str, f
 
 def _allowed(world: "World", body: int, link: int, name: str, allow: Allowance,
              held: dict[str, str]) -> bool:
-    if name in held and world.robot.arms[held[name]] == body and link not in scene.ARM_LINKS:
+    if name in held and world.robot.arms[held[name]] == body and link not in world.robot.indices[held[name]].links:
         return True
     if allow.arm is None or name != allow.obj or world.robot.arms[allow.arm] != body:
         return False
-    return allow.whole_arm or link in FINGER_LINKS
+    return allow.whole_arm or link in world.robot.indices[allow.arm].fingers
 
 
 def near_bodies(world: "World", bodies: list[int]) -> set[int]:
@@ -187,7 +186,7 @@ def _step_through(world: "World", arm: str, targets: list[np.ndarray], duration,
             world.step()
             if k % every == 0 and collisions.add(robot_collisions(world, allow)):
                 if stop_on_collision:
-                    world.command_arm(arm, scene.arm_config(world.client, world.robot.arms[arm]))
+                    world.command_arm(arm, scene.arm_config(world.client, world.robot, arm))
                     return False
         q = target
     return settle(world, arm, allow, collisions, stop_on_collision)
@@ -206,8 +205,8 @@ def _kinematic(world: "World", arm: str, targets: list[np.ndarray], allow: Allow
         n = max(1, math.ceil(float(np.abs(target - q).max()) / KINEMATIC_CHECK_STEP))
         for k in range(1, n + 1):
             qk = q + (target - q) * (k / n)
-            p.resetJointStatesMultiDof(body, list(scene.ARM_JOINTS), [[float(v)] for v in qk],
-                                       targetVelocities=[[0.0]] * 7, physicsClientId=world.client)
+            p.resetJointStatesMultiDof(body, list(world.robot.indices[arm].joints), [[float(v)] for v in qk],
+                                       targetVelocities=[[0.0]] * len(qk), physicsClientId=world.client)
             if carried is not None:
                 t = tcp_transform(world, arm) @ carried
                 scene.set_frame_pose(world.client, world.objects[held.name], tuple(t[:3, 3]),
@@ -250,7 +249,7 @@ def arm_overlaps(world: "World", arm: str, allow: Allowance) -> list[tuple[str, 
                 if mover == body and (cp[3] == -1 and other == world.robot.base):
                     continue  # link0 stands on the base
                 if mover == body and name == allow.obj and allow.arm == arm and (
-                        allow.whole_arm or cp[3] in FINGER_LINKS):
+                        allow.whole_arm or cp[3] in world.robot.indices[arm].fingers):
                     continue
                 link = (world.robot.link_names.get((body, cp[3]), f"{arm}_arm") if mover == body
                         else mover_name)
@@ -263,7 +262,8 @@ def held_touching_arm(world: "World", arm: str) -> list[tuple[str, str, float]]:
     """Overlaps of the object an arm holds with that arm's own links other than the hand."""
     body, name = world.robot.arms[arm], world.held[arm].name
     deepest: dict[int, float] = {}
-    for cp in scene.arm_link_points(world.client, world.objects[name], body, 0.0):
+    for cp in scene.arm_link_points(world.client, world.objects[name], body,
+                                   world.robot.indices[arm].links, 0.0):
         if cp[8] < -COLLISION_TOLERANCE:
             deepest[cp[4]] = max(deepest.get(cp[4], 0.0), -cp[8])
     return [(world.robot.link_names.get((body, link), f"{arm}_arm"), name, depth)
@@ -274,9 +274,8 @@ def settle(world: "World", arm: str, allow: Allowance, collisions: CollisionLog,
            stop_on_collision: bool = True, tol: float = 0.01) -> bool:
     """Step until the arm reaches its commanded configuration (or SETTLE_LIMIT); False on
     collision."""
-    body = world.robot.arms[arm]
     for k in range(round(SETTLE_LIMIT / world.time_step)):
-        if np.abs(scene.arm_config(world.client, body) - world.commanded[arm]).max() < tol:
+        if np.abs(scene.arm_config(world.client, world.robot, arm) - world.commanded[arm]).max() < tol:
             break
         world.step()
         if collisions.add(robot_collisions(world, allow)) and stop_on_collision:
@@ -299,7 +298,7 @@ def fingers_touch(world: "World", arm: str, obj: str) -> bool:
     """Whether both fingers of an arm touch an object."""
     body, other = world.robot.arms[arm], world.objects[obj]
     return all(p.getContactPoints(body, other, link, -1, physicsClientId=world.client)
-               for link in scene.FINGER_JOINTS)
+               for link in world.robot.indices[arm].fingers)
 
 
 def tcp_transform(world: "World", arm: str) -> np.ndarray:

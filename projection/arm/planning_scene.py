@@ -56,8 +56,8 @@ class PlanningScene:
         """Set the believed robot pose, the arm configurations and the believed object poses."""
         scene.place_robot(self.client, self.robot, base_belief)
         for arm, q in configs.items():
-            fingers = 0.0 if arm in held else scene.FINGER_OPEN
-            scene.set_arm_config(self.client, self.robot.arms[arm], q, fingers)
+            fingers = 0.0 if arm in held else self.robot.robot.arm(arm).gripper.open
+            scene.set_arm_config(self.client, self.robot, arm, q, fingers)
         self.held = dict(held)
         held_names = {h.name for h in held.values()}
         for name, body in self.objects.items():
@@ -75,7 +75,7 @@ class PlanningScene:
     def set_config(self, arm: str, q: np.ndarray) -> None:
         """Put one arm (and what it holds) into configuration q."""
         body = self.robot.arms[arm]
-        p.resetJointStatesMultiDof(body, list(scene.ARM_JOINTS), [[float(v)] for v in q],
+        p.resetJointStatesMultiDof(body, list(self.robot.indices[arm].joints), [[float(v)] for v in q],
                                    physicsClientId=self.client)
         self._arm_boxes.pop(body, None)
         if arm in self.held:
@@ -115,7 +115,7 @@ class PlanningScene:
             movers.append(held_body)
             box = scene.union_box((box, p.getAABB(held_body, -1, physicsClientId=self.client)))
             ignore = ignore | {self.held[arm].name}
-            if scene.arm_link_points(self.client, held_body, body, self.margin):
+            if scene.arm_link_points(self.client, held_body, body, self.robot.indices[arm].links, self.margin):
                 return True
         arms = self.robot.arms.values()
         for other in self._obstacles(arm, ignore):
