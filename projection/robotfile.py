@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import functools
 import os
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 from projection.robots import (DEFAULT_ROBOT, PYBULLET_DATA, ROBOTS_DIR, Arm, Base, Camera, Gripper,
                                Robot, RobotError, check_robot, pybullet_data_path, shipped_names)
@@ -31,6 +31,8 @@ from projection.worldfile import _name, _number, _numbers
 from rpl.sexp import NIL, InputError, Keyword, List, Span, Symbol, Term, read_file, to_text
 
 DEF_ROBOT = Symbol("def-robot")
+TOP_LEVEL_FORMS = {"def-robot": "robot"}
+"""The top-level form robot files hold."""
 
 DRIVES = ("holonomic",)
 """The base drives the projection moves (kinematically, to any planar pose)."""
@@ -180,14 +182,34 @@ def load_robot(path: str | os.PathLike, check: bool = True) -> Robot:
     found = robot_forms(forms)
     if len(found) != 1:
         raise InputError(f"{os.fspath(path)}: expected one def-robot, found {len(found)}")
-    robot, spans = parse_robot(forms[found[0]], os.path.dirname(os.fspath(path)))
+    return robot_from_form(forms[found[0]], check)
+
+
+def robot_from_form(form: List, check: bool = True) -> Robot:
+    """The Robot of one def-robot form (URDF paths relative to the file it is in), checked
+    against its URDFs with `check`."""
+    directory = os.path.dirname(form.span.file) if form.span else "."
+    robot, spans = parse_robot(form, directory)
     if check:
         try:
             check_robot(robot)
         except RobotError as e:
             raise InputError(str(e), spans.get(e.clause) or spans.get(e.clause.rsplit(" :", 1)[0])
-                             or forms.span_at(found[0])) from None
+                             or form.span) from None
     return robot
+
+
+def check_files(files: Sequence[List]) -> list[InputError]:
+    """Errors in the def-robot forms of `files` (each the forms of one file), names checked
+    against the URDFs."""
+    errors: list[InputError] = []
+    for forms in files:
+        for i in robot_forms(forms):
+            try:
+                robot_from_form(forms[i])
+            except InputError as e:
+                errors.append(e if e.span else InputError(e.message, forms.span_at(i)))
+    return errors
 
 
 @functools.cache

@@ -1,11 +1,12 @@
 """The top-level forms of .rpl files: one registry of which package reads which head.
 
 A plan file may hold plans and goals (read by `rpl.program`), worlds (`projection.worldfile`),
-clauses (`reasoning`) and rules (`rules`), and each reader skips the heads the others own. Each
-head is registered once with its owner, the noun `rpl check` counts it by, and the checker of
-its owner: `check(files) -> [InputError]`, given every file's forms, checking only its own
-heads. The packages below `rpl` declare their heads (`reasoning.check.TOP_LEVEL_FORMS`,
-`projection.worldfile.TOP_LEVEL_FORMS`); packages above it call `register`.
+robots (`projection.robotfile`), clauses (`reasoning`) and rules (`rules`), and each reader
+skips the heads the others own. Each head is registered once with its owner, the noun
+`rpl check` counts it by, and the checker of its owner: `check(files) -> [InputError]`, given
+every file's forms, checking only its own heads. The packages below `rpl` declare their heads
+(`reasoning.check.TOP_LEVEL_FORMS`, `projection.worldfile.TOP_LEVEL_FORMS`,
+`projection.robotfile.TOP_LEVEL_FORMS`); packages above it call `register`.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
-from projection import worldfile
+from projection import robotfile, worldfile
 from reasoning import check as clause_check
 from rpl import checker
 from rpl.sexp import NIL, InputError, List, Symbol, to_text
@@ -47,6 +48,7 @@ def register(owner: str, nouns: Mapping[str, str], check: Check) -> None:
 register("rpl", {"def-plan": "plan", "def-goal": "goal", "replace-task-code": "replacement"},
          checker.check_plan_files)
 register("projection", worldfile.TOP_LEVEL_FORMS, worldfile.check_files)
+register("projection", robotfile.TOP_LEVEL_FORMS, robotfile.check_files)
 register("reasoning", clause_check.TOP_LEVEL_FORMS, clause_check.check_files)
 
 

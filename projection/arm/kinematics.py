@@ -9,15 +9,11 @@ from __future__ import annotations
 
 import functools
 import math
-import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
 import numpy as np
 
-
-TCP_LINK = "panda_grasptarget"
-"""The tool centre point: between the fingertips, 10.5 cm in front of the hand flange."""
 
 READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 """The Panda's ready pose."""
@@ -52,16 +48,22 @@ class ArmKinematics:
     velocity: np.ndarray              # joint speed limits (rad/s)
 
 
-@functools.lru_cache(maxsize=1)
 def panda() -> ArmKinematics:
-    """Parse `franka_panda/panda.urdf` from pybullet_data into an ArmKinematics."""
-    import pybullet_data  # small pure-data package, no physics import
+    """The kinematics of the default robot's first arm (a Panda) from its description."""
+    from projection.robotfile import shipped_robot
 
-    path = os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf")
+    arm = shipped_robot().arms[0]
+    return chain_kinematics(arm.urdf, arm.chain[0], arm.tool_frame)
+
+
+@functools.lru_cache(maxsize=4)
+def chain_kinematics(path: str, base_link: str, tool_link: str) -> ArmKinematics:
+    """Parse the chain of the URDF at `path` from `base_link` to `tool_link` into an
+    ArmKinematics (revolute joints about z, as a Panda's)."""
     root = ET.parse(path).getroot()
     by_child = {j.find("child").get("link"): j for j in root.findall("joint")}
-    chain, link = [], TCP_LINK
-    while link != "panda_link0":
+    chain, link = [], tool_link
+    while link != base_link:
         chain.append(by_child[link])
         link = chain[-1].find("parent").get("link")
     pending = np.eye(4)
