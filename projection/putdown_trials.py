@@ -106,7 +106,7 @@ def hold(world: World, carry: CarryState) -> None:
     """Put the carry state into a reset world whose robot stands where the trial wants it."""
     for arm, q in carry.configs.items():
         held = carry.held.get(arm)
-        fingers = carry.fingers[arm] if held else world.robot.robot.arm(arm).gripper.open
+        fingers = carry.fingers[arm] if held else world.robot.description.arm(arm).gripper.open
         scene.set_arm_config(world.client, world.robot, arm, q, fingers)
         world.command_arm(arm, q)
         world.command_gripper(arm, closed=held is not None)

@@ -50,7 +50,7 @@ def _visual_copy(world: "World") -> int:
     for o in world.spec.objects:
         body = scene.build_mug(client, o, 0.0, static=True)
         scene.set_frame_pose(client, body, *scene.get_frame_pose(world.client, world.objects[o.name]))
-    robot = scene.build_robot(client, world.robot_pose())
+    robot = scene.build_robot(client, world.robot_pose(), robot=world.robot.description)
     for arm, body in world.robot.arms.items():
         for j in range(p.getNumJoints(body, physicsClientId=world.client)):
             q = p.getJointState(body, j, physicsClientId=world.client)[0]

@@ -82,7 +82,7 @@ class RobotBodies:
     base: int
     arms: dict[str, int]
     link_names: dict[tuple[int, int], str]
-    robot: Robot
+    description: Robot
     indices: dict[str, ArmIndices]
 
 
@@ -216,7 +216,7 @@ def place_robot(client: int, bodies: RobotBodies, pose: Pose2D) -> None:
     """Teleport the base and every arm mount to a planar pose (joint angles unchanged)."""
     set_frame_pose(client, bodies.base, (pose[0], pose[1], 0.0), quat_from_yaw(pose[2]))
     for arm, body in bodies.arms.items():
-        mx, my, mz = bodies.robot.arm(arm).mount
+        mx, my, mz = bodies.description.arm(arm).mount
         x, y, _ = compose(pose, (mx, my, 0.0))
         set_frame_pose(client, body, (x, y, mz), quat_from_yaw(pose[2]))
 

@@ -12,12 +12,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from projection.geometry import Pose2D, compose, relative
+from projection.robots import DEFAULT_ROBOT
 
 Rect = tuple[float, float, float, float]
 """An axis-aligned rectangle (centre x, centre y, size x, size y) in a table's own frame."""
 
 ROBOT_RADIUS = 0.3
-"""Radius of the robot's round base (m)."""
+"""Radius of the default robot's round base (m); its description says the same (a test checks)."""
 
 MUG_RADIUS = 0.041
 MUG_HANDLE_REACH = 0.081
@@ -227,11 +228,13 @@ class ObjectSpec:
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """The robot's start pose (x, y, yaw) in the world."""
+    """The robot's start pose (x, y, yaw) in the world, and which shipped robot it is
+    (`projection/data/robots/MODEL.rpl`)."""
 
     x: float = 0.0
     y: float = 0.0
     yaw: float = 0.0
+    model: str = DEFAULT_ROBOT
 
     @property
     def pose(self) -> Pose2D:

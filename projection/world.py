@@ -56,6 +56,7 @@ class World:
         from projection.bullet import connect_direct, pybullet as p
 
         from projection import scene
+        from projection.robotfile import shipped_robot
 
         spec.validate()
         check_seed(seed)
@@ -75,9 +76,10 @@ class World:
                       for w in spec.walls}
         self.objects = {o.name: scene.build_mug(self.client, o, self.table_height(o.table))
                         for o in spec.objects}
-        self.robot = scene.build_robot(self.client, spec.robot.pose, visual=not fast)
-        self._commanded = {arm: np.array(scene.IDLE_POSES[arm]) for arm in scene.ARMS}
-        for arm in scene.ARMS:
+        self.robot = scene.build_robot(self.client, spec.robot.pose, visual=not fast,
+                                       robot=shipped_robot(spec.robot.model))
+        self._commanded = {a.name: np.array(a.idle) for a in self.robot.description.arms}
+        for arm in self._commanded:
             self.command_arm(arm, self._commanded[arm])
             self.command_gripper(arm, closed=False)
         self._body_names = {**{b: n for n, b in self.static_bodies().items()},
@@ -143,9 +145,9 @@ class World:
         self.beliefs.clear(self.spec.robot.pose)
         self._head = HEAD_REST
         self._rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(self.seed).spawn(3)]
-        for arm in scene.ARMS:
-            self.command_arm(arm, np.array(scene.IDLE_POSES[arm]))
-            self.command_gripper(arm, closed=False)
+        for a in self.robot.description.arms:
+            self.command_arm(a.name, np.array(a.idle))
+            self.command_gripper(a.name, closed=False)
         self._record_initial()
 
     # -- randomness --------------------------------------------------------------------------
@@ -253,7 +255,7 @@ class World:
         """Close (force-limited) or open an arm's two fingers."""
         p = self._p
         fingers = self.robot.indices[arm].fingers
-        target = 0.0 if closed else self.robot.robot.arm(arm).gripper.open
+        target = 0.0 if closed else self.robot.description.arm(arm).gripper.open
         p.setJointMotorControlArray(self.robot.arms[arm], fingers, p.POSITION_CONTROL,
                                     targetPositions=[target] * len(fingers), forces=[force] * len(fingers),
                                     physicsClientId=self.client)

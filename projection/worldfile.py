@@ -5,12 +5,12 @@
       (table counter :shape l :x 3.0 :y -2.0 :length-x 2.0 :length-y 1.6 :depth 0.7)
       (wall north :from (-3.0 2.5) :to (4.0 2.5) :thickness 0.1 :height 2.0)
       (object cup-1 :type cup :on table-1 :x -0.45 :y 0.1 :yaw 0.0 :mass 0.25)
-      (robot :x -1.6 :y 0.0 :yaw 0.0)
+      (robot :model two-panda :x -1.6 :y 0.0 :yaw 0.0)
       (noise :loc-std (0.01 0.01 0.01) :pos-std 0.005 :yaw-std 0.03))
 
 Poses are in the world frame (metres, radians). A plan file names its default world with
 `(use-world "PATH")`, relative to the plan file. Overrides `NAME.KEY=VALUE` (e.g.
-`cup-2.y=0.35`, `robot.yaw=1.57`, `noise.pos-std=0`) change a clause before the world is built.
+`cup-2.y=0.35`, `robot.yaw=1.57`, `robot.model=two-panda`, `noise.pos-std=0`) change a clause before the world is built.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import re
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
+from projection.robots import shipped_names
 from rpl.sexp import NIL, InputError, Keyword, List, Span, Symbol, Term, read, read_all, read_file, to_text
 
 DEF_WORLD, USE_WORLD = Symbol("def-world"), Symbol("use-world")
@@ -54,7 +55,12 @@ def _name(v: Term) -> str | None:
     return v.name if isinstance(v, Symbol) else None
 
 
+def _model(v: Term) -> str | None:
+    return v.name if isinstance(v, Symbol) and v.name in shipped_names() else None
+
+
 _number.__doc__, _rects.__doc__, _name.__doc__ = "a finite number", "a list of (cx cy sx sy)", "a symbol"
+_model.__doc__ = f"the name of a shipped robot (known: {', '.join(shipped_names())})"
 
 KEYS: dict[str, dict[str, Callable[[Term], Any]]] = {
     "table": {"x": _number, "y": _number, "yaw": _number, "size": _numbers(2), "height": _number,
@@ -63,7 +69,7 @@ KEYS: dict[str, dict[str, Callable[[Term], Any]]] = {
     "wall": {"from": _numbers(2), "to": _numbers(2), "thickness": _number, "height": _number},
     "object": {"type": _name, "on": _name, "x": _number, "y": _number, "yaw": _number,
                "mass": _number},
-    "robot": {"x": _number, "y": _number, "yaw": _number},
+    "robot": {"x": _number, "y": _number, "yaw": _number, "model": _model},
     "noise": {"loc-std": _numbers(3), "pos-std": _number, "pos-std-per-m": _number,
               "yaw-std": _number, "yaw-std-per-m": _number, "max-range": _number},
 }

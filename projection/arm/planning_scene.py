@@ -15,6 +15,7 @@ from projection.bullet import connect_direct, pybullet as p
 
 from projection import scene
 from projection.geometry import Pose2D, quat_from_matrix
+from projection.robotfile import shipped_robot
 from projection.specs import WorldSpec
 
 FAR_AWAY = (50.0, 50.0, -10.0)
@@ -38,7 +39,8 @@ class PlanningScene:
         self.static = {t.name: scene.build_table(self.client, t, visual=False) for t in spec.obstacles()}
         self.objects = {o.name: scene.build_mug(self.client, o, FAR_AWAY[2], static=True)
                         for o in spec.objects}
-        self.robot = scene.build_robot(self.client, spec.robot.pose, visual=False, base_height=0.49)
+        self.robot = scene.build_robot(self.client, spec.robot.pose, visual=False, base_height=0.49,
+                                       robot=shipped_robot(spec.robot.model))
         self.held: dict[str, Held] = {}
         self._aabb_cache: dict[int, scene.Box] = {}  # static bodies and objects, until the next sync
         self._arm_boxes: dict[int, scene.Box] = {}   # arms, until they move
@@ -56,7 +58,7 @@ class PlanningScene:
         """Set the believed robot pose, the arm configurations and the believed object poses."""
         scene.place_robot(self.client, self.robot, base_belief)
         for arm, q in configs.items():
-            fingers = 0.0 if arm in held else self.robot.robot.arm(arm).gripper.open
+            fingers = 0.0 if arm in held else self.robot.description.arm(arm).gripper.open
             scene.set_arm_config(self.client, self.robot, arm, q, fingers)
         self.held = dict(held)
         held_names = {h.name for h in held.values()}

@@ -22,7 +22,7 @@ from rpl.sexp.errors import InputError
 from rpl.sexp.syntax import printable
 
 COMMANDS = {
-    "check": "check plan, world, fact and rule files without running them",
+    "check": "check plan, world, robot, fact and rule files without running them",
     "project": "run a plan in the pybullet simulation and record its execution trace",
     "query": "ask a Prolog-style query of clause files and an execution trace",
     "transform": "find flaws in a plan's projection and repair them with transformation rules",
@@ -31,6 +31,7 @@ COMMANDS = {
     "evaluate": "run the experiments, one or all into a report",
     "repl": "the interactive reasoning REPL: load, project and query plans",
     "view": "make a self-contained web page of a trace: task tree, timeline, map, ARPlaces",
+    "robots": "list the shipped robot descriptions and their arms",
 }
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130

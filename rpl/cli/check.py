@@ -1,4 +1,4 @@
-"""Check .rpl files (plans, worlds, facts, rules) without running them.
+"""Check .rpl files (plans, worlds, robots, facts, rules) without running them.
 
 Prints one line `file:line:col: message` per error and exits 2, or one summary line per file
 and exits 0; a `file:line:col: warning: ...` line on stderr marks a plan that calls itself

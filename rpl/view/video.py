@@ -200,7 +200,7 @@ class ChaseCamera:
         for w in world.spec.walls:
             scene.build_table(self.client, w.box(), color=scene.WALL_COLOR)
         self.objects = {o.name: scene.build_mug(self.client, o, 0.0, static=True) for o in world.spec.objects}
-        self.robot = scene.build_robot(self.client, world.robot_pose())
+        self.robot = scene.build_robot(self.client, world.robot_pose(), robot=world.robot.description)
         self.yaw: float | None = None
 
     def image(self) -> "np.ndarray":

@@ -138,3 +138,23 @@ def test_identical_tables_are_an_error_at_the_second():
 def test_tables_may_touch():
     text = "(def-world w (table a :x 0 :y 0 :size (1 1)) (table b :x 1 :y 0 :size (1 1)) (robot :x -3 :y 0))"
     assert check_files([read_all(text, "w.rpl")]) == []
+
+
+def test_a_world_names_its_robot(tmp_path):
+    f = tmp_path / "w.rpl"
+    f.write_text(WORLD.read_text().replace("(robot ", "(robot :model two-panda ", 1))
+    assert load_world(f).robot.model == "two-panda"
+    assert load_world(WORLD).robot.model == "two-panda"
+    assert load_world(WORLD, ["robot.model=two-panda"]).robot.model == "two-panda"
+
+
+def test_an_unknown_robot_model_lists_the_known_ones(tmp_path):
+    f = tmp_path / "w.rpl"
+    f.write_text(WORLD.read_text().replace("(robot ", "(robot :model stretch ", 1))
+    with pytest.raises(InputError) as e:
+        load_world(f)
+    line = next(i for i, t in enumerate(f.read_text().splitlines(), 1) if ":model" in t)
+    assert str(e.value).startswith(f"{f}:{line}:")
+    assert str(e.value).endswith("robot: :model must be the name of a shipped robot (known: two-panda), not stretch")
+    with pytest.raises(InputError, match=r"--set robot.model=stretch: .*\(known: two-panda\), not stretch"):
+        load_world(WORLD, ["robot.model=stretch"])
