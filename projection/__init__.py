@@ -1,10 +1,12 @@
-"""Projection: a pybullet kitchen with a two-armed mobile robot, noisy perception and localization.
+"""Projection: a pybullet kitchen with a described mobile robot, noisy perception and localization.
 
 Public API (imported lazily, so `import projection` does not load pybullet or numpy):
 
 - World description (`projection.specs`, re-exported by `projection.world`):
   `TableSpec`, `ObjectSpec`, `RobotSpec`, `NoiseSpec`, `WorldSpec` (`.validate()` raises
   ValueError), `ROBOT_RADIUS`.
+- Robots (`projection.robots`, read by `projection.robotfile`): `Robot` descriptions (base,
+  arms as URDF chains, grippers, camera); the shipped ones in `projection/data/robots/`.
 - Simulation (`projection.world`): `World(spec, seed, fast=True)`: the physics and the scene,
   `.reset(seed)` (a reset world projects as a fresh one), `.robot_pose()`, `.object_pose(name)`,
   `.head` (camera pan, tilt), `.held` (by arm), `.close()`; its `.clock` (`projection.clock`:

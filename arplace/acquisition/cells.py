@@ -21,6 +21,7 @@ from arplace.online.conditions import LearnedConditions
 from arplace.online.model import check_action
 from projection.geometry import Pose2D
 from projection.locations import Edge, base_pose_from_features, nearest_edge, object_pose_from_features
+from projection.robots import DEFAULT_ROBOT
 from projection.specs import NoiseSpec, WorldSpec
 from projection.world import SOLVER_ITERATIONS, World
 from projection.worlds import put_down_trials, single_mug
@@ -32,9 +33,9 @@ if TYPE_CHECKING:
     from projection.putdown_trials import CarryState
 
 
-ROBOT = "two-panda"
-"""The robot the trials run (`projection.scene.build_robot`): a round base with two Franka Panda
-arms, named in the model files learned from them."""
+ROBOT = DEFAULT_ROBOT
+"""The robot the trials run (the default description, projection/data/robots/two-panda.rpl),
+named in the model files learned from them."""
 
 
 @dataclass(frozen=True)
