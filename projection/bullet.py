@@ -13,10 +13,9 @@ from typing import Iterator
 
 
 @contextlib.contextmanager
-def _stderr_silenced() -> Iterator[None]:
-    """Send what C code writes to file descriptor 2 to /dev/null for the duration (C writes
-    there whatever Python's sys.stderr is, even when a test harness captures it)."""
-    fd = 2
+def _stderr_silenced(fd: int = 2) -> Iterator[None]:
+    """Send what C code writes to file descriptor `fd` (2, or 1) to /dev/null for the duration
+    (C writes there whatever Python's sys.stderr is, even when a test harness captures it)."""
     try:
         os.fstat(fd)
     except OSError:  # no file descriptor 2 at all: nothing to hide
@@ -25,10 +24,11 @@ def _stderr_silenced() -> Iterator[None]:
     import ctypes
 
     libc = ctypes.CDLL(None)
-    try:
-        sys.stderr.flush()
-    except (AttributeError, OSError, ValueError):
-        pass
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (AttributeError, OSError, ValueError):
+            pass
     libc.fflush(None)
     saved = os.dup(fd)
     try:
@@ -52,6 +52,14 @@ TIME_STEP = 1.0 / 120.0
 ARPlace acquisition end alike trial by trial at both, and a projection takes half the steps."""
 REFERENCE_TIME_STEP = 1.0 / 240.0
 """Bullet's default step, which the reference implementation (`World(fast=False)`) keeps."""
+
+
+@contextlib.contextmanager
+def silenced() -> Iterator[None]:
+    """Hide what Bullet prints on standard output and error for the duration (its URDF
+    importer's warnings, which would break one-line errors)."""
+    with _stderr_silenced(1), _stderr_silenced(2):
+        yield
 
 
 def connect_direct() -> int:

@@ -201,7 +201,7 @@ def resolve_arm(arm: Arm, root: str, joints: list[JointInfo]) -> ArmIndices:
 def check_robot(robot: Robot) -> dict[str, ArmIndices]:
     """Each arm's indices, resolved against its URDF in a DIRECT pybullet client; RobotError
     names the first clause that does not fit."""
-    from projection.bullet import connect_direct, pybullet as p
+    from projection.bullet import connect_direct, pybullet as p, silenced
 
     client = connect_direct()
     try:
@@ -210,8 +210,9 @@ def check_robot(robot: Robot) -> dict[str, ArmIndices]:
             if not os.path.isfile(arm.urdf):
                 raise RobotError(f"arm {arm.name} :urdf: no file {arm.urdf}", f"arm {arm.name} :urdf")
             try:
-                body = p.loadURDF(arm.urdf, useFixedBase=True, flags=p.URDF_IGNORE_VISUAL_SHAPES,
-                                  physicsClientId=client)
+                with silenced():
+                    body = p.loadURDF(arm.urdf, useFixedBase=True, flags=p.URDF_IGNORE_VISUAL_SHAPES,
+                                      physicsClientId=client)
             except p.error as e:
                 raise RobotError(f"arm {arm.name} :urdf: pybullet cannot load {arm.urdf} ({e})",
                                  f"arm {arm.name} :urdf") from None

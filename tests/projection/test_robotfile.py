@@ -108,3 +108,13 @@ def test_rpl_check_reports_a_bad_robot_in_one_line(tmp_path):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     lines = (proc.stdout + proc.stderr).strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"{f}:13:21: arm left :chain: unknown link nowhere")
+
+
+def test_a_urdf_pybullet_cannot_load_is_one_line_without_bullets_warnings(tmp_path):
+    (tmp_path / "bad.urdf").write_text('<robot name="bad"><link name="a"/><joint name="j" type="revolute">'
+                                       '<parent link="a"/><child link="b"/></joint></robot>')
+    f = _robot_file(tmp_path, '(pybullet-data "franka_panda/panda.urdf")', '"bad.urdf"')
+    proc = subprocess.run([sys.executable, "-m", "rpl", "check", str(f)], capture_output=True, text=True)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.strip().splitlines() == [f"{f}:11:20: arm left :urdf: pybullet cannot load "
+                                                f"{tmp_path / 'bad.urdf'} (Cannot load URDF file.)"]
