@@ -30,6 +30,7 @@ from projection.geometry import Pose2D, quat_from_matrix
 from projection.locations import (FIXED_OFFSETS, Edge, base_pose_from_features, nearest_edge,
                                   object_pose_from_features)
 from projection.pickup_trials import TrialOutcome, place_object
+from projection.robotfile import shipped_robot
 from projection.specs import WorldSpec
 from projection.world import SOLVER_ITERATIONS, World
 
@@ -70,8 +71,9 @@ def carry_state(spec: WorldSpec, arm: str, other_hand: str = "free",
                 solver_iterations: int = SOLVER_ITERATIONS) -> CarryState:
     """The state real pick-ups leave in a fresh world of `spec` (table-1's near edge in front):
     PICKED in `arm` and, with `other_hand` "holding", CARRIED in the other arm, both stowed."""
-    if arm not in scene.ARMS:
-        raise ValueError(f"unknown arm {arm!r} (arms: {', '.join(scene.ARMS)})")
+    arms = shipped_robot(spec.robot.model).arm_names
+    if arm not in arms:
+        raise ValueError(f"unknown arm {arm!r} (arms: {', '.join(arms)})")
     if other_hand not in OTHER_HAND:
         raise ValueError(f"unknown other_hand {other_hand!r} (one of: {', '.join(OTHER_HAND)})")
     order = [(arm, PICKED)] + ([(other_arm(arm), CARRIED)] if other_hand == "holding" else [])
@@ -82,7 +84,7 @@ def carry_state(spec: WorldSpec, arm: str, other_hand: str = "free",
         fingers = {a: float(np.mean([s[0] for s in p.getJointStates(
             world.robot.arms[a], world.robot.indices[a].fingers, physicsClientId=world.client)]))
             for a in world.held}
-        return CarryState({a: world.commanded[a].copy() for a in scene.ARMS}, fingers,
+        return CarryState({a: world.commanded[a].copy() for a in world.robot.description.arm_names}, fingers,
                           dict(world.held))
 
 

@@ -237,9 +237,9 @@ def arm_config(client: int, bodies: RobotBodies, arm: str) -> np.ndarray:
                                                     physicsClientId=client)])
 
 
-def mount_transform(pose: Pose2D, arm: str) -> np.ndarray:
-    """4x4 transform of an arm's link0 in the world for a base pose."""
-    mx, my, mz = ARM_MOUNTS[arm]
+def mount_transform(pose: Pose2D, arm: str, robot: Robot = DEFAULT) -> np.ndarray:
+    """4x4 transform of an arm's root link in the world for a base pose."""
+    mx, my, mz = robot.arm(arm).mount
     x, y, yaw = compose(pose, (mx, my, 0.0))
     c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0, x], [s, c, 0, y], [0, 0, 1, mz], [0, 0, 0, 1.0]])

@@ -62,8 +62,9 @@ def planner(world: "World", arm: str) -> Connect:
 
 
 def _check_args(world: "World", name: str, arm: str) -> None:
-    if arm not in scene.ARMS:
-        raise ValueError(f"unknown arm {arm!r} (arms: {', '.join(scene.ARMS)})")
+    arms = world.robot.description.arm_names
+    if arm not in arms:
+        raise ValueError(f"unknown arm {arm!r} (arms: {', '.join(arms)})")
     if name not in world.objects:
         raise ValueError(f"unknown object {name!r} (objects: {', '.join(world.objects)})")
 
@@ -77,7 +78,7 @@ def _sync_planning(world: "World", overrides: dict[str, Pose2D]) -> None:
             table = world.table_under(pose[0], pose[1])
             z = table.height if table else world.table_height(world.spec.object(name).table)
             beliefs[name] = (pose[0], pose[1], z, pose[2])
-    configs = {arm: scene.arm_config(world.client, world.robot, arm) for arm in scene.ARMS}
+    configs = {arm: scene.arm_config(world.client, world.robot, arm) for arm in world.robot.description.arm_names}
     world.planning_scene.sync(world.beliefs.robot, configs, beliefs, dict(world.held))
 
 
@@ -105,7 +106,7 @@ def pick_up(world: "World", name: str, arm: str, believed_pose: Pose2D | None = 
         return op.fail("collision")
     _sync_planning(world, {name: believed_pose})
     plan = grasping.plan_pick(world.planning_scene, arm,
-                              scene.mount_transform(world.beliefs.robot, arm),
+                              scene.mount_transform(world.beliefs.robot, arm, world.robot.description),
                               world.commanded[arm], name, believed_pose,
                               _believed_table_height(world, name, believed_pose),
                               planned=planner(world, arm))
@@ -158,7 +159,7 @@ def _back_out(world: "World", arm: str, executed: list[np.ndarray],
         world.log.record("object-dropped", object=dropped, arm=arm)
     current = scene.arm_config(world.client, world.robot, arm)
     world.command_arm(arm, current)  # where it is: the motion back starts from there
-    path = [q for q in reversed(executed[:-1])] + [np.array(scene.IDLE_POSES[arm])]
+    path = [q for q in reversed(executed[:-1])] + [np.array(world.robot.description.arm(arm).idle)]
     motion.transit(world, arm, path, allow, collisions, stop_on_collision=False, physical=True)
 
 
@@ -210,9 +211,9 @@ def _plan_place(world: "World", arm: str, held: Held,
     def regrasp() -> None:
         planning.held[arm] = held
 
-    return grasping.plan_cartesian(planning, arm, scene.mount_transform(world.beliefs.robot, arm),
+    return grasping.plan_cartesian(planning, arm, scene.mount_transform(world.beliefs.robot, arm, world.robot.description),
                                    world.commanded[arm], tasks,
-                                   rest=np.array(scene.IDLE_POSES[arm]),
+                                   rest=np.array(world.robot.description.arm(arm).idle),
                                    before_post=release, after_post=regrasp, planned=planner(world, arm))
 
 
@@ -277,15 +278,15 @@ def _believe_placed(world: "World", name: str, target: Pose2D) -> None:
 
 
 def _carry_config(world: "World", arm: str) -> tuple[np.ndarray, list[np.ndarray]] | None:
-    """A collision-free configuration holding the hand (same orientation) at CARRY_TCP and the
-    way there, or None. Of the configurations, those that keep the most room (to the
-    centimetre) between the arm with what it holds and the other arm come first, so that the
-    other arm can still work; the nearest of them first."""
+    """A collision-free configuration holding the hand (same orientation) at the arm's carry
+    position and the way there, or None. Of the configurations, those that keep the most room
+    (to the centimetre) between the arm with what it holds and the other arm come first, so that
+    the other arm can still work; the nearest of them first."""
     model = kin.panda()
     current = world.commanded[arm]
     target = kin.fk(model, current)[0]
-    mx, my, mz = scene.ARM_MOUNTS[arm]
-    cx, cy, cz = scene.CARRY_TCP[arm]
+    mx, my, mz = world.robot.description.arm(arm).mount
+    cx, cy, cz = world.robot.description.arm(arm).carry
     target[:3, 3] = (cx - mx, cy - my, cz - mz)
     solutions = kin.unique_configs(kin.solve_ik(model, target, grasping.ik_starts(target, current)))
     free = [q for q in solutions if not world.planning_scene.collides(arm, q)]
@@ -307,13 +308,13 @@ def _carry_config(world: "World", arm: str) -> tuple[np.ndarray, list[np.ndarray
 def stow_arms(world: "World", collisions: motion.CollisionLog) -> None:
     """Before driving: tuck free arms, pull arms that hold something back to the carry pose."""
     _sync_planning(world, {})
-    for arm in scene.ARMS:
+    for arm in world.robot.description.arm_names:
         current = world.commanded[arm]
         if arm in world.held:
             found = _carry_config(world, arm)
             allow = motion.Allowance(arm, world.held[arm].name, whole_arm=True)
         else:
-            target = np.array(scene.IDLE_POSES[arm])
+            target = np.array(world.robot.description.arm(arm).idle)
             allow = motion.Allowance()
             found = None
             if np.abs(target - current).max() >= UNCHANGED_CONFIG:

@@ -119,7 +119,7 @@ def kinematic_collisions(world: "World") -> list[tuple[str, str, float]]:
     Used for kinematic (teleported) motions, where the solver produces no contacts.
     """
     held = {h.name for h in world.held.values()}
-    movers = [(world.robot.arms[a], f"{a}_arm") for a in scene.ARMS]
+    movers = [(world.robot.arms[a], f"{a}_arm") for a in world.robot.description.arm_names]
     movers += [(world.objects[n], n) for n in held]
     near = near_bodies(world, [world.robot.base] + [body for body, _ in movers])
     found = base_collisions(world, near)
