@@ -17,26 +17,19 @@ import numpy as np
 
 from projection.geometry import Pose2D, compose, wrap_angle
 from projection.robotfile import shipped_robot
+from projection.robots import Camera
 
 if TYPE_CHECKING:
     from projection.world import World
 
 CAMERA = shipped_robot().camera
-"""The default robot's camera, as its description gives it."""
+"""The default robot's camera, as its description gives it: the position in the base frame
+(m), the field of view (degrees), the head's joint ranges (rad: pan about the vertical, 0
+straight ahead, positive to the left; tilt about the horizontal, negative looks down) and
+speed (rad/s; a turn takes its larger angle over it)."""
 
 HEAD_POSITION = CAMERA.position
-"""The camera in the base frame (m)."""
-
-FIELD_OF_VIEW = (math.radians(CAMERA.fov[0]), math.radians(CAMERA.fov[1]))
-"""Horizontal and vertical opening angles (rad)."""
-
-PAN_LIMITS = CAMERA.pan
-TILT_LIMITS = CAMERA.tilt
-"""The head's joint ranges (rad): pan about the vertical (0 straight ahead, positive to the
-left), tilt about the horizontal (negative looks down)."""
-
-HEAD_SPEED = CAMERA.speed
-"""rad/s of the head's pan and tilt joints; a turn takes its larger angle over this."""
+"""The default robot's camera in the base frame (m)."""
 
 SIGHT_POINTS = ((0.0, 0.0, 0.02), (0.0, 0.0, 0.05), (0.0, 0.0, 0.08), (0.0, 0.077, 0.05))
 """Points inside a mug (its frame: axis at three heights, the handle's bar) that rays aim at;
@@ -50,33 +43,40 @@ Head = tuple[float, float]
 """The head's (pan, tilt) in rad."""
 
 
-def camera_position(base: Pose2D) -> np.ndarray:
+def camera_position(base: Pose2D, camera: Camera = CAMERA) -> np.ndarray:
     """The camera's world position for a base pose."""
-    x, y, _ = compose(base, (HEAD_POSITION[0], HEAD_POSITION[1], 0.0))
-    return np.array([x, y, HEAD_POSITION[2]])
+    x, y, _ = compose(base, (camera.position[0], camera.position[1], 0.0))
+    return np.array([x, y, camera.position[2]])
 
 
-def aim(base: Pose2D, point: Sequence[float]) -> Head:
+def aim(base: Pose2D, point: Sequence[float], camera: Camera = CAMERA) -> Head:
     """The (pan, tilt), within the head's limits, that centres `point` for a base pose."""
-    cam = camera_position(base)
+    cam = camera_position(base, camera)
     d = np.asarray(point, dtype=float) - cam
     pan = wrap_angle(math.atan2(d[1], d[0]) - base[2])
     tilt = math.atan2(d[2], math.hypot(d[0], d[1]))
-    return (min(max(pan, PAN_LIMITS[0]), PAN_LIMITS[1]), min(max(tilt, TILT_LIMITS[0]), TILT_LIMITS[1]))
+    (pan_lo, pan_hi), (tilt_lo, tilt_hi) = camera.pan, camera.tilt
+    return (min(max(pan, pan_lo), pan_hi), min(max(tilt, tilt_lo), tilt_hi))
 
 
-def turn_time(start: Head, end: Head) -> float:
+def turn_time(start: Head, end: Head, camera: Camera = CAMERA) -> float:
     """Seconds the head needs to turn from `start` to `end`."""
-    return max(abs(wrap_angle(end[0] - start[0])), abs(end[1] - start[1])) / HEAD_SPEED
+    return max(abs(wrap_angle(end[0] - start[0])), abs(end[1] - start[1])) / camera.speed
 
 
-def in_field_of_view(base: Pose2D, head: Head, point: Sequence[float]) -> bool:
+def field_of_view(camera: Camera = CAMERA) -> tuple[float, float]:
+    """The camera's horizontal and vertical opening angles (rad)."""
+    return (math.radians(camera.fov[0]), math.radians(camera.fov[1]))
+
+
+def in_field_of_view(base: Pose2D, head: Head, point: Sequence[float], camera: Camera = CAMERA) -> bool:
     """Whether `point` lies in the camera's field of view for a base pose and head angles."""
-    cam = camera_position(base)
+    cam = camera_position(base, camera)
     d = np.asarray(point, dtype=float) - cam
     horizontal = wrap_angle(math.atan2(d[1], d[0]) - base[2] - head[0])
     vertical = math.atan2(d[2], math.hypot(d[0], d[1])) - head[1]
-    return abs(horizontal) <= FIELD_OF_VIEW[0] / 2 and abs(vertical) <= FIELD_OF_VIEW[1] / 2
+    fov = field_of_view(camera)
+    return abs(horizontal) <= fov[0] / 2 and abs(vertical) <= fov[1] / 2
 
 
 def sight_points(pose: Sequence[float], camera: np.ndarray) -> np.ndarray:
@@ -99,8 +99,8 @@ def look(world: "World", names: Sequence[str], max_range: float) -> dict[str, tu
     "out-of-range" | "occluded", distance from the camera to its centre in m)."""
     from projection.bullet import pybullet as p
 
-    base = world.robot_pose()
-    cam = camera_position(base)
+    base, camera = world.robot_pose(), world.robot.description.camera
+    cam = camera_position(base, camera)
     status: dict[str, tuple[str, float]] = {}
     rays_from, rays_to, owners = [], [], []
     for name in names:
@@ -108,7 +108,7 @@ def look(world: "World", names: Sequence[str], max_range: float) -> dict[str, tu
         distance = float(np.linalg.norm(centre(pose) - cam))
         if distance > max_range:
             status[name] = ("out-of-range", distance)
-        elif not in_field_of_view(base, world.head, centre(pose)):
+        elif not in_field_of_view(base, world.head, centre(pose), camera):
             status[name] = ("not-in-view", distance)
         else:
             status[name] = ("occluded", distance)

@@ -99,8 +99,9 @@ def perceive(world: "World", name: str) -> Outcome:
     if name not in world.objects:
         raise ValueError(f"unknown object {name!r} (objects: {', '.join(world.objects)})")
     op = Operation(world, "perceive", (name,))
-    head = camera.aim(world.beliefs.robot, expected_point(world, name))
-    world.clock.advance(camera.turn_time(world.head, head))
+    described = world.robot.description.camera
+    head = camera.aim(world.beliefs.robot, expected_point(world, name), described)
+    world.clock.advance(camera.turn_time(world.head, head, described))
     world.turn_head(head)
     world.clock.advance(PERCEIVE_TIME)
     held = {h.name for h in world.held.values()}

@@ -1,8 +1,8 @@
 """Building pybullet bodies (tables, mugs, the robot of a description) in a given client.
 
 Shared by the physics world and the robot's planning scene, so both hold the same geometry.
-The robot comes from its description (`projection.robots`); the module-level names below are
-the default robot's (`two-panda`), for code that has no world at hand. pybullet is imported
+The robot comes from its description (`projection.robots`); `DEFAULT` and `IDLE_POSES` are the
+default robot's (`two-panda`), for code that has no world at hand. pybullet is imported
 here, not in the package's `__init__`.
 """
 
@@ -26,18 +26,8 @@ DATA_DIR = os.path.join(os.path.dirname(__file__), "data")
 DEFAULT = shipped_robot()
 """The default robot's description (projection/data/robots/two-panda.rpl)."""
 
-ARMS = DEFAULT.arm_names
-"""Names of the default robot's arms."""
-
-BASE_HEIGHT = DEFAULT.base.height
-ARM_MOUNTS = {a.name: a.mount for a in DEFAULT.arms}
-"""Arm root link positions in the base frame (x forward, y left)."""
-
 IDLE_POSES = {a.name: a.idle for a in DEFAULT.arms}
-"""Idle (tucked) arm configurations (see the description for why)."""
-
-CARRY_TCP = {a.name: a.carry for a in DEFAULT.arms}
-"""TCP position (base frame) an arm holding an object is pulled back to before driving."""
+"""The default robot's idle (tucked) arm configurations (its description says why)."""
 
 TABLE_FRICTION = 0.6
 

@@ -118,3 +118,23 @@ def test_a_urdf_pybullet_cannot_load_is_one_line_without_bullets_warnings(tmp_pa
     assert proc.returncode == 2 and proc.stdout == ""
     assert proc.stderr.strip().splitlines() == [f"{f}:11:20: arm left :urdf: pybullet cannot load "
                                                 f"{tmp_path / 'bad.urdf'} (Cannot load URDF file.)"]
+
+
+def test_the_scene_builds_the_arms_a_description_has():
+    from dataclasses import replace
+
+    import numpy as np
+
+    from projection import scene
+    from projection.bullet import connect_direct, pybullet as p
+
+    two = shipped_robot()
+    one = replace(two, name="one-panda", arms=two.arms[1:])
+    client = connect_direct()
+    try:
+        bodies = scene.build_robot(client, (0.0, 0.0, 0.0), visual=False, robot=one)
+        assert list(bodies.arms) == ["right"] and bodies.description is one
+        assert np.allclose(scene.arm_config(client, bodies, "right"), one.arm("right").idle)
+        assert bodies.link_names[(bodies.arms["right"], -1)] == "right_panda_link0"
+    finally:
+        p.disconnect(client)
