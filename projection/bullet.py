@@ -13,12 +13,12 @@ from typing import Iterator
 
 
 @contextlib.contextmanager
-def _stderr_silenced(fd: int = 2) -> Iterator[None]:
+def _fd_silenced(fd: int = 2) -> Iterator[None]:
     """Send what C code writes to file descriptor `fd` (2, or 1) to /dev/null for the duration
     (C writes there whatever Python's sys.stderr is, even when a test harness captures it)."""
     try:
         os.fstat(fd)
-    except OSError:  # no file descriptor 2 at all: nothing to hide
+    except OSError:  # no such file descriptor at all: nothing to hide
         yield
         return
     import ctypes
@@ -43,7 +43,7 @@ def _stderr_silenced(fd: int = 2) -> Iterator[None]:
         os.close(saved)
 
 
-with _stderr_silenced():
+with _fd_silenced():
     import pybullet
 
 TIME_STEP = 1.0 / 120.0
@@ -58,11 +58,11 @@ REFERENCE_TIME_STEP = 1.0 / 240.0
 def silenced() -> Iterator[None]:
     """Hide what Bullet prints on standard output and error for the duration (its URDF
     importer's warnings, which would break one-line errors)."""
-    with _stderr_silenced(1), _stderr_silenced(2):
+    with _fd_silenced(1), _fd_silenced(2):
         yield
 
 
 def connect_direct() -> int:
     """A new headless (DIRECT) physics client."""
-    with _stderr_silenced():
+    with _fd_silenced():
         return pybullet.connect(pybullet.DIRECT)

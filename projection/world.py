@@ -243,7 +243,7 @@ class World:
         return MappingProxyType(self._held)
 
     def command_arm(self, arm: str, q: np.ndarray, force: float = 240.0) -> None:
-        """Set position-control targets for an arm's seven joints."""
+        """Set position-control targets for the joints of an arm's chain."""
         p = self._p
         joints = self.robot.indices[arm].joints
         self._commanded[arm] = np.asarray(q, dtype=float)
