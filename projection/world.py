@@ -56,6 +56,7 @@ class World:
         from projection.bullet import connect_direct, pybullet as p
 
         from projection import scene
+        from projection.robotfile import shipped_robot
 
         spec.validate()
         check_seed(seed)
@@ -75,9 +76,10 @@ class World:
                       for w in spec.walls}
         self.objects = {o.name: scene.build_mug(self.client, o, self.table_height(o.table))
                         for o in spec.objects}
-        self.robot = scene.build_robot(self.client, spec.robot.pose, visual=not fast)
-        self._commanded = {arm: np.array(scene.IDLE_POSES[arm]) for arm in scene.ARMS}
-        for arm in scene.ARMS:
+        self.robot = scene.build_robot(self.client, spec.robot.pose, visual=not fast,
+                                       robot=shipped_robot(spec.robot.model))
+        self._commanded = {a.name: np.array(a.idle) for a in self.robot.description.arms}
+        for arm in self._commanded:
             self.command_arm(arm, self._commanded[arm])
             self.command_gripper(arm, closed=False)
         self._body_names = {**{b: n for n, b in self.static_bodies().items()},
@@ -143,9 +145,9 @@ class World:
         self.beliefs.clear(self.spec.robot.pose)
         self._head = HEAD_REST
         self._rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(self.seed).spawn(3)]
-        for arm in scene.ARMS:
-            self.command_arm(arm, np.array(scene.IDLE_POSES[arm]))
-            self.command_gripper(arm, closed=False)
+        for a in self.robot.description.arms:
+            self.command_arm(a.name, np.array(a.idle))
+            self.command_gripper(a.name, closed=False)
         self._record_initial()
 
     # -- randomness --------------------------------------------------------------------------
@@ -241,23 +243,21 @@ class World:
         return MappingProxyType(self._held)
 
     def command_arm(self, arm: str, q: np.ndarray, force: float = 240.0) -> None:
-        """Set position-control targets for an arm's seven joints."""
-        from projection.scene import ARM_JOINTS
-
+        """Set position-control targets for the joints of an arm's chain."""
         p = self._p
+        joints = self.robot.indices[arm].joints
         self._commanded[arm] = np.asarray(q, dtype=float)
-        p.setJointMotorControlArray(self.robot.arms[arm], ARM_JOINTS, p.POSITION_CONTROL,
+        p.setJointMotorControlArray(self.robot.arms[arm], joints, p.POSITION_CONTROL,
                                     targetPositions=[float(v) for v in q],
-                                    forces=[force] * 7, physicsClientId=self.client)
+                                    forces=[force] * len(joints), physicsClientId=self.client)
 
     def command_gripper(self, arm: str, closed: bool, force: float = 40.0) -> None:
         """Close (force-limited) or open an arm's two fingers."""
-        from projection.scene import FINGER_JOINTS, FINGER_OPEN
-
         p = self._p
-        target = 0.0 if closed else FINGER_OPEN
-        p.setJointMotorControlArray(self.robot.arms[arm], FINGER_JOINTS, p.POSITION_CONTROL,
-                                    targetPositions=[target, target], forces=[force, force],
+        fingers = self.robot.indices[arm].fingers
+        target = 0.0 if closed else self.robot.description.arm(arm).gripper.open
+        p.setJointMotorControlArray(self.robot.arms[arm], fingers, p.POSITION_CONTROL,
+                                    targetPositions=[target] * len(fingers), forces=[force] * len(fingers),
                                     physicsClientId=self.client)
 
     def turn_head(self, head: tuple[float, float]) -> None:

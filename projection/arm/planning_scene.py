@@ -15,6 +15,7 @@ from projection.bullet import connect_direct, pybullet as p
 
 from projection import scene
 from projection.geometry import Pose2D, quat_from_matrix
+from projection.robotfile import shipped_robot
 from projection.specs import WorldSpec
 
 FAR_AWAY = (50.0, 50.0, -10.0)
@@ -38,7 +39,8 @@ class PlanningScene:
         self.static = {t.name: scene.build_table(self.client, t, visual=False) for t in spec.obstacles()}
         self.objects = {o.name: scene.build_mug(self.client, o, FAR_AWAY[2], static=True)
                         for o in spec.objects}
-        self.robot = scene.build_robot(self.client, spec.robot.pose, visual=False, base_height=0.49)
+        self.robot = scene.build_robot(self.client, spec.robot.pose, visual=False, base_height=0.49,
+                                       robot=shipped_robot(spec.robot.model))
         self.held: dict[str, Held] = {}
         self._aabb_cache: dict[int, scene.Box] = {}  # static bodies and objects, until the next sync
         self._arm_boxes: dict[int, scene.Box] = {}   # arms, until they move
@@ -56,8 +58,8 @@ class PlanningScene:
         """Set the believed robot pose, the arm configurations and the believed object poses."""
         scene.place_robot(self.client, self.robot, base_belief)
         for arm, q in configs.items():
-            fingers = 0.0 if arm in held else scene.FINGER_OPEN
-            scene.set_arm_config(self.client, self.robot.arms[arm], q, fingers)
+            fingers = 0.0 if arm in held else self.robot.description.arm(arm).gripper.open
+            scene.set_arm_config(self.client, self.robot, arm, q, fingers)
         self.held = dict(held)
         held_names = {h.name for h in held.values()}
         for name, body in self.objects.items():
@@ -75,7 +77,7 @@ class PlanningScene:
     def set_config(self, arm: str, q: np.ndarray) -> None:
         """Put one arm (and what it holds) into configuration q."""
         body = self.robot.arms[arm]
-        p.resetJointStatesMultiDof(body, list(scene.ARM_JOINTS), [[float(v)] for v in q],
+        p.resetJointStatesMultiDof(body, list(self.robot.indices[arm].joints), [[float(v)] for v in q],
                                    physicsClientId=self.client)
         self._arm_boxes.pop(body, None)
         if arm in self.held:
@@ -115,7 +117,7 @@ class PlanningScene:
             movers.append(held_body)
             box = scene.union_box((box, p.getAABB(held_body, -1, physicsClientId=self.client)))
             ignore = ignore | {self.held[arm].name}
-            if scene.arm_link_points(self.client, held_body, body, self.margin):
+            if scene.arm_link_points(self.client, held_body, body, self.robot.indices[arm].links, self.margin):
                 return True
         arms = self.robot.arms.values()
         for other in self._obstacles(arm, ignore):
