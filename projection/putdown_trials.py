@@ -138,13 +138,15 @@ def run_put_down_trial(world: World, base_pose: Pose2D, target: Pose2D, arm: str
     hold(world, carry)
     world.beliefs.arrive(believed_base_pose or tuple(base_pose))
     world.step(GRIP_STEPS)
-    for hand, held in carry.held.items():
-        if not motion.fingers_touch(world, hand, held.name):
-            raise RuntimeError(f"the {hand} hand lost {held.name} while its grip settled")
+    lost = [(hand, held.name) for hand, held in carry.held.items()
+            if not motion.fingers_touch(world, hand, held.name)]
     world.clock.reset()  # the grip settling is not part of the trial
     standing = not motion.CollisionLog(world).add(motion.kinematic_collisions(world))
+    if lost and standing:  # nothing pushed the mug out of the hand: the carry state is broken
+        raise RuntimeError(f"the {lost[0][0]} hand lost {lost[0][1]} while its grip settled")
     # A robot cannot stand where its base or what it carries overlaps a table (a plan's drive
-    # would not end there): that is a failed trial, as for a pick-up.
+    # would not end there; a carried mug inside a high table falls from the hand): that is a
+    # failed trial, as for a pick-up.
     success, reason = False, "collision"
     if standing:
         outcome = put_down(world, PICKED, arm, target)

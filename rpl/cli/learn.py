@@ -187,10 +187,8 @@ def run(args: argparse.Namespace) -> int:
     """Acquire, learn, save, report."""
     import time
 
-    from arplace.learning.learn import LearnParams, learn
     from arplace.learning.height import report_lines as height_lines
     from arplace.learning.tolerance import report_lines
-    from arplace.online.model import Model
     from arplace.online.modelfile import save_model
     from rpl.sexp import InputError
 
@@ -207,25 +205,7 @@ def run(args: argparse.Namespace) -> int:
 
     command = without_folders("rpl learn " + shlex.join(sys.argv[2:] if sys.argv[1:2] == ["learn"] else []))
     source = None if base is None else base.metadata.get("command") or os.path.basename(args.base_model)
-    if not args.actions:
-        meta = {**base.metadata, "command": command.strip(), "base": source}
-        model = with_heights(Model(base.arms, meta, base.tolerances, base.put_downs), args)
-        learned = Model({}, model.metadata, {}, {}, model.heights)
-    else:
-        try:
-            model = learn(*datasets, params=LearnParams(empty=args.empty), command=command.strip(),
-                          conditions=acquisitions[0][0].conditions.learned())
-        except ValueError as e:  # an object pose with no success region, ...
-            raise RunFailed(f"learning failed: {e}") from None
-        if args.tolerance_configs and model.arms:
-            model = with_tolerances(model, args)
-        learned = model
-        if base is not None:
-            model = combined(model, base, source)
-        if args.height_stands:  # every action the file holds, the base's models' too
-            model = with_heights(model, args)
-            learned = Model(learned.arms, model.metadata, learned.tolerances, learned.put_downs,
-                            model.heights)
+    model, learned = learned_models(args, datasets, acquisitions, base, command.strip(), source)
     save_model(model, args.out)
     plots = draw(learned, datasets, args.plots) if args.plots else []
     wall = time.perf_counter() - start
@@ -251,6 +231,35 @@ def run(args: argparse.Namespace) -> int:
             say(f"kept from {args.base_model}: {', '.join(kept(learned, model)) or 'nothing'}")
         say(f"wall {wall:.1f} s")
     return EXIT_OK if model.arms or model.put_downs else EXIT_FAILED
+
+
+def learned_models(args: argparse.Namespace, datasets: list, acquisitions: list, base,
+                   command: str, source: str | None):
+    """(the model file's model, what this run learned in it): the boundary models of the
+    datasets with their grasp tolerances, the base's models beside them, and the height terms
+    of every action the file holds; with no actions, the base's models and height terms."""
+    from arplace.learning.learn import LearnParams, learn
+    from arplace.online.model import Model
+
+    if not args.actions:
+        meta = {**base.metadata, "command": command, "base": source}
+        model = with_heights(Model(base.arms, meta, base.tolerances, base.put_downs), args)
+        return model, Model({}, model.metadata, {}, {}, model.heights)
+    try:
+        model = learn(*datasets, params=LearnParams(empty=args.empty), command=command,
+                      conditions=acquisitions[0][0].conditions.learned())
+    except ValueError as e:  # an object pose with no success region, ...
+        raise RunFailed(f"learning failed: {e}") from None
+    if args.tolerance_configs and model.arms:
+        model = with_tolerances(model, args)
+    learned = model
+    if base is not None:
+        model = combined(model, base, source)
+    if args.height_stands:  # every action the file holds, the base's models' too
+        model = with_heights(model, args)
+        learned = Model(learned.arms, model.metadata, learned.tolerances, learned.put_downs,
+                        model.heights)
+    return model, learned
 
 
 @dataclass(frozen=True)

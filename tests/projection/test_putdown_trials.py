@@ -69,3 +69,15 @@ def test_trials_are_deterministic_and_independent_of_the_previous_one(world):
     with World(SPEC, seed=0) as fresh:
         again = [_trial(fresh, *c) for c in cases]
     assert forward == backward == again
+
+
+def test_a_carried_mug_inside_a_high_table_is_a_collision_not_an_error():
+    import dataclasses
+
+    high = dataclasses.replace(SPEC.tables[0], height=1.05)  # above the carried mug's bottom
+    spec = dataclasses.replace(SPEC, tables=(high, *SPEC.tables[1:]))
+    with World(spec, seed=0) as w:
+        out = run_put_down_trial(w, base_pose_from_features(EDGE, -0.33, 0.42),
+                                 object_pose_from_features(EDGE, 0.36, -2.6), "right",
+                                 carry=carry_state(SPEC, "right"))
+    assert not out.success and out.reason == "collision" and ("cup-1", "table-1") in out.collisions

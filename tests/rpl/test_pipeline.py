@@ -12,7 +12,7 @@ from projection.specs import ObjectSpec, RobotSpec, TableSpec, WorldSpec
 from reasoning.trace import Trace
 from rpl.cli import main
 from rpl.evaluation import pipeline
-from rpl.evaluation.pipeline import (BINS, LAYOUTS, NOISE_LEVELS, PipelineResult, Situation, outcome_of,
+from rpl.evaluation.pipeline import (BINS, HEIGHT_BANDS, HEIGHTS, LAYOUTS, NOISE_LEVELS, PipelineResult, Situation, outcome_of,
                                      project, run_pipeline, sample_situation, situations, summary)
 from rpl.evaluation.results import RunInfo
 from rpl.sexp import read
@@ -27,7 +27,7 @@ def test_situations_depend_on_the_seed_and_their_index_only():
     for c in cases:
         mug = c.spec.objects[0]
         assert 2.0 <= math.hypot(mug.x - c.spec.robot.x, mug.y - c.spec.robot.y) <= 4.0
-        assert 0.72 <= c.spec.table(mug.table).height <= 0.85
+        assert HEIGHTS[0] <= c.spec.table(mug.table).height <= HEIGHTS[1]
     assert any(c.spec.walls for c in cases) and any(not c.spec.walls for c in cases)
 
 
@@ -104,6 +104,8 @@ def test_a_tiny_run_has_the_tables_shape(tiny, tmp_path):
     assert sum(b["count"] for b in data["bins"]) == data["summary"]["with_p"]
     table = tiny.table()
     assert "Per noise level:" in table and "Fallbacks:" in table and "Done when:" in table
+    assert "Per table height:" in table
+    assert {g["name"] for g in data["by_height"]} <= {name for name, _ in HEIGHT_BANDS}
     written = pipeline.plot(tiny, tmp_path / "p.png")
     assert written is None and (tmp_path / "p.png").stat().st_size > 1000
 
@@ -117,3 +119,13 @@ def test_the_same_seed_gives_the_same_runs_on_two_workers(tiny, tmp_path, capsys
     assert data["command"] == "rpl evaluate pipeline --workers 2 --seed 11 --out out --runs 3"
     assert {"pipeline.png", "pipeline.md", "pipeline.json", "pipeline-fragment.md"} <= {
         p.name for p in out.iterdir()}
+
+
+def test_tables_are_sampled_over_kitchen_heights_and_banded():
+    from rpl.evaluation.pipeline import Outcome
+
+    heights = [sample_situation(0, k).spec.tables[0].height for k in range(40)]
+    assert HEIGHTS[0] <= min(heights) and max(heights) <= HEIGHTS[1]
+    assert max(heights) - min(heights) > 0.3
+    bands = [Outcome(0, "table", "low", "right", "anywhere", h, 3.0).band for h in (0.55, 0.79, 0.8, 1.1)]
+    assert bands == ["0.55-0.70 m", "0.70-0.80 m", "0.80-0.95 m", "0.95-1.10 m"]
