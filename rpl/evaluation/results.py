@@ -84,7 +84,8 @@ def _file_name(word: str) -> str:
 def model_info(model: "Model") -> dict:
     """The model's provenance: its file's name (the shipped model's place in the package), the
     command that made it and that of the file its other models came from (paths cut to file
-    names), each arm's data hash (pick-ups by arm, put-downs as `put-down/HAND/ARM`)."""
+    names), each arm's data hash (pick-ups by arm, put-downs as `put-down/HAND/ARM`), and the
+    span of heights of each action's height term."""
     path = model.metadata.get("path")
     shipped = path is not None and os.path.normpath(str(path)).endswith(
         os.path.join("arplace", "data", "default-model.npz"))
@@ -95,7 +96,8 @@ def model_info(model: "Model") -> dict:
             "package_version": model.metadata.get("package_version"),
             "data_hash": {**{arm: m.data_hash for arm, m in model.arms.items()},
                           **{f"put-down/{hand}/{arm}": m.data_hash
-                             for (arm, hand), m in getattr(model, "put_downs", {}).items()}}}
+                             for (arm, hand), m in getattr(model, "put_downs", {}).items()}},
+            "height_terms": {action: list(t.span) for action, t in getattr(model, "heights", {}).items()}}
 
 
 def plain(value: object) -> object:
