@@ -234,9 +234,22 @@ def pipeline_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--runs", type=integer(1, MAX_RUNS),
                         help=f"projected fetches, 1 to {MAX_RUNS} (default 300), layouts and noise "
                              "levels in turn")
+    parser.add_argument("--heights", type=pipeline_heights, metavar="FROM:TO",
+                        help="the range of the tables' heights, m, within 0.3:1.2 (default 0.55:1.10)")
     if "--quick" not in parser._option_string_actions:  # `rpl evaluate` may share one --quick
         parser.add_argument("--quick", action="store_true",
                             help="a small run: two fetches per layout and noise level")
+
+
+def pipeline_heights(text: str) -> tuple[float, float]:
+    """An option type: `FROM:TO`, table heights in m with 0.3 <= FROM <= TO <= 1.2."""
+    try:
+        lo, hi = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected FROM:TO, two numbers, not {text!r}") from None
+    if not 0.3 <= lo <= hi <= 1.2:
+        raise argparse.ArgumentTypeError(f"expected table heights 0.3 <= FROM <= TO <= 1.2 m, not {text!r}")
+    return (lo, hi)
 
 
 def run_pipeline(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
@@ -244,8 +257,11 @@ def run_pipeline(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
     """Project sampled fetches and compare each place's promised P with the outcome."""
     from rpl.evaluation.pipeline import QUICK_RUNS, run_pipeline as run
 
+    from rpl.evaluation.pipeline import HEIGHTS
+
     runs = args.runs or (QUICK_RUNS if getattr(args, "quick", False) else 300)
-    return run(model, runs, args.seed, choice, getattr(args, "model", None), command)
+    return run(model, runs, args.seed, choice, getattr(args, "model", None), command,
+               heights=getattr(args, "heights", None) or HEIGHTS)
 
 
 @dataclass(frozen=True)

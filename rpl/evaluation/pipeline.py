@@ -131,19 +131,19 @@ class Situation:
     """Where on the table the mug was put: anywhere, near an edge, near a corner, towards the far edge."""
 
 
-def situations(seed: int, runs: int) -> list[Situation]:
+def situations(seed: int, runs: int, heights: tuple[float, float] = HEIGHTS) -> list[Situation]:
     """The situations of an experiment: layouts and noise levels in turn, each drawn from its
     own generator (so situation k is the same whatever `runs` is)."""
-    return [sample_situation(seed, k) for k in range(runs)]
+    return [sample_situation(seed, k, heights) for k in range(runs)]
 
 
-def sample_situation(seed: int, index: int) -> Situation:
+def sample_situation(seed: int, index: int, heights: tuple[float, float] = HEIGHTS) -> Situation:
     """Situation `index` of the experiment seeded `seed`: layout `index mod 3`, noise level
     `(index div 3) mod 4`, and everything else drawn at random."""
     layout = LAYOUTS[index % len(LAYOUTS)]
     level = list(NOISE_LEVELS)[(index // len(LAYOUTS)) % len(NOISE_LEVELS)]
     rng = trial_rng(seed, EXPERIMENT, layout, index)
-    height = float(rng.uniform(*HEIGHTS))
+    height = float(rng.uniform(*heights))
     tables, walls, room, mode, mug = LAYOUT_MAKERS[layout](rng, height)
     robot = start_pose(rng, mug, tables + tuple(w.box() for w in walls), room)
     spec = WorldSpec(f"{layout}-{index}", tables, (mug,), robot, NOISE_LEVELS[level], walls)
@@ -487,18 +487,19 @@ def criteria(bins: Sequence[stats.ReliabilityBin], head: dict) -> dict[str, bool
 
 def run_pipeline(model: "Model", runs: int = 300, seed: int = 0, choice: "ExecutorChoice | None" = None,
                  model_path: str | None = None, command: str = "",
-                 progress: bool | None = None) -> "PipelineResult":
+                 progress: bool | None = None,
+                 heights: tuple[float, float] = HEIGHTS) -> "PipelineResult":
     """The experiment: `runs` sampled fetches projected (on `choice`'s workers; None: in this
     process), their reliability table and summary (`model` is the one at `model_path`, for its
-    provenance)."""
+    provenance); the tables' heights are drawn from `heights` (m)."""
     if runs < 1:
         raise ValueError(f"--runs must be at least 1, not {runs}")
     started = time.perf_counter()
-    outcomes = evaluate(situations(seed, runs), model_path, choice, progress)
+    outcomes = evaluate(situations(seed, runs, heights), model_path, choice, progress)
     executor = "this process" if choice is None else choice.describe()
     info = RunInfo(command, model_info(model), seed, executor, time.perf_counter() - started,
                    len(outcomes))
-    return PipelineResult(outcomes, info)
+    return PipelineResult(outcomes, info, heights=heights)
 
 
 @dataclass
@@ -509,6 +510,7 @@ class PipelineResult:
     outcomes: list[Outcome]
     info: RunInfo
     name: str = EXPERIMENT
+    heights: tuple[float, float] = HEIGHTS
 
     @property
     def rated(self) -> list[Outcome]:
@@ -599,7 +601,7 @@ class PipelineResult:
         levels = "; ".join(f"{name}: {_noise_text(spec)}" for name, spec in NOISE_LEVELS.items())
         lines = ["## The whole pipeline: does a promised P come true?", "",
                  "Sampled situations (a free-standing table, a deep counter with its back to a "
-                 f"kitchen's wall, a table in a walled room; tables {HEIGHTS[0]:.2f}-{HEIGHTS[1]:.2f} m high; "
+                 f"kitchen's wall, a table in a walled room; tables {self.heights[0]:.2f}-{self.heights[1]:.2f} m high; "
                  "the mug anywhere, near an edge or a "
                  "corner, its handle turned at random; the robot 2-4 m away) at four noise levels "
                  f"({levels}). In each, the fetch plan is projected with ARPlace: perceive the mug, "
