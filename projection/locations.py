@@ -14,13 +14,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from projection.geometry import Pose2D, compose, relative, wrap_angle
 from projection.specs import ROBOT_RADIUS, TableSpec, WorldSpec
 from projection.specs import _closest_on_segment  # noqa: PLC2701 (shared geometry helper)
 
-FIXED_OFFSETS = {"right": (-0.45, 0.45), "left": (-0.45, -0.45)}
-"""FIXED strategy offsets (Δx_rob, Δy_rob) per arm, inside the measured success region at Δψ=0."""
+if TYPE_CHECKING:
+    from projection.robots import Arm
+
+FIXED_OFFSET = (-0.45, 0.45)
+"""The FIXED strategy's offset (Δx_rob, |Δy_rob|) of an arm mounted to one side, inside the
+success region measured for two-panda's arms at Δψ=0 (`fixed_offset` gives each arm's sign)."""
 
 MIN_EDGE_CLEARANCE = ROBOT_RADIUS + 0.03
 """FIXED never puts the base centre closer than this to a table (its radius plus a margin)."""
@@ -94,18 +99,30 @@ def base_pose_from_features(edge: Edge, dx_rob: float, dy_rob: float) -> Pose2D:
     return compose(edge.frame, (dx_rob, dy_rob, 0.0))
 
 
+def fixed_offset(arm: "Arm") -> tuple[float, float]:
+    """The FIXED offset (Δx_rob, Δy_rob) of an arm from its mount: an arm on the base's right
+    (mount y < 0) has the object on its left, so the base stands at +Δy (and mirrored for the
+    left); a centred arm stands straight in front of the object."""
+    dx, dy = FIXED_OFFSET
+    side = arm.mount[1]
+    return (dx, 0.0 if abs(side) < 1e-9 else math.copysign(dy, -side))
+
+
 def fixed_base_pose(spec: WorldSpec, object_pose: Pose2D, arm: str, table: str | None = None,
                     offset: tuple[float, float] | None = None) -> Pose2D:
     """The FIXED strategy: a fixed offset from the (perceived) object, facing its nearest edge.
 
     The base is pushed back along the normal until it keeps MIN_EDGE_CLEARANCE from every table.
     """
-    if arm not in FIXED_OFFSETS:
-        raise ValueError(f"unknown arm {arm!r} (arms: {', '.join(FIXED_OFFSETS)})")
+    from projection.robotfile import shipped_robot
+
+    robot = shipped_robot(spec.robot.model)
+    if arm not in robot.arm_names:
+        raise ValueError(f"unknown arm {arm!r} (arms: {', '.join(robot.arm_names)})")
     tables = spec.tables if table is None else (spec.table(table),)
     edge = min((nearest_edge(t, object_pose[0], object_pose[1]) for t in tables),
                key=lambda e: e.distance)
-    dx, dy = offset or FIXED_OFFSETS[arm]
+    dx, dy = offset or fixed_offset(robot.arm(arm))
     dx = min(dx, -MIN_EDGE_CLEARANCE)
     pose = base_pose_from_features(edge, dx, dy)
     for _ in range(100):

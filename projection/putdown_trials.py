@@ -27,10 +27,11 @@ from projection.arm.manipulation import pick_up, put_down, stow_arms
 from projection.arm.planning_scene import Held
 from projection.belief import Belief
 from projection.geometry import Pose2D, quat_from_matrix
-from projection.locations import (FIXED_OFFSETS, Edge, base_pose_from_features, nearest_edge,
+from projection.locations import (Edge, base_pose_from_features, fixed_offset, nearest_edge,
                                   object_pose_from_features)
 from projection.pickup_trials import TrialOutcome, place_object
 from projection.robotfile import shipped_robot
+from projection.robots import Robot
 from projection.specs import WorldSpec
 from projection.world import SOLVER_ITERATIONS, World
 
@@ -61,9 +62,13 @@ class CarryState:
     held: dict[str, Held]
 
 
-def other_arm(arm: str) -> str:
-    """The arm that is not `arm`."""
-    return "left" if arm == "right" else "right"
+def other_arm(robot: Robot, arm: str) -> str:
+    """The arm that holds the second mug while `arm` puts one down: the robot's first other
+    arm, rightmost mount first (a ValueError for a one-armed robot)."""
+    others = [a for a in robot.arms_by_side if a != arm]
+    if not others:
+        raise ValueError(f"robot {robot.name} has one arm: no other hand to hold a second mug")
+    return others[0]
 
 
 @functools.lru_cache(maxsize=8)
@@ -71,12 +76,13 @@ def carry_state(spec: WorldSpec, arm: str, other_hand: str = "free",
                 solver_iterations: int = SOLVER_ITERATIONS) -> CarryState:
     """The state real pick-ups leave in a fresh world of `spec` (table-1's near edge in front):
     PICKED in `arm` and, with `other_hand` "holding", CARRIED in the other arm, both stowed."""
-    arms = shipped_robot(spec.robot.model).arm_names
+    robot = shipped_robot(spec.robot.model)
+    arms = robot.arm_names
     if arm not in arms:
         raise ValueError(f"unknown arm {arm!r} (arms: {', '.join(arms)})")
     if other_hand not in OTHER_HAND:
         raise ValueError(f"unknown other_hand {other_hand!r} (one of: {', '.join(OTHER_HAND)})")
-    order = [(arm, PICKED)] + ([(other_arm(arm), CARRIED)] if other_hand == "holding" else [])
+    order = [(arm, PICKED)] + ([(other_arm(robot, arm), CARRIED)] if other_hand == "holding" else [])
     with World(spec, seed=0, solver_iterations=solver_iterations) as world:
         edge = nearest_edge(spec.tables[0], 0.0, 0.0)
         for hand, name in order:
@@ -91,7 +97,7 @@ def carry_state(spec: WorldSpec, arm: str, other_hand: str = "free",
 def _reference_pick(world: World, edge: Edge, arm: str, name: str) -> None:
     pose = object_pose_from_features(edge, *REFERENCE_POSE)
     place_object(world, name, pose)
-    navigation.teleport(world, base_pose_from_features(edge, *FIXED_OFFSETS[arm]))
+    navigation.teleport(world, base_pose_from_features(edge, *fixed_offset(world.robot.description.arm(arm))))
     world.beliefs.arrive(world.robot_pose())
     world.step(6)
     world.beliefs.update(name, Belief(name, tuple(pose)))
@@ -130,7 +136,7 @@ def run_put_down_trial(world: World, base_pose: Pose2D, target: Pose2D, arm: str
     at `target` (x, y, yaw of the mug).
     """
     carry = carry or carry_state(world.spec, arm, other_hand)
-    if set(carry.held) != {arm} | ({other_arm(arm)} if other_hand == "holding" else set()):
+    if set(carry.held) != {arm} | ({other_arm(world.robot.description, arm)} if other_hand == "holding" else set()):
         raise ValueError(f"the carry state holds mugs in {sorted(carry.held)}, not in the {arm} "
                          f"arm with the other hand {other_hand}")
     world.reset()

@@ -96,6 +96,12 @@ class Robot:
         """The arms' names in their written order."""
         return tuple(a.name for a in self.arms)
 
+    @property
+    def arms_by_side(self) -> tuple[str, ...]:
+        """The arms' names, the rightmost mount (lowest y in the base frame) first: the order
+        a pick-up that names no arm takes a free one in."""
+        return tuple(a.name for a in sorted(self.arms, key=lambda a: a.mount[1]))
+
     def arm(self, name: str) -> Arm:
         """The arm called `name`."""
         for a in self.arms:

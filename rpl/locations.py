@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Protocol, Sequence
 
 from rpl.designators import Designator
-from rpl.failures import PlanFailure
+from rpl.failures import PlanError, PlanFailure
 from rpl.poses import Belief, Pose2D
 from rpl.process import ProcessModules, pose_of
 from rpl.sexp import List, Symbol
@@ -135,12 +135,12 @@ class FixedLocation:
     def arm(location: Designator, pm: ProcessModules) -> str:
         """The location's `(arm A)`, else the arm the process modules would use."""
         arm = location.get("arm")
-        if isinstance(arm, Symbol) and arm.name in ("left", "right"):
+        if isinstance(arm, Symbol) and arm.name in pm.arms:
             return arm.name
         if is_pick_up_location(location):
             return pm.choose_arm(next(location.get_all("object")), picking=True)
         holding = list(pm.holding())
-        return holding[0] if len(holding) == 1 else "right"
+        return holding[0] if len(holding) == 1 else pm.arms[0]
 
     @staticmethod
     def target(location: Designator) -> Pose2D | None:
@@ -170,7 +170,9 @@ class ResolverChain:
         self.warnings: list[str] = []
 
     def resolve(self, location: Designator, pm: ProcessModules) -> Resolution:
-        """The resolution of `location`, or a `location-not-resolved` failure (`Unresolved`)."""
+        """The resolution of `location`, or a `location-not-resolved` failure (`Unresolved`);
+        a PlanError if it names an arm the robot does not have."""
+        check_arms(location, pm)
         notes: list[Note] = []
         known: float | None = None     # what an unavailable strategy knows of every pose
         for resolver in self.resolvers:
@@ -200,6 +202,14 @@ class ResolverChain:
             line = f"{note.text}; {then}" if then else note.text
             if line not in self.warnings:
                 self.warnings.append(line)
+
+
+def check_arms(location: Designator, pm: ProcessModules) -> None:
+    """A PlanError if `location` names an `(arm A)` the process modules' robot does not have."""
+    for arm in location.get_all("arm"):
+        if isinstance(arm, Symbol) and arm.name not in pm.arms:
+            raise PlanError(f"location {location}: {pm.robot} has no arm {arm.name} "
+                            f"(arms: {', '.join(sorted(pm.arms))})", location.span)
 
 
 def is_pick_up_location(location: Designator) -> bool:

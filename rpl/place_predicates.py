@@ -209,7 +209,6 @@ class PlaceReasoner:
         hands = held_at(engine.trace, first_start(engine.trace, since))
         out = []
         for part in found_parts:
-            other = "left" if part.arm == "right" else "right"
             if part.kind == PICK_UP:
                 name = object_name(part.item) or to_text(part.item)
                 if part.arm in hands:
@@ -223,7 +222,7 @@ class PlaceReasoner:
             if target is None:
                 return []
             name = hands.pop(part.arm, None) or put_down_object(engine.trace, part.arm, part.item)
-            out.append(Action(PUT_DOWN, name, target, part.arm, "holding" if other in hands else "free"))
+            out.append(Action(PUT_DOWN, name, target, part.arm, "holding" if set(hands) - {part.arm} else "free"))
         return out
 
     def place(self, term: Term) -> "ARPlace":

@@ -55,7 +55,8 @@ ACTIONS: dict[str, tuple[str, ...]] = {
 }
 """The primitive action types and the properties each needs (besides the optional `arm`)."""
 
-ARMS = ("left", "right")
+ARMS = ("right", "left")
+"""The arms of process modules that have no robot description (test fakes), right first."""
 
 
 class ProcessModules:
@@ -73,6 +74,10 @@ class ProcessModules:
     one (FIXED, ARPlace); None if the process modules have none."""
     seed: int = 0
     """Seeds the random choices of location strategies (with the location resolved)."""
+    arms: tuple[str, ...] = ARMS
+    """The robot's arms, in the order a pick-up that names none takes a free one."""
+    robot: str = "the robot"
+    """The robot's name, for messages."""
 
     def robot_pose(self) -> Pose2D:
         """Where the robot believes it is."""
@@ -104,7 +109,7 @@ class ProcessModules:
         return obj.belief
 
     def choose_arm(self, obj: Designator, picking: bool) -> str:
-        """The arm for an action that names none: the free one for a pick-up (right first),
+        """The arm for an action that names none: the first free one of `arms` for a pick-up,
         the one holding `obj` for a put-down."""
         held = self.holding()
         if not picking:
@@ -112,14 +117,15 @@ class ProcessModules:
             if arm is None:
                 raise PlanFailure("put-down-failed", f"no arm holds {name_of(obj)}")
             return arm
-        arm = next((a for a in ("right", "left") if a not in held), None)
+        arm = next((a for a in self.arms if a not in held), None)
         if arm is None:
-            raise PlanFailure("grasp-failed", "both arms are full")
+            full = {1: "the arm is full", 2: "both arms are full"}.get(len(self.arms), "every arm is full")
+            raise PlanFailure("grasp-failed", full)
         return arm
 
     def perform(self, action: Designator) -> Any:
         """Run the primitive that action designator `action` describes."""
-        kind = check_action(action)
+        kind = check_action(action, self.arms, self.robot)
         if kind == "navigate":
             stop = action.get("stop-before")
             if stop is not None and not (isinstance(stop, (int, float)) and not isinstance(stop, bool)
@@ -137,8 +143,9 @@ class ProcessModules:
         return self.put_down(obj, arm, pose_of(action.get("location"), action.span))
 
 
-def check_action(action: Designator) -> str:
-    """The type of a well-formed action designator; a PlanError names what is wrong."""
+def check_action(action: Designator, arms: tuple[str, ...] = ARMS, robot: str = "the robot") -> str:
+    """The type of a well-formed action designator whose arm (if any) is one of `arms`, those of
+    `robot`; a PlanError names what is wrong."""
     kind = action.get("type")
     if not isinstance(kind, Symbol) or kind.name not in ACTIONS:
         known = ", ".join(ACTIONS)
@@ -149,9 +156,9 @@ def check_action(action: Designator) -> str:
     if missing:
         raise PlanError(f"action {action}: a {kind.name} action needs ({missing[0]} ...)", action.span)
     arm = action.get("arm")
-    if arm is not None and not (isinstance(arm, Symbol) and arm.name in ARMS):
-        raise PlanError(f"action {action}: the arm is left or right, not {to_text(to_term(arm))}",
-                        action.span)
+    if arm is not None and not (isinstance(arm, Symbol) and arm.name in arms):
+        raise PlanError(f"action {action}: {robot} has no arm {to_text(to_term(arm))} "
+                        f"(arms: {', '.join(sorted(arms))})", action.span)
     return kind.name
 
 

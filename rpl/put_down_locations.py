@@ -136,10 +136,9 @@ def still_to_do(items: Sequence[tuple[str, str, Belief | None, str]],
             if arm not in hands:
                 continue
             name = hands.pop(arm)
-        other = "left" if arm == "right" else "right"
         if belief is None:
             raise PlanFailure("location-not-resolved", f"{name} has not been perceived")
-        out.append(Action(kind, name, belief, arm, "holding" if other in hands and kind == PUT_DOWN else "free"))
+        out.append(Action(kind, name, belief, arm, "holding" if set(hands) - {arm} and kind == PUT_DOWN else "free"))
     return out
 
 

@@ -94,6 +94,16 @@ class WorldProcessModules(ProcessModules):
         return obj.belief if obj.belief is not None else self.belief_of(obj)
 
     @property
+    def arms(self) -> tuple[str, ...]:  # type: ignore[override]
+        """The robot's arms, rightmost mount first (the order a free arm is chosen in)."""
+        return self.world.robot.description.arms_by_side
+
+    @property
+    def robot(self) -> str:  # type: ignore[override]
+        """The robot's description name."""
+        return self.world.robot.description.name
+
+    @property
     def seed(self) -> int:
         """The seed of the world's noise; strategies derive their random choices from it."""
         return self.world.seed

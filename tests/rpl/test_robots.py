@@ -17,7 +17,9 @@ def test_rpl_robots_lists_the_shipped_robots_with_their_arms(capsys):
     assert two["arms"] == ["left", "right"] and two["base"]["radius"] == 0.3
     assert two["chains"]["right"]["chain"] == ["panda_link0", "panda_link7"]
     assert main(["robots"]) == 0
-    assert capsys.readouterr().out.startswith("two-panda: 2 arms (left, right); holonomic base")
+    lines = capsys.readouterr().out.splitlines()
+    assert any(line.startswith("two-panda: 2 arms (left, right); holonomic base") for line in lines)
+    assert any(line.startswith("one-panda: 1 arm (right); holonomic base") for line in lines)
 
 
 def test_an_unknown_robot_on_the_command_line_is_one_line_exit_2():
@@ -26,7 +28,7 @@ def test_an_unknown_robot_on_the_command_line_is_one_line_exit_2():
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert proc.stderr.strip().splitlines() == [
         "rpl project: error: --set robot.model=stretch: robot: :model must be the name of a shipped "
-        "robot (known: two-panda), not stretch"]
+        "robot (known: one-panda, two-panda), not stretch"]
 
 
 def test_the_world_builds_the_robot_its_spec_names():

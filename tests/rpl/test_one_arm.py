@@ -1,0 +1,67 @@
+"""A robot with one arm: it ships, projects a plan that names its arm, and rejects one that
+names an arm it does not have; nothing assumes two arms."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from projection.locations import fixed_offset
+from projection.robotfile import shipped_robot
+from projection.robots import check_robot
+from rpl.cli import main
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def test_one_panda_ships_with_one_arm_that_fits_its_urdf():
+    one = shipped_robot("one-panda")
+    assert one.arm_names == ("right",) and one.arms_by_side == ("right",)
+    assert sorted(check_robot(one)) == ["right"]
+    assert shipped_robot("two-panda").arms_by_side == ("right", "left")
+
+
+def test_the_fixed_offset_comes_from_the_arms_mount():
+    two = shipped_robot("two-panda")
+    assert fixed_offset(two.arm("right")) == (-0.45, 0.45)
+    assert fixed_offset(two.arm("left")) == (-0.45, -0.45)
+    import dataclasses
+
+    centred = dataclasses.replace(two.arm("right"), mount=(0.12, 0.0, 0.5))
+    assert fixed_offset(centred) == (-0.45, 0.0)
+
+
+def test_pick_and_place_runs_with_the_one_armed_robot(capsys):
+    code = main(["project", str(EXAMPLES / "pick-and-place.rpl"), "--set", "robot.model=one-panda",
+                 "--seed", "0", "--strategy", "fixed", "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 0 and report["success"], report
+
+
+def test_a_plan_naming_an_arm_the_robot_does_not_have_is_one_line_exit_2():
+    proc = subprocess.run([sys.executable, "-m", "rpl", "project", str(EXAMPLES / "two-cups.rpl"),
+                           "--set", "robot.model=one-panda", "--strategy", "fixed"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "one-panda has no arm left (arms: right)" in proc.stdout.splitlines()[0]
+
+
+def test_a_pick_up_naming_no_arm_takes_the_free_one_and_fails_when_it_is_full():
+    from rpl.failures import PlanFailure
+    from rpl.process import ProcessModules
+
+    class OneArm(ProcessModules):
+        arms = ("right",)
+
+        def __init__(self, held):
+            self.held = held
+
+        def holding(self):
+            return self.held
+
+    cup = None  # a pick-up's choice does not look at the object
+    assert OneArm({}).choose_arm(cup, picking=True) == "right"
+    with pytest.raises(PlanFailure, match="the arm is full"):
+        OneArm({"right": "cup-2"}).choose_arm(cup, picking=True)
