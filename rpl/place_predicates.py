@@ -50,13 +50,16 @@ THRESHOLD = 0.85
 class MergeEvaluation:
     """One question `optimized-action-location` answered: the actions (objects picked up or put
     down, the arms, and `kinds`, "pick-up" or "put-down" each; empty: pick-ups), their merged
-    ARPlace's best probability, the threshold, and so the answer."""
+    ARPlace's best probability, the threshold, and so the answer; `not_applicable` says why
+    the actions cannot be done from one place at all (a hand that would pick up while it
+    holds something: the robot has one arm, or the plan names one arm for both)."""
 
     objects: tuple[str, ...]
     arms: tuple[str, ...]
     probability: float | None
     threshold: float
     kinds: tuple[str, ...] = ()
+    not_applicable: str = ""
 
     @property
     def merged(self) -> bool:
@@ -74,6 +77,8 @@ class MergeEvaluation:
         named = [f"{o} ({a} arm)" if k == PICK_UP else f"{o} put down ({a} arm)"
                  for o, a, k in zip(self.objects, self.arms, kinds)]
         pair = ", ".join(named[:-1]) + " and " + named[-1] if len(named) > 1 else named[0]
+        if self.not_applicable:
+            return f"{pair}: not applicable: {self.not_applicable}"
         if self.probability is None:
             return f"{pair}: no merged ARPlace (an object or target outside the model's range, or unseen)"
         relation = ">" if self.merged else "<="
@@ -142,8 +147,12 @@ class PlaceReasoner:
             return self.optimized_location(engine, o1, o2)
         arms = picked_up_with(engine.trace)
         a1, a2 = arms.get(o1), arms.get(o2)
-        if a1 is None or a2 is None or a1 is a2 or o1 == o2:
-            return []  # one hand cannot hold both
+        if a1 is None or a2 is None or o1 == o2:
+            return []
+        if a1 is a2:  # one hand cannot hold both
+            self.evaluate(MergeEvaluation((_name(o1), _name(o2)), (a1.name, a2.name), None, self.threshold,
+                                          not_applicable=self.one_hand()))
+            return []
         first, second = sorted(((o1, a1), (o2, a2)), key=lambda pair: picked_first(engine.trace, pair[0]))
         location = List((S("a"), S("location"), List((S("to"), S("pick-up"))), first[0],
                          List((S("arm"), first[1])), second[0], List((S("arm"), second[1]))))
@@ -167,17 +176,34 @@ class PlaceReasoner:
         # One location for both (merged already): its place is weighed, nothing to merge.
         location = l1 if l1 == l2 else location_term(p1 + p2)
         found, actions = self.merged(engine, location, since=l1)
-        if found is False:
-            return []  # a hand would pick up while it holds something
         kinds = tuple(a.kind for a in actions)
+        kinds = () if all(k == PICK_UP for k in kinds) else kinds
+        if found is False:  # a hand would pick up while it holds something
+            if actions:
+                self.evaluate(MergeEvaluation(tuple(a.name for a in actions), tuple(a.arm for a in actions),
+                                              None, self.threshold, kinds, self.one_hand()))
+            return []
         p = found[0].best_pose()[1] if found is not None else None
         evaluation = MergeEvaluation(tuple(a.name for a in actions), tuple(a.arm for a in actions), p,
-                                     self.threshold, () if all(k == PICK_UP for k in kinds) else kinds)
-        if evaluation not in self.evaluations:
-            self.evaluations.append(evaluation)
+                                     self.threshold, kinds)
+        self.evaluate(evaluation)
         return [(None, None, location)] if evaluation.merged and l1 != l2 else []
 
     # -- helpers
+
+    def evaluate(self, evaluation: MergeEvaluation) -> None:
+        """Keep an answer (once) for the planner's explanation."""
+        if evaluation not in self.evaluations:
+            self.evaluations.append(evaluation)
+
+    def one_hand(self) -> str:
+        """Why one hand cannot do both: the robot has one arm, or the plan gives both to one."""
+        from projection.robotfile import shipped_robot
+
+        robot = shipped_robot(self.spec.robot.model)
+        if len(robot.arms) == 1:
+            return f"one arm (robot {robot.name} holds one object at a time; the merge needs two hands)"
+        return "one hand for both (the plan names the same arm twice; the merge needs two hands)"
 
     def merged(self, engine: "Engine", location: Term, since: Term | None = None) -> tuple[Any, list[Action]]:
         """The (place, edge) of a location term's merged ARPlace (None if it has none, False

@@ -65,3 +65,22 @@ def test_a_pick_up_naming_no_arm_takes_the_free_one_and_fails_when_it_is_full():
     assert OneArm({}).choose_arm(cup, picking=True) == "right"
     with pytest.raises(PlanFailure, match="the arm is full"):
         OneArm({"right": "cup-2"}).choose_arm(cup, picking=True)
+
+
+def test_the_planner_says_a_merge_of_two_pick_ups_needs_two_hands(capsys, tmp_path):
+    out = tmp_path / "b.rpl"
+    code = main(["transform", str(EXAMPLES / "two-cups-one-arm.rpl"), "--set", "robot.model=one-panda",
+                 "--strategy", "fixed", "--seeds", "1", "--json", "-o", str(out)])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 0 and not report["applied"]
+    assert report["notes"] == ["cup-1 (right arm) and cup-2 (right arm): not applicable: one arm (robot "
+                               "one-panda holds one object at a time; the merge needs two hands)"]
+
+
+def test_a_one_armed_robot_rejects_the_two_handed_plan_a_in_one_line(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "rpl", "transform", str(EXAMPLES / "two-cups.rpl"),
+                           "--set", "robot.model=one-panda", "--strategy", "fixed", "--seeds", "1",
+                           "-o", str(tmp_path / "b.rpl")], capture_output=True, text=True)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr and not (tmp_path / "b.rpl").exists()
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert "one-panda has no arm left (arms: right)" in proc.stderr
