@@ -1,7 +1,7 @@
 """Building pybullet bodies (tables, mugs, the robot of a description) in a given client.
 
 Shared by the physics world and the robot's planning scene, so both hold the same geometry.
-The robot comes from its description (`projection.robots`); `DEFAULT` and `IDLE_POSES` are the
+The robot comes from its description (`projection.robots`); `DEFAULT` is the
 default robot's (`two-panda`), for code that has no world at hand. pybullet is imported
 here, not in the package's `__init__`.
 """
@@ -25,9 +25,6 @@ DATA_DIR = os.path.join(os.path.dirname(__file__), "data")
 
 DEFAULT = shipped_robot()
 """The default robot's description (projection/data/robots/two-panda.rpl)."""
-
-IDLE_POSES = {a.name: a.idle for a in DEFAULT.arms}
-"""The default robot's idle (tucked) arm configurations (its description says why)."""
 
 TABLE_FRICTION = 0.6
 

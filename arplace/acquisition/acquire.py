@@ -39,6 +39,7 @@ from arplace.acquisition.dataset import Dataset
 from arplace.acquisition.executors import ExecutorChoice, progress_bar
 from arplace.acquisition.grid import ARMS, SkippedPose, TrialGrid, check_arms, plan_cells
 from arplace.acquisition.store import TrialStore
+from projection.robots import DEFAULT_ROBOT
 from rpl.sexp import InputError
 
 log = logging.getLogger(__name__)
@@ -65,7 +66,8 @@ class AcquisitionError(RuntimeError):
 
 
 def code_fingerprint() -> str:
-    """A hash of the code and data that decide trial outcomes (projection, the pre-filters)."""
+    """A hash of the code and data that decide trial outcomes (projection with its robot
+    descriptions, the pre-filters)."""
     import arplace.acquisition.cells
     import projection
 
@@ -76,7 +78,7 @@ def code_fingerprint() -> str:
         for dirpath, dirnames, names in os.walk(root):
             dirnames[:] = sorted(d for d in dirnames if d != "__pycache__")
             files += [os.path.join(dirpath, n) for n in sorted(names)
-                      if n.endswith((".py", ".urdf", ".obj", ".json"))]
+                      if n.endswith((".py", ".urdf", ".obj", ".json", ".rpl"))]  # .rpl: robots
     base = os.path.dirname(roots[0])
     for path in files:
         h.update(os.path.relpath(path, base).encode() + b"\0")
@@ -105,7 +107,7 @@ def _from_description(description: dict[str, object]) -> tuple[TrialGrid, TrialC
     c = description["conditions"]
     grid = TrialGrid(**{k: tuple(v) for k, v in g.items()})
     return grid, TrialConditions(c["grasp"], c["solver_iterations"], c.get("action", "pick-up"),
-                                 c.get("other_hand", "free"))
+                                 c.get("other_hand", "free"), c.get("robot", DEFAULT_ROBOT))
 
 
 # -- the report ----------------------------------------------------------------------------
@@ -288,7 +290,7 @@ def acquire(grid: TrialGrid = TrialGrid(), arms: str | Iterable[str] = ARMS, *,
     Cells already in `db` under the same configuration are not run again. A KeyboardInterrupt
     stops the run (finished cells stay saved) and is re-raised.
     """
-    arms = check_arms(arms)
+    arms = check_arms(arms, conditions.arms)
     choice = ExecutorChoice(workers, scheduler)
     batch = _batch_size(batch, choice)
     description = describe(grid, conditions)

@@ -10,6 +10,7 @@ worker or on the order of the cells.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import socket
 import threading
@@ -21,10 +22,12 @@ from arplace.online.conditions import LearnedConditions
 from arplace.online.model import check_action
 from projection.geometry import Pose2D
 from projection.locations import Edge, base_pose_from_features, nearest_edge, object_pose_from_features
+from projection.robotfile import shipped_robot
 from projection.robots import DEFAULT_ROBOT
 from projection.specs import NoiseSpec, WorldSpec
 from projection.world import SOLVER_ITERATIONS, World
 from projection.worlds import put_down_trials, single_mug
+from rpl.sexp import InputError
 
 if TYPE_CHECKING:
     import numpy as np
@@ -33,30 +36,36 @@ if TYPE_CHECKING:
     from projection.putdown_trials import CarryState
 
 
-ROBOT = DEFAULT_ROBOT
-"""The robot the trials run (the default description, projection/data/robots/two-panda.rpl),
-named in the model files learned from them."""
-
-
 @dataclass(frozen=True)
 class TrialConditions:
     """What decides a trial's outcome besides its cell: the world, the grasp, the solver, the
-    action ("pick-up", or "put-down" with the other hand `other_hand`)."""
+    action ("pick-up", or "put-down" with the other hand `other_hand`) and the robot (a shipped
+    description's name, named in the model files learned from the trials)."""
 
     grasp: str = "side"
     solver_iterations: int = SOLVER_ITERATIONS
     action: str = "pick-up"
     other_hand: str = "free"
+    robot: str = DEFAULT_ROBOT
 
     def __post_init__(self) -> None:
         check_action(self.action, self.other_hand)
+        if self.other_hand == "holding" and len(self.arms) < 2:
+            raise InputError(f"robot {self.robot} has one arm: no put-down trials with the other "
+                             "hand holding a mug")
+
+    @property
+    def arms(self) -> tuple[str, ...]:
+        """The robot's arms, rightmost mount first."""
+        return shipped_robot(self.robot).arms_by_side
 
     def spec(self, dx_obj: float = 0.15, dpsi_obj: float = 0.0) -> WorldSpec:
         """The trial world (one long table, its near edge on x = 0) with the mug at a pose (of a
-        put-down: the target, and a shelf far behind with the other hand's mug)."""
-        if self.action == "put-down":
-            return put_down_trials(dx_obj, dpsi_obj)
-        return single_mug(dx_obj, dpsi_obj)
+        put-down: the target, and a shelf far behind with the other hand's mug), and the robot."""
+        spec = put_down_trials(dx_obj, dpsi_obj) if self.action == "put-down" else single_mug(dx_obj, dpsi_obj)
+        if self.robot == spec.robot.model:
+            return spec
+        return dataclasses.replace(spec, robot=dataclasses.replace(spec.robot, model=self.robot))
 
     def carry(self, arm: str) -> "CarryState":
         """What a put-down trial of `arm` holds (`projection.putdown_trials.carry_state`)."""
@@ -84,7 +93,7 @@ class TrialConditions:
         spec = self.spec()
         noise = {"profile": "noiseless" if spec.noise == NoiseSpec.noiseless() else "custom",
                  **{k: list(v) if isinstance(v, tuple) else v for k, v in vars(spec.noise).items()}}
-        return LearnedConditions(ROBOT, noise, tuple(sorted({t.height for t in spec.tables})))
+        return LearnedConditions(self.robot, noise, tuple(sorted({t.height for t in spec.tables})))
 
     def describe(self) -> dict[str, object]:
         """Plain data for the configuration hash."""
@@ -95,6 +104,8 @@ class TrialConditions:
                "grasp": self.grasp, "solver_iterations": self.solver_iterations}
         if self.action != "pick-up":  # a pick-up's description is as before actions existed
             out.update(action=self.action, other_hand=self.other_hand)
+        if self.robot != DEFAULT_ROBOT:  # and the default robot's as before robots were data
+            out.update(robot=self.robot)
         return out
 
 

@@ -20,6 +20,7 @@ from projection.locations import nearest_edge, object_features
 from rpl.sexp import InputError
 
 ARMS = ("right", "left")
+"""The default robot's arms (two-panda's), rightmost mount first."""
 
 
 def parse_size(text: str | Sequence[int], what: str = "size") -> tuple[int, int]:
@@ -157,14 +158,15 @@ def plan_cells(grid: TrialGrid, arms: Sequence[str],
     return cells, skipped
 
 
-def check_arms(arms: str | Iterable[str]) -> tuple[str, ...]:
-    """Arms as a tuple ('both' for both); InputError for an unknown arm."""
+def check_arms(arms: str | Iterable[str], known: tuple[str, ...] = ARMS) -> tuple[str, ...]:
+    """Arms as a tuple ('both' for every arm of the robot, `known`); InputError for an arm the
+    robot does not have."""
     if isinstance(arms, str):
-        arms = ARMS if arms == "both" else (arms,)
+        arms = known if arms == "both" else (arms,)
     arms = tuple(dict.fromkeys(arms))
     for arm in arms:
-        if arm not in ARMS:
-            raise InputError(f"unknown arm {arm!r} (arms: {', '.join(ARMS)}, both)")
+        if arm not in known:
+            raise InputError(f"unknown arm {arm!r} (arms: {', '.join(known)}, both)")
     if not arms:
         raise InputError("no arm to acquire")
     return arms

@@ -21,6 +21,7 @@ import numpy as np
 
 from projection.arm import kinematics as kin
 from projection.geometry import Pose2D, invert, planar_transform
+from projection.robotfile import shipped_robot
 from projection.specs import ROBOT_RADIUS, WorldSpec
 
 CAPABILITY_IK = kin.IKSettings(iterations=60, enough=1, pos_tol=0.01, rot_tol=0.1)
@@ -67,8 +68,9 @@ def reachable(spec: WorldSpec, arm: str, object_pose: Pose2D, base_pose: Pose2D,
 
     obj = spec.object(object_name) if object_name else spec.objects[0]
     height = spec.table(obj.table).height
-    to_arm = invert(scene.mount_transform(base_pose, arm))
-    idle = np.array(scene.IDLE_POSES[arm])
+    robot = shipped_robot(spec.robot.model)
+    to_arm = invert(scene.mount_transform(base_pose, arm, robot))
+    idle = np.array(robot.arm(arm).idle)
     model = kin.panda()
     return any(_solvable(model, to_arm @ task.main[-1], idle)
                for task in grasping.pick_tasks(obj.name, object_pose, height))
@@ -84,8 +86,9 @@ def place_reachable(spec: WorldSpec, arm: str, target: Pose2D, base_pose: Pose2D
 
     to_object = invert(tcp_to_object)
     height = spec.tables[0].height  # the trials' table
-    to_arm = invert(scene.mount_transform(base_pose, arm))
-    idle = np.array(scene.IDLE_POSES[arm])
+    robot = shipped_robot(spec.robot.model)
+    to_arm = invert(scene.mount_transform(base_pose, arm, robot))
+    idle = np.array(robot.arm(arm).idle)
     model = kin.panda()
     return any(_solvable(model, to_arm @ planar_transform((target[0], target[1], target[2] + turn),
                                                           height + PLACE_CLEARANCE) @ to_object, idle)

@@ -43,7 +43,12 @@ DEFAULT_MODEL = "arplace-model.npz"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of `rpl learn`."""
     parser.add_argument("--arm", choices=("left", "right", "both"), default="both",
-                        help="which arm to learn (default both)")
+                        help="which arm to learn (default both: every arm of the robot)")
+    from projection.robots import DEFAULT_ROBOT
+
+    parser.add_argument("--robot", type=robot_name, default=DEFAULT_ROBOT, metavar="NAME",
+                        help=f"the shipped robot the trials run, named in the model file (default "
+                             f"{DEFAULT_ROBOT}; `rpl robots` lists them)")
     parser.add_argument("--poses", type=size(MAX_POSES, "object poses"), default="4x4", metavar="NxM",
                         help=f"object poses: Δx_obj x Δψ_obj values, each 1 to {MAX_POSES} (default 4x4)")
     parser.add_argument("--grid", type=size(MAX_GRID, "base grid"), default="11x17", metavar="NxM",
@@ -126,6 +131,15 @@ def size(most: int, what: str):
     return parse
 
 
+def robot_name(text: str) -> str:
+    """An option type: the name of a shipped robot description."""
+    from projection.robots import shipped_names
+
+    if text not in shipped_names():
+        raise argparse.ArgumentTypeError(f"unknown robot {text!r} (robots: {', '.join(shipped_names())})")
+    return text
+
+
 def actions(text: str) -> tuple[str, ...]:
     """An option type: actions, comma-separated, each pick-up or put-down."""
     names = tuple(dict.fromkeys(a.strip() for a in text.split(",")))
@@ -158,7 +172,7 @@ def run(args: argparse.Namespace) -> int:
     from arplace.online.modelfile import save_model
 
     start = time.perf_counter()
-    plots = plot_files(args.plots, args.arm, kinds(args)) if args.plots else {}
+    plots = plot_files(args.plots, args.arm, kinds(args), robot_arms(args)) if args.plots else {}
     check_outputs([args.db, args.base_model], {"-o": args.out, **plots}, {"-o": ".npz"})
     base = base_model(args)
     acquisitions = [_acquire(args, conditions) for conditions in trial_conditions(args)]
@@ -211,11 +225,21 @@ def trial_conditions(args: argparse.Namespace) -> list["TrialConditions"]:
     """The trial conditions of the acquisitions `--actions` and `--other-hand` ask for."""
     from arplace.acquisition.cells import TrialConditions
 
-    out = [TrialConditions()] if "pick-up" in args.actions else []
+    robot = getattr(args, "robot", TrialConditions.robot)  # a Namespace of before --robot
+    out = [TrialConditions(robot=robot)] if "pick-up" in args.actions else []
     if "put-down" in args.actions:
-        others = ("free", "holding") if args.other_hand == "both" else (args.other_hand,)
-        out += [TrialConditions(action="put-down", other_hand=o) for o in others]
+        both = ("free", "holding") if len(TrialConditions(robot=robot).arms) > 1 else ("free",)
+        others = both if args.other_hand == "both" else (args.other_hand,)
+        out += [TrialConditions(action="put-down", other_hand=o, robot=robot) for o in others]
     return out
+
+
+def robot_arms(args: argparse.Namespace) -> tuple[str, ...]:
+    """The arms of the robot `--robot` names, in their written order."""
+    from projection.robotfile import shipped_robot
+    from projection.robots import DEFAULT_ROBOT
+
+    return shipped_robot(getattr(args, "robot", DEFAULT_ROBOT)).arm_names
 
 
 def kinds(args: argparse.Namespace) -> list[str]:
@@ -263,7 +287,7 @@ def base_model(args: argparse.Namespace):
         base = load_model(args.base_model)
     except ValueError as e:
         raise InputError(f"--base-model: {e}") from None
-    have, want = base.conditions, TrialConditions().learned()
+    have, want = base.conditions, TrialConditions(robot=getattr(args, "robot", TrialConditions.robot)).learned()
     if (have.robot, have.noise.get("profile"), have.table_heights) != \
             (want.robot, want.noise.get("profile"), want.table_heights):
         raise InputError(f"--base-model {args.base_model}: learned with robot {have.robot}, "
@@ -309,7 +333,7 @@ def with_tolerances(model, args: argparse.Namespace):
         data = load_tolerance(kept, key)
         if data is None:
             data = acquire_tolerance(model, arm, args.tolerance_configs, args.tolerance_errors,
-                                     executor=executor)
+                                     executor=executor, conditions=trial_conditions(args)[0])
             save_tolerance(data, kept, key)
         try:
             tolerances[arm] = learn_tolerance(arm, data.errors, data.success, data.max_std,
@@ -319,10 +343,11 @@ def with_tolerances(model, args: argparse.Namespace):
     return Model(model.arms, model.metadata, tolerances, model.put_downs)
 
 
-def plot_files(folder: str, arm: str, kinds: list[str] | tuple[str, ...] = ("",)) -> dict[str, str]:
-    """The pictures `--plots` draws for `arm` (left, right or both) and each model kind (""
-    for the pick-up, "put-down-free-", ...), as outputs to check before any trial runs: the
-    folder must be one, or creatable, and its files writable."""
+def plot_files(folder: str, arm: str, kinds: list[str] | tuple[str, ...] = ("",),
+               every_arm: tuple[str, ...] = ("left", "right")) -> dict[str, str]:
+    """The pictures `--plots` draws for `arm` (one, or both: `every_arm` of the robot) and each
+    model kind ("" for the pick-up, "put-down-free-", ...), as outputs to check before any
+    trial runs: the folder must be one, or creatable, and its files writable."""
     from rpl.sexp import InputError
 
     if os.path.exists(folder) and not os.path.isdir(folder):
@@ -334,7 +359,7 @@ def plot_files(folder: str, arm: str, kinds: list[str] | tuple[str, ...] = ("",)
         if not os.access(parent, os.W_OK):
             raise InputError(f"--plots {folder}: cannot make it in {parent}: permission denied")
         return {}
-    arms = ("left", "right") if arm == "both" else (arm,)
+    arms = every_arm if arm == "both" else (arm,)
     return {f"--plots {name}-{k}{a}.png": os.path.join(folder, f"{name}-{k}{a}.png")
             for k in kinds for a in arms for name in ("data-map", "modes", "arplace")}
 

@@ -84,3 +84,57 @@ def test_a_one_armed_robot_rejects_the_two_handed_plan_a_in_one_line(tmp_path):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and not (tmp_path / "b.rpl").exists()
     assert len(proc.stderr.strip().splitlines()) == 1
     assert "one-panda has no arm left (arms: right)" in proc.stderr
+
+
+def test_trial_conditions_name_a_robot_other_than_the_default_only():
+    from arplace.acquisition.cells import TrialConditions
+    from rpl.sexp import InputError
+
+    default = TrialConditions()
+    assert "robot" not in default.describe() and default.learned().robot == "two-panda"
+    one = TrialConditions(robot="one-panda")
+    assert one.describe() == {**default.describe(), "robot": "one-panda"}
+    assert one.spec().robot.model == "one-panda" and one.arms == ("right",)
+    assert one.learned().robot == "one-panda" and default.spec() == TrialConditions().spec()
+    with pytest.raises(InputError, match="one-panda has one arm"):
+        TrialConditions(action="put-down", other_hand="holding", robot="one-panda")
+
+
+def test_projecting_with_a_model_of_another_robot_is_one_line_exit_2(tmp_path):
+    import dataclasses
+
+    from arplace.online.modelfile import save_model, shared_model
+
+    model = shared_model()
+    meta = {**model.metadata, "conditions": {**model.metadata["conditions"], "robot": "one-panda"}}
+    path = tmp_path / "other.npz"
+    save_model(dataclasses.replace(model, metadata=meta), path)
+    proc = subprocess.run([sys.executable, "-m", "rpl", "project", str(EXAMPLES / "two-cups.rpl"),
+                           "--model", str(path)], capture_output=True, text=True)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.strip().splitlines() == [
+        "rpl project: error: the ARPlace model was learned for robot one-panda, the world's robot is "
+        "two-panda: learn one with `rpl learn --robot two-panda` and pass it with --model, or use "
+        "--strategy fixed"]
+    proc = subprocess.run([sys.executable, "-m", "rpl", "project", str(EXAMPLES / "pick-and-place.rpl"),
+                           "--set", "robot.model=one-panda"], capture_output=True, text=True)
+    assert proc.returncode == 2 and "learned for robot two-panda, the world's robot is one-panda" in proc.stderr
+
+
+def test_rpl_learn_runs_its_trials_with_the_robot_it_names(tmp_path, capsys):
+    from arplace.online.modelfile import load_model
+
+    out = tmp_path / "one.npz"
+    code = main(["learn", "--robot", "one-panda", "--poses", "3x3", "--grid", "5x5", "--tolerance-configs", "0",
+                 "--actions", "pick-up", "--workers", "1", "--db", str(tmp_path / "one.sqlite"), "-o", str(out),
+                 "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 0 and list(report["report"]) == ["right"]
+    model = load_model(out)
+    assert model.conditions.robot == "one-panda" and list(model.arms) == ["right"]
+    assert main(["project", str(EXAMPLES / "pick-and-place.rpl"), "--set", "robot.model=one-panda",
+                 "--model", str(out), "--json"]) in (0, 1)
+    capsys.readouterr()
+    assert main(["learn", "--robot", "one-panda", "--arm", "left", "--poses", "1x1", "--grid", "1x1",
+                 "--actions", "pick-up", "--db", str(tmp_path / "x.sqlite"), "-o", str(tmp_path / "x.npz")]) == 2
+    assert "unknown arm 'left' (arms: right, both)" in capsys.readouterr().err
