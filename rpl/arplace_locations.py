@@ -406,6 +406,16 @@ class ARPlaceLocation(PlaceResolver):
         return search_place(self.model, pm.spec, actions, seed, self.samples, pm.robot_pose())
 
 
+def model_robot_mismatch(model: "Model | None", robot: str) -> str | None:
+    """Why the ARPlace `model` (or None) does not serve a world whose robot is `robot`: it was
+    learned for another robot; None if it serves."""
+    if model is None or model.conditions.robot == robot:
+        return None
+    return (f"the ARPlace model was learned for robot {model.conditions.robot}, the world's robot is "
+            f"{robot}: learn one with `rpl learn --robot {robot}` and pass it with --model, "
+            f"or use --strategy fixed")
+
+
 def default_strategy(model_path: str | None = None) -> ARPlaceLocation:
     """ARPlace with the model at `model_path` (default: the model shipped with the package)."""
     from arplace.online.modelfile import shared_model

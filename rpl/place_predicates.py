@@ -30,7 +30,7 @@ from functools import cached_property
 from typing import TYPE_CHECKING, Any, Callable
 
 from projection.belief import Belief
-from rpl.arplace_locations import PickUp, merged_place
+from rpl.arplace_locations import PickUp, merged_place, model_robot_mismatch
 from rpl.process import numbers, pose_term
 from rpl.put_down_locations import PICK_UP, PUT_DOWN, ZERO_COV, Action, Part, has_put_down, parts, search
 from rpl.sexp import NIL, List, Symbol, Term, to_text
@@ -104,8 +104,12 @@ class PlaceReasoner:
 
     @cached_property
     def model(self) -> "Model":
-        """The ARPlace model."""
-        return self.load_model()
+        """The ARPlace model; a ValueError if it was learned for another robot than the world's."""
+        model = self.load_model()
+        why = model_robot_mismatch(model, self.spec.robot.model)
+        if why:
+            raise ValueError(why)
+        return model
 
     @cached_property
     def spec(self) -> "WorldSpec":

@@ -129,16 +129,6 @@ def _arplace(model_path: str | None) -> LocationResolver:
     return default_strategy(model_path)
 
 
-def model_robot_mismatch(model: Any, robot: str) -> str | None:
-    """Why the ARPlace `model` (an `arplace.Model`, or None) does not serve a world whose robot
-    is `robot`: it was learned for another robot; None if it serves."""
-    if model is None or model.conditions.robot == robot:
-        return None
-    return (f"the ARPlace model was learned for robot {model.conditions.robot}, the world's robot is "
-            f"{robot}: learn one with `rpl learn --robot {robot}` and pass it with --model, "
-            f"or use --strategy fixed")
-
-
 @dataclass
 class Run:
     """A plan run in the simulation: its result, its trace, its world and how long it took.
@@ -186,6 +176,7 @@ def run_plan(program: Program, spec: "WorldSpec", seed: int = 0, plan: str | Non
     program's own), and record a trace (its meta's "warnings": what the location strategies
     warned of, one line each)."""
     from projection.world import World
+    from rpl.arplace_locations import model_robot_mismatch
 
     if resolvers is None:
         resolvers = location_strategy()

@@ -170,14 +170,8 @@ class WorldRunner:
         """The ARPlace predicates for a trace of this world."""
         from arplace.online.modelfile import shared_model
 
-        from rpl.runs import model_robot_mismatch
-
         def model():
-            loaded = shared_model(self.model_path)
-            why = model_robot_mismatch(loaded, self.spec.robot.model)
-            if why:
-                raise ValueError(why)
-            return loaded
+            return shared_model(self.model_path)
         seed = trace.meta.get("seed", 0)
         return PlaceReasoner(model, lambda: self.spec, self.threshold, seed if isinstance(seed, int) else 0)
 
