@@ -172,7 +172,8 @@ class ResolverChain:
     def resolve(self, location: Designator, pm: ProcessModules) -> Resolution:
         """The resolution of `location`, or a `location-not-resolved` failure (`Unresolved`);
         a PlanError if it names an arm the robot does not have."""
-        check_arms(location, pm)
+        if pm is not None:  # (resolvers tried without process modules: nothing to check against)
+            check_arms(location, pm)
         notes: list[Note] = []
         known: float | None = None     # what an unavailable strategy knows of every pose
         for resolver in self.resolvers:
