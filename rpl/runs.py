@@ -176,9 +176,14 @@ def run_plan(program: Program, spec: "WorldSpec", seed: int = 0, plan: str | Non
     program's own), and record a trace (its meta's "warnings": what the location strategies
     warned of, one line each)."""
     from projection.world import World
+    from rpl.arplace_locations import model_robot_mismatch
 
     if resolvers is None:
         resolvers = location_strategy()
+    for resolver in resolvers:
+        why = model_robot_mismatch(getattr(resolver, "model", None), spec.robot.model)
+        if why:
+            raise InputError(why)
     started = time.perf_counter()
     owns = world is None
     if world is None:

@@ -1,0 +1,140 @@
+"""A robot with one arm: it ships, projects a plan that names its arm, and rejects one that
+names an arm it does not have; nothing assumes two arms."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from projection.locations import fixed_offset
+from projection.robotfile import shipped_robot
+from projection.robots import check_robot
+from rpl.cli import main
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def test_one_panda_ships_with_one_arm_that_fits_its_urdf():
+    one = shipped_robot("one-panda")
+    assert one.arm_names == ("right",) and one.arms_by_side == ("right",)
+    assert sorted(check_robot(one)) == ["right"]
+    assert shipped_robot("two-panda").arms_by_side == ("right", "left")
+
+
+def test_the_fixed_offset_comes_from_the_arms_mount():
+    two = shipped_robot("two-panda")
+    assert fixed_offset(two.arm("right")) == (-0.45, 0.45)
+    assert fixed_offset(two.arm("left")) == (-0.45, -0.45)
+    import dataclasses
+
+    centred = dataclasses.replace(two.arm("right"), mount=(0.12, 0.0, 0.5))
+    assert fixed_offset(centred) == (-0.45, 0.0)
+
+
+def test_pick_and_place_runs_with_the_one_armed_robot(capsys):
+    code = main(["project", str(EXAMPLES / "pick-and-place.rpl"), "--set", "robot.model=one-panda",
+                 "--seed", "0", "--strategy", "fixed", "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 0 and report["success"], report
+
+
+def test_a_plan_naming_an_arm_the_robot_does_not_have_is_one_line_exit_2():
+    proc = subprocess.run([sys.executable, "-m", "rpl", "project", str(EXAMPLES / "two-cups.rpl"),
+                           "--set", "robot.model=one-panda", "--strategy", "fixed"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "one-panda has no arm left (arms: right)" in proc.stdout.splitlines()[0]
+
+
+def test_a_pick_up_naming_no_arm_takes_the_free_one_and_fails_when_it_is_full():
+    from rpl.failures import PlanFailure
+    from rpl.process import ProcessModules
+
+    class OneArm(ProcessModules):
+        arms = ("right",)
+
+        def __init__(self, held):
+            self.held = held
+
+        def holding(self):
+            return self.held
+
+    cup = None  # a pick-up's choice does not look at the object
+    assert OneArm({}).choose_arm(cup, picking=True) == "right"
+    with pytest.raises(PlanFailure, match="the arm is full"):
+        OneArm({"right": "cup-2"}).choose_arm(cup, picking=True)
+
+
+def test_the_planner_says_a_merge_of_two_pick_ups_needs_two_hands(capsys, tmp_path):
+    out = tmp_path / "b.rpl"
+    code = main(["transform", str(EXAMPLES / "two-cups-one-arm.rpl"), "--set", "robot.model=one-panda",
+                 "--strategy", "fixed", "--seeds", "1", "--json", "-o", str(out)])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 0 and not report["applied"]
+    assert report["notes"] == ["cup-1 (right arm) and cup-2 (right arm): not applicable: one arm (robot "
+                               "one-panda holds one object at a time; the merge needs two hands)"]
+
+
+def test_a_one_armed_robot_rejects_the_two_handed_plan_a_in_one_line(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "rpl", "transform", str(EXAMPLES / "two-cups.rpl"),
+                           "--set", "robot.model=one-panda", "--strategy", "fixed", "--seeds", "1",
+                           "-o", str(tmp_path / "b.rpl")], capture_output=True, text=True)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr and not (tmp_path / "b.rpl").exists()
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert "one-panda has no arm left (arms: right)" in proc.stderr
+
+
+def test_trial_conditions_name_a_robot_other_than_the_default_only():
+    from arplace.acquisition.cells import TrialConditions
+    from rpl.sexp import InputError
+
+    default = TrialConditions()
+    assert "robot" not in default.describe() and default.learned().robot == "two-panda"
+    one = TrialConditions(robot="one-panda")
+    assert one.describe() == {**default.describe(), "robot": "one-panda"}
+    assert one.spec().robot.model == "one-panda" and one.arms == ("right",)
+    assert one.learned().robot == "one-panda" and default.spec() == TrialConditions().spec()
+    with pytest.raises(InputError, match="one-panda has one arm"):
+        TrialConditions(action="put-down", other_hand="holding", robot="one-panda")
+
+
+def test_projecting_with_a_model_of_another_robot_is_one_line_exit_2(tmp_path):
+    import dataclasses
+
+    from arplace.online.modelfile import save_model, shared_model
+
+    model = shared_model()
+    meta = {**model.metadata, "conditions": {**model.metadata["conditions"], "robot": "one-panda"}}
+    path = tmp_path / "other.npz"
+    save_model(dataclasses.replace(model, metadata=meta), path)
+    proc = subprocess.run([sys.executable, "-m", "rpl", "project", str(EXAMPLES / "two-cups.rpl"),
+                           "--model", str(path)], capture_output=True, text=True)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.strip().splitlines() == [
+        "rpl project: error: the ARPlace model was learned for robot one-panda, the world's robot is "
+        "two-panda: learn one with `rpl learn --robot two-panda` and pass it with --model, or use "
+        "--strategy fixed"]
+    proc = subprocess.run([sys.executable, "-m", "rpl", "project", str(EXAMPLES / "pick-and-place.rpl"),
+                           "--set", "robot.model=one-panda"], capture_output=True, text=True)
+    assert proc.returncode == 2 and "learned for robot two-panda, the world's robot is one-panda" in proc.stderr
+
+
+def test_rpl_learn_runs_its_trials_with_the_robot_it_names(tmp_path, capsys):
+    from arplace.online.modelfile import load_model
+
+    out = tmp_path / "one.npz"
+    code = main(["learn", "--robot", "one-panda", "--poses", "3x3", "--grid", "5x5", "--tolerance-configs", "0",
+                 "--actions", "pick-up", "--workers", "1", "--db", str(tmp_path / "one.sqlite"), "-o", str(out),
+                 "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 0 and list(report["report"]) == ["right"]
+    model = load_model(out)
+    assert model.conditions.robot == "one-panda" and list(model.arms) == ["right"]
+    assert main(["project", str(EXAMPLES / "pick-and-place.rpl"), "--set", "robot.model=one-panda",
+                 "--model", str(out), "--json"]) in (0, 1)
+    capsys.readouterr()
+    assert main(["learn", "--robot", "one-panda", "--arm", "left", "--poses", "1x1", "--grid", "1x1",
+                 "--actions", "pick-up", "--db", str(tmp_path / "x.sqlite"), "-o", str(tmp_path / "x.npz")]) == 2
+    assert "unknown arm 'left' (arms: right, both)" in capsys.readouterr().err
