@@ -420,10 +420,11 @@ def with_heights(model, args: argparse.Namespace):
     from arplace.online.model import Model
 
     executor = ExecutorChoice(args.workers, args.scheduler)
-    runs = [(TrialConditions(), list(model.arms.values()))] if model.arms else []
+    robot = getattr(args, "robot", TrialConditions.robot)
+    runs = [(TrialConditions(robot=robot), list(model.arms.values()))] if model.arms else []
     free = [m for (_, o), m in model.put_downs.items() if o == "free"]
     if free:  # one put-down term, from the trials with the other hand free
-        runs.append((TrialConditions(action="put-down", other_hand="free"), free))
+        runs.append((TrialConditions(action="put-down", other_hand="free", robot=robot), free))
     heights = dict(model.heights)
     for conditions, arms in runs:
         hashes = hashlib.sha256(":".join(sorted(m.data_hash or "" for m in arms)).encode()).hexdigest()[:16]
