@@ -24,6 +24,9 @@ from rpl.cli.evaluate import EXPERIMENTS, command_line
     (["calibration", "--rob-sigma", "-1"], "non-negative"),
     (["accuracy", "--object", "0.01,0.0", "--workers", "1"], "not fully on table"),
     (["accuracy", "--seed", "-3"], "seed"),
+    (["pipeline", "--heights", "0.2:0.9"], "0.3 <= FROM <= TO <= 1.2"),
+    (["pipeline", "--heights", "0.9:0.8"], "0.3 <= FROM <= TO <= 1.2"),
+    (["pipeline", "--heights", "high"], "expected FROM:TO"),
 ])
 def test_bad_input_is_one_line(capsys, args, message):
     assert main(["evaluate", *args]) == 2

@@ -129,3 +129,11 @@ def test_tables_are_sampled_over_kitchen_heights_and_banded():
     assert max(heights) - min(heights) > 0.3
     bands = [Outcome(0, "table", "low", "right", "anywhere", h, 3.0).band for h in (0.55, 0.79, 0.8, 1.1)]
     assert bands == ["0.55-0.70 m", "0.70-0.80 m", "0.80-0.95 m", "0.95-1.10 m"]
+
+
+def test_a_run_draws_its_tables_from_the_heights_it_is_given():
+    from arplace.online.modelfile import load_model
+
+    result = run_pipeline(load_model(None), runs=2, seed=3, choice=None, heights=(1.0, 1.0))
+    assert [o.height for o in result.outcomes] == [1.0, 1.0]
+    assert "tables 1.00-1.00 m high" in result.fragment()
