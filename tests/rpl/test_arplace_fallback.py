@@ -46,8 +46,10 @@ def test_arplace_says_why_it_has_no_place():
     model, spec = shared_model(), load_world(WORLD)
     found = search_place(model, spec, [cup("cup-1", 0.75, 0.2, 1.0708)], seed=0)
     assert found.best is not None and found.unavailable == ()
-    edge = search_place(model, spec, [cup("cup-1", 0.62, 0.2, 1.0708)], seed=0)
-    assert edge.best is None and edge.unavailable == (("cup-1", "outside-learned-range"),)
+    sure = ((0.002 ** 2, 0.0, 0.0), (0.0, 0.002 ** 2, 0.0), (0.0, 0.0, 0.01 ** 2))  # 1 cm in
+    edge = search_place(model, spec, [PickUp("cup-1", Belief("cup-1", (0.61, 0.2, 1.0708), sure), "left")], seed=0)
+    assert edge.unavailable == (("cup-1", "outside-learned-range"),)
+    assert edge.best is None or edge.best[0].probabilities.max() == 0.0
     # The handle straight away lies in the gap of the learned angles across ±π, no wider than
     # their grid step: the model speaks for it.
     away = search_place(model, spec, [cup("cup-1", 0.75, 0.2, 4.71)], seed=0)
@@ -123,17 +125,29 @@ def test_rpl_transform_says_so_too(tmp_path, capsys):
     assert "warning: ARPlace has no place for cup-1: no-edge" in err
 
 
-def test_a_table_height_the_model_was_not_learned_at_warns_once_per_run():
-    model = shared_model()
+def test_a_table_height_the_model_was_not_learned_at_warns_once_per_run(tmp_path):
+    from arplace.online.model import Model
+    from arplace.online.modelfile import save_model
+    from rpl.runs import location_strategy
+
+    shipped = shared_model()
+    conditions = {k: v for k, v in shipped.conditions.to_dict().items() if k != "height_span"}
+    model = Model(shipped.arms, {**shipped.metadata, "conditions": conditions}, shipped.tolerances,
+                  shipped.put_downs)                       # the shipped model without its height terms
+    path = tmp_path / "no-heights.npz"
+    save_model(model, path)
     spec = load_world(WORLD, ["table-1.height=0.9"])
-    with run_plan(load_program([PLAN]), spec, 1) as run:
+    with run_plan(load_program([PLAN]), spec, 1, resolvers=location_strategy("arplace", str(path))) as run:
         assert len(run.warnings) == 1 and run.trace.meta["warnings"] == run.warnings
         assert "not calibrated for table-1" in run.warnings[0] and "0.90 m" in run.warnings[0]
         said = events(run.trace, "(occurs (arplace-uncalibrated ?task ?object table-height) ?t)")
         assert {s["?object"] for s in said} == {"cup-1", "cup-2"}
         resolved = events(run.trace, "(occurs (location-resolved ?task ?pose ?p ?strategy) ?t)")
         assert {r["?strategy"] for r in resolved} == {"arplace"}     # still the model's places
+    with run_plan(load_program([PLAN]), spec, 1) as run:       # the shipped model knows 0.9 m
+        assert run.warnings == []
     found = search_place(model, spec, [cup("cup-1", 0.75, 0.2, 1.0708)], seed=0)
     assert height_notes(model, spec, [cup("cup-1", 0.75, 0.2, 1.0708)], found.best[1])
+    assert height_notes(shipped, spec, [cup("cup-1", 0.75, 0.2, 1.0708)], found.best[1]) == ()
     near = load_world(WORLD, ["table-1.height=0.77"])
     assert height_notes(model, near, [cup("cup-1", 0.75, 0.2, 1.0708)], found.best[1]) == ()

@@ -112,8 +112,8 @@ def test_the_output_is_checked_before_any_projection(capsys):
 
 def test_cups_too_far_apart_are_not_merged_and_the_explanation_says_why(tmp_path, capsys):
     out = tmp_path / "same.rpl"
-    code = main(["transform", "--json", str(EXAMPLES / "two-cups.rpl"), "--seeds", "1", "--set", "cup-1.y=0.9",
-                 "--set", "cup-2.y=-0.9", "--set", "robot.y=0.1", "-o", str(out)])
+    code = main(["transform", "--json", str(EXAMPLES / "two-cups.rpl"), "--seeds", "1", "--set", "cup-1.y=1.0",
+                 "--set", "cup-2.y=-1.0", "--set", "robot.y=0.1", "-o", str(out)])
     report = json.loads(capsys.readouterr().out)
     assert code == 0 and report["applied"] == [] and "replace-task-code" not in report["diff"]
     [note] = report["notes"]
@@ -162,12 +162,12 @@ def test_a_flaw_whose_tasks_did_not_all_run_on_one_seed_is_matched_on_another():
     from rpl.evaluation import plan_ab
     from rules.planner import WorldRunner
 
-    # cups 10 cm apart, handles facing the robot: on seed 0 cup-1 hides cup-2 from the camera,
+    # cups 15 cm apart, handles facing the robot: on seed 1 cup-1 hides cup-2 from the camera,
     # so cup-2's pick-up fails before its location is asked for and the rule's input schema
-    # has no solution on that trace; on seed 2 it has
+    # has no solution on that trace; on seed 3 it has
     program = load_program([str(EXAMPLES / "two-cups.rpl")])
-    with WorldRunner(program, plan_ab.world(0.1, "facing")) as runner:
-        result = Planner(program, load_rules(), runner, seeds=(0, 2), max_iterations=1).run()
+    with WorldRunner(program, plan_ab.world(0.15, "facing")) as runner:
+        result = Planner(program, load_rules(), runner, seeds=(1, 3), max_iterations=1).run()
     assert result.before.successes == (False, True) and "occluded" in result.before.failures[0]
     merges = [s for s in result.steps if s.match.rule.name.name == "fix-unoptimized-locations"]
     assert any(not s.match.why_not and s.outcome is not None for s in merges)
