@@ -174,28 +174,23 @@ def acquire_heights(model: "Model", conditions: TrialConditions, stands: int = 1
 def save_heights(data: HeightData, path: str, key: str) -> None:
     """Keep an action's height trials in `path` (an .npz written atomically) under `key` (what
     decided them), so that a later run with the same key need not repeat them."""
-    from arplace.files import atomic_path
+    from arplace.files import keep_arrays
 
-    with atomic_path(path) as tmp, open(tmp, "wb") as f:
-        np.savez(f, key=np.array(key), action=np.array(data.action), learned=np.array(data.learned),
-                 heights=data.heights, dx_obj=data.dx_obj, dpsi_obj=data.dpsi_obj,
-                 arms=data.arms, success=data.success, counts=np.array([data.stands, data.kept]),
-                 span=np.array(data.span))
+    keep_arrays(path, key, action=np.array(data.action), learned=np.array(data.learned),
+                heights=data.heights, dx_obj=data.dx_obj, dpsi_obj=data.dpsi_obj, arms=data.arms,
+                success=data.success, counts=np.array([data.stands, data.kept]),
+                span=np.array(data.span))
 
 
 def load_heights(path: str, key: str) -> HeightData | None:
     """The height trials kept in `path` under `key`; None if there are none, or others."""
-    import os
+    from arplace.files import kept_arrays
 
-    if not os.path.isfile(path):
-        return None
+    f = kept_arrays(path, key)
     try:
-        with np.load(path, allow_pickle=False) as f:
-            if str(f["key"]) != key:
-                return None
-            return HeightData(str(f["action"]), float(f["learned"]), f["heights"], f["dx_obj"],
-                              f["dpsi_obj"], f["arms"], f["success"].astype(bool),
-                              int(f["counts"][0]), int(f["counts"][1]),
-                              tuple(float(v) for v in f["span"]))
-    except (OSError, KeyError, ValueError):
+        return None if f is None else HeightData(
+            str(f["action"]), float(f["learned"]), f["heights"], f["dx_obj"], f["dpsi_obj"],
+            f["arms"], f["success"].astype(bool), int(f["counts"][0]), int(f["counts"][1]),
+            tuple(float(v) for v in f["span"]))
+    except (KeyError, IndexError, ValueError):
         return None

@@ -151,28 +151,21 @@ def acquire_tolerance(model: "Model", arm: str, configurations: int = 300, error
 def save_tolerance(data: ToleranceData, path: str, key: str) -> None:
     """Keep an arm's tolerance trials in `path` (an .npz written atomically), under `key` (what
     decided them), so that a later run with the same key need not repeat them."""
-    from arplace.files import atomic_path
+    from arplace.files import keep_arrays
 
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as f:
-            np.savez(f, key=np.array(key), arm=np.array(data.arm), errors=data.errors,
-                     success=data.success, dx_obj=data.dx_obj,
-                     counts=np.array([data.configurations, data.kept]), max_std=np.array(data.max_std))
+    keep_arrays(path, key, arm=np.array(data.arm), errors=data.errors, success=data.success,
+                dx_obj=data.dx_obj, counts=np.array([data.configurations, data.kept]),
+                max_std=np.array(data.max_std))
 
 
 def load_tolerance(path: str, key: str) -> ToleranceData | None:
     """The tolerance trials kept in `path` under `key`; None if there are none, or others."""
-    import os
+    from arplace.files import kept_arrays
 
-    if not os.path.isfile(path):
-        return None
+    f = kept_arrays(path, key)
     try:
-        with np.load(path, allow_pickle=False) as f:
-            if str(f["key"]) != key:
-                return None
-            return ToleranceData(str(f["arm"]), f["errors"], f["success"].astype(bool),
-                                 int(f["counts"][0]), int(f["counts"][1]),
-                                 tuple(float(v) for v in f["max_std"]), f["dx_obj"])
-    except (OSError, KeyError, ValueError):
+        return None if f is None else ToleranceData(
+            str(f["arm"]), f["errors"], f["success"].astype(bool), int(f["counts"][0]),
+            int(f["counts"][1]), tuple(float(v) for v in f["max_std"]), f["dx_obj"])
+    except (KeyError, IndexError, ValueError):
         return None
-

@@ -1,7 +1,8 @@
 """Learning the height term of an action from its height trials (scikit-learn).
 
 A logistic regression on the standardized hat-function features of the table's height
-(`arplace.online.height.features`), its regularization strength chosen by cross-validation.
+(`arplace.online.height.features`), its regularization strength chosen by cross-validation
+(`arplace.learning.tolerance.fit_logistic`).
 The report gives the trials, their success rate, the held-out (5-fold) Brier score and log-loss
 against the base rate's, and the observed and predicted success per band of heights.
 """
@@ -12,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from arplace.learning.tolerance import FOLDS, tolerance_report
+from arplace.learning.tolerance import FOLDS, fit_logistic, tolerance_report
 from arplace.online.height import HeightTerm, features
 
 if TYPE_CHECKING:
@@ -34,30 +35,17 @@ def knots_of(span: tuple[float, float], step: float = KNOT_STEP) -> np.ndarray:
 
 def learn_height(data: "HeightData", seed: int = 0) -> HeightTerm:
     """The HeightTerm of an action from its height trials."""
-    from sklearn.linear_model import LogisticRegression
-    from sklearn.model_selection import GridSearchCV, StratifiedKFold, cross_val_predict
-    from threadpoolctl import threadpool_limits
-
     y = np.asarray(data.success, dtype=bool)
     if len(y) < 2 * FOLDS or y.all() or not y.any():
         raise ValueError(f"{data.action}: height trials need successes and failures "
                          f"({int(y.sum())} of {len(y)} succeeded)")
     knots = knots_of(data.span)
-    x = features(data.heights, data.dx_obj, data.dpsi_obj, knots)
-    offset, scale = x.mean(axis=0), x.std(axis=0)
-    scale[scale <= 0] = 1.0
-    z = (x - offset) / scale
-    folds = StratifiedKFold(FOLDS, shuffle=True, random_state=seed)
-    search = GridSearchCV(LogisticRegression(max_iter=5000), {"C": list(np.logspace(-2, 3, 6))},
-                          cv=folds, scoring="neg_log_loss")
-    with threadpool_limits(1):  # many small fits: BLAS threads only contend
-        fit = search.fit(z, y).best_estimator_
-        held_out = cross_val_predict(search, z, y, cv=folds, method="predict_proba")[:, 1]
-    report = tolerance_report(y, held_out)
-    report.update(C=float(fit.C), stands=data.stands, kept=data.kept,
-                  bands=height_bands(data, held_out))
-    return HeightTerm(data.action, data.learned, knots, float(fit.intercept_[0]), fit.coef_[0],
-                      offset, scale, report)
+    fit = fit_logistic(features(data.heights, data.dx_obj, data.dpsi_obj, knots), y, seed,
+                       strengths=6, one_thread=True)
+    report = tolerance_report(y, fit.held_out)
+    report.update(C=fit.C, stands=data.stands, kept=data.kept, bands=height_bands(data, fit.held_out))
+    return HeightTerm(data.action, data.learned, knots, fit.intercept, fit.weights, fit.offset,
+                      fit.scale, report)
 
 
 def height_bands(data: "HeightData", predicted: np.ndarray) -> list[dict]:

@@ -9,6 +9,8 @@ log-loss against the base rate's, with a reliability table of the held-out predi
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from arplace.online.tolerance import GraspTolerance, features
@@ -25,28 +27,53 @@ def learn_tolerance(arm: str, errors: np.ndarray, success: np.ndarray,
                     dx_obj: np.ndarray | None = None) -> GraspTolerance:
     """The GraspTolerance of an arm from its trials' errors (n, 3) and outcomes (n,); with each
     trial's object distance from the edge `dx_obj` (n,), one that depends on it (`pose_terms`)."""
-    from sklearn.linear_model import LogisticRegression
-    from sklearn.model_selection import GridSearchCV, StratifiedKFold, cross_val_predict
-
     y = np.asarray(success, dtype=bool)
     if len(y) < 2 * FOLDS or y.all() or not y.any():
         raise ValueError(f"{arm} arm: tolerance trials need successes and failures "
                          f"({int(y.sum())} of {len(y)} succeeded)")
     if dx_obj is not None and np.asarray(dx_obj).shape != y.shape:
         raise ValueError(f"{arm} arm: {len(y)} tolerance trials but {np.asarray(dx_obj).shape} Δx_obj values")
-    x = features(errors, dx_obj)
+    fit = fit_logistic(features(errors, dx_obj), y, seed)
+    report = tolerance_report(y, fit.held_out)
+    report["C"] = fit.C
+    return GraspTolerance(arm, fit.intercept, fit.weights, fit.offset, fit.scale,
+                          (float(trained[0]), float(trained[1])), report)
+
+
+@dataclass(frozen=True)
+class LogisticFit:
+    """A logistic regression on standardized features: the weights and intercept, the features'
+    offset and scale, the chosen regularization strength C, the held-out predictions."""
+
+    intercept: float
+    weights: np.ndarray
+    offset: np.ndarray
+    scale: np.ndarray
+    C: float
+    held_out: np.ndarray
+
+
+def fit_logistic(x: np.ndarray, y: np.ndarray, seed: int = 0, strengths: int = 11,
+                 one_thread: bool = False) -> LogisticFit:
+    """Fit p(y | x) on the standardized features x (n, k), C chosen by `FOLDS`-fold
+    cross-validation among `strengths` values from 0.01 to 1000, with held-out predictions of a
+    nested cross-validation; `one_thread` keeps BLAS to one thread (many small fits)."""
+    import contextlib
+
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.model_selection import GridSearchCV, StratifiedKFold, cross_val_predict
+    from threadpoolctl import threadpool_limits
+
     offset, scale = x.mean(axis=0), x.std(axis=0)
     scale[scale <= 0] = 1.0
     z = (x - offset) / scale
     folds = StratifiedKFold(FOLDS, shuffle=True, random_state=seed)
-    search = GridSearchCV(LogisticRegression(max_iter=5000), {"C": list(np.logspace(-2, 3, 11))},
+    search = GridSearchCV(LogisticRegression(max_iter=5000), {"C": list(np.logspace(-2, 3, strengths))},
                           cv=folds, scoring="neg_log_loss")
-    fit = search.fit(z, y).best_estimator_
-    held_out = cross_val_predict(search, z, y, cv=folds, method="predict_proba")[:, 1]
-    report = tolerance_report(y, held_out)
-    report["C"] = float(fit.C)
-    return GraspTolerance(arm, float(fit.intercept_[0]), fit.coef_[0], offset, scale,
-                          (float(trained[0]), float(trained[1])), report)
+    with threadpool_limits(1) if one_thread else contextlib.nullcontext():
+        fit = search.fit(z, y).best_estimator_
+        held_out = cross_val_predict(search, z, y, cv=folds, method="predict_proba")[:, 1]
+    return LogisticFit(float(fit.intercept_[0]), fit.coef_[0], offset, scale, float(fit.C), held_out)
 
 
 def tolerance_report(y: np.ndarray, p: np.ndarray) -> dict:
