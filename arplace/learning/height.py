@@ -41,7 +41,7 @@ def learn_height(data: "HeightData", seed: int = 0) -> HeightTerm:
                          f"({int(y.sum())} of {len(y)} succeeded)")
     knots = knots_of(data.span)
     fit = fit_logistic(features(data.heights, data.dx_obj, data.dpsi_obj, knots), y, seed,
-                       strengths=6, one_thread=True)
+                       strengths=6)
     report = tolerance_report(y, fit.held_out)
     report.update(C=fit.C, stands=data.stands, kept=data.kept, bands=height_bands(data, fit.held_out))
     return HeightTerm(data.action, data.learned, knots, fit.intercept, fit.weights, fit.offset,

@@ -54,10 +54,11 @@ class LogisticFit:
 
 
 def fit_logistic(x: np.ndarray, y: np.ndarray, seed: int = 0, strengths: int = 11,
-                 one_thread: bool = False) -> LogisticFit:
+                 one_thread: bool = True) -> LogisticFit:
     """Fit p(y | x) on the standardized features x (n, k), C chosen by `FOLDS`-fold
     cross-validation among `strengths` values from 0.01 to 1000, with held-out predictions of a
-    nested cross-validation; `one_thread` keeps BLAS to one thread (many small fits)."""
+    nested cross-validation; `one_thread` keeps BLAS to one thread (many small fits: its threads only
+    contend, and the fit is the same)."""
     import contextlib
 
     from sklearn.linear_model import LogisticRegression

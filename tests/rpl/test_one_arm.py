@@ -126,8 +126,8 @@ def test_rpl_learn_runs_its_trials_with_the_robot_it_names(tmp_path, capsys):
 
     out = tmp_path / "one.npz"
     code = main(["learn", "--robot", "one-panda", "--poses", "3x3", "--grid", "5x5", "--tolerance-configs", "0",
-                 "--actions", "pick-up", "--workers", "1", "--db", str(tmp_path / "one.sqlite"), "-o", str(out),
-                 "--json"])
+                 "--height-stands", "0", "--actions", "pick-up", "--workers", "1",
+                 "--db", str(tmp_path / "one.sqlite"), "-o", str(out), "--json"])
     report = json.loads(capsys.readouterr().out)
     assert code == 0 and list(report["report"]) == ["right"]
     model = load_model(out)
