@@ -38,7 +38,7 @@ import numpy as np
 
 from arplace.errors import ExtrapolationWarning
 from arplace.online import validate
-from arplace.online.conditions import LearnedConditions
+from arplace.online.conditions import HEIGHT_TOLERANCE, LearnedConditions
 from arplace.online.conditioning import condition_on_robot, kernel_radius
 from arplace.online.height import HeightTerm
 from arplace.online.learning_report import ArmReport, LearnReport
@@ -261,7 +261,9 @@ class Model:
         """Whether the model's places are calibrated at a table `height` m high for `action`:
         near a height it was learned at, or within the span of its height term."""
         term = self.heights.get(action)
-        return self.conditions.knows_height(height) or (term is not None and term.covers(height))
+        if term is not None and term.covers(height):
+            return True
+        return self.conditions.height_gap(height) <= HEIGHT_TOLERANCE + 1e-9  # the span is per term
 
     @property
     def report(self) -> LearnReport:

@@ -99,6 +99,8 @@ def test_a_place_at_a_high_table_promises_less(model, term):
     assert at[1.05] == pytest.approx(base * term.factor(1.05, 0.4, 0.0))
     assert tall.knows_height(1.05) and not model.knows_height(1.05)
     assert not tall.knows_height(1.05, "put-down")
+    spanned = Model(model.arms, {"conditions": {"height_span": [0.3, 1.2]}}, {}, {}, {"pick-up": term})
+    assert spanned.knows_height(1.05) and not spanned.knows_height(1.05, "put-down")  # no put-down term
 
 
 def test_the_model_file_keeps_the_height_terms(model, term, tmp_path):
