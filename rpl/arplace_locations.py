@@ -20,6 +20,13 @@ object lies where the trials found no base that works, every cell that could suc
 blocked, or no cell serves every grasp), FIXED's pose carries P = 0; a table whose height the
 model was not learned at gets the note `(arplace-uncalibrated TASK OBJECT table-height)`, once
 per run a warning.
+
+The model was learned with nothing but the faced table near the arm. Where another table or a
+wall stands near a place's best cell, the best cells are checked in turn (`checked_pose`): the
+grasp's arm motion is planned on the robot's belief for a few object poses drawn from it, and a
+cell where not every pose plans is passed over for the next best; if none of them plans every
+pose, the place's P is the model's times the share that plans, with the note
+`(arplace-uncalibrated TASK OBJECT arm-blocked)`.
 """
 
 from __future__ import annotations
@@ -126,8 +133,10 @@ UNAVAILABLE = "arplace-unavailable"
 """The trace event of an object ARPlace has no place for: `(arplace-unavailable TASK OBJECT REASON)`."""
 
 UNCALIBRATED = "arplace-uncalibrated"
-"""The trace event of an ARPlace for an object on a table the model was not learned at:
-`(arplace-uncalibrated TASK OBJECT table-height)`."""
+"""The trace event of an ARPlace whose probability the model does not vouch for:
+`(arplace-uncalibrated TASK OBJECT WHY)`, WHY `table-height` (a table the model was not learned
+at), `perception-noise` (a look that errs more than the grasp tolerance's trials did) or
+`arm-blocked` (no checked cell lets the arm's grasp be planned)."""
 
 REASONS = {
     "outside-learned-range": "its pose lies outside the model's learned range of object poses "
@@ -150,6 +159,8 @@ class PlaceSearch:
 
     best: tuple["ARPlace", "Edge"] | None
     unavailable: tuple[tuple[str, str], ...] = ()
+    candidates: tuple[tuple["ARPlace", "Edge"], ...] = ()
+    """Every edge's place that promises something, obstacles removed, best first."""
 
 
 def pick_up_place(model: "Model", grasp: PickUp, mean, cov, rob_cov, samples: int, seed,
@@ -188,6 +199,7 @@ def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence, seed: int,
     empty = [False] * len(grasps)      # in it, where the trials found no base that works
     unknown = [False] * len(grasps)    # within reach of an edge, outside the learned range
     blocked = disjoint = False
+    promising: list[tuple["ARPlace", "Edge"]] = []
     for edge in candidate_edges(spec, [g.belief for g in grasps], reach):
         beliefs = [edge_belief(edge, g.belief) for g in grasps]
         for k, (mean, _) in enumerate(beliefs):
@@ -207,14 +219,17 @@ def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence, seed: int,
             merged = merge(*places) if len(places) > 1 else places[0]
             disjoint |= (merged.probabilities.max() <= NEGLIGIBLE
                          and all(p.probabilities.max() > NEGLIGIBLE for p in places))
-            if best is not None and merged.probabilities.max() <= best[0].probabilities.max():
-                continue                 # masking cannot make it better than the best so far
+            if merged.probabilities.max() <= NEGLIGIBLE and best is not None:
+                continue
             place = without_obstacles(merged if mask is None else mask(merged, edge), spec, edge, start)
             blocked |= merged.probabilities.max() > NEGLIGIBLE >= place.probabilities.max()
+            if place.probabilities.max() > NEGLIGIBLE:
+                promising.append((place, edge))
             if best is None or place.probabilities.max() > best[0].probabilities.max():
                 best = (place, edge)
     if best is not None and best[0].probabilities.max() > NEGLIGIBLE:
-        return PlaceSearch(best)
+        promising.sort(key=lambda c: -c[0].probabilities.max())
+        return PlaceSearch(best, candidates=tuple(promising))
     if blocked:
         why = [(g.name, "no-free-cell") for g in grasps]
     else:
@@ -334,6 +349,116 @@ def without_obstacles(place: "ARPlace", spec: "WorldSpec", edge: "Edge",
     return dataclasses.replace(place, probabilities=prob)
 
 
+CHECKED_CELLS = 8
+"""How many cells of a place, best first, are checked for the grasps' arm motions."""
+
+CHECK_SPACING = 0.10
+"""Cells within this (m) of a checked cell that failed are not checked."""
+
+CHECK_SAMPLES = 5
+"""Object poses per grasp a cell is checked with: the belief's mean and draws from it."""
+
+ARM_SWEEP = 1.1
+"""A table or wall (other than the one faced) within this (m) of a cell may meet the arm there."""
+
+
+def checked_pose(found: PlaceSearch, grasps: Sequence[PickUp], pm: ProcessModules,
+                 seed: int) -> tuple["Pose2D", float, "Edge", bool]:
+    """The world pose, P and edge of the best cell, over the search's places, whose grasps the
+    arms can be planned for (`ProcessModules.can_pick_from`), and whether its P is the model's.
+
+    The model was learned with nothing but the faced table near the arm. A cell with nothing
+    else within ARM_SWEEP is taken as the model rates it; near another table or a wall, each
+    grasp is planned from the cell for CHECK_SAMPLES object poses of its belief, and the cell
+    counts only if every one plans. Of each place the CHECKED_CELLS best cells (CHECK_SPACING
+    apart) are tried, places in the order of their best P, until no better cell can be found.
+    If no cell counts, the checked cell with the best P times the share of poses that plan is
+    taken with that product, and False (an estimate made on-line, not the learned model's).
+    Where the process modules cannot tell, the best cell."""
+    if found.best is None:
+        raise ValueError("checked_pose needs a search that found a place")
+    place, edge = found.best
+    best = place.best_pose()
+    if not grasps or not _obstacles_near(pm.spec, edge, best[0]):
+        return best[0], best[1], edge, True
+    import numpy as np
+
+    rng = np.random.default_rng([seed, 0xC0FFEE])
+    poses = [[g.belief.mean] + [tuple(v) for v in rng.multivariate_normal(
+                 g.belief.mean, g.belief.cov, CHECK_SAMPLES - 1, check_valid="ignore")]
+             for g in grasps]
+    chosen: tuple | None = None
+    estimate = (best[0], 0.0, edge)
+    for place, edge in found.candidates or (found.best,):
+        for pose, p, share in _checked_cells(place, edge, grasps, poses, pm):
+            if chosen is not None and p <= chosen[1]:
+                break
+            if share is None:
+                return best[0], best[1], found.best[1], True
+            if share == 1.0:
+                chosen = (pose, p, edge)
+                break
+            if p * share > estimate[1]:
+                estimate = (pose, p * share, edge)
+    if chosen is not None:
+        return chosen[0], chosen[1], chosen[2], True
+    return estimate[0], estimate[1], estimate[2], False
+
+
+def _checked_cells(place: "ARPlace", edge: "Edge", grasps: Sequence[PickUp], poses: Sequence[Sequence],
+                   pm: ProcessModules):
+    """The place's CHECKED_CELLS best cells, CHECK_SPACING apart, best first, each as (world pose,
+    P, the share of object poses that plan from it: 1.0 with nothing near it, None if the
+    process modules cannot tell)."""
+    import dataclasses
+
+    import numpy as np
+
+    prob = place.probabilities.copy()
+    for _ in range(CHECKED_CELLS):
+        if prob.max() <= NEGLIGIBLE:
+            return
+        candidate = dataclasses.replace(place, probabilities=prob)
+        pose, p = candidate.best_pose()
+        near = _obstacles_near(pm.spec, edge, pose)
+        yield pose, p, (_plannable_share(pm, grasps, poses, pose) if near else 1.0)
+        i, j = candidate.best_cell()
+        dist = np.hypot(*np.meshgrid(place.xs - place.xs[i], place.ys - place.ys[j], indexing="ij"))
+        prob[dist < CHECK_SPACING] = 0.0
+
+
+def _obstacles_near(spec: "WorldSpec", edge: "Edge", pose: "Pose2D") -> bool:
+    """Whether a table or wall other than the edge's comes within ARM_SWEEP of the pose."""
+    import numpy as np
+
+    x, y = np.array([pose[0]]), np.array([pose[1]])
+    return any(float(o.gaps(x, y)[0]) < ARM_SWEEP for o in spec.obstacles() if o.name != edge.table)
+
+
+def _plannable_share(pm: ProcessModules, grasps: Sequence[PickUp], poses: Sequence[Sequence],
+                     base: "Pose2D") -> float | None:
+    """The share of the object poses from which every grasp plans from `base` (the product
+    over grasps); None if the process modules cannot tell."""
+    share = 1.0
+    for g, tries in zip(grasps, poses):
+        verdicts = [pm.can_pick_from(g.name, g.arm, base, tuple(float(v) for v in t)) for t in tries]
+        if any(v is None for v in verdicts):
+            return None
+        share *= sum(verdicts) / len(verdicts)
+    return share
+
+
+def blocked_notes(grasps: Sequence[PickUp]) -> tuple[Note, ...]:
+    """Notes for grasps whose place's best cells all block the arm for some of the object's
+    poses: the place's P is the model's times the share of poses that plan."""
+    return tuple(Note(UNCALIBRATED, g.name, "arm-blocked",
+                      f"ARPlace's probability for {g.name} is the model's times the share of its "
+                      f"object poses for which the {g.arm} arm's grasp can be planned past the "
+                      f"tables and walls near it, which the model was not learned with: from none "
+                      f"of its {CHECKED_CELLS} best base positions does every pose plan")
+                 for g in grasps)
+
+
 class PlaceResolver:
     """What every ARPlace resolver does: the actions a location asks for, their best merged
     place, and the pose of its best cell with its P, or why there is none.
@@ -361,10 +486,11 @@ class PlaceResolver:
         found = self.search(location, pm, actions, seed)
         if found.unavailable or found.best is None:
             return Unavailable(self.unavailable(actions, found.unavailable), knows_nothing_succeeds(found))
-        place, edge = found.best
-        pose, p = place.best_pose()
+        grasps = [a for a in actions if isinstance(a, PickUp)]
+        pose, p, edge, planned = checked_pose(found, grasps, pm, seed)
+        notes = self.notes(pm, actions, edge) + (() if planned else blocked_notes(grasps))
         return Resolution(tuple(float(v) for v in pose), p, strategy="arplace",  # type: ignore[arg-type]
-                          notes=self.notes(pm, actions, edge))
+                          notes=notes)
 
     def actions(self, location: Designator, pm: ProcessModules) -> list | None:
         """The actions still to do at the location; None if this resolver does not handle it."""

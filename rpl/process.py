@@ -103,6 +103,12 @@ class ProcessModules:
         """Object names by the arm that holds them."""
         raise NotImplementedError
 
+    def can_pick_from(self, name: str, arm: str, base: Pose2D, believed: Pose2D) -> bool | None:
+        """Whether, standing at `base`, `arm` could grasp the object `name` believed at
+        `believed` (its arm motion planned in the robot's belief of the world); None if the
+        process modules cannot tell."""
+        return None
+
     def known_belief(self, obj: Designator) -> Belief | None:
         """What the robot believes about the object `obj` describes: its designator's belief,
         else what the robot's belief store holds for an object of that name."""

@@ -105,15 +105,21 @@ STRATEGIES = ("arplace", "fixed")
 paper's FIXED offset (the baseline)."""
 
 
-def location_strategy(strategy: str = "arplace", model_path: str | None = None) -> tuple[LocationResolver, ...]:
+def location_strategy(strategy: str = "arplace", model_path: str | None = None,
+                      robot: str | None = None) -> tuple[LocationResolver, ...]:
     """The location resolvers of a strategy, in the order they are tried: explicit poses first;
     with ARPlace, locations that name a put-down (alone or with other actions), then pick-ups,
-    through the learned model (`model_path`, default: the shipped model), and FIXED for what
-    the model has no place for (with a warning of the run, see `ResolverChain`)."""
+    through the learned model (`model_path`, default: the model shipped for `robot`, see
+    `arplace.online.modelfile.shipped_model_path`), and FIXED for what the model has no place
+    for (with a warning of the run, see `ResolverChain`)."""
     if strategy == "fixed":
         return (ExplicitPose(), FixedLocation())
     if strategy != "arplace":
         raise ValueError(f"unknown location strategy {strategy!r} (strategies: {', '.join(STRATEGIES)})")
+    if model_path is None and robot is not None:
+        from arplace.online.modelfile import shipped_model_path
+
+        model_path = shipped_model_path(robot)
     return (ExplicitPose(), _put_down(model_path), _arplace(model_path), FixedLocation())
 
 
@@ -172,14 +178,14 @@ def run_plan(program: Program, spec: "WorldSpec", seed: int = 0, plan: str | Non
              replacements: Mapping[Term, Term] | None = None) -> Run:
     """Run `plan` of `program` with `args` in a new pybullet world of `spec` (or in `world`),
     resolving locations with `resolvers` in order (default: `location_strategy()`, ARPlace
-    with the shipped model), with the code `replacements` by task path (default: the
+    with the model shipped for the world's robot), with the code `replacements` by task path (default: the
     program's own), and record a trace (its meta's "warnings": what the location strategies
     warned of, one line each)."""
     from projection.world import World
     from rpl.arplace_locations import model_robot_mismatch
 
     if resolvers is None:
-        resolvers = location_strategy()
+        resolvers = location_strategy(robot=spec.robot.model)
     for resolver in resolvers:
         why = model_robot_mismatch(getattr(resolver, "model", None), spec.robot.model)
         if why:

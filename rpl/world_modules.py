@@ -152,6 +152,14 @@ class WorldProcessModules(ProcessModules):
         self._outcome("pick-up", projection.pick_up(self.world, name, arm, believed),
                       f"{name} with the {arm} arm")
 
+    def can_pick_from(self, name: str, arm: str, base: Pose2D, believed: Pose2D) -> bool | None:
+        """Whether, standing at `base`, `arm` could grasp `name` believed at `believed`: its
+        grasp and lift planned in the planning scene, nothing moved; None while the arm holds
+        something (the pick-up fails for that, wherever the robot stands)."""
+        if arm in self.world.held:
+            return None
+        return projection.can_pick_from(self.world, name, arm, base, believed)
+
     def put_down(self, obj: Designator, arm: str, pose: Pose2D) -> None:
         """Put the object held in `arm` down at `pose`."""
         name = name_of(obj)

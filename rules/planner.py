@@ -148,7 +148,7 @@ class WorldRunner:
 
         if self._world is None:
             self._world = World(self.spec, seed)
-        resolvers = location_strategy(self.strategy, self.model_path)
+        resolvers = location_strategy(self.strategy, self.model_path, self.spec.robot.model)
         with run_plan(self.program, self.spec, seed, self.plan, world=self._world, resolvers=resolvers,
                       replacements=replacements) as run:
             error = "" if run.result.error is None else str(run.result.error)
@@ -171,7 +171,7 @@ class WorldRunner:
         from arplace.online.modelfile import shared_model
 
         def model():
-            return shared_model(self.model_path)
+            return shared_model(self.model_path, self.spec.robot.model)
         seed = trace.meta.get("seed", 0)
         return PlaceReasoner(model, lambda: self.spec, self.threshold, seed if isinstance(seed, int) else 0)
 

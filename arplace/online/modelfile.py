@@ -54,7 +54,19 @@ PUT_DOWN_PREFIX = "put-down"
 """The first part of the array names of put-down models: "put-down/<other hand>/<arm>/<name>"."""
 
 DEFAULT_MODEL = "data/default-model.npz"
-"""Where the shipped model lives inside the arplace package."""
+"""Where the shipped model lives inside the arplace package: the default robot's."""
+
+ROBOT_MODELS = "data/models"
+"""Where the models shipped for other robots live inside the arplace package, ROBOT.npz each."""
+
+
+def shipped_model_path(robot: str | None = None) -> str | None:
+    """The file of the model shipped for `robot`, None for the default model (the default
+    robot's; also what a robot gets that no model is shipped for)."""
+    if robot is None or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", robot):
+        return None
+    ref = resources.files("arplace").joinpath(f"{ROBOT_MODELS}/{robot}.npz")
+    return str(ref) if ref.is_file() else None
 
 MAX_VALUE = 1e6
 """The largest magnitude of a model array's entry (metres, radians, coefficients): beyond it a
@@ -122,9 +134,12 @@ def load_model(path: str | os.PathLike | None = None) -> Model:
     return _load(Path(path))
 
 
-def shared_model(path: str | os.PathLike | None = None) -> Model:
-    """The model in `path` (default: the shipped one) as `load_model` reads it, loaded once per
-    file version and shared by every caller (treat it as read-only)."""
+def shared_model(path: str | os.PathLike | None = None, robot: str | None = None) -> Model:
+    """The model in `path` (default: the one shipped for `robot`, see `shipped_model_path`) as
+    `load_model` reads it, loaded once per file version and shared by every caller (treat it
+    as read-only)."""
+    if path is None:
+        path = shipped_model_path(robot)
     if path is None:
         return _cached(None, None)
     name = os.path.abspath(path)

@@ -70,7 +70,13 @@ def _check_args(world: "World", name: str, arm: str) -> None:
 
 
 def _sync_planning(world: "World", overrides: dict[str, Pose2D]) -> None:
-    """Put the robot's beliefs into the planning scene."""
+    """Put the robot's beliefs into the planning scene, the object poses in `overrides` replaced."""
+    configs = {arm: scene.arm_config(world.client, world.robot, arm) for arm in world.robot.description.arm_names}
+    world.planning_scene.sync(world.beliefs.robot, configs, _believed_poses(world, overrides), dict(world.held))
+
+
+def _believed_poses(world: "World", overrides: dict[str, Pose2D]) -> dict[str, tuple[float, float, float, float] | None]:
+    """Every believed object pose (x, y, z, yaw), those in `overrides` replaced."""
     beliefs: dict[str, tuple[float, float, float, float] | None] = {}
     for name in world.objects:
         pose = overrides.get(name) or (world.beliefs[name].mean if name in world.beliefs else None)
@@ -78,8 +84,7 @@ def _sync_planning(world: "World", overrides: dict[str, Pose2D]) -> None:
             table = world.table_under(pose[0], pose[1])
             z = table.height if table else world.table_height(world.spec.object(name).table)
             beliefs[name] = (pose[0], pose[1], z, pose[2])
-    configs = {arm: scene.arm_config(world.client, world.robot, arm) for arm in world.robot.description.arm_names}
-    world.planning_scene.sync(world.beliefs.robot, configs, beliefs, dict(world.held))
+    return beliefs
 
 
 def _believed_table_height(world: "World", name: str, pose: Pose2D) -> float:
@@ -115,6 +120,45 @@ def pick_up(world: "World", name: str, arm: str, believed_pose: Pose2D | None = 
         world.clock.advance(REPOSITION_TIME)
         return op.fail(plan.reason)
     return _execute_pick(world, op, name, arm, plan, collisions)
+
+
+def can_pick_from(world: "World", name: str, arm: str, base_pose: Pose2D,
+                  believed_pose: Pose2D | None = None) -> bool:
+    """Whether, standing at `base_pose`, the arm could grasp object `name` believed at
+    `believed_pose` (default: its belief): some grasp's key configuration and its Cartesian
+    approach and lift are free of the believed world (tables, walls, the objects not held) and
+    the motion planner joins the arm's idle configuration to it, as `pick_up` would plan it;
+    the other arms stand idle (their carry poses are not checked). Nothing moves, no time
+    passes, and the world's random streams are left alone."""
+    _check_args(world, name, arm)
+    if believed_pose is None and name in world.beliefs:
+        believed_pose = world.beliefs[name].mean
+    if believed_pose is None or arm in world.held:
+        return False
+    robot = world.robot.description
+    idle = {a: np.array(robot.arm(a).idle, float) for a in robot.arm_names}
+    held = {h.name for h in world.held.values()}
+    beliefs = {n: b for n, b in _believed_poses(world, {name: believed_pose}).items() if n not in held}
+    world.planning_scene.sync(tuple(base_pose), idle, beliefs, {})  # type: ignore[arg-type]
+    try:
+        plan = grasping.plan_pick(world.planning_scene, arm, scene.mount_transform(base_pose, arm, robot),
+                                  idle[arm], name, believed_pose,
+                                  _believed_table_height(world, name, believed_pose),
+                                  planned=_check_planner(world, arm))
+    finally:
+        _sync_planning(world, {})
+    return plan.ok
+
+
+CHECK_SEED = 1
+"""Seeds the motion planner of `can_pick_from`, which leaves the world's planning stream alone."""
+
+
+def _check_planner(world: "World", arm: str) -> Connect:
+    """The motion planner of a check: `planner`'s, seeded by CHECK_SEED."""
+    def connect(q0: np.ndarray, q1: np.ndarray, ignore: frozenset) -> list[np.ndarray] | None:
+        return joint_paths.plan(world.planning_scene, arm, q0, q1, CHECK_SEED, ignore)
+    return connect
 
 
 def _execute_pick(world: "World", op: Operation, name: str, arm: str, plan: grasping.ArmPlan,

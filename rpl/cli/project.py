@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
                   {"--trace-out": args.trace_out, "--snapshot": args.snapshot, "--html": args.html,
                    "--video": args.video}, {"--snapshot": ".png", "--html": ".html"})
     try:
-        resolvers = location_strategy(args.strategy, args.model)
+        resolvers = location_strategy(args.strategy, args.model, spec.robot.model)
     except ValueError as e:  # a model file that does not load
         raise InputError(str(e)) from None
     meta = {**loaded.meta, "strategy": args.strategy}

@@ -133,7 +133,7 @@ def install_place_predicates(engine, world: str | None, model: str | None, thres
     def load_model():
         from arplace.online.modelfile import shared_model
 
-        return shared_model(model)
+        return shared_model(model, None if model else load_spec().robot.model)
     seed = trace.meta.get("seed", 0) if trace is not None and isinstance(trace.meta.get("seed"), int) else 0
     PlaceReasoner(load_model, load_spec, threshold, seed).install(engine)
 

@@ -2,7 +2,9 @@
 
 A robot is data, a `(def-robot NAME ...)` over URDF files (docs/robots.md); a world picks one
 with `(robot :model NAME)` or `--set robot.model=NAME` (default two-panda). With --json:
-`{"robots": [{"name": ..., "arms": [...], "base": ..., "chains": ..., "camera": ...}]}`.
+`{"robots": [{"name": ..., "arms": [...], "base": ..., "chains": ..., "camera": ...,
+"model": ...}]}`, "model" the ARPlace model shipped for the robot (its place in the package), or
+null if none is: ARPlace then needs `--model` (`rpl learn --robot NAME` makes one).
 """
 
 from __future__ import annotations
@@ -27,7 +29,8 @@ def line(summary: dict) -> str:
     fov = " x ".join(f"{v:g}" for v in camera["fov"])
     return (f"{summary['name']}: {len(summary['arms'])} arm{'s' if len(summary['arms']) != 1 else ''} "
             f"({', '.join(summary['arms'])}); {base['drive']} base, radius {base['radius']:g} m, "
-            f"height {base['height']:g} m; camera fov {fov} deg; {chains}")
+            f"height {base['height']:g} m; camera fov {fov} deg; {chains}; ARPlace model "
+            f"{summary['model'] or 'none shipped (learn one with rpl learn --robot ' + summary['name'] + ')'}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -35,10 +38,24 @@ def run(args: argparse.Namespace) -> int:
     from projection.robotfile import shipped_robot
     from projection.robots import shipped_names
 
-    summaries = [shipped_robot(name).summary() for name in shipped_names()]
+    summaries = [{**shipped_robot(name).summary(), "model": shipped_model_file(name)} for name in shipped_names()]
     if args.json:
         print(json.dumps({"robots": summaries}))
     else:
         for s in summaries:
             say(line(s))
     return EXIT_OK
+
+
+def shipped_model_file(robot: str) -> str | None:
+    """The place in the package of the ARPlace model shipped for `robot`, None if none is."""
+    from arplace.online.modelfile import (DEFAULT_MODEL, ROBOT_MODELS, ModelFileError, shared_model,
+                                          shipped_model_path)
+
+    if shipped_model_path(robot) is not None:
+        return f"arplace/{ROBOT_MODELS}/{robot}.npz"
+    try:
+        default = shared_model().conditions.robot
+    except ModelFileError:
+        return None
+    return f"arplace/{DEFAULT_MODEL}" if default == robot else None

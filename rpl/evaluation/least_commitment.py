@@ -91,7 +91,7 @@ def run(plan_file: str, seed: int = 0, out: str | None = None, model_path: str |
     loaded = load_plan_in_world(plan_file)
     program, spec = loaded.program, loaded.spec
     with run_plan(program, spec, seed, meta=loaded.meta,
-                  resolvers=location_strategy("arplace", model_path)) as done:
+                  resolvers=location_strategy("arplace", model_path, loaded.spec.robot.model)) as done:
         trace, error = done.trace, done.result.error
     if error is not None:
         raise ValueError(f"the plan does not run: {error}")
@@ -206,7 +206,8 @@ def promised(plan_file: str, seed: int, model_path: str | None) -> list[tuple[fl
     from rpl.runs import load_plan_in_world, location_strategy, run_plan
 
     loaded = load_plan_in_world(plan_file)
-    with run_plan(loaded.program, loaded.spec, seed, resolvers=location_strategy("arplace", model_path)) as done:
+    with run_plan(loaded.program, loaded.spec, seed,
+                  resolvers=location_strategy("arplace", model_path, loaded.spec.robot.model)) as done:
         trace = done.trace
     last: dict[int, float] = {}
     for e in trace.events:

@@ -594,6 +594,12 @@ class PipelineResult:
                      f"{_yes(c['bins_within_0.10'])}; mean P within {MEAN_TOLERANCE} "
                      f"{_yes(c['mean_within_0.05'])}; fallbacks ≤ {FALLBACK_LIMIT * 100:.0f} % "
                      f"{_yes(c['fallbacks_at_most_5pct'])}.")
+        small = [b for b in self.bins if 0 < b.count < BIN_MIN_RUNS
+                 and abs(b.mean_predicted - b.observed) > BIN_TOLERANCE]
+        if small:
+            lines.append(f"Not counted, fewer than {BIN_MIN_RUNS} runs, off by more than {BIN_TOLERANCE}: "
+                         + "; ".join(f"[{b.low:.2f}, {b.high:.2f}) {b.count} runs, "
+                                     f"{b.mean_predicted - b.observed:+.3f}" for b in small) + ".")
         return lines
 
     def fragment(self, pictures: Sequence[str] = ()) -> str:

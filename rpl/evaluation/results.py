@@ -86,11 +86,13 @@ def model_info(model: "Model") -> dict:
     command that made it and that of the file its other models came from (paths cut to file
     names), each arm's data hash (pick-ups by arm, put-downs as `put-down/HAND/ARM`), and the
     span of heights of each action's height term."""
+    from importlib import resources
+
     path = model.metadata.get("path")
-    shipped = path is not None and os.path.normpath(str(path)).endswith(
-        os.path.join("arplace", "data", "default-model.npz"))
-    return {"path": "arplace/data/default-model.npz (shipped)" if shipped
-            else os.path.basename(str(path)) if path else "(in memory)",
+    package = os.path.abspath(str(resources.files("arplace")))
+    inside = path is not None and os.path.abspath(str(path)).startswith(os.path.join(package, "data") + os.sep)
+    return {"path": os.path.relpath(os.path.abspath(str(path)), os.path.dirname(package)).replace(os.sep, "/")
+            + " (shipped)" if inside else os.path.basename(str(path)) if path else "(in memory)",
             "command": without_folders(model.metadata.get("command") or "unknown"),
             "base_command": without_folders(model.metadata["base"]) if model.metadata.get("base") else None,
             "package_version": model.metadata.get("package_version"),

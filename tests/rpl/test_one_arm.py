@@ -116,9 +116,31 @@ def test_projecting_with_a_model_of_another_robot_is_one_line_exit_2(tmp_path):
         "rpl project: error: the ARPlace model was learned for robot one-panda, the world's robot is "
         "two-panda: learn one with `rpl learn --robot two-panda` and pass it with --model, or use "
         "--strategy fixed"]
+    two = tmp_path / "two.npz"
+    save_model(model, two)
     proc = subprocess.run([sys.executable, "-m", "rpl", "project", str(EXAMPLES / "pick-and-place.rpl"),
-                           "--set", "robot.model=one-panda"], capture_output=True, text=True)
+                           "--set", "robot.model=one-panda", "--model", str(two)], capture_output=True, text=True)
     assert proc.returncode == 2 and "learned for robot two-panda, the world's robot is one-panda" in proc.stderr
+
+
+def test_each_shipped_robot_projects_with_the_model_shipped_for_it(capsys):
+    from arplace.online.modelfile import shared_model, shipped_model_path
+    from rpl.runs import location_strategy
+
+    assert shipped_model_path("two-panda") is None and shipped_model_path(None) is None
+    assert shipped_model_path("../default-model") is None and shipped_model_path("no-such-robot") is None
+    assert shared_model(robot="one-panda").conditions.robot == "one-panda"
+    assert shared_model(robot="two-panda") is shared_model()
+    models = [r.model for r in location_strategy("arplace", robot="one-panda") if hasattr(r, "model")]
+    assert [m.conditions.robot for m in models] == ["one-panda", "one-panda"]
+    code = main(["project", str(EXAMPLES / "pick-and-place.rpl"), "--set", "robot.model=one-panda",
+                 "--seed", "0", "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 0 and report["success"], report
+    assert main(["robots", "--json"]) == 0
+    listed = {r["name"]: r["model"] for r in json.loads(capsys.readouterr().out)["robots"]}
+    assert listed == {"one-panda": "arplace/data/models/one-panda.npz",
+                      "two-panda": "arplace/data/default-model.npz"}
 
 
 def test_rpl_learn_runs_its_trials_with_the_robot_it_names(tmp_path, capsys):

@@ -119,10 +119,10 @@ class Session:
     # -- ARPlace and the planner
 
     def model(self):
-        """The ARPlace model (the shipped one), loaded on first use."""
+        """The ARPlace model (the one shipped for the loaded world's robot), loaded on first use."""
         from arplace.online.modelfile import shared_model
 
-        return shared_model()
+        return shared_model(robot=None if self.world is None else self.world.spec.robot.model)
 
     def world_spec(self):
         """The loaded world, or an error saying that there is none."""
