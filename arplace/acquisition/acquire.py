@@ -37,7 +37,7 @@ from arplace.acquisition import prefilter
 from arplace.acquisition.cells import Cell, CellResult, TrialConditions, evaluate_cells
 from arplace.acquisition.dataset import Dataset
 from arplace.acquisition.executors import ExecutorChoice, progress_bar
-from arplace.acquisition.grid import ARMS, SkippedPose, TrialGrid, check_arms, plan_cells
+from arplace.acquisition.grid import SkippedPose, TrialGrid, check_arms, plan_cells
 from arplace.acquisition.store import TrialStore
 from projection.robots import DEFAULT_ROBOT
 from rpl.sexp import InputError
@@ -278,7 +278,7 @@ def _children_cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def acquire(grid: TrialGrid = TrialGrid(), arms: str | Iterable[str] = ARMS, *,
+def acquire(grid: TrialGrid = TrialGrid(), arms: str | Iterable[str] = "both", *,
             db: str | os.PathLike[str], workers: int | None = None, scheduler: str | None = None,
             progress: bool | None = None, conditions: TrialConditions = TrialConditions(),
             batch: int | None = None) -> AcquisitionReport:
@@ -372,7 +372,7 @@ class PrefilterCheck:
         return out
 
 
-def check_prefilter(db: str | os.PathLike[str], arms: str | Iterable[str] = ARMS, *,
+def check_prefilter(db: str | os.PathLike[str], arms: str | Iterable[str] = "both", *,
                     config: str | None = None, sample: int | None = None, seed: int = 0,
                     workers: int | None = None, scheduler: str | None = None,
                     progress: bool | None = None, batch: int | None = None) -> PrefilterCheck:
@@ -380,17 +380,18 @@ def check_prefilter(db: str | os.PathLike[str], arms: str | Iterable[str] = ARMS
 
     Nothing is written to `db`; the cells are rebuilt from its stored configuration.
     """
-    arms = check_arms(arms)
     choice = ExecutorChoice(workers, scheduler)
     batch = _batch_size(batch, choice)
     with _open_existing(db) as store:
-        config = config or _only_config(store, arms[0])
+        named = [] if arms == "both" else [arms] if isinstance(arms, str) else list(arms)
+        config = config or _only_config(store, named[0] if named else None)
         description = store.config(config)
+        grid, conditions = _from_description(description)
+        arms = check_arms(arms, conditions.arms)
         rows = [r for arm in arms for r in store.rows(config, arm) if r.prefiltered]
     if description.get("code") != code_fingerprint():
         log.warning("configuration %s was acquired with other projection code: the check "
                     "compares its pre-filters with today's trials", config)
-    grid, conditions = _from_description(description)
     cells = [Cell(r.arm, r.pose_index, r.base_index, (r.dx_obj, r.dpsi_obj), (r.dx_rob, r.dy_rob))
              for r in rows]
     if sample is not None and sample < len(cells):
@@ -429,12 +430,14 @@ def _open_existing(db: str | os.PathLike[str]) -> TrialStore:
     return TrialStore(db)
 
 
-def _only_config(store: TrialStore, arm: str) -> str:
+def _only_config(store: TrialStore, arm: str | None) -> str:
+    """The one acquisition in the store with trials of `arm` (of any arm: None)."""
     configs = store.configs(arm)
+    whose = f"the {arm} arm" if arm else "any arm"
     if not configs:
-        raise InputError(f"{store.path} holds no trials of the {arm} arm")
+        raise InputError(f"{store.path} holds no trials of {whose}")
     if len(configs) > 1:
-        raise InputError(f"{store.path} holds {len(configs)} acquisitions of the {arm} arm "
+        raise InputError(f"{store.path} holds {len(configs)} acquisitions of {whose} "
                          f"({', '.join(configs)}): name one")
     return configs[0]
 
@@ -445,13 +448,13 @@ def load_dataset(db: str | os.PathLike[str], arm: str, config: str | None = None
     `config` names the acquisition when the database holds several. An acquisition that is
     not complete yet is returned as it is, with a warning.
     """
-    if arm not in ARMS:
-        raise InputError(f"unknown arm {arm!r} (arms: {', '.join(ARMS)})")
     with _open_existing(db) as store:
-        config = config or _only_config(store, arm)
+        config = config or _only_config(store, arm if store.configs(arm) else None)
         description = store.config(config)
+        grid, conditions = _from_description(description)
+        if arm not in conditions.arms:
+            raise InputError(f"unknown arm {arm!r} (arms of {conditions.robot}: {', '.join(conditions.arms)})")
         rows = list(store.rows(config, arm))
-    grid, conditions = _from_description(description)
     expected = len(plan_cells(grid, (arm,), conditions)[0])
     if len(rows) < expected:
         log.warning("acquisition %s of the %s arm is incomplete: %d of %d cells", config, arm,

@@ -59,6 +59,11 @@ class TrialConditions:
         """The robot's arms, rightmost mount first."""
         return shipped_robot(self.robot).arms_by_side
 
+    def on_left(self, arm: str) -> bool:
+        """Whether `arm` is mounted on the base's left (y > 0), where the trial grid of base
+        positions is mirrored: the object lies on that arm's side."""
+        return shipped_robot(self.robot).arm(arm).mount[1] > 0
+
     def spec(self, dx_obj: float = 0.15, dpsi_obj: float = 0.0) -> WorldSpec:
         """The trial world (one long table, its near edge on x = 0) with the mug at a pose (of a
         put-down: the target, and a shelf far behind with the other hand's mug), and the robot."""

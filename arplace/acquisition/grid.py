@@ -19,9 +19,6 @@ from arplace.acquisition.store import key_value
 from projection.locations import nearest_edge, object_features
 from rpl.sexp import InputError
 
-ARMS = ("right", "left")
-"""The default robot's arms (two-panda's), rightmost mount first."""
-
 
 def parse_size(text: str | Sequence[int], what: str = "size") -> tuple[int, int]:
     """'4x4' (or a pair) as (4, 4); InputError naming the value otherwise."""
@@ -85,11 +82,12 @@ class TrialGrid:
         psis = np.linspace(*self.dpsi_obj, self.poses[1])
         return np.array([(x, p) for x in xs for p in psis])
 
-    def base_positions(self, arm: str) -> np.ndarray:
-        """(M, 2) base positions (Δx_rob, Δy_rob) of an arm, Δx_rob the slow axis."""
+    def base_positions(self, mirrored: bool = False) -> np.ndarray:
+        """(M, 2) base positions (Δx_rob, Δy_rob), Δx_rob the slow axis; `mirrored` (an arm on the
+        base's left) turns Δy_rob's range about 0."""
         xs = np.linspace(*self.dx_rob, self.bases[0])
         ys = np.linspace(*self.dy_rob, self.bases[1])
-        if arm == "left":
+        if mirrored:
             ys = -ys[::-1]
         return np.array([(x, y) for x in xs for y in ys])
 
@@ -148,7 +146,7 @@ def plan_cells(grid: TrialGrid, arms: Sequence[str],
             valid.append(i)
     cells = []
     for arm in arms:
-        bases = grid.base_positions(arm)
+        bases = grid.base_positions(conditions.on_left(arm))
         for i in valid:
             obj = (key_value(poses[i][0]), key_value(poses[i][1]))
             for j, (bx, by) in enumerate(bases):
@@ -158,7 +156,7 @@ def plan_cells(grid: TrialGrid, arms: Sequence[str],
     return cells, skipped
 
 
-def check_arms(arms: str | Iterable[str], known: tuple[str, ...] = ARMS) -> tuple[str, ...]:
+def check_arms(arms: str | Iterable[str], known: tuple[str, ...]) -> tuple[str, ...]:
     """Arms as a tuple ('both' for every arm of the robot, `known`); InputError for an arm the
     robot does not have."""
     if isinstance(arms, str):

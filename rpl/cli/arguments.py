@@ -65,6 +65,15 @@ def number(lo: float, hi: float) -> Callable[[str], float]:
     return parse
 
 
+def robot_name(text: str) -> str:
+    """An option type: the name of a shipped robot description."""
+    from projection.robots import shipped_names
+
+    if text not in shipped_names():
+        raise argparse.ArgumentTypeError(f"unknown robot {text!r} (robots: {', '.join(shipped_names())})")
+    return text
+
+
 def output_file(text: str) -> str:
     """An option type: the name of a file to write (not empty)."""
     if not text.strip():

@@ -89,7 +89,7 @@ def accuracy_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--object", type=numbers(2, None, (100.0, 100.0)), default=(0.2, 1.5),
                         metavar="DX,DPSI",
                         help="the object pose (default 0.2,1.5: the paper's example)")
-    parser.add_argument("--arm", choices=("right", "left"), default="right")
+    parser.add_argument("--arm", default="right", metavar="ARM", help="an arm of the model (default right)")
     parser.add_argument("--train", **trials(1000, "random training positions"))
     parser.add_argument("--test", **trials(150, "random test positions (the paper's 150)"))
     parser.add_argument("--repeats", type=integer(1, MAX_REPEATS), default=20,

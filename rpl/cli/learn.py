@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from rpl.cli import EXIT_FAILED, EXIT_OK, RunFailed, say
-from rpl.cli.arguments import MAX_WORKERS, check_outputs, integer, output_file
+from rpl.cli.arguments import MAX_WORKERS, check_outputs, integer, output_file, robot_name
 
 if TYPE_CHECKING:
     from arplace.acquisition.acquire import AcquisitionReport
@@ -46,8 +46,8 @@ DEFAULT_MODEL = "arplace-model.npz"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of `rpl learn`."""
-    parser.add_argument("--arm", choices=("left", "right", "both"), default="both",
-                        help="which arm to learn (default both: every arm of the robot)")
+    parser.add_argument("--arm", default="both", metavar="ARM",
+                        help="which arm of the robot to learn (default both: every arm it has)")
     from projection.robots import DEFAULT_ROBOT
 
     parser.add_argument("--robot", type=robot_name, default=DEFAULT_ROBOT, metavar="NAME",
@@ -154,15 +154,6 @@ def size(most: int, what: str):
     return parse
 
 
-def robot_name(text: str) -> str:
-    """An option type: the name of a shipped robot description."""
-    from projection.robots import shipped_names
-
-    if text not in shipped_names():
-        raise argparse.ArgumentTypeError(f"unknown robot {text!r} (robots: {', '.join(shipped_names())})")
-    return text
-
-
 def actions(text: str) -> tuple[str, ...]:
     """An option type: actions, comma-separated, each pick-up or put-down; or none."""
     if text.strip() == "none":
@@ -206,7 +197,10 @@ def run(args: argparse.Namespace) -> int:
     from arplace.online.modelfile import save_model
     from rpl.sexp import InputError
 
+    from arplace.acquisition.grid import check_arms
+
     start = time.perf_counter()
+    check_arms(args.arm, robot_arms(args))
     plots = plot_files(args.plots, args.arm, kinds(args), robot_arms(args)) if args.plots else {}
     check_outputs([args.db, args.base_model], {"-o": args.out, **plots}, {"-o": ".npz"})
     base = base_model(args)
@@ -448,8 +442,8 @@ def with_heights(model, args: argparse.Namespace):
     return Model(model.arms, meta, model.tolerances, model.put_downs, heights)
 
 
-def plot_files(folder: str, arm: str, kinds: list[str] | tuple[str, ...] = ("",),
-               every_arm: tuple[str, ...] = ("left", "right")) -> dict[str, str]:
+def plot_files(folder: str, arm: str, kinds: list[str] | tuple[str, ...],
+               every_arm: tuple[str, ...]) -> dict[str, str]:
     """The pictures `--plots` draws for `arm` (one, or both: `every_arm` of the robot) and each
     model kind ("" for the pick-up, "put-down-free-", ...), as outputs to check before any
     trial runs: the folder must be one, or creatable, and its files writable."""

@@ -23,7 +23,7 @@ import warnings
 
 from rpl.cli import EXIT_OK, say
 from rpl.cli.arguments import (MAX_ANGLE_SIGMA, MAX_POSITION_SIGMA, MAX_SAMPLES, check_outputs, integer,
-                               number, numbers, output_file, seed)
+                               number, numbers, output_file, robot_name, seed)
 from rpl.sexp import InputError
 
 
@@ -48,7 +48,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rob-sigma", type=number(0.0, MAX_POSITION_SIGMA), default=0.0, metavar="S",
                         help=f"standard deviation of the robot's position (m, 0 to {MAX_POSITION_SIGMA:g}; "
                              "default 0)")
-    parser.add_argument("--arm", choices=("left", "right"), default="right")
+    parser.add_argument("--arm", metavar="ARM", help="an arm of the model (default: its first, e.g. right)")
     parser.add_argument("--to", choices=("pick-up", "put-down"), default="pick-up",
                         help="the action: grasp the object (default) or put the held mug down at --object")
     parser.add_argument("--other-hand", choices=("free", "holding"), default="free",
@@ -62,7 +62,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--samples", type=integer(1, MAX_SAMPLES), default=100,
                         help=f"Monte Carlo samples, 1 to {MAX_SAMPLES:,} (default 100)")
     parser.add_argument("--seed", type=seed, default=0, help="seed of the sampling, 0 to 2^63 - 1 (default 0)")
-    parser.add_argument("--model", metavar="M.npz", help="model file (default: the shipped model)")
+    parser.add_argument("--model", metavar="M.npz", help="model file (default: the model shipped for --robot)")
+    parser.add_argument("--robot", type=robot_name, metavar="NAME",
+                        help="the shipped robot whose shipped model --model defaults to (default "
+                             "two-panda; `rpl robots` lists them)")
     parser.add_argument("--png", type=output_file, metavar="P.png", help="draw the ARPlace as a heat map here")
 
 
@@ -73,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     import scipy.ndimage  # noqa: F401 (imported before the clock starts: its import is not the ARPlace's time)
 
     from arplace.errors import ExtrapolationWarning
-    from arplace.online.modelfile import load_model
+    from arplace.online.modelfile import load_model, shipped_model_path
     from arplace.online.place import merge
     from arplace.textmap import text_map
 
@@ -81,9 +84,13 @@ def run(args: argparse.Namespace) -> int:
     if args.to == "pick-up" and (args.pick is not None or args.other_hand != "free"):
         raise InputError("--pick and --other-hand go with --to put-down")
     try:
-        model = load_model(args.model)
+        model = load_model(args.model or shipped_model_path(args.robot))
     except ValueError as e:
         raise InputError(str(e)) from None
+    if args.arm is None:
+        args.arm = next(iter(model.arms))
+    elif args.arm not in model.arms:
+        raise InputError(f"--arm {args.arm}: the model has no such arm (arms: {', '.join(model.arms)})")
     dx, dpsi = args.object
     cov = np.diag(np.square(args.obj_sigma))
     with warnings.catch_warnings(record=True) as caught:

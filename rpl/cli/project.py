@@ -103,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
         from rpl.cli.view import page_model
         from rpl.view.page import run_page, write_page
 
-        write_page(args.html, run_page(done.trace, spec, page_model(args.model), args.plan_file))
+        write_page(args.html, run_page(done.trace, spec, page_model(args.model, spec.robot.model), args.plan_file))
     report = {**summary(done, args), "html": args.html, "video": video}
     if not args.json:
         for line in done.warnings:

@@ -110,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
         from rpl.view.page import transform_page, write_page
 
         told = explanation.replace(changes.rstrip("\n"), "(the diff is below)") if changes else explanation
-        write_page(args.html, transform_page(result, spec, page_model(args.model),
+        write_page(args.html, transform_page(result, spec, page_model(args.model, spec.robot.model),
                                              f"rpl transform {args.plan_file}", told, changes))
         report["html"] = args.html
     say(json.dumps(report, indent=2) if args.json else explanation)

@@ -47,7 +47,8 @@ def run(args: argparse.Namespace) -> int:
         spec = load_world(args.world, [str(o) for o in trace.meta.get("overrides") or []])
     else:
         spec = world_of(trace, args.trace_file)
-    html = run_page(trace, spec, page_model(args.model), os.path.basename(args.trace_file), args.trace_file)
+    html = run_page(trace, spec, page_model(args.model, spec.robot.model if spec is not None else None),
+                    os.path.basename(args.trace_file), args.trace_file)
     write_page(out, html)
     report = {"ok": True, "page": out, "bytes": len(html.encode()), "tasks": len(trace.tasks),
               "wall_time_s": round(time.perf_counter() - started, 3)}
@@ -56,11 +57,11 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def page_model(path: str | None):
-    """The ARPlace model for a page's heat maps (`path`, else the shipped one)."""
+def page_model(path: str | None, robot: str | None = None):
+    """The ARPlace model for a page's heat maps (`path`, else the one shipped for `robot`)."""
     from arplace.online.modelfile import shared_model
 
     try:
-        return shared_model(path)
+        return shared_model(path, robot)
     except ValueError as e:
         raise InputError(str(e)) from None

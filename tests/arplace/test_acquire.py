@@ -47,7 +47,7 @@ def test_the_default_grid_is_the_issues_grid():
     assert poses.shape == (16, 2)
     assert poses[:, 0].min() == pytest.approx(0.10) and poses[:, 0].max() == pytest.approx(0.60)
     assert poses[:, 1].min() == pytest.approx(-1.5) and poses[:, 1].max() == pytest.approx(1.5)
-    right, left = grid.base_positions("right"), grid.base_positions("left")
+    right, left = grid.base_positions(), grid.base_positions(mirrored=True)
     assert right.shape == left.shape == (187, 2)
     assert np.allclose(np.unique(right[:, 0]), np.linspace(-1.15, -0.25, 11))
     assert np.allclose(np.unique(right[:, 1]), np.linspace(-0.75, 1.25, 17))
@@ -88,9 +88,10 @@ def test_bad_ranges_arms_and_executors_are_input_errors(tmp_path):
         TrialGrid(dy_rob=(float("nan"), 1.0))
     with pytest.raises(InputError, match="dx_rob range .* is one value but 11"):
         TrialGrid(dx_rob=(-0.5, -0.5))
-    assert check_arms("both") == ("right", "left")
+    assert check_arms("both", ("right", "left")) == ("right", "left")
     with pytest.raises(InputError, match="unknown arm 'middle'"):
-        check_arms(["right", "middle"])
+        check_arms(["right", "middle"], ("right", "left"))
+    assert TrialConditions().on_left("left") and not TrialConditions().on_left("right")
     db = str(tmp_path / "x.sqlite")
     for kwargs, message in [({"workers": 0}, "positive integer"),
                             ({"workers": 2, "scheduler": "tcp://h:1"}, "not both"),

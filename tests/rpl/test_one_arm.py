@@ -160,3 +160,23 @@ def test_rpl_learn_runs_its_trials_with_the_robot_it_names(tmp_path, capsys):
     assert main(["learn", "--robot", "one-panda", "--arm", "left", "--poses", "1x1", "--grid", "1x1",
                  "--actions", "pick-up", "--db", str(tmp_path / "x.sqlite"), "-o", str(tmp_path / "x.npz")]) == 2
     assert "unknown arm 'left' (arms: right, both)" in capsys.readouterr().err
+    # The stored acquisition knows its robot: its arms are one-panda's.
+    from arplace.acquisition.acquire import check_prefilter, load_dataset
+    from rpl.sexp import InputError
+
+    with pytest.raises(InputError, match=r"unknown arm 'left' \(arms of one-panda: right\)"):
+        load_dataset(tmp_path / "one.sqlite", "left")
+    assert load_dataset(tmp_path / "one.sqlite", "right").arm == "right"
+    assert check_prefilter(tmp_path / "one.sqlite", "both", sample=1, workers=1).checked == 1
+
+
+def test_the_tools_offer_the_arms_of_the_model_or_robot(capsys):
+    assert main(["place", "--object", "0.2,1.5", "--robot", "one-panda", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["ok"]
+    assert main(["place", "--object", "0.2,1.5", "--robot", "one-panda", "--arm", "left"]) == 2
+    assert capsys.readouterr().err.strip() == ("rpl place: error: --arm left: the model has no such arm "
+                                               "(arms: right)")
+    assert main(["place", "--object", "0.2,1.5", "--arm", "left", "--json"]) == 0
+    capsys.readouterr()
+    assert main(["learn", "--arm", "middle", "-o", "never.npz"]) == 2
+    assert "unknown arm 'middle' (arms: left, right, both)" in capsys.readouterr().err

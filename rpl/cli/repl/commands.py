@@ -278,11 +278,16 @@ def place(session: Session, text: str, out: TextIO) -> None:
 
     options = _Options(prog="place", add_help=False)
     options.add_argument("object")
-    options.add_argument("--arm", choices=("left", "right"), default="right")
+    options.add_argument("--arm")
     options.add_argument("--png", type=output_file)
     args = options.parse_args(_words(text))
     if session.trace is None:
         raise InputError("no trace: :project the loaded plan or give --trace")
+    arms = tuple(session.model().arms)
+    if args.arm is None:
+        args.arm = arms[0]
+    elif args.arm not in arms:
+        raise InputError(f":place --arm {args.arm}: the model has no such arm (arms: {', '.join(arms)})")
     inputs = [session.plan.path if session.plan else None, session.world.path if session.world else None,
               session.trace_path]
     check_outputs(inputs, {"--png": args.png}, {"--png": ".png"})
