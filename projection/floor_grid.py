@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Iterable, Sequence
 import numpy as np
 
 from projection.geometry import Pose2D, compose
-from projection.specs import ROBOT_RADIUS, TableSpec
+from projection.specs import TableSpec
 
 if TYPE_CHECKING:
     from projection.specs import WorldSpec
@@ -37,7 +37,7 @@ REGION_MARGIN = 2.0
 """Free floor (m) kept around the start, the goal and the obstacles of a trip's region."""
 
 CLEARANCE = 0.15
-"""Extra free space (m) kept around the base while driving: paths keep ROBOT_RADIUS + CLEARANCE."""
+"""Extra free space (m) kept around the base while driving: paths keep the robot's radius + CLEARANCE."""
 
 BACK_OFF_LIMIT = 1.0
 """The farthest (m) a base backs away from a pose to reach the driving clearance."""
@@ -321,13 +321,15 @@ grid's rounding never leaves it just short."""
 
 
 def leaving_point(grid: FloorGrid, start: Pose2D, radius: float, limit: float = BACK_OFF_LIMIT) -> Pose2D:
-    """Where the base goes first from `start` to have `radius` clearance: straight backwards
+    """Where the base (of radius `radius` - CLEARANCE) goes first from `start` to have `radius`
+    clearance: straight backwards
     (`backed_off`), or, where backing off does not get there or would pass through a wall, the nearest
     point with that clearance within `limit` m that it can slide to in a straight line."""
+    body = radius - CLEARANCE
     back = backed_off(grid, start, radius, limit)
-    if grid.clearance_at(*back[:2]) >= radius and grid.line_free(start[:2], back[:2], ROBOT_RADIUS - 1e-6):
+    if grid.clearance_at(*back[:2]) >= radius and grid.line_free(start[:2], back[:2], body - 1e-6):
         return back
-    near = grid.nearest_free(start[:2], radius + LEAVING_MARGIN, limit, ROBOT_RADIUS)
+    near = grid.nearest_free(start[:2], radius + LEAVING_MARGIN, limit, body)
     return back if near is None else (near[0], near[1], start[2])
 
 
@@ -372,7 +374,7 @@ def reachable(spec: "WorldSpec", start: Pose2D | None, poses: np.ndarray) -> np.
     backed-off approach of each has the driving clearance and lies in the start's component of
     the inflated free space of the tables and walls. Without a start, or from one that no path
     leaves, only the approach's clearance is checked."""
-    radius = ROBOT_RADIUS + CLEARANCE
+    radius = spec.robot_radius + CLEARANCE
     obstacles = spec.obstacles()
     poses = np.asarray(poses, float).reshape(-1, 3)
     if not len(poses):

@@ -27,8 +27,12 @@ FIXED_OFFSET = (-0.45, 0.45)
 """The FIXED strategy's offset (Δx_rob, |Δy_rob|) of an arm mounted to one side, inside the
 success region measured for two-panda's arms at Δψ=0 (`fixed_offset` gives each arm's sign)."""
 
-MIN_EDGE_CLEARANCE = ROBOT_RADIUS + 0.03
-"""FIXED never puts the base centre closer than this to a table (its radius plus a margin)."""
+EDGE_MARGIN = 0.03
+"""FIXED keeps the base this far (m) from every table beyond its radius."""
+
+MIN_EDGE_CLEARANCE = ROBOT_RADIUS + EDGE_MARGIN
+"""FIXED never puts the default robot's base centre closer than this to a table (its radius
+plus EDGE_MARGIN; another robot's radius plus EDGE_MARGIN)."""
 
 
 @dataclass(frozen=True)
@@ -112,7 +116,8 @@ def fixed_base_pose(spec: WorldSpec, object_pose: Pose2D, arm: str, table: str |
                     offset: tuple[float, float] | None = None) -> Pose2D:
     """The FIXED strategy: a fixed offset from the (perceived) object, facing its nearest edge.
 
-    The base is pushed back along the normal until it keeps MIN_EDGE_CLEARANCE from every table.
+    The base is pushed back along the normal until it keeps its radius plus EDGE_MARGIN from
+    every table.
     """
     from projection.robotfile import shipped_robot
 
@@ -123,10 +128,11 @@ def fixed_base_pose(spec: WorldSpec, object_pose: Pose2D, arm: str, table: str |
     edge = min((nearest_edge(t, object_pose[0], object_pose[1]) for t in tables),
                key=lambda e: e.distance)
     dx, dy = offset or fixed_offset(robot.arm(arm))
-    dx = min(dx, -MIN_EDGE_CLEARANCE)
+    clearance = robot.radius + EDGE_MARGIN
+    dx = min(dx, -clearance)
     pose = base_pose_from_features(edge, dx, dy)
     for _ in range(100):
-        if min(t.distance(pose[0], pose[1]) for t in spec.obstacles()) >= MIN_EDGE_CLEARANCE:
+        if min(t.distance(pose[0], pose[1]) for t in spec.obstacles()) >= clearance:
             return pose
         dx -= 0.02
         pose = base_pose_from_features(edge, dx, dy)

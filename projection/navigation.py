@@ -71,12 +71,13 @@ def truncated(path: Path, length: float) -> Path:
     return Path(tuple(poses), total, turning)
 
 
-def plan_path(grid: FloorGrid, start: Pose2D, goal: Pose2D) -> Path | None:
-    """Back away, drive a free path, turn to the goal heading, approach; None if no path."""
+def plan_path(grid: FloorGrid, start: Pose2D, goal: Pose2D, body: float = ROBOT_RADIUS) -> Path | None:
+    """Back away, drive a free path, turn to the goal heading, approach; None if no path. `body`
+    is the base's radius (m)."""
     if (math.dist(start[:2], goal[:2]) < GOAL_TOLERANCE
             and abs(wrap_angle(goal[2] - start[2])) < GOAL_YAW_TOLERANCE):
         return Path((start, goal), 0.0, 0.0)
-    radius = ROBOT_RADIUS + CLEARANCE
+    radius = body + CLEARANCE
     away, before = leaving_point(grid, start, radius), backed_off(grid, goal, radius)
     middle = grid.astar(away[:2], before[:2], radius - 1e-9)
     if middle is None:
@@ -97,10 +98,10 @@ def plan_path(grid: FloorGrid, start: Pose2D, goal: Pose2D) -> Path | None:
 def find_path(world: "World", goal: Pose2D) -> Path | None:
     """The base path from the robot's belief to `goal`; a wider region is tried once when the
     trip's own region holds none."""
-    start = world.beliefs.robot
-    path = plan_path(world.floor_map.grid_for([start[:2], goal[:2]]), start, goal)
+    start, body = world.beliefs.robot, world.robot.description.radius
+    path = plan_path(world.floor_map.grid_for([start[:2], goal[:2]]), start, goal, body)
     if path is None and world.fast:
-        path = plan_path(world.floor_map.grid_for([start[:2], goal[:2]], 3 * REGION_MARGIN), start, goal)
+        path = plan_path(world.floor_map.grid_for([start[:2], goal[:2]], 3 * REGION_MARGIN), start, goal, body)
     return path
 
 

@@ -27,7 +27,7 @@ from typing import Any, Callable, Sequence
 
 from projection.robots import (DEFAULT_ROBOT, PYBULLET_DATA, ROBOTS_DIR, Arm, Base, Camera, Gripper,
                                Robot, RobotError, check_robot, pybullet_data_path, shipped_names)
-from projection.worldfile import _name, _number, _numbers
+from projection.clauses import name as _name, number as _number, numbers as _numbers
 from rpl.sexp import NIL, InputError, Keyword, List, Span, Symbol, Term, read_file, to_text
 
 DEF_ROBOT = Symbol("def-robot")

@@ -18,7 +18,8 @@ Rect = tuple[float, float, float, float]
 """An axis-aligned rectangle (centre x, centre y, size x, size y) in a table's own frame."""
 
 ROBOT_RADIUS = 0.3
-"""Radius of the default robot's round base (m); its description says the same (a test checks)."""
+"""Radius of the default robot's round base (m); its description says the same (a test checks).
+The world's own robot's is `WorldSpec.robot_radius`."""
 
 MUG_RADIUS = 0.041
 MUG_HANDLE_REACH = 0.081
@@ -280,6 +281,13 @@ class WorldSpec:
     noise: NoiseSpec = field(default_factory=NoiseSpec)
     walls: tuple[WallSpec, ...] = ()
 
+    @property
+    def robot_radius(self) -> float:
+        """The radius (m) of the robot's footprint, from its description."""
+        from projection.robotfile import shipped_robot
+
+        return shipped_robot(self.robot.model).radius
+
     def obstacles(self) -> tuple[TableSpec, ...]:
         """Every solid body on the floor, tables and walls (walls as their boxes)."""
         return self.tables + tuple(w.box() for w in self.walls)
@@ -439,15 +447,15 @@ def _validate_object_spacing(spec: WorldSpec) -> None:
 
 
 def _validate_robot(spec: WorldSpec) -> None:
-    r = spec.robot
+    r, radius = spec.robot, spec.robot_radius
     walls = {w.name for w in spec.walls}
     for t in spec.obstacles():
         d = t.distance(r.x, r.y)
-        if d < ROBOT_RADIUS:
+        if d < radius:
             kind = "wall" if t.name in walls else "table"
             raise SpecError(f"world {spec.name}: robot at ({r.x:.3f}, {r.y:.3f}) is "
                             f"{'inside' if d < 0 else 'too close to'} {kind} {t.name} "
-                            f"(clearance {d:.3f} m < radius {ROBOT_RADIUS} m)", "robot")
+                            f"(clearance {d:.3f} m < radius {radius:g} m)", "robot")
 
 
 def _validate_noise(world: str, n: NoiseSpec) -> None:

@@ -15,33 +15,18 @@ Poses are in the world frame (metres, radians). A plan file names its default wo
 
 from __future__ import annotations
 
-import math
 import os
 import re
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
+from projection.clauses import name as _name, number as _number, numbers as _numbers
 from projection.robots import shipped_names
 from rpl.sexp import NIL, InputError, Keyword, List, Span, Symbol, Term, read, read_all, read_file, to_text
 
 DEF_WORLD, USE_WORLD = Symbol("def-world"), Symbol("use-world")
 TOP_LEVEL_FORMS = {"def-world": "world", "use-world": "world reference"}
 """The top-level forms world files (and plan files naming their world) hold."""
-
-
-def _number(v: Term) -> float | None:
-    if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v):
-        return float(v)
-    return None
-
-
-def _numbers(n: int) -> Callable[[Term], tuple | None]:
-    def parse(v: Term):
-        if isinstance(v, List) and len(v) == n and v.is_proper and all(_number(x) is not None for x in v):
-            return tuple(float(x) for x in v)
-        return None
-    parse.__doc__ = f"a list of {n} finite numbers"
-    return parse
 
 
 def _rects(v: Term):
@@ -51,15 +36,11 @@ def _rects(v: Term):
     return None if any(r is None for r in rects) else tuple(rects)
 
 
-def _name(v: Term) -> str | None:
-    return v.name if isinstance(v, Symbol) else None
-
-
 def _model(v: Term) -> str | None:
     return v.name if isinstance(v, Symbol) and v.name in shipped_names() else None
 
 
-_number.__doc__, _rects.__doc__, _name.__doc__ = "a finite number", "a list of (cx cy sx sy)", "a symbol"
+_rects.__doc__ = "a list of (cx cy sx sy)"
 _model.__doc__ = f"the name of a shipped robot (known: {', '.join(shipped_names())})"
 
 KEYS: dict[str, dict[str, Callable[[Term], Any]]] = {

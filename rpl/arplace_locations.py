@@ -328,7 +328,6 @@ def without_obstacles(place: "ARPlace", spec: "WorldSpec", edge: "Edge",
     import numpy as np
 
     from projection.floor_grid import reachable
-    from projection.specs import ROBOT_RADIUS
 
     prob = place.probabilities.copy()
     i, j = np.nonzero(prob > 0)
@@ -339,7 +338,7 @@ def without_obstacles(place: "ARPlace", spec: "WorldSpec", edge: "Edge",
     gaps = np.full(xs.shape, np.inf)
     for obstacle in spec.obstacles():
         gaps = np.minimum(gaps, obstacle.gaps(xs, ys))
-    blocked = gaps < ROBOT_RADIUS + CLEARANCE_MARGIN
+    blocked = gaps < spec.robot_radius + CLEARANCE_MARGIN
     free = ~blocked
     if free.any():
         yaws = fyaw + (0.0 if place.yaw is None else place.yaw[i[free], j[free]])

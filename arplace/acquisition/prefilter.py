@@ -50,7 +50,7 @@ def describe() -> dict[str, object]:
 def too_close(spec: WorldSpec, base_pose: Pose2D) -> bool:
     """Whether the base centre is closer to a table or wall than the robot's radius."""
     clearance = min(t.distance(base_pose[0], base_pose[1]) for t in spec.obstacles())
-    return clearance < ROBOT_RADIUS - CLEARANCE_EPS
+    return clearance < spec.robot_radius - CLEARANCE_EPS
 
 
 @functools.lru_cache(maxsize=1)
