@@ -19,7 +19,8 @@ Public API (imported lazily, so `import projection` does not load pybullet or nu
   (`projection.navigation`), `perceive(world, name)` (`projection.perception`),
   `pick_up(world, name, arm, believed_pose=None)` and `put_down(world, name, arm, target)`
   (`projection.arm.manipulation`); `can_pick_from(world, name, arm, base_pose, believed_pose)`
-  asks, moving nothing, whether the arm could grasp from another base pose.
+  and `can_put_down_from(world, name, arm, base_pose, target)` ask, moving nothing, whether the
+  arm could grasp or set down from another base pose.
 - Beliefs (`projection.belief`): `Belief(name, mean, cov)`, `ZERO_COV`, `BeliefStore`.
 - Sensing (`projection.camera`): the head camera's field of view, range and occlusion.
 - Arms (`projection.arm`): kinematics, the planning scene, grasps, joint paths (`straight`,
@@ -53,7 +54,7 @@ _EXPORTS = {
     "run_put_down_trial": "projection.putdown_trials",
     "navigate": "projection.navigation", "perceive": "projection.perception",
     "pick_up": "projection.arm.manipulation", "put_down": "projection.arm.manipulation",
-    "can_pick_from": "projection.arm.manipulation",
+    "can_pick_from": "projection.arm.manipulation", "can_put_down_from": "projection.arm.manipulation",
     "BeliefStore": "projection.belief", "MAX_SEED": "projection.seeds",
 }
 

@@ -22,11 +22,11 @@ model was not learned at gets the note `(arplace-uncalibrated TASK OBJECT table-
 per run a warning.
 
 The model was learned with nothing but the faced table near the arm. Where another table or a
-wall stands near a place's best cell, the best cells are checked in turn (`checked_pose`): the
-grasp's arm motion is planned on the robot's belief for a few object poses drawn from it, and a
-cell where not every pose plans is passed over for the next best; if none of them plans every
-pose, the place's P is the model's times the share that plans, with the note
-`(arplace-uncalibrated TASK OBJECT arm-blocked)`.
+wall stands near a place's best cell, the best cells are checked in turn (`checked_pose`, for
+pick-ups and, through `rpl.put_down_locations`, put-downs): each action's arm motion is planned
+on the robot's belief for a few poses drawn from it, and a cell where not every pose plans is
+passed over for the next best; if none of them plans every pose, the place's P is the model's
+times the share that plans, with the note `(arplace-uncalibrated TASK OBJECT arm-blocked)`.
 """
 
 from __future__ import annotations
@@ -361,35 +361,37 @@ ARM_SWEEP = 1.1
 """A table or wall (other than the one faced) within this (m) of a cell may meet the arm there."""
 
 
-def checked_pose(found: PlaceSearch, grasps: Sequence[PickUp], pm: ProcessModules,
+def checked_pose(found: PlaceSearch, actions: Sequence, pm: ProcessModules,
                  seed: int) -> tuple["Pose2D", float, "Edge", bool]:
-    """The world pose, P and edge of the best cell, over the search's places, whose grasps the
-    arms can be planned for (`ProcessModules.can_pick_from`), and whether its P is the model's.
+    """The world pose, P and edge of the best cell, over the search's places, whose actions
+    (pick-ups and put-downs, each with a name, an arm and a belief of the object or target
+    pose) the arms can be planned for (`ProcessModules.can_pick_from`, `can_put_down_from`),
+    and whether its P is the model's.
 
     The model was learned with nothing but the faced table near the arm. A cell with nothing
     else within ARM_SWEEP is taken as the model rates it; near another table or a wall, each
-    grasp is planned from the cell for CHECK_SAMPLES object poses of its belief, and the cell
-    counts only if every one plans. Of each place the CHECKED_CELLS best cells (CHECK_SPACING
-    apart) are tried, places in the order of their best P, until no better cell can be found.
-    If no cell counts, the checked cell with the best P times the share of poses that plan is
-    taken with that product, and False (an estimate made on-line, not the learned model's).
-    Where the process modules cannot tell, the best cell."""
+    action is planned from the cell for CHECK_SAMPLES poses of its belief, and the cell counts
+    only if every one plans. Of each place the CHECKED_CELLS best cells (CHECK_SPACING apart)
+    are tried, places in the order of their best P, until no better cell can be found. If no
+    cell counts, the checked cell with the best P times the share of poses that plan is taken
+    with that product, and False (an estimate made on-line, not the learned model's). Where the
+    process modules cannot tell, the best cell."""
     if found.best is None:
         raise ValueError("checked_pose needs a search that found a place")
     place, edge = found.best
     best = place.best_pose()
-    if not grasps or not _obstacles_near(pm.spec, edge, best[0]):
+    if not actions or not _obstacles_near(pm.spec, edge, best[0]):
         return best[0], best[1], edge, True
     import numpy as np
 
     rng = np.random.default_rng([seed, 0xC0FFEE])
-    poses = [[g.belief.mean] + [tuple(v) for v in rng.multivariate_normal(
-                 g.belief.mean, g.belief.cov, CHECK_SAMPLES - 1, check_valid="ignore")]
-             for g in grasps]
+    poses = [[a.belief.mean] + [tuple(v) for v in rng.multivariate_normal(
+                 a.belief.mean, a.belief.cov, CHECK_SAMPLES - 1, check_valid="ignore")]
+             for a in actions]
     chosen: tuple | None = None
     estimate = (best[0], 0.0, edge)
     for place, edge in found.candidates or (found.best,):
-        for pose, p, share in _checked_cells(place, edge, grasps, poses, pm):
+        for pose, p, share in _checked_cells(place, edge, actions, poses, pm):
             if chosen is not None and p <= chosen[1]:
                 break
             if share is None:
@@ -404,11 +406,11 @@ def checked_pose(found: PlaceSearch, grasps: Sequence[PickUp], pm: ProcessModule
     return estimate[0], estimate[1], estimate[2], False
 
 
-def _checked_cells(place: "ARPlace", edge: "Edge", grasps: Sequence[PickUp], poses: Sequence[Sequence],
+def _checked_cells(place: "ARPlace", edge: "Edge", actions: Sequence, poses: Sequence[Sequence],
                    pm: ProcessModules):
     """The place's CHECKED_CELLS best cells, CHECK_SPACING apart, best first, each as (world pose,
-    P, the share of object poses that plan from it: 1.0 with nothing near it, None if the
-    process modules cannot tell)."""
+    P, the share of poses that plan from it: 1.0 with nothing near it, None if the process
+    modules cannot tell)."""
     import dataclasses
 
     import numpy as np
@@ -420,7 +422,7 @@ def _checked_cells(place: "ARPlace", edge: "Edge", grasps: Sequence[PickUp], pos
         candidate = dataclasses.replace(place, probabilities=prob)
         pose, p = candidate.best_pose()
         near = _obstacles_near(pm.spec, edge, pose)
-        yield pose, p, (_plannable_share(pm, grasps, poses, pose) if near else 1.0)
+        yield pose, p, (_plannable_share(pm, actions, poses, pose) if near else 1.0)
         i, j = candidate.best_cell()
         dist = np.hypot(*np.meshgrid(place.xs - place.xs[i], place.ys - place.ys[j], indexing="ij"))
         prob[dist < CHECK_SPACING] = 0.0
@@ -434,28 +436,42 @@ def _obstacles_near(spec: "WorldSpec", edge: "Edge", pose: "Pose2D") -> bool:
     return any(float(o.gaps(x, y)[0]) < ARM_SWEEP for o in spec.obstacles() if o.name != edge.table)
 
 
-def _plannable_share(pm: ProcessModules, grasps: Sequence[PickUp], poses: Sequence[Sequence],
+def _plannable_share(pm: ProcessModules, actions: Sequence, poses: Sequence[Sequence],
                      base: "Pose2D") -> float | None:
-    """The share of the object poses from which every grasp plans from `base` (the product
-    over grasps); None if the process modules cannot tell."""
-    share = 1.0
-    for g, tries in zip(grasps, poses):
-        verdicts = [pm.can_pick_from(g.name, g.arm, base, tuple(float(v) for v in t)) for t in tries]
+    """The share of the poses from which every action plans from `base` (the product over
+    actions; an action the process modules cannot tell about counts as planned); None if
+    they can tell about none."""
+    share, told = 1.0, False
+    for a, tries in zip(actions, poses):
+        verdicts = [_can_do(pm, a, base, tuple(float(v) for v in t)) for t in tries]
         if any(v is None for v in verdicts):
-            return None
+            continue
+        told = True
         share *= sum(verdicts) / len(verdicts)
-    return share
+    return share if told else None
 
 
-def blocked_notes(grasps: Sequence[PickUp]) -> tuple[Note, ...]:
-    """Notes for grasps whose place's best cells all block the arm for some of the object's
-    poses: the place's P is the model's times the share of poses that plan."""
-    return tuple(Note(UNCALIBRATED, g.name, "arm-blocked",
-                      f"ARPlace's probability for {g.name} is the model's times the share of its "
-                      f"object poses for which the {g.arm} arm's grasp can be planned past the "
-                      f"tables and walls near it, which the model was not learned with: from none "
-                      f"of its {CHECKED_CELLS} best base positions does every pose plan")
-                 for g in grasps)
+def _can_do(pm: ProcessModules, action, base: "Pose2D", pose: "Pose2D") -> bool | None:
+    """Whether the action (a pick-up of its object at `pose`, or a put-down at target `pose`)
+    plans from `base`."""
+    if getattr(action, "kind", "pick-up") == "put-down":
+        return pm.can_put_down_from(action.name, action.arm, base, pose)
+    return pm.can_pick_from(action.name, action.arm, base, pose)
+
+
+def blocked_notes(actions: Sequence) -> tuple[Note, ...]:
+    """Notes for actions whose place's best cells all block the arm for some of the poses: the
+    place's P is the model's times the share of poses that plan."""
+    out = []
+    for a in actions:
+        putting = getattr(a, "kind", "pick-up") == "put-down"
+        what, poses = ("put-down", "target poses") if putting else ("grasp", "object poses")
+        out.append(Note(UNCALIBRATED, a.name, "arm-blocked",
+                        f"ARPlace's probability for {a.name} is the model's times the share of its "
+                        f"{poses} for which the {a.arm} arm's {what} can be planned past the "
+                        f"tables and walls near it, which the model was not learned with: from none "
+                        f"of its {CHECKED_CELLS} best base positions does every pose plan"))
+    return tuple(out)
 
 
 class PlaceResolver:
@@ -485,9 +501,8 @@ class PlaceResolver:
         found = self.search(location, pm, actions, seed)
         if found.unavailable or found.best is None:
             return Unavailable(self.unavailable(actions, found.unavailable), knows_nothing_succeeds(found))
-        grasps = [a for a in actions if isinstance(a, PickUp)]
-        pose, p, edge, planned = checked_pose(found, grasps, pm, seed)
-        notes = self.notes(pm, actions, edge) + (() if planned else blocked_notes(grasps))
+        pose, p, edge, planned = checked_pose(found, actions, pm, seed)
+        notes = self.notes(pm, actions, edge) + (() if planned else blocked_notes(actions))
         return Resolution(tuple(float(v) for v in pose), p, strategy="arplace",  # type: ignore[arg-type]
                           notes=notes)
 

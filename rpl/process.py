@@ -109,6 +109,11 @@ class ProcessModules:
         process modules cannot tell."""
         return None
 
+    def can_put_down_from(self, name: str, arm: str, base: Pose2D, target: Pose2D) -> bool | None:
+        """Whether, standing at `base`, `arm` could set the object `name` down at `target`; None
+        if the process modules cannot tell."""
+        return None
+
     def known_belief(self, obj: Designator) -> Belief | None:
         """What the robot believes about the object `obj` describes: its designator's belief,
         else what the robot's belief store holds for an object of that name."""

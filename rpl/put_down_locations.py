@@ -28,6 +28,10 @@ from its target is misplaced. The put-down trials the model was learned from are
 each cell of a put-down place is multiplied by the probability that this error stays within the
 tolerance (`with_placement_error`), as a pick-up place carries its grasp tolerance.
 
+Near a wall or another table, a place's best cells are checked for the arms first, the
+put-down planned by the arm that holds the mug for a few target poses drawn from the target's
+belief, as pick-ups are (`rpl.arplace_locations.checked_pose`).
+
 `(avoid X Y YAW)` in a location (repeatable) rules out the cells within `AVOID_RADIUS` of that
 base position: the repair of a put-down that failed where it stood (`rules/library`) resolves
 the location again without the place that failed, so that the next best cell, on the same edge

@@ -160,6 +160,15 @@ class WorldProcessModules(ProcessModules):
             return None
         return projection.can_pick_from(self.world, name, arm, base, believed)
 
+    def can_put_down_from(self, name: str, arm: str, base: Pose2D, target: Pose2D) -> bool | None:
+        """Whether, standing at `base`, `arm` could set `name` down at `target`: its placing
+        planned in the planning scene, nothing moved; None while the arm does not hold `name`
+        yet (a put-down after a pick-up from the same place)."""
+        held = self.world.held.get(arm)
+        if held is None or held.name != name:
+            return None
+        return projection.can_put_down_from(self.world, name, arm, base, target)
+
     def put_down(self, obj: Designator, arm: str, pose: Pose2D) -> None:
         """Put the object held in `arm` down at `pose`."""
         name = name_of(obj)

@@ -218,7 +218,7 @@ def put_down(world: "World", name: str, arm: str, target: Pose2D) -> Outcome:
     if table is None:
         return op.fail("not-on-table")
     _sync_planning(world, {})
-    placements = [(target[0], target[1], target[2] + turn) for turn in PLACE_YAWS]
+    placements = _placements(target)
     tasks = [_place_task(held, placed, table.height) for placed in placements]
     plan = _plan_place(world, arm, held, tasks)
     world.clock.advance(ARM_PLANNING_TIME)
@@ -226,6 +226,36 @@ def put_down(world: "World", name: str, arm: str, target: Pose2D) -> Outcome:
         return op.fail(plan.reason)
     placed = next(p for p, task in zip(placements, tasks) if task is plan.task)
     return _execute_place(world, op, name, arm, plan, placed, table.name)
+
+
+def _placements(target: Pose2D) -> list[Pose2D]:
+    """The object poses a put-down at `target` tries, in order (PLACE_YAWS)."""
+    return [(target[0], target[1], target[2] + turn) for turn in PLACE_YAWS]
+
+
+def can_put_down_from(world: "World", name: str, arm: str, base_pose: Pose2D, target: Pose2D) -> bool:
+    """Whether, standing at `base_pose`, the arm holding object `name` could set it down at
+    `target` (x, y, yaw) on a table: some placement's descent, release and retreat are free of
+    the believed world and the motion planner joins the arm's configuration to it and back to
+    idle, as `put_down` would plan it; the other arms stand idle, holding nothing. Nothing
+    moves, no time passes, and the world's random streams are left alone."""
+    _check_args(world, name, arm)
+    held = world.held.get(arm)
+    table = world.table_under(target[0], target[1])
+    if held is None or held.name != name or table is None:
+        return False
+    robot = world.robot.description
+    configs = {a: np.array(robot.arm(a).idle, float) for a in robot.arm_names}
+    configs[arm] = world.commanded[arm]
+    carried = {h.name for h in world.held.values()}
+    beliefs = {n: b for n, b in _believed_poses(world, {}).items() if n not in carried}
+    world.planning_scene.sync(tuple(base_pose), configs, beliefs, {arm: held})  # type: ignore[arg-type]
+    try:
+        tasks = [_place_task(held, placed, table.height) for placed in _placements(target)]
+        plan = _plan_place(world, arm, held, tasks, base_pose, configs[arm], _check_planner(world, arm))
+    finally:
+        _sync_planning(world, {})
+    return plan.ok
 
 
 def _place_task(held: Held, placed: Pose2D, height: float) -> grasping.CartesianTask:
@@ -245,8 +275,11 @@ def _place_task(held: Held, placed: Pose2D, height: float) -> grasping.Cartesian
     return grasping.CartesianTask(main, post, ignore_post=frozenset({held.name}))
 
 
-def _plan_place(world: "World", arm: str, held: Held,
-                tasks: list[grasping.CartesianTask]) -> grasping.ArmPlan:
+def _plan_place(world: "World", arm: str, held: Held, tasks: list[grasping.CartesianTask],
+                base: Pose2D | None = None, start: np.ndarray | None = None,
+                connect: Connect | None = None) -> grasping.ArmPlan:
+    """Plan one of the placing tasks from the believed base pose (or `base`), the arm's
+    configuration (or `start`), with the world's motion planner (or `connect`)."""
     planning = world.planning_scene
 
     def release() -> None:
@@ -255,10 +288,11 @@ def _plan_place(world: "World", arm: str, held: Held,
     def regrasp() -> None:
         planning.held[arm] = held
 
-    return grasping.plan_cartesian(planning, arm, scene.mount_transform(world.beliefs.robot, arm, world.robot.description),
-                                   world.commanded[arm], tasks,
+    mount = scene.mount_transform(world.beliefs.robot if base is None else base, arm, world.robot.description)
+    return grasping.plan_cartesian(planning, arm, mount, world.commanded[arm] if start is None else start, tasks,
                                    rest=np.array(world.robot.description.arm(arm).idle),
-                                   before_post=release, after_post=regrasp, planned=planner(world, arm))
+                                   before_post=release, after_post=regrasp,
+                                   planned=planner(world, arm) if connect is None else connect)
 
 
 def _execute_place(world: "World", op: Operation, name: str, arm: str, plan: grasping.ArmPlan,

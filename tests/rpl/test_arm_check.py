@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -143,3 +144,57 @@ def test_the_resolver_notes_a_place_whose_arm_the_check_found_blocked():
     # Where the arm plans, the same location is the model's best place, without the note.
     resolution = ARPlaceLocation(shared_model()).resolve(location, Planner(spec, lambda base, believed: True))
     assert resolution.probability > 0.5 and not any(n.reason == "arm-blocked" for n in resolution.notes)
+
+
+SIDE_TABLE = Path(__file__).resolve().parents[2] / "examples" / "worlds" / "side-table.rpl"
+
+
+def test_a_put_down_is_planned_only_by_the_arm_that_holds_the_mug_and_moves_nothing():
+    from projection import pick_up
+    from projection.arm.manipulation import can_put_down_from
+    from projection.worldfile import load_world
+
+    from projection import navigation
+
+    spec = load_world(SIDE_TABLE)
+    cup = spec.object("cup-1")
+    found = search_place(shared_model(), spec, [PickUp("cup-1", Belief("cup-1", (cup.x, cup.y, cup.yaw), COV), "left")],
+                         seed=0)
+    stand = found.best[0].best_pose()[0]
+    world = World(spec, seed=2)
+    navigation.teleport(world, stand)   # the robot is put at its stand, as a trial does
+    world.beliefs.arrive(stand)
+    assert pick_up(world, "cup-1", "left", (cup.x, cup.y, cup.yaw)).success
+    before = (world.robot_pose(), world.planning_rng.bit_generator.state, len(world.log), world.clock.now())
+    assert can_put_down_from(world, "cup-1", "left", stand, (0.75, 0.0, 1.5708))
+    assert not can_put_down_from(world, "cup-1", "right", stand, (0.75, 0.0, 1.5708))   # holds nothing
+    assert not can_put_down_from(world, "cup-1", "left", stand, (0.0, 0.0, 0.0))        # on no table
+    assert before == (world.robot_pose(), world.planning_rng.bit_generator.state, len(world.log),
+                      world.clock.now())
+    world.close()
+
+
+def test_a_put_down_place_near_a_wall_is_checked_for_the_arm():
+    from rpl.put_down_locations import PutDownLocation
+
+    spec = kitchen(0.95)       # the target where the mug stands: its best stand is beside the wall
+    target = Designator(S("location"), ((S("pose"), MUG),))
+    location = Designator(S("location"), ((S("to"), (S("put-down"),)), (S("location"), (target,)),
+                                          (S("arm"), (S("left"),))))
+
+    class Holding(Planner):
+        def can_put_down_from(self, name, arm, base, target_pose):
+            self.asked.append((tuple(base), tuple(target_pose)))
+            return self.rule(base, target_pose)
+
+    free = Holding(spec, lambda base, pose: True)
+    free.holding_arms = {"left": "mug"}
+    kept = PutDownLocation(shared_model()).resolve(location, free)
+    assert kept.strategy == "arplace" and kept.probability > 0.5 and free.asked   # the wall is near: checked
+    assert not any(n.reason == "arm-blocked" for n in kept.notes)
+    blocked = Holding(spec, lambda base, pose: False)
+    blocked.holding_arms = {"left": "mug"}
+    answer = PutDownLocation(shared_model()).resolve(location, blocked)
+    assert answer.probability == 0.0 and [n.reason for n in answer.notes if n.kind == UNCALIBRATED] == ["arm-blocked"]
+    note = next(n for n in answer.notes if n.reason == "arm-blocked")
+    assert "put-down can be planned" in note.text and "target poses" in note.text
