@@ -360,6 +360,9 @@ CHECK_SAMPLES = 5
 ARM_SWEEP = 1.1
 """A table or wall (other than the one faced) within this (m) of a cell may meet the arm there."""
 
+MAX_PLANS = 40
+"""The most arm motions one resolution plans; the cells beyond are not checked."""
+
 
 def checked_pose(found: PlaceSearch, actions: Sequence, pm: ProcessModules,
                  seed: int) -> tuple["Pose2D", float, "Edge", bool]:
@@ -370,12 +373,13 @@ def checked_pose(found: PlaceSearch, actions: Sequence, pm: ProcessModules,
 
     The model was learned with nothing but the faced table near the arm. A cell with nothing
     else within ARM_SWEEP is taken as the model rates it; near another table or a wall, each
-    action is planned from the cell for CHECK_SAMPLES poses of its belief, and the cell counts
-    only if every one plans. Of each place the CHECKED_CELLS best cells (CHECK_SPACING apart)
-    are tried, places in the order of their best P, until no better cell can be found. If no
-    cell counts, the checked cell with the best P times the share of poses that plan is taken
-    with that product, and False (an estimate made on-line, not the learned model's). Where the
-    process modules cannot tell, the best cell."""
+    action is planned from the cell for its belief's mean and, if that plans, for
+    CHECK_SAMPLES - 1 more poses drawn from the belief, and the cell counts only if every one
+    plans. Of each place the CHECKED_CELLS best cells (CHECK_SPACING apart) are tried, places in
+    the order of their best P, until no better cell can be found or MAX_PLANS motions have been
+    planned. If no cell counts, the checked cell with the best P times the share of poses that
+    plan (0 where the mean does not) is taken with that product, and False (an estimate made
+    on-line, not the learned model's). Where the process modules cannot tell, the best cell."""
     if found.best is None:
         raise ValueError("checked_pose needs a search that found a place")
     place, edge = found.best
@@ -390,8 +394,9 @@ def checked_pose(found: PlaceSearch, actions: Sequence, pm: ProcessModules,
              for a in actions]
     chosen: tuple | None = None
     estimate = (best[0], 0.0, edge)
+    budget = [MAX_PLANS]
     for place, edge in found.candidates or (found.best,):
-        for pose, p, share in _checked_cells(place, edge, actions, poses, pm):
+        for pose, p, share in _checked_cells(place, edge, actions, poses, pm, budget):
             if chosen is not None and p <= chosen[1]:
                 break
             if share is None:
@@ -407,22 +412,22 @@ def checked_pose(found: PlaceSearch, actions: Sequence, pm: ProcessModules,
 
 
 def _checked_cells(place: "ARPlace", edge: "Edge", actions: Sequence, poses: Sequence[Sequence],
-                   pm: ProcessModules):
+                   pm: ProcessModules, budget: list[int]):
     """The place's CHECKED_CELLS best cells, CHECK_SPACING apart, best first, each as (world pose,
     P, the share of poses that plan from it: 1.0 with nothing near it, None if the process
-    modules cannot tell)."""
+    modules cannot tell), while `budget` (plans left, counted down) lasts."""
     import dataclasses
 
     import numpy as np
 
     prob = place.probabilities.copy()
     for _ in range(CHECKED_CELLS):
-        if prob.max() <= NEGLIGIBLE:
+        if prob.max() <= NEGLIGIBLE or budget[0] <= 0:
             return
         candidate = dataclasses.replace(place, probabilities=prob)
         pose, p = candidate.best_pose()
         near = _obstacles_near(pm.spec, edge, pose)
-        yield pose, p, (_plannable_share(pm, actions, poses, pose) if near else 1.0)
+        yield pose, p, (_plannable_share(pm, actions, poses, pose, budget) if near else 1.0)
         i, j = candidate.best_cell()
         dist = np.hypot(*np.meshgrid(place.xs - place.xs[i], place.ys - place.ys[j], indexing="ij"))
         prob[dist < CHECK_SPACING] = 0.0
@@ -437,17 +442,22 @@ def _obstacles_near(spec: "WorldSpec", edge: "Edge", pose: "Pose2D") -> bool:
 
 
 def _plannable_share(pm: ProcessModules, actions: Sequence, poses: Sequence[Sequence],
-                     base: "Pose2D") -> float | None:
-    """The share of the poses from which every action plans from `base` (the product over
-    actions; an action the process modules cannot tell about counts as planned); None if
-    they can tell about none."""
+                     base: "Pose2D", budget: list[int]) -> float | None:
+    """The share of the poses (the mean first) from which every action plans from `base`: the
+    product over actions, 0 as soon as an action's mean does not plan; an action the process
+    modules cannot tell about counts as planned. None if they can tell about none."""
     share, told = 1.0, False
     for a, tries in zip(actions, poses):
-        verdicts = [_can_do(pm, a, base, tuple(float(v) for v in t)) for t in tries]
-        if any(v is None for v in verdicts):
+        verdicts = []
+        for t in tries:
+            budget[0] -= 1
+            verdicts.append(_can_do(pm, a, base, tuple(float(v) for v in t)))
+            if verdicts[0] is not True:
+                break
+        if verdicts[0] is None:
             continue
         told = True
-        share *= sum(verdicts) / len(verdicts)
+        share *= sum(verdicts) / len(tries)
     return share if told else None
 
 
