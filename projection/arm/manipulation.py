@@ -151,7 +151,8 @@ def can_pick_from(world: "World", name: str, arm: str, base_pose: Pose2D,
 
 
 CHECK_SEED = 1
-"""Seeds the motion planner of `can_pick_from`, which leaves the world's planning stream alone."""
+"""Seeds the motion planner of `can_pick_from` and `can_put_down_from`, which leave the world's
+planning stream alone."""
 
 
 def _check_planner(world: "World", arm: str) -> Connect:
