@@ -114,6 +114,31 @@ def edge_belief(edge: "Edge", belief: Belief) -> tuple[tuple[float, float, float
     return (dx, rel[1], dpsi), (cov + cov.T) / 2
 
 
+ON_TABLE_SAMPLES = 400
+"""Samples of a belief that `on_its_table` conditions on the object standing on its table."""
+
+
+def on_its_table(belief: Belief, spec: "WorldSpec", seed: int) -> Belief:
+    """The belief conditioned on what the robot knows: the object stands on its table (the one
+    nearest the belief's mean). Where some of ON_TABLE_SAMPLES samples of it lie off that
+    table, the Gaussian of the samples on it (their mean and covariance) replaces it; a belief
+    wholly on the table, or wholly off it, is returned as it is."""
+    import numpy as np
+
+    from arplace.online.model import gaussian_samples
+
+    mean, cov = np.asarray(belief.mean, float), np.asarray(belief.cov, float)
+    table = min(spec.tables, key=lambda t: t.distance(mean[0], mean[1]))
+    pts = gaussian_samples(mean, cov, ON_TABLE_SAMPLES, np.random.default_rng([seed, 0x7AB1E]))
+    on = table.gaps(pts[:, 0], pts[:, 1]) <= 0.0
+    if on.all() or on.sum() < 3:
+        return belief
+    kept = pts[on]
+    kept_cov = np.cov(kept, rowvar=False)
+    return Belief(belief.name, tuple(float(v) for v in kept.mean(axis=0)),
+                  tuple(tuple(float(v) for v in row) for row in (kept_cov + kept_cov.T) / 2))
+
+
 def candidate_edges(spec: "WorldSpec", beliefs: Sequence[Belief], reach: float) -> list["Edge"]:
     """The table edges a robot could face to grasp the objects: for each object, the nearest
     edge of the table it stands on and every other edge of that table within `reach`, each
@@ -161,6 +186,8 @@ class PlaceSearch:
     unavailable: tuple[tuple[str, str], ...] = ()
     candidates: tuple[tuple["ARPlace", "Edge"], ...] = ()
     """Every edge's place that promises something, obstacles removed, best first."""
+    actions: tuple = ()
+    """The actions as searched: pick-ups with their beliefs conditioned on their tables."""
 
 
 def pick_up_place(model: "Model", grasp: PickUp, mean, cov, rob_cov, samples: int, seed,
@@ -183,12 +210,16 @@ def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence, seed: int,
     arm models (`models`, one per action: range and reach), the function computing each one's
     place in an edge frame (`place_of`, called as `pick_up_place` is) and cells to rule out
     (`mask`)."""
+    import dataclasses
+
     import numpy as np
 
     from arplace.errors import ExtrapolationWarning
     from arplace.online.place import merge
 
     models = list(models) if models is not None else [model.arm(g.arm) for g in grasps]
+    grasps = [dataclasses.replace(g, belief=on_its_table(g.belief, spec, seed)) if isinstance(g, PickUp) else g
+              for g in grasps]
     rob_std = spec.noise.loc_std
     rob_cov = np.diag([rob_std[0] ** 2, rob_std[1] ** 2])
     look = perception_of(spec)
@@ -229,7 +260,7 @@ def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence, seed: int,
                 best = (place, edge)
     if best is not None and best[0].probabilities.max() > NEGLIGIBLE:
         promising.sort(key=lambda c: -c[0].probabilities.max())
-        return PlaceSearch(best, candidates=tuple(promising))
+        return PlaceSearch(best, candidates=tuple(promising), actions=tuple(grasps))
     if blocked:
         why = [(g.name, "no-free-cell") for g in grasps]
     else:
@@ -511,7 +542,7 @@ class PlaceResolver:
         found = self.search(location, pm, actions, seed)
         if found.unavailable or found.best is None:
             return Unavailable(self.unavailable(actions, found.unavailable), knows_nothing_succeeds(found))
-        pose, p, edge, planned = checked_pose(found, actions, pm, seed)
+        pose, p, edge, planned = checked_pose(found, found.actions or actions, pm, seed)
         notes = self.notes(pm, actions, edge) + (() if planned else blocked_notes(actions))
         return Resolution(tuple(float(v) for v in pose), p, strategy="arplace",  # type: ignore[arg-type]
                           notes=notes)
