@@ -21,6 +21,7 @@ blocked, or no cell serves every grasp), FIXED's pose carries P = 0; a table who
 model was not learned at gets the note `(arplace-uncalibrated TASK OBJECT table-height)`, once
 per run a warning.
 
+A pick-up's belief is first conditioned on its object standing on its table (`on_its_table`).
 The model was learned with nothing but the faced table near the arm. Where another table or a
 wall stands near a place's best cell, the best cells are checked in turn (`checked_pose`, for
 pick-ups and, through `rpl.put_down_locations`, put-downs): each action's arm motion is planned

@@ -56,3 +56,24 @@ def test_a_place_whose_approach_is_too_close_to_a_wall_is_masked():
     place = search_place(shared_model(), room((table,), -0.9, 4.0), grasp, seed=0).best[0]
     kept = place.xs[(place.probabilities > 0).any(axis=1)]
     assert place.frame[0] == 0.0 and place.frame[2] == 0.0 and len(kept) and kept.max() < -0.4
+
+
+def test_a_belief_reaching_off_its_table_is_conditioned_on_the_object_standing_on_it():
+    from rpl.arplace_locations import on_its_table
+
+    table = TableSpec("table", 0.5, 0.0, 0.0, (1.0, 2.4), 0.75)
+    spec = WorldSpec("w", (table,))
+    inside = Belief("mug", (0.5, 0.0, 1.0), COV)
+    assert on_its_table(inside, spec, seed=0) is inside            # wholly on the table: as it is
+    wide = ((0.1 ** 2, 0.0, 0.0), (0.0, 0.01 ** 2, 0.0), (0.0, 0.0, 0.05 ** 2))
+    near_edge = Belief("mug", (0.02, 0.0, 1.0), wide)              # 2 cm in, 10 cm sd across the edge
+    conditioned = on_its_table(near_edge, spec, seed=0)
+    assert conditioned.mean[0] > 0.07 and conditioned.cov[0][0] < 0.1 ** 2
+    assert abs(conditioned.mean[1]) < 0.01 and abs(conditioned.mean[2] - 1.0) < 0.02
+    assert on_its_table(near_edge, spec, seed=0) == conditioned    # seeded
+    off = Belief("mug", (-1.0, 0.0, 1.0), COV)                     # wholly off it: as it is
+    assert on_its_table(off, spec, seed=0) is off
+    # A mug believed 3 cm off the edge is still weighed from that edge, as one on the table.
+    blurred = Belief("mug", (-0.03, 0.2, 1.5), ((0.05 ** 2, 0.0, 0.0), (0.0, 0.01 ** 2, 0.0), (0.0, 0.0, 0.05 ** 2)))
+    found = search_place(shared_model(), spec, [PickUp("mug", blurred, "left")], seed=0)
+    assert found.unavailable == () and found.actions[0].belief.mean[0] > 0.0
