@@ -219,8 +219,8 @@ def search_place(model: "Model", spec: "WorldSpec", grasps: Sequence, seed: int,
     from arplace.online.place import merge
 
     models = list(models) if models is not None else [model.arm(g.arm) for g in grasps]
-    grasps = [dataclasses.replace(g, belief=on_its_table(g.belief, spec, seed)) if isinstance(g, PickUp) else g
-              for g in grasps]
+    grasps = [dataclasses.replace(g, belief=on_its_table(g.belief, spec, seed))
+              if getattr(g, "kind", "pick-up") == "pick-up" else g for g in grasps]
     rob_std = spec.noise.loc_std
     rob_cov = np.diag([rob_std[0] ** 2, rob_std[1] ** 2])
     look = perception_of(spec)
