@@ -8,7 +8,8 @@ The situations are the pipeline experiment's (`rpl.evaluation.pipeline`) in its 
 true pose with the covariance of a look at medium noise. Each pick-up location is resolved by
 `ARPlaceLocation` twice in the same run: with the projection's process modules (the check on
 where a wall or another table is near) and, as the baseline, with the same modules made unable
-to tell (`can_pick_from` None: the model's best cell, as before the check). Prints the median
+to tell (`can_pick_from` None: the model's best cell, as before the check), after one untimed
+resolution that fills the world's caches for both. Prints the median
 and largest time per resolution of each, their ratio, and how many places the check moved or
 re-rated.
 """
@@ -66,6 +67,7 @@ def main() -> None:
         mug = Designator(S("object"), ((S("type"), (S("cup"),)), (S("name"), (S("mug"),))),
                          belief=Belief("mug", (spec_mug.x, spec_mug.y, spec_mug.yaw), COV))
         answers = {}
+        resolver.resolve(location(mug, situation.arm), Unchecked(world))  # warms the world's caches (floor map)
         for name, modules in (("unchecked", Unchecked(world)), ("checked", WorldProcessModules(world))):
             start = time.perf_counter()
             answers[name] = resolver.resolve(location(mug, situation.arm), modules)

@@ -136,10 +136,7 @@ def can_pick_from(world: "World", name: str, arm: str, base_pose: Pose2D,
     if believed_pose is None or arm in world.held:
         return False
     robot = world.robot.description
-    idle = {a: np.array(robot.arm(a).idle, float) for a in robot.arm_names}
-    held = {h.name for h in world.held.values()}
-    beliefs = {n: b for n, b in _believed_poses(world, {name: believed_pose}).items() if n not in held}
-    world.planning_scene.sync(tuple(base_pose), idle, beliefs, {})  # type: ignore[arg-type]
+    idle = _check_scene(world, base_pose, {name: believed_pose})
     try:
         plan = grasping.plan_pick(world.planning_scene, arm, scene.mount_transform(base_pose, arm, robot),
                                   idle[arm], name, believed_pose,
@@ -148,6 +145,22 @@ def can_pick_from(world: "World", name: str, arm: str, base_pose: Pose2D,
     finally:
         _sync_planning(world, {})
     return plan.ok
+
+
+def _check_scene(world: "World", base: Pose2D, overrides: dict[str, Pose2D],
+                 holding: str | None = None) -> dict[str, np.ndarray]:
+    """Set the planning scene of a check: the base at `base`, every arm idle and empty but
+    `holding` (as it is, with its object), the objects not carried where they are believed
+    (those in `overrides` there instead). The arms' configurations set."""
+    robot = world.robot.description
+    configs = {a: np.array(robot.arm(a).idle, float) for a in robot.arm_names}
+    held = {} if holding is None else {holding: world.held[holding]}
+    if holding is not None:
+        configs[holding] = world.commanded[holding]
+    carried = {h.name for h in world.held.values()}
+    beliefs = {n: b for n, b in _believed_poses(world, overrides).items() if n not in carried}
+    world.planning_scene.sync(tuple(base), configs, beliefs, held)  # type: ignore[arg-type]
+    return configs
 
 
 CHECK_SEED = 1
@@ -245,12 +258,7 @@ def can_put_down_from(world: "World", name: str, arm: str, base_pose: Pose2D, ta
     table = world.table_under(target[0], target[1])
     if held is None or held.name != name or table is None:
         return False
-    robot = world.robot.description
-    configs = {a: np.array(robot.arm(a).idle, float) for a in robot.arm_names}
-    configs[arm] = world.commanded[arm]
-    carried = {h.name for h in world.held.values()}
-    beliefs = {n: b for n, b in _believed_poses(world, {}).items() if n not in carried}
-    world.planning_scene.sync(tuple(base_pose), configs, beliefs, {arm: held})  # type: ignore[arg-type]
+    configs = _check_scene(world, base_pose, {}, holding=arm)
     try:
         tasks = [_place_task(held, placed, table.height) for placed in _placements(target)]
         plan = _plan_place(world, arm, held, tasks, base_pose, configs[arm], _check_planner(world, arm))
