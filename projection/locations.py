@@ -23,9 +23,15 @@ from projection.specs import _closest_on_segment  # noqa: PLC2701 (shared geomet
 if TYPE_CHECKING:
     from projection.robots import Arm
 
-FIXED_OFFSET = (-0.45, 0.45)
-"""The FIXED strategy's offset (Δx_rob, |Δy_rob|) of an arm mounted to one side, inside the
-success region measured for two-panda's arms at Δψ=0 (`fixed_offset` gives each arm's sign)."""
+REACH_FRACTION = 0.5
+OUTWARD_BEARING = 0.65
+"""FIXED puts the object's foot on the edge REACH_FRACTION of the arm's reach from its
+shoulder, turned OUTWARD_BEARING rad (from straight ahead) towards the arm's side of the base;
+for two-panda's arms that is (-0.45, ±0.45) m, inside the success region measured for them at
+Δψ=0."""
+
+FIXED_GRID = 0.01
+"""FIXED's offset is rounded to this grid (m)."""
 
 EDGE_MARGIN = 0.03
 """FIXED keeps the base this far (m) from every table beyond its radius."""
@@ -104,12 +110,23 @@ def base_pose_from_features(edge: Edge, dx_rob: float, dy_rob: float) -> Pose2D:
 
 
 def fixed_offset(arm: "Arm") -> tuple[float, float]:
-    """The FIXED offset (Δx_rob, Δy_rob) of an arm from its mount: an arm on the base's right
-    (mount y < 0) has the object on its left, so the base stands at +Δy (and mirrored for the
-    left); a centred arm stands straight in front of the object."""
-    dx, dy = FIXED_OFFSET
-    side = arm.mount[1]
-    return (dx, 0.0 if abs(side) < 1e-9 else math.copysign(dy, -side))
+    """The FIXED offset (Δx_rob, Δy_rob) of the base from the object's foot on its edge, for an
+    arm (its description): from the arm's mount and reach. An arm on the base's right (mount
+    y < 0) has the object out to its right, so the base stands at +Δy (mirrored for the left);
+    an arm on the centre line has it straight ahead."""
+    from projection.arm.kinematics import arm_kinematics
+
+    model = arm_kinematics(arm)
+    side = 0.0 if abs(arm.mount[1]) < 1e-9 else math.copysign(1.0, arm.mount[1])
+    bearing = side * OUTWARD_BEARING
+    reach = REACH_FRACTION * model.reach
+    x = arm.mount[0] + model.shoulder[0] + reach * math.cos(bearing)
+    y = arm.mount[1] + model.shoulder[1] + reach * math.sin(bearing)
+    return (_on_grid(-x), _on_grid(-y))
+
+
+def _on_grid(v: float) -> float:
+    return round(round(v / FIXED_GRID) * FIXED_GRID, 6) + 0.0
 
 
 def fixed_base_pose(spec: WorldSpec, object_pose: Pose2D, arm: str, table: str | None = None,
@@ -119,9 +136,8 @@ def fixed_base_pose(spec: WorldSpec, object_pose: Pose2D, arm: str, table: str |
     The base is pushed back along the normal until it keeps its radius plus EDGE_MARGIN from
     every table.
     """
-    from projection.robotfile import shipped_robot
 
-    robot = shipped_robot(spec.robot.model)
+    robot = spec.robot_description
     if arm not in robot.arm_names:
         raise ValueError(f"unknown arm {arm!r} (arms: {', '.join(robot.arm_names)})")
     tables = spec.tables if table is None else (spec.table(table),)

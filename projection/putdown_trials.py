@@ -30,7 +30,6 @@ from projection.geometry import Pose2D, quat_from_matrix
 from projection.locations import (Edge, base_pose_from_features, fixed_offset, nearest_edge,
                                   object_pose_from_features)
 from projection.pickup_trials import TrialOutcome, place_object
-from projection.robotfile import shipped_robot
 from projection.robots import Robot
 from projection.specs import WorldSpec
 from projection.world import SOLVER_ITERATIONS, World
@@ -76,7 +75,7 @@ def carry_state(spec: WorldSpec, arm: str, other_hand: str = "free",
                 solver_iterations: int = SOLVER_ITERATIONS) -> CarryState:
     """The state real pick-ups leave in a fresh world of `spec` (table-1's near edge in front):
     PICKED in `arm` and, with `other_hand` "holding", CARRIED in the other arm, both stowed."""
-    robot = shipped_robot(spec.robot.model)
+    robot = spec.robot_description
     arms = robot.arm_names
     if arm not in arms:
         raise ValueError(f"unknown arm {arm!r} (arms: {', '.join(arms)})")

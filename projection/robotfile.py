@@ -83,10 +83,10 @@ BASE: Parsers = {"drive": _name, "height": _number}
 CAMERA: Parsers = {"position": _numbers(3), "fov": _numbers(2), "pan": _numbers(2),
                    "tilt": _numbers(2), "speed": _number}
 ARM: Parsers = {"urdf": _urdf, "mount": _numbers(3), "chain": _pair, "gripper": lambda v: v,
-                "tool-frame": _link, "idle": _joints, "carry": _numbers(3)}
+                "tool-frame": _link, "idle": _joints, "carry": _numbers(3), "ready": _joints}
 ROBOT: Parsers = {"base": lambda v: v, "radius": _number, "arm": lambda v: v, "camera": lambda v: v}
 REQUIRED = {"robot": ("base", "radius", "arm", "camera"), "base": ("height",),
-            "arm": tuple(ARM), "gripper": ("joints", "open"), "camera": ("position", "fov")}
+            "arm": tuple(k for k in ARM if k != "ready"), "gripper": ("joints", "open"), "camera": ("position", "fov")}
 """The keys each clause must have (a robot's :arm at least once)."""
 
 
@@ -166,7 +166,7 @@ def _arm(form: Term, at: Span | None, directory: str) -> tuple[Arm, dict[str, Sp
     source, path = v["urdf"]
     urdf = pybullet_data_path(path) if source == PYBULLET_DATA else os.path.join(directory, path)
     arm = Arm(name, urdf, v["mount"], v["chain"], Gripper(**gripper_v), v["tool-frame"], v["idle"],
-              v["carry"])
+              v["carry"], v.get("ready", ()))
     return arm, {f"{label} :{k}": s for k, s in spans.items()} | {label: form.span}
 
 

@@ -10,6 +10,7 @@ descriptions live in `projection/data/robots/NAME.rpl`.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass
 
@@ -56,7 +57,8 @@ class Arm:
     `urdf` is the resolved file path; `mount` the position (base frame, m) of the URDF's root
     link, facing forward; `chain` the (base link, tip link) whose movable joints the arm moves;
     `idle` its tucked configuration; `carry` the tool position (base frame) it holds objects at
-    while driving.
+    while driving; `ready` the configuration its inverse kinematics starts from, turned towards
+    the target (empty: `idle`).
     """
 
     name: str
@@ -67,6 +69,12 @@ class Arm:
     tool_frame: str
     idle: tuple[float, ...]
     carry: tuple[float, float, float]
+    ready: tuple[float, ...] = ()
+
+    @property
+    def ready_pose(self) -> tuple[float, ...]:
+        """The configuration inverse kinematics starts from: `ready`, else `idle`."""
+        return self.ready or self.idle
 
 
 @dataclass(frozen=True)
@@ -118,6 +126,21 @@ class Robot:
                                     "tool_frame": a.tool_frame} for a in self.arms},
                 "camera": {"position": list(self.camera.position), "fov": list(self.camera.fov)}}
 
+    def data(self) -> dict:
+        """The whole description as plain data (`robot_from_data` reads it back)."""
+        return dataclasses.asdict(self)
+
+
+def robot_from_data(data: dict) -> Robot:
+    """The Robot of `Robot.data()` (read back from JSON: lists where it had tuples)."""
+    def tup(v):
+        return tuple(tup(x) for x in v) if isinstance(v, list) else v
+
+    arms = tuple(Arm(**{**{k: tup(v) for k, v in a.items()}, "gripper": Gripper(
+        **{k: tup(v) for k, v in a["gripper"].items()})}) for a in data["arms"])
+    return Robot(data["name"], Base(**data["base"]), arms,
+                 Camera(**{k: tup(v) for k, v in data["camera"].items()}), data["radius"])
+
 
 def shipped_names() -> tuple[str, ...]:
     """The names of the shipped robot descriptions, sorted."""
@@ -134,13 +157,14 @@ def pybullet_data_path(relative: str) -> str:
 @dataclass(frozen=True)
 class JointInfo:
     """What `resolve_arm` needs of one pybullet joint: its name, whether it moves, its child
-    link's name, its parent link's index and its upper limit."""
+    link's name, its parent link's index, its upper limit and whether it turns (not slides)."""
 
     name: str
     movable: bool
     link: str
     parent: int
     upper: float
+    revolute: bool = True
 
 
 @dataclass(frozen=True)
@@ -163,7 +187,7 @@ def joint_infos(p, client: int, body: int) -> list[JointInfo]:
 
 def joint_info(info: tuple) -> JointInfo:
     """The JointInfo of one `getJointInfo` answer."""
-    return JointInfo(info[1].decode(), info[2] != 4, info[12].decode(), info[16], info[9])
+    return JointInfo(info[1].decode(), info[2] != 4, info[12].decode(), info[16], info[9], info[2] == 0)
 
 
 def resolve_arm(arm: Arm, root: str, joints: list[JointInfo]) -> ArmIndices:
@@ -184,9 +208,23 @@ def resolve_arm(arm: Arm, root: str, joints: list[JointInfo]) -> ArmIndices:
                          f"arm {arm.name} :chain")
     chain = tuple(reversed(path))
     movable = tuple(i for i in chain[1:] if joints[i].movable)
-    if len(arm.idle) != len(movable):
-        raise RobotError(f"arm {arm.name} :idle has {len(arm.idle)} values for the chain's "
-                         f"{len(movable)} joints", f"arm {arm.name} :idle")
+    bad = next((joints[i] for i in movable if not joints[i].revolute), None)
+    if bad is not None:
+        raise RobotError(f"arm {arm.name} :chain: joint {bad.name} is not revolute (an arm's "
+                         "chain moves revolute joints only)", f"arm {arm.name} :chain")
+    if arm.tool_frame not in links:
+        raise RobotError(f"arm {arm.name} :tool-frame: unknown link {arm.tool_frame} "
+                         f"(links: {known})", f"arm {arm.name} :tool-frame")
+    below = [links[arm.tool_frame]]
+    while below[-1] not in (links[tip], -1) and not joints[below[-1]].movable:
+        below.append(joints[below[-1]].parent)
+    if below[-1] != links[tip]:
+        raise RobotError(f"arm {arm.name} :tool-frame: {arm.tool_frame} is not fixed below the "
+                         f"chain's tip {tip}", f"arm {arm.name} :tool-frame")
+    for key, values in (("idle", arm.idle), ("ready", arm.ready)):
+        if values and len(values) != len(movable):
+            raise RobotError(f"arm {arm.name} :{key} has {len(values)} values for the chain's "
+                             f"{len(movable)} joints", f"arm {arm.name} :{key}")
     names = {j.name: i for i, j in enumerate(joints)}
     fingers = []
     for name in arm.gripper.joints:
@@ -198,9 +236,6 @@ def resolve_arm(arm: Arm, root: str, joints: list[JointInfo]) -> ArmIndices:
             raise RobotError(f"arm {arm.name} :gripper: :open {arm.gripper.open:g} is past joint "
                              f"{name}'s limit {joints[names[name]].upper:g}", f"arm {arm.name} :gripper")
         fingers.append(names[name])
-    if arm.tool_frame not in links:
-        raise RobotError(f"arm {arm.name} :tool-frame: unknown link {arm.tool_frame} "
-                         f"(links: {known})", f"arm {arm.name} :tool-frame")
     return ArmIndices(movable, chain, tuple(fingers), links[arm.tool_frame])
 
 

@@ -8,11 +8,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from projection.geometry import Pose2D, compose, relative
 from projection.robots import DEFAULT_ROBOT
+
+if TYPE_CHECKING:
+    from projection.robots import Robot
 
 Rect = tuple[float, float, float, float]
 """An axis-aligned rectangle (centre x, centre y, size x, size y) in a table's own frame."""
@@ -229,13 +233,14 @@ class ObjectSpec:
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """The robot's start pose (x, y, yaw) in the world, and which shipped robot it is
-    (`projection/data/robots/MODEL.rpl`)."""
+    """The robot's start pose (x, y, yaw) in the world, and which robot it is: a shipped one
+    (`projection/data/robots/MODEL.rpl`), or the `description` a world file defines."""
 
     x: float = 0.0
     y: float = 0.0
     yaw: float = 0.0
     model: str = DEFAULT_ROBOT
+    description: "Robot | None" = None
 
     @property
     def pose(self) -> Pose2D:
@@ -282,11 +287,18 @@ class WorldSpec:
     walls: tuple[WallSpec, ...] = ()
 
     @property
-    def robot_radius(self) -> float:
-        """The radius (m) of the robot's footprint, from its description."""
+    def robot_description(self) -> "Robot":
+        """The description of the world's robot: the world file's, else the shipped one."""
+        if self.robot.description is not None:
+            return self.robot.description
         from projection.robotfile import shipped_robot
 
-        return shipped_robot(self.robot.model).radius
+        return shipped_robot(self.robot.model)
+
+    @property
+    def robot_radius(self) -> float:
+        """The radius (m) of the robot's footprint, from its description."""
+        return self.robot_description.radius
 
     def obstacles(self) -> tuple[TableSpec, ...]:
         """Every solid body on the floor, tables and walls (walls as their boxes)."""

@@ -56,7 +56,6 @@ class World:
         from projection.bullet import connect_direct, pybullet as p
 
         from projection import scene
-        from projection.robotfile import shipped_robot
 
         spec.validate()
         check_seed(seed)
@@ -77,7 +76,7 @@ class World:
         self.objects = {o.name: scene.build_mug(self.client, o, self.table_height(o.table))
                         for o in spec.objects}
         self.robot = scene.build_robot(self.client, spec.robot.pose, visual=not fast,
-                                       robot=shipped_robot(spec.robot.model))
+                                       robot=spec.robot_description)
         self._commanded = {a.name: np.array(a.idle) for a in self.robot.description.arms}
         for arm in self._commanded:
             self.command_arm(arm, self._commanded[arm])

@@ -18,11 +18,14 @@ from __future__ import annotations
 import os
 import re
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 from projection.clauses import name as _name, number as _number, numbers as _numbers
 from projection.robots import shipped_names
 from rpl.sexp import NIL, InputError, Keyword, List, Span, Symbol, Term, read, read_all, read_file, to_text
+
+if TYPE_CHECKING:
+    from projection.robots import Robot
 
 DEF_WORLD, USE_WORLD = Symbol("def-world"), Symbol("use-world")
 TOP_LEVEL_FORMS = {"def-world": "world", "use-world": "world reference"}
@@ -37,11 +40,11 @@ def _rects(v: Term):
 
 
 def _model(v: Term) -> str | None:
-    return v.name if isinstance(v, Symbol) and v.name in shipped_names() else None
+    return v.name if isinstance(v, Symbol) else None
 
 
 _rects.__doc__ = "a list of (cx cy sx sy)"
-_model.__doc__ = f"the name of a shipped robot (known: {', '.join(shipped_names())})"
+_model.__doc__ = "the name of a robot"
 
 KEYS: dict[str, dict[str, Callable[[Term], Any]]] = {
     "table": {"x": _number, "y": _number, "yaw": _number, "size": _numbers(2), "height": _number,
@@ -150,8 +153,10 @@ def apply_override(clauses: list[Clause], text: str) -> None:
         raise InputError(f"--set {text}: {e.message}") from None
 
 
-def build_spec(name: str, clauses: list[Clause], span: Span | None = None):
-    """The validated WorldSpec of parsed clauses; a failed check points at the clause."""
+def build_spec(name: str, clauses: list[Clause], span: Span | None = None,
+               robots: Mapping[str, "Robot"] | None = None):
+    """The validated WorldSpec of parsed clauses, its robot a shipped one or one of `robots`
+    (the def-robots of its file, by name); a failed check points at the clause."""
     from projection.specs import NoiseSpec, ObjectSpec, RobotSpec, SpecError, TableSpec, WallSpec, WorldSpec
 
     tables, walls, objects, robot, noise = [], [], [], RobotSpec(), NoiseSpec()
@@ -168,7 +173,7 @@ def build_spec(name: str, clauses: list[Clause], span: Span | None = None):
         elif c.kind == "object":
             objects.append(ObjectSpec(c.name, v.pop("on"), **v))
         elif c.kind == "robot":
-            robot = RobotSpec(**v)
+            robot = RobotSpec(**v, description=_described_robot(c, robots or {}))
         else:
             noise = NoiseSpec(**{**NoiseSpec().__dict__, **v})
     spec = WorldSpec(name, tuple(tables), tuple(objects), robot, noise, tuple(walls))
@@ -178,6 +183,20 @@ def build_spec(name: str, clauses: list[Clause], span: Span | None = None):
         subject = next((c.span for c in clauses if c.name == e.subject), None)
         raise InputError(str(e), subject or span) from None
     return spec
+
+
+def _described_robot(c: Clause, robots: Mapping[str, "Robot"]) -> "Robot | None":
+    """The description a robot clause's :model names if its file defines it (None: shipped)."""
+    model = c.values.get("model")
+    if model is None or model in shipped_names() and model not in robots:
+        return None
+    if model not in robots:
+        known = ", ".join([*shipped_names(), *robots])
+        at = c.spans.get("model")
+        where = "" if at is not None else f"--set robot.model={model}: "  # an override has no span
+        raise InputError(f"{where}robot: :model {model} is neither a shipped robot nor a def-robot "
+                         f"of this file (known: {known})", at)
+    return robots[model]
 
 
 def _table(TableSpec, c: Clause, v: dict):
@@ -216,15 +235,34 @@ def _one_world(forms: List, file: str, overrides: Sequence[str]):
     found = world_forms(forms)
     if len(found) != 1:
         raise InputError(f"{file}: expected one def-world, found {len(found)}")
-    return world_from_form(forms[found[0]], overrides)
+    return world_from_form(forms[found[0]], overrides, file_robots(forms))
 
 
-def world_from_form(form: List, overrides: Sequence[str] = ()):
-    """The WorldSpec of one def-world form, with overrides applied."""
+def world_from_form(form: List, overrides: Sequence[str] = (),
+                    robots: Mapping[str, "Robot"] | None = None):
+    """The WorldSpec of one def-world form, with overrides applied; its robot may be one of
+    `robots` (the def-robots of its file, by name)."""
     name, clauses = parse_world(form)
     for text in overrides:
         apply_override(clauses, text)
-    return build_spec(name, clauses, form.span)
+    return build_spec(name, clauses, form.span, robots)
+
+
+def file_robots(forms: List) -> dict[str, "Robot"]:
+    """The robots that the def-robot forms of a file define, by name, checked against their
+    URDFs; a name that a shipped robot has is an error."""
+    from projection.robotfile import robot_forms, robot_from_form
+
+    robots: dict[str, "Robot"] = {}
+    for i in robot_forms(forms):
+        robot = robot_from_form(forms[i])
+        if robot.name in shipped_names():
+            raise InputError(f"def-robot {robot.name}: a shipped robot has this name; give yours "
+                             "another", forms[i].span_at(1))
+        if robot.name in robots:
+            raise InputError(f"def-robot {robot.name} is given twice", forms[i].span_at(1))
+        robots[robot.name] = robot
+    return robots
 
 
 def used_world(forms: List) -> str | None:
@@ -247,6 +285,15 @@ def check_use_world(form: List, span: Span | None) -> None:
         raise InputError('use-world takes the path of a world file: (use-world "worlds/kitchen.rpl")', span)
 
 
+def _checked_robots(forms: List) -> dict[str, "Robot"] | None:
+    """The file's robots for checking its world; None if one is wrong (its errors are
+    `robotfile.check_files`', and the world is not checked against it)."""
+    try:
+        return file_robots(forms)
+    except InputError:
+        return None
+
+
 def check_files(files: Sequence[List]) -> list[InputError]:
     """Errors in the def-world and use-world forms of `files` (each the forms of one file)."""
     errors: list[InputError] = []
@@ -261,7 +308,9 @@ def check_files(files: Sequence[List]) -> list[InputError]:
                     if worlds == 2:  # load_world reads a file of one world
                         raise InputError("a world file holds one def-world; this is the second",
                                          forms.span_at(i))
-                    world_from_form(form)
+                    robots = _checked_robots(forms)
+                    if robots is not None:
+                        world_from_form(form, robots=robots)
                 else:
                     check_use_world(form, forms.span_at(i))
                     path = world_file_path(form)

@@ -592,8 +592,11 @@ def model_robot_mismatch(model: "Model | None", robot: str) -> str | None:
     learned for another robot; None if it serves."""
     if model is None or model.conditions.robot == robot:
         return None
+    from projection.robots import shipped_names
+
+    source = robot if robot in shipped_names() else "FILE (the file that defines it)"
     return (f"the ARPlace model was learned for robot {model.conditions.robot}, the world's robot is "
-            f"{robot}: learn one with `rpl learn --robot {robot}` and pass it with --model, "
+            f"{robot}: learn one with `rpl learn --robot {source}` and pass it with --model, "
             f"or use --strategy fixed")
 
 

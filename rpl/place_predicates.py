@@ -202,9 +202,8 @@ class PlaceReasoner:
 
     def one_hand(self) -> str:
         """Why one hand cannot do both: the robot has one arm, or the plan gives both to one."""
-        from projection.robotfile import shipped_robot
 
-        robot = shipped_robot(self.spec.robot.model)
+        robot = self.spec.robot_description
         if len(robot.arms) == 1:
             return f"one arm (robot {robot.name} holds one object at a time; the merge needs two hands)"
         return "one hand for both (the plan names the same arm twice; the merge needs two hands)"

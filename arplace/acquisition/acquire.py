@@ -39,7 +39,7 @@ from arplace.acquisition.dataset import Dataset
 from arplace.acquisition.executors import ExecutorChoice, progress_bar
 from arplace.acquisition.grid import SkippedPose, TrialGrid, check_arms, plan_cells
 from arplace.acquisition.store import TrialStore
-from projection.robots import DEFAULT_ROBOT
+from projection.robots import DEFAULT_ROBOT, robot_from_data
 from rpl.sexp import InputError
 
 log = logging.getLogger(__name__)
@@ -106,8 +106,10 @@ def _from_description(description: dict[str, object]) -> tuple[TrialGrid, TrialC
     g = description["grid"]
     c = description["conditions"]
     grid = TrialGrid(**{k: tuple(v) for k, v in g.items()})
+    described = c.get("robot_description")
     return grid, TrialConditions(c["grasp"], c["solver_iterations"], c.get("action", "pick-up"),
-                                 c.get("other_hand", "free"), c.get("robot", DEFAULT_ROBOT))
+                                 c.get("other_hand", "free"), c.get("robot", DEFAULT_ROBOT),
+                                 robot_from_data(described) if described else None)
 
 
 # -- the report ----------------------------------------------------------------------------

@@ -32,6 +32,8 @@ from rpl.sexp import InputError
 if TYPE_CHECKING:
     import numpy as np
 
+    from projection.robots import Robot
+
     from projection.pickup_trials import TrialOutcome
     from projection.putdown_trials import CarryState
 
@@ -39,14 +41,16 @@ if TYPE_CHECKING:
 @dataclass(frozen=True)
 class TrialConditions:
     """What decides a trial's outcome besides its cell: the world, the grasp, the solver, the
-    action ("pick-up", or "put-down" with the other hand `other_hand`) and the robot (a shipped
-    description's name, named in the model files learned from the trials)."""
+    action ("pick-up", or "put-down" with the other hand `other_hand`) and the robot (its name,
+    named in the model files learned from the trials: a shipped description's, or that of
+    `description`, a robot file's)."""
 
     grasp: str = "side"
     solver_iterations: int = SOLVER_ITERATIONS
     action: str = "pick-up"
     other_hand: str = "free"
     robot: str = DEFAULT_ROBOT
+    description: "Robot | None" = None
 
     def __post_init__(self) -> None:
         check_action(self.action, self.other_hand)
@@ -55,22 +59,28 @@ class TrialConditions:
                              "hand holding a mug")
 
     @property
+    def described(self) -> "Robot":
+        """The robot's description."""
+        return self.description if self.description is not None else shipped_robot(self.robot)
+
+    @property
     def arms(self) -> tuple[str, ...]:
         """The robot's arms, rightmost mount first."""
-        return shipped_robot(self.robot).arms_by_side
+        return self.described.arms_by_side
 
     def on_left(self, arm: str) -> bool:
         """Whether `arm` is mounted on the base's left (y > 0), where the trial grid of base
         positions is mirrored: the object lies on that arm's side."""
-        return shipped_robot(self.robot).arm(arm).mount[1] > 0
+        return self.described.arm(arm).mount[1] > 0
 
     def spec(self, dx_obj: float = 0.15, dpsi_obj: float = 0.0) -> WorldSpec:
         """The trial world (one long table, its near edge on x = 0) with the mug at a pose (of a
         put-down: the target, and a shelf far behind with the other hand's mug), and the robot."""
         spec = put_down_trials(dx_obj, dpsi_obj) if self.action == "put-down" else single_mug(dx_obj, dpsi_obj)
-        if self.robot == spec.robot.model:
+        if self.robot == spec.robot.model and self.description is None:
             return spec
-        return dataclasses.replace(spec, robot=dataclasses.replace(spec.robot, model=self.robot))
+        return dataclasses.replace(spec, robot=dataclasses.replace(spec.robot, model=self.robot,
+                                                                   description=self.description))
 
     def carry(self, arm: str) -> "CarryState":
         """What a put-down trial of `arm` holds (`projection.putdown_trials.carry_state`)."""
@@ -111,6 +121,8 @@ class TrialConditions:
             out.update(action=self.action, other_hand=self.other_hand)
         if self.robot != DEFAULT_ROBOT:  # and the default robot's as before robots were data
             out.update(robot=self.robot)
+        if self.description is not None:
+            out.update(robot_description=self.description.data())
         return out
 
 

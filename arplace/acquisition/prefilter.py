@@ -15,14 +15,16 @@ ones, iterates longer and accepts looser tolerances.
 
 from __future__ import annotations
 
-import functools
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from projection.arm import kinematics as kin
 from projection.geometry import Pose2D, invert, planar_transform
-from projection.robotfile import shipped_robot
 from projection.specs import ROBOT_RADIUS, WorldSpec
+
+if TYPE_CHECKING:
+    from projection.robots import Arm
 
 CAPABILITY_IK = kin.IKSettings(iterations=60, enough=1, pos_tol=0.01, rot_tol=0.1)
 """IK of the capability check: twice the planner's iterations, 5x its tolerances."""
@@ -53,11 +55,9 @@ def too_close(spec: WorldSpec, base_pose: Pose2D) -> bool:
     return clearance < spec.robot_radius - CLEARANCE_EPS
 
 
-@functools.lru_cache(maxsize=1)
-def _extra_starts() -> np.ndarray:
-    model = kin.panda()
+def _extra_starts(model: kin.ArmKinematics) -> np.ndarray:
     rng = np.random.default_rng(CAPABILITY_SEED)
-    return rng.uniform(model.lower, model.upper, (CAPABILITY_EXTRA_STARTS, 7))
+    return rng.uniform(model.lower, model.upper, (CAPABILITY_EXTRA_STARTS, model.dof))
 
 
 def reachable(spec: WorldSpec, arm: str, object_pose: Pose2D, base_pose: Pose2D,
@@ -68,11 +68,9 @@ def reachable(spec: WorldSpec, arm: str, object_pose: Pose2D, base_pose: Pose2D,
 
     obj = spec.object(object_name) if object_name else spec.objects[0]
     height = spec.table(obj.table).height
-    robot = shipped_robot(spec.robot.model)
+    robot = spec.robot_description
     to_arm = invert(scene.mount_transform(base_pose, arm, robot))
-    idle = np.array(robot.arm(arm).idle)
-    model = kin.panda()
-    return any(_solvable(model, to_arm @ task.main[-1], idle)
+    return any(_solvable(robot.arm(arm), to_arm @ task.main[-1])
                for task in grasping.pick_tasks(obj.name, object_pose, height))
 
 
@@ -86,22 +84,22 @@ def place_reachable(spec: WorldSpec, arm: str, target: Pose2D, base_pose: Pose2D
 
     to_object = invert(tcp_to_object)
     height = spec.tables[0].height  # the trials' table
-    robot = shipped_robot(spec.robot.model)
+    robot = spec.robot_description
     to_arm = invert(scene.mount_transform(base_pose, arm, robot))
-    idle = np.array(robot.arm(arm).idle)
-    model = kin.panda()
-    return any(_solvable(model, to_arm @ planar_transform((target[0], target[1], target[2] + turn),
-                                                          height + PLACE_CLEARANCE) @ to_object, idle)
+    return any(_solvable(robot.arm(arm), to_arm @ planar_transform((target[0], target[1], target[2] + turn),
+                                                                   height + PLACE_CLEARANCE) @ to_object)
                for turn in PLACE_YAWS)
 
 
-def _solvable(model, key: np.ndarray, idle: np.ndarray) -> bool:
-    """Whether the arm reaches the hand pose `key` (4x4, arm frame) from some IK start."""
+def _solvable(arm: "Arm", key: np.ndarray) -> bool:
+    """Whether the arm (its description) reaches the hand pose `key` (4x4, arm frame) from
+    some IK start."""
     from projection.arm import grasping
 
-    if not kin.within_reach(key):
+    model = kin.arm_kinematics(arm)
+    if not kin.within_reach(model, key):
         return False
-    starts = np.vstack([grasping.ik_starts(key, idle), _extra_starts()])
+    starts = np.vstack([grasping.ik_starts(arm, key, np.array(arm.idle)), _extra_starts(model)])
     return bool(len(kin.solve_ik(model, key, starts, CAPABILITY_IK)))
 
 

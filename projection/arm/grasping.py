@@ -12,10 +12,9 @@ MAX_PLANNED_CANDIDATES nearest key configurations whose Cartesian chains are fre
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
@@ -23,6 +22,9 @@ from projection.arm import joint_paths, kinematics as kin
 from projection.arm.joint_paths import Connect
 from projection.arm.planning_scene import PlanningScene
 from projection.geometry import invert, planar_transform, rot_y, rot_z, transform
+
+if TYPE_CHECKING:
+    from projection.robots import Arm
 
 GRASPS = ("side",)
 """Grasp names run_trial and pick_up accept."""
@@ -80,24 +82,27 @@ def grasp_frames(mug_pose: tuple[float, float, float], table_height: float,
     return {"approach": approach, "lift": lift}
 
 
-@functools.lru_cache(maxsize=1)
-def _random_starts() -> np.ndarray:
-    model = kin.panda()
-    rng = np.random.default_rng(20240607)
-    return rng.uniform(model.lower, model.upper, (12, 7))
+LAST_JOINT_STARTS = (-2.0, 0.785, 2.3)
+"""The values of the last joint (the wrist's roll) that the structured IK starts try."""
+
+RANDOM_STARTS = 12
+RANDOM_STARTS_SEED = 20240607
 
 
-def ik_starts(target_in_arm: np.ndarray, current: np.ndarray) -> np.ndarray:
-    """Starts for a grasp IK: the current config, ready poses turned toward the target, randoms."""
-    model = kin.panda()
+def ik_starts(arm: "Arm", target_in_arm: np.ndarray, current: np.ndarray) -> np.ndarray:
+    """Starts for a grasp IK of an arm (its description): the current config, its ready pose
+    with the first joint turned toward the target, seeded randoms."""
+    model = kin.arm_kinematics(arm)
     yaw = math.atan2(target_in_arm[1, 3], target_in_arm[0, 3])
     structured = []
-    for j1 in (yaw, yaw - 0.6, yaw + 0.6):
-        for j7 in (-2.0, 0.785, 2.3):
-            q = kin.READY.copy()
-            q[0], q[6] = j1, j7
+    for first in (yaw, yaw - 0.6, yaw + 0.6):
+        for last in LAST_JOINT_STARTS:
+            q = np.array(arm.ready_pose, dtype=float)
+            q[0], q[-1] = first, last
             structured.append(q)
-    starts = np.vstack([current[None, :], np.array(structured), _random_starts()])
+    randoms = np.random.default_rng(RANDOM_STARTS_SEED).uniform(model.lower, model.upper,
+                                                                (RANDOM_STARTS, model.dof))
+    starts = np.vstack([current[None, :], np.array(structured), randoms])
     return np.clip(starts, model.lower, model.upper)
 
 
@@ -159,7 +164,8 @@ def plan_cartesian(scene: PlanningScene, arm: str, mount: np.ndarray, current: n
     where those collide, `planned` (if given) joins the configurations instead, for the
     MAX_PLANNED_CANDIDATES nearest key configurations.
     """
-    model = kin.panda()
+    described = scene.robot.description.arm(arm)
+    model = kin.arm_kinematics(described)
     to_arm = invert(mount)
     n_ik, blocked = 0, False
     deferred: list[tuple[CartesianTask, list[np.ndarray], list[np.ndarray], np.ndarray]] = []
@@ -167,9 +173,9 @@ def plan_cartesian(scene: PlanningScene, arm: str, mount: np.ndarray, current: n
         main = [to_arm @ f for f in task.main]
         post = [to_arm @ f for f in task.post]
         key = main[-1]
-        if not kin.within_reach(key):
+        if not kin.within_reach(model, key):
             continue
-        solutions = kin.unique_configs(kin.solve_ik(model, key, ik_starts(key, current),
+        solutions = kin.unique_configs(kin.solve_ik(model, key, ik_starts(described, key, current),
                                                     kin.IKSettings(iterations=30, enough=8)))
         n_ik += len(solutions)
         order = np.argsort(np.abs(solutions - current).max(axis=1)) if len(solutions) else []

@@ -1,7 +1,7 @@
 """Collision-free joint paths for one arm in the planning scene: straight, else OMPL's RRT-Connect.
 
 The straight joint path is tried first. When it collides, RRT-Connect plans in the arm's
-7-dimensional joint space within the Panda's joint limits, every state checked in the planning
+joint space within its joint limits (`projection.arm.kinematics`), every state checked in the planning
 scene (the robot's beliefs, a held object attached to its hand), every motion at
 RESOLUTION; the path found is shortened by rope shortcutting.
 
@@ -73,11 +73,12 @@ def rrt_connect(scene: "PlanningScene", arm: str, q0: np.ndarray, q1: np.ndarray
     if scene.collides(arm, q1, ignore) or scene.collides(arm, q0, ignore):
         scene.stats["no-path"] += 1
         return None
-    model = kin.panda()
+    model = kin.arm_kinematics(scene.robot.description.arm(arm))
+    n = model.dof
     _seed(seed)
-    space = ob.RealVectorStateSpace(7)
-    bounds = ob.RealVectorBounds(7)
-    for i in range(7):
+    space = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    for i in range(n):
         bounds.setLow(i, float(model.lower[i]))
         bounds.setHigh(i, float(model.upper[i]))
     space.setBounds(bounds)
@@ -86,14 +87,14 @@ def rrt_connect(scene: "PlanningScene", arm: str, q0: np.ndarray, q1: np.ndarray
 
     def valid(state) -> bool:
         checks[0] += 1
-        return not scene.collides(arm, np.array([state[i] for i in range(7)]), ignore)
+        return not scene.collides(arm, np.array([state[i] for i in range(n)]), ignore)
 
     setup.setStateValidityChecker(valid)
     info = setup.getSpaceInformation()
     info.setStateValidityCheckingResolution(RESOLUTION / space.getMaximumExtent())
     setup.setPlanner(og.RRTConnect(info))
     start, goal = space.allocState(), space.allocState()
-    for i in range(7):
+    for i in range(n):
         start[i] = float(np.clip(q0[i], model.lower[i], model.upper[i]))
         goal[i] = float(q1[i])
     setup.setStartAndGoalStates(start, goal)
@@ -115,7 +116,7 @@ def rrt_connect(scene: "PlanningScene", arm: str, q0: np.ndarray, q1: np.ndarray
     if found:
         solution = setup.getSolutionPath()
         setup.getPathSimplifier().ropeShortcutPath(solution)
-        path = [np.array([solution.getState(k)[i] for i in range(7)])
+        path = [np.array([solution.getState(k)[i] for i in range(n)])
                 for k in range(1, solution.getStateCount())]
         path[-1] = np.asarray(q1, dtype=float)
     scene.stats["planned" if found else "no-path"] += 1

@@ -1,4 +1,7 @@
-"""Panda arm kinematics in numpy: forward kinematics, Jacobians, and a joint-limit-respecting IK.
+"""Arm kinematics in numpy: forward kinematics, Jacobians, and a joint-limit-respecting IK.
+
+An arm is the serial chain of revolute joints that its URDF gives between the chain's base
+link and the tool frame (`arm_kinematics`), each joint about its own axis, of any number.
 
 pybullet's own `calculateInverseKinematics` ignores joint limits (clipping afterwards leaves
 errors of many centimetres), so IK here is damped least squares with clamping to the limits,
@@ -7,6 +10,7 @@ run from many starts at once (batched), and every answer is checked by forward k
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import xml.etree.ElementTree as ET
@@ -15,8 +19,11 @@ from dataclasses import dataclass
 import numpy as np
 
 
-READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
-"""The Panda's ready pose."""
+REACH_SAMPLES = 20000
+REACH_SEED = 20240612
+REACH_MARGIN = 1.03
+"""The reach of a chain is the largest shoulder-to-wrist distance over REACH_SAMPLES seeded
+configurations, times REACH_MARGIN (for a Panda 0.807 m sampled, 0.83 m)."""
 
 
 def _rpy_matrix(r: float, p: float, y: float) -> np.ndarray:
@@ -37,29 +44,56 @@ def _origin(elem: ET.Element | None) -> np.ndarray:
     return t
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ArmKinematics:
-    """The serial chain of one Panda from link0 to the TCP, read from the URDF."""
+    """The serial chain of one arm from its base link to the TCP, read from the URDF."""
 
-    origins: tuple[np.ndarray, ...]   # fixed transform before each revolute joint (7)
-    tip: np.ndarray                   # fixed transform from link7 to the TCP
+    origins: tuple[np.ndarray, ...]   # fixed transform before each revolute joint
+    axes: np.ndarray                  # (n, 3) unit axis of each joint, in its own frame
+    tip: np.ndarray                   # fixed transform from the last joint to the TCP
     lower: np.ndarray
     upper: np.ndarray
     velocity: np.ndarray              # joint speed limits (rad/s)
+    reach: float = math.inf           # bound on the shoulder-to-wrist distance (m)
+
+    @property
+    def dof(self) -> int:
+        """The number of joints."""
+        return len(self.origins)
+
+    @property
+    def shoulder(self) -> np.ndarray:
+        """The first joint's position in the base link's frame (no joint moves it)."""
+        return self.origins[0][:3, 3]
+
+    @property
+    def wrist(self) -> np.ndarray:
+        """The last joint's position in the TCP frame (no joint moves it relative to the TCP)."""
+        back = np.linalg.inv(self.tip)
+        return back[:3, 3]
+
+    @functools.cached_property
+    def about_z(self) -> bool:
+        """Whether every joint turns about its frame's z axis (a Panda's do)."""
+        return bool(np.all(self.axes == (0.0, 0.0, 1.0)))
 
 
-def panda() -> ArmKinematics:
-    """The kinematics of the default robot's first arm (a Panda) from its description."""
-    from projection.robotfile import shipped_robot
-
-    arm = shipped_robot().arms[0]
+def arm_kinematics(arm) -> ArmKinematics:
+    """The kinematics of an arm of a robot description (`projection.robots.Arm`)."""
     return chain_kinematics(arm.urdf, arm.chain[0], arm.tool_frame)
 
 
-@functools.lru_cache(maxsize=4)
+def default_arm() -> ArmKinematics:
+    """The kinematics of the default robot's first arm."""
+    from projection.robotfile import shipped_robot
+
+    return arm_kinematics(shipped_robot().arms[0])
+
+
+@functools.lru_cache(maxsize=8)
 def chain_kinematics(path: str, base_link: str, tool_link: str) -> ArmKinematics:
     """Parse the chain of the URDF at `path` from `base_link` to `tool_link` into an
-    ArmKinematics (revolute joints about z, as a Panda's)."""
+    ArmKinematics: its revolute joints, each about its own axis, and its reach."""
     root = ET.parse(path).getroot()
     by_child = {j.find("child").get("link"): j for j in root.findall("joint")}
     chain, link = [], tool_link
@@ -67,20 +101,37 @@ def chain_kinematics(path: str, base_link: str, tool_link: str) -> ArmKinematics
         chain.append(by_child[link])
         link = chain[-1].find("parent").get("link")
     pending = np.eye(4)
-    origins, lower, upper, velocity = [], [], [], []
+    origins, axes, lower, upper, velocity = [], [], [], [], []
     for joint in reversed(chain):
         pending = pending @ _origin(joint.find("origin"))
-        if joint.get("type") == "revolute":
-            axis = [float(v) for v in joint.find("axis").get("xyz").split()]
-            if axis != [0.0, 0.0, 1.0]:
-                raise ValueError(f"unexpected joint axis {axis} in {path}")
+        if joint.get("type") in ("revolute", "continuous"):
+            axis = joint.find("axis")
+            xyz = np.array([float(v) for v in (axis.get("xyz") if axis is not None else "1 0 0").split()])
+            if xyz.shape != (3,) or not np.linalg.norm(xyz) > 0:
+                raise ValueError(f"joint {joint.get('name')} of {path} has no usable axis")
+            axes.append(xyz / np.linalg.norm(xyz))
             origins.append(pending)
             limit = joint.find("limit")
-            lower.append(float(limit.get("lower")))
-            upper.append(float(limit.get("upper")))
-            velocity.append(float(limit.get("velocity")))
+            bounded = joint.get("type") == "revolute" and limit is not None
+            lower.append(float(limit.get("lower", -math.pi)) if bounded else -math.pi)
+            upper.append(float(limit.get("upper", math.pi)) if bounded else math.pi)
+            velocity.append(float(limit.get("velocity", 1.0)) if limit is not None else 1.0)
             pending = np.eye(4)
-    return ArmKinematics(tuple(origins), pending, np.array(lower), np.array(upper), np.array(velocity))
+        elif joint.get("type") != "fixed":
+            raise ValueError(f"joint {joint.get('name')} of {path} is {joint.get('type')}: an arm's "
+                             "chain has revolute joints only")
+    if not origins:
+        raise ValueError(f"the chain {base_link}-{tool_link} of {path} has no revolute joint")
+    model = ArmKinematics(tuple(origins), np.array(axes), pending, np.array(lower), np.array(upper),
+                          np.array(velocity))
+    return dataclasses.replace(model, reach=_sampled_reach(model))
+
+
+def _sampled_reach(model: ArmKinematics) -> float:
+    q = np.random.default_rng(REACH_SEED).uniform(model.lower, model.upper, (REACH_SAMPLES, model.dof))
+    frames, _ = fk_frames(model, q)
+    last = frames[:, -1, :3, 3]
+    return float(np.linalg.norm(last - model.shoulder, axis=1).max()) * REACH_MARGIN
 
 
 def _rz_batch(q: np.ndarray) -> np.ndarray:
@@ -91,22 +142,46 @@ def _rz_batch(q: np.ndarray) -> np.ndarray:
     return r
 
 
+def _rotations(model: ArmKinematics, q: np.ndarray) -> np.ndarray:
+    """The joint rotations (K, n, 4, 4) of configs q (K, n), each about its joint's axis."""
+    if model.about_z:
+        return _rz_batch(q)
+    k = model.axes                                  # (n, 3)
+    c, s = np.cos(q)[..., None, None], np.sin(q)[..., None, None]
+    cross = np.zeros((len(k), 3, 3))
+    cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    cross = cross - cross.transpose(0, 2, 1)
+    outer = k[:, :, None] * k[:, None, :]
+    r = np.zeros(q.shape + (4, 4))
+    r[..., :3, :3] = c * np.eye(3) + s * cross + (1.0 - c) * outer
+    r[..., 3, 3] = 1.0
+    return r
+
+
 def fk_frames(model: ArmKinematics, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Joint frames (K, 7, 4, 4) and TCP transforms (K, 4, 4) in link0 for configs q (K, 7)."""
+    """Joint frames (K, n, 4, 4) and TCP transforms (K, 4, 4) in the chain's base link for
+    configs q (K, n)."""
     q = np.atleast_2d(q)
-    rz = _rz_batch(q)
-    frames = np.empty((q.shape[0], 7, 4, 4))
+    rot = _rotations(model, q)
+    frames = np.empty((q.shape[0], model.dof, 4, 4))
     t = np.broadcast_to(np.eye(4), (q.shape[0], 4, 4))
-    for i in range(7):
+    for i in range(model.dof):
         t = (t @ model.origins[i])
         frames[:, i] = t
-        t = t @ rz[:, i]
+        t = t @ rot[:, i]
     return frames, t @ model.tip
 
 
 def fk(model: ArmKinematics, q: np.ndarray) -> np.ndarray:
-    """TCP transforms (K, 4, 4) in the arm's link0 frame for configs q (K, 7)."""
+    """TCP transforms (K, 4, 4) in the chain's base link for configs q (K, n)."""
     return fk_frames(model, q)[1]
+
+
+def _joint_axes(model: ArmKinematics, frames: np.ndarray) -> np.ndarray:
+    """Each joint's axis (K, n, 3) in the base link for joint frames (K, n, 4, 4)."""
+    if model.about_z:
+        return frames[:, :, :3, 2]
+    return np.einsum("knij,nj->kni", frames[:, :, :3, :3], model.axes)
 
 
 def _errors(tcp: np.ndarray, target: np.ndarray, rot_weight: float) -> np.ndarray:
@@ -118,7 +193,7 @@ def _errors(tcp: np.ndarray, target: np.ndarray, rot_weight: float) -> np.ndarra
 
 
 def pose_error(model: ArmKinematics, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Position error (m) and rotation error (rad) of configs q (K, 7) against a 4x4 target."""
+    """Position error (m) and rotation error (rad) of configs q (K, n) against a 4x4 target."""
     tcp = fk(model, q)
     pos = np.linalg.norm(target[:3, 3] - tcp[:, :3, 3], axis=1)
     cos = (np.einsum("kij,ij->k", tcp[:, :3, :3], target[:3, :3]) - 1.0) / 2.0
@@ -140,13 +215,17 @@ class IKSettings:
 
 def solve_ik(model: ArmKinematics, target: np.ndarray, starts: np.ndarray,
              settings: IKSettings = IKSettings()) -> np.ndarray:
-    """Configs (N, 7) within joint limits reaching the 4x4 target (link0 frame), from starts (K, 7).
+    """Configs (N, n) within joint limits reaching the 4x4 target (base link frame), from
+    starts (K, n).
 
     Damped least squares from every start at once, clamped to the joint limits at every step;
     the survivors pass a forward-kinematics check against the tolerances. Rows keep the order
     of the starts that produced them.
     """
-    q = np.clip(np.array(starts, dtype=float), model.lower, model.upper)
+    q = np.array(starts, dtype=float)
+    if q.ndim != 2 or q.shape[1] != model.dof:
+        raise ValueError(f"IK starts must have shape (K, {model.dof}), got {q.shape}")
+    q = np.clip(q, model.lower, model.upper)
     lam2 = settings.damping ** 2
     eye6 = np.eye(6)
     active = np.ones(len(q), dtype=bool)
@@ -161,10 +240,10 @@ def solve_ik(model: ArmKinematics, target: np.ndarray, starts: np.ndarray,
         active[idx[pos_ok & rot_ok]] = False
         if settings.enough and np.count_nonzero(~active) >= settings.enough:
             break
-        z = frames[:, :, :3, 2]
+        z = _joint_axes(model, frames)
         p = frames[:, :, :3, 3]
         jv = _cross(z, tcp[:, None, :3, 3] - p)
-        jac = np.concatenate([jv, settings.rot_weight * z], axis=2).transpose(0, 2, 1)  # (K,6,7)
+        jac = np.concatenate([jv, settings.rot_weight * z], axis=2).transpose(0, 2, 1)  # (K,6,n)
         jjt = jac @ jac.transpose(0, 2, 1) + lam2 * eye6
         dq = (jac.transpose(0, 2, 1) @ np.linalg.solve(jjt, err[:, :, None]))[:, :, 0]
         scale = np.maximum(1.0, np.abs(dq).max(axis=1) / settings.max_step)
@@ -187,15 +266,10 @@ def unique_configs(q: np.ndarray, tol: float = 0.05) -> np.ndarray:
     for row in q:
         if all(np.abs(row - k).max() >= tol for k in kept):
             kept.append(row)
-    return np.array(kept).reshape(-1, 7)
+    return np.array(kept).reshape(-1, q.shape[-1])
 
 
-WRIST_OFFSET = 0.212   # joint-7 origin lies this far behind the TCP along the TCP's z axis
-SHOULDER = np.array([0.0, 0.0, 0.333])
-MAX_WRIST_REACH = 0.83  # sampled maximum shoulder-to-wrist distance is 0.807 m
-
-
-def within_reach(target: np.ndarray) -> bool:
+def within_reach(model: ArmKinematics, target: np.ndarray) -> bool:
     """Cheap necessary condition for IK: the target's wrist point is within the arm's reach."""
-    wrist = target[:3, 3] - WRIST_OFFSET * target[:3, 2]
-    return float(np.linalg.norm(wrist - SHOULDER)) <= MAX_WRIST_REACH
+    wrist = target[:3, :3] @ model.wrist + target[:3, 3]
+    return float(np.linalg.norm(wrist - model.shoulder)) <= model.reach

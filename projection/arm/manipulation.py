@@ -335,7 +335,7 @@ def _set_down(world: "World", arm: str, name: str, table: str, allow: motion.All
     """Lower the held object from the end of the planned descent until it stands on the table
     (a guarded move, as a robot sets an object down by feel), at most SET_DOWN_DEPTH below the
     planned release; False on a collision."""
-    model = kin.panda()
+    model = kin.arm_kinematics(world.robot.description.arm(arm))
     q = world.commanded[arm]
     start = kin.fk(model, q[None])[0]
     table_body = world.static_bodies()[table]
@@ -370,13 +370,14 @@ def _carry_config(world: "World", arm: str) -> tuple[np.ndarray, list[np.ndarray
     position and the way there, or None. Of the configurations, those that keep the most room
     (to the centimetre) between the arm with what it holds and the other arm come first, so that
     the other arm can still work; the nearest of them first."""
-    model = kin.panda()
+    described = world.robot.description.arm(arm)
+    model = kin.arm_kinematics(described)
     current = world.commanded[arm]
     target = kin.fk(model, current)[0]
-    mx, my, mz = world.robot.description.arm(arm).mount
-    cx, cy, cz = world.robot.description.arm(arm).carry
+    mx, my, mz = described.mount
+    cx, cy, cz = described.carry
     target[:3, 3] = (cx - mx, cy - my, cz - mz)
-    solutions = kin.unique_configs(kin.solve_ik(model, target, grasping.ik_starts(target, current)))
+    solutions = kin.unique_configs(kin.solve_ik(model, target, grasping.ik_starts(described, target, current)))
     free = [q for q in solutions if not world.planning_scene.collides(arm, q)]
     room = [round(world.planning_scene.clearance(arm, q), 2) for q in free]
     order = sorted(range(len(free)), key=lambda i: (-room[i], float(np.abs(free[i] - current).max())))

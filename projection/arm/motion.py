@@ -40,16 +40,17 @@ def check_every(world: "World") -> int:
     return max(1, round(CHECK_INTERVAL / world.time_step))
 
 
-def joint_speed_limits() -> np.ndarray:
-    """The Panda's joint speed limits (rad/s, from its URDF): free-space motions run at them."""
-    from projection.arm.kinematics import panda
+def joint_speed_limits(world: "World", arm: str) -> np.ndarray:
+    """An arm's joint speed limits (rad/s, from its URDF): free-space motions run at them."""
+    from projection.arm.kinematics import arm_kinematics
 
-    return panda().velocity
+    return arm_kinematics(world.robot.description.arm(arm)).velocity
 
 
-def transit_duration(q0: np.ndarray, q1: np.ndarray) -> float:
-    """Seconds a free-space motion from q0 to q1 takes with every joint within its speed limit."""
-    return float((np.abs(np.asarray(q1) - np.asarray(q0)) / joint_speed_limits()).max())
+def transit_duration(q0: np.ndarray, q1: np.ndarray, limits: np.ndarray) -> float:
+    """Seconds a free-space motion from q0 to q1 takes with every joint within its speed
+    limit (`limits`, rad/s)."""
+    return float((np.abs(np.asarray(q1) - np.asarray(q0)) / limits).max())
 
 
 @dataclass(frozen=True)
@@ -171,7 +172,9 @@ def transit(world: "World", arm: str, targets: list[np.ndarray], allow: Allowanc
     otherwise; False if a collision stopped it."""
     if world.fast and not physical:
         return _kinematic(world, arm, targets, allow, collisions, stop_on_collision)
-    return _step_through(world, arm, targets, transit_duration, allow, collisions, stop_on_collision)
+    limits = joint_speed_limits(world, arm)
+    return _step_through(world, arm, targets, lambda q0, q1: transit_duration(q0, q1, limits),
+                         allow, collisions, stop_on_collision)
 
 
 def _step_through(world: "World", arm: str, targets: list[np.ndarray], duration, allow: Allowance,
@@ -199,9 +202,10 @@ def _kinematic(world: "World", arm: str, targets: list[np.ndarray], allow: Allow
     carried = (np.linalg.inv(tcp_transform(world, arm)) @ object_transform(world, held.name)
                if held is not None else None)
     q = world.commanded[arm].copy()
+    limits = joint_speed_limits(world, arm)
     for target in targets:
         target = np.asarray(target, dtype=float)
-        seconds = transit_duration(q, target)
+        seconds = transit_duration(q, target, limits)
         n = max(1, math.ceil(float(np.abs(target - q).max()) / KINEMATIC_CHECK_STEP))
         for k in range(1, n + 1):
             qk = q + (target - q) * (k / n)

@@ -15,7 +15,6 @@ from projection.bullet import connect_direct, pybullet as p
 
 from projection import scene
 from projection.geometry import Pose2D, quat_from_matrix
-from projection.robotfile import shipped_robot
 from projection.specs import WorldSpec
 
 FAR_AWAY = (50.0, 50.0, -10.0)
@@ -40,7 +39,7 @@ class PlanningScene:
         self.objects = {o.name: scene.build_mug(self.client, o, FAR_AWAY[2], static=True)
                         for o in spec.objects}
         self.robot = scene.build_robot(self.client, spec.robot.pose, visual=False, base_height=0.49,
-                                       robot=shipped_robot(spec.robot.model))
+                                       robot=spec.robot_description)
         self.held: dict[str, Held] = {}
         self._aabb_cache: dict[int, scene.Box] = {}  # static bodies and objects, until the next sync
         self._arm_boxes: dict[int, scene.Box] = {}   # arms, until they move

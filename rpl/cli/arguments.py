@@ -11,14 +11,18 @@ of an installed package refused, and an empty name is an error (`output_file`).
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import os
 import tempfile
-from typing import Callable, Iterable, Mapping
+from typing import TYPE_CHECKING, Callable, Iterable, Mapping
 
 from projection.seeds import MAX_SEED
 from reasoning import files
 from rpl.sexp import InputError
+
+if TYPE_CHECKING:
+    from projection.robots import Robot
 
 
 def seed(text: str) -> int:
@@ -72,6 +76,33 @@ def robot_name(text: str) -> str:
     if text not in shipped_names():
         raise argparse.ArgumentTypeError(f"unknown robot {text!r} (robots: {', '.join(shipped_names())})")
     return text
+
+
+def robot_or_file(text: str) -> str:
+    """An option type: the name of a shipped robot description, or the path of a file that
+    holds one def-robot (read by `described_robot`)."""
+    from projection.robots import shipped_names
+
+    if text not in shipped_names() and not os.path.isfile(text):
+        raise argparse.ArgumentTypeError(f"unknown robot {text!r}: neither a shipped robot "
+                                         f"({', '.join(shipped_names())}) nor a robot file")
+    return text
+
+
+@functools.lru_cache(maxsize=8)
+def described_robot(text: str) -> tuple[str, "Robot | None"]:
+    """The robot name of a `robot_or_file` value and, for a file, its description (an
+    InputError names the file's bad clause)."""
+    from projection.robotfile import load_robot
+    from projection.robots import shipped_names
+
+    if text in shipped_names():
+        return text, None
+    robot = load_robot(text)
+    if robot.name in shipped_names():
+        raise InputError(f"{text}: def-robot {robot.name}: a shipped robot has this name; give "
+                         "yours another")
+    return robot.name, robot
 
 
 def output_file(text: str) -> str:

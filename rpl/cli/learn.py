@@ -34,7 +34,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from rpl.cli import EXIT_FAILED, EXIT_OK, RunFailed, say
-from rpl.cli.arguments import MAX_WORKERS, check_outputs, integer, output_file, robot_name
+from rpl.cli.arguments import (MAX_WORKERS, check_outputs, described_robot, integer, output_file,
+                               robot_or_file)
 
 if TYPE_CHECKING:
     from arplace.acquisition.acquire import AcquisitionReport
@@ -50,9 +51,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="which arm of the robot to learn (default both: every arm it has)")
     from projection.robots import DEFAULT_ROBOT
 
-    parser.add_argument("--robot", type=robot_name, default=DEFAULT_ROBOT, metavar="NAME",
-                        help=f"the shipped robot the trials run, named in the model file (default "
-                             f"{DEFAULT_ROBOT}; `rpl robots` lists them)")
+    parser.add_argument("--robot", type=robot_or_file, default=DEFAULT_ROBOT, metavar="NAME|FILE",
+                        help=f"the robot the trials run, named in the model file: a shipped one "
+                             f"(default {DEFAULT_ROBOT}; `rpl robots` lists them) or a file with "
+                             "one def-robot (a robot file, or a world file that defines one)")
     parser.add_argument("--poses", type=size(MAX_POSES, "object poses"), default="4x4", metavar="NxM",
                         help=f"object poses: Δx_obj x Δψ_obj values, each 1 to {MAX_POSES} (default 4x4)")
     parser.add_argument("--grid", type=size(MAX_GRID, "base grid"), default="11x17", metavar="NxM",
@@ -282,21 +284,28 @@ def trial_conditions(args: argparse.Namespace) -> list["TrialConditions"]:
     """The trial conditions of the acquisitions `--actions` and `--other-hand` ask for."""
     from arplace.acquisition.cells import TrialConditions
 
-    robot = getattr(args, "robot", TrialConditions.robot)  # a Namespace of before --robot
-    out = [TrialConditions(robot=robot)] if "pick-up" in args.actions else []
+    robot = robot_conditions(args)
+    out = [TrialConditions(**robot)] if "pick-up" in args.actions else []
     if "put-down" in args.actions:
-        both = ("free", "holding") if len(TrialConditions(robot=robot).arms) > 1 else ("free",)
+        both = ("free", "holding") if len(TrialConditions(**robot).arms) > 1 else ("free",)
         others = both if args.other_hand == "both" else (args.other_hand,)
-        out += [TrialConditions(action="put-down", other_hand=o, robot=robot) for o in others]
+        out += [TrialConditions(action="put-down", other_hand=o, **robot) for o in others]
     return out
+
+
+def robot_conditions(args: argparse.Namespace) -> dict:
+    """The `robot` and `description` of the trial conditions `--robot` asks for."""
+    from projection.robots import DEFAULT_ROBOT
+
+    name, description = described_robot(getattr(args, "robot", DEFAULT_ROBOT))  # a Namespace of before --robot
+    return {"robot": name, "description": description}
 
 
 def robot_arms(args: argparse.Namespace) -> tuple[str, ...]:
     """The arms of the robot `--robot` names, in their written order."""
-    from projection.robotfile import shipped_robot
-    from projection.robots import DEFAULT_ROBOT
+    from arplace.acquisition.cells import TrialConditions
 
-    return shipped_robot(getattr(args, "robot", DEFAULT_ROBOT)).arm_names
+    return TrialConditions(**robot_conditions(args)).described.arm_names
 
 
 def kinds(args: argparse.Namespace) -> list[str]:
@@ -344,7 +353,7 @@ def base_model(args: argparse.Namespace):
         base = load_model(args.base_model)
     except ValueError as e:
         raise InputError(f"--base-model: {e}") from None
-    have, want = base.conditions, TrialConditions(robot=getattr(args, "robot", TrialConditions.robot)).learned()
+    have, want = base.conditions, TrialConditions(**robot_conditions(args)).learned()
     if (have.robot, have.noise.get("profile"), have.table_heights) != \
             (want.robot, want.noise.get("profile"), want.table_heights):
         raise InputError(f"--base-model {args.base_model}: learned with robot {have.robot}, "
@@ -414,11 +423,11 @@ def with_heights(model, args: argparse.Namespace):
     from arplace.online.model import Model
 
     executor = ExecutorChoice(args.workers, args.scheduler)
-    robot = getattr(args, "robot", TrialConditions.robot)
-    runs = [(TrialConditions(robot=robot), list(model.arms.values()))] if model.arms else []
+    robot = robot_conditions(args)
+    runs = [(TrialConditions(**robot), list(model.arms.values()))] if model.arms else []
     free = [m for (_, o), m in model.put_downs.items() if o == "free"]
     if free:  # one put-down term, from the trials with the other hand free
-        runs.append((TrialConditions(action="put-down", other_hand="free", robot=robot), free))
+        runs.append((TrialConditions(action="put-down", other_hand="free", **robot), free))
     heights = dict(model.heights)
     for conditions, arms in runs:
         hashes = hashlib.sha256(":".join(sorted(m.data_hash or "" for m in arms)).encode()).hexdigest()[:16]

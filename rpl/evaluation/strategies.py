@@ -3,7 +3,8 @@
 - ARPLACE: the best cell (`ARPlace.best`) of the ARPlace of the belief N(perceived, Σ_obj),
   conditioned on Σ_rob (the paper's section 6.2).
 - FIXED: `projection.locations.fixed_base_pose` of the perceived object: a fixed offset from the
-  foot of the object on its nearest edge (FIXED_OFFSETS), pushed back to keep clear of the table.
+  foot of the object on its nearest edge (`fixed_offset`, from the arm's mount and reach),
+  pushed back to keep clear of the table.
   It depends on the perceived position along the edge only, not on Δx_obj or Δψ_obj.
 - FIXED-BEST: the same with the best constant offset read off the training data
   (`best_fixed_offset`), a stronger baseline than the paper's hand-picked one.

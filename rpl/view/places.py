@@ -89,7 +89,6 @@ def place_map(trace: Trace, spec: "WorldSpec", model: "Model", event: Term, time
               beliefs: dict, hands: dict[str, str], seed: int) -> "PlaceMap | str":
     """The ARPlace of one location-resolved event, or why it cannot be computed."""
     from projection.belief import Belief
-    from projection.robotfile import shipped_robot
     from rpl.arplace_locations import PickUp, merged_place
 
     task = trace.tasks.get(event[1]) if isinstance(event[1], int) else None
@@ -105,7 +104,7 @@ def place_map(trace: Trace, spec: "WorldSpec", model: "Model", event: Term, time
             and isinstance(i[1], Symbol)]
     if len(arms) < len(objects):
         busy = set(hands.values())
-        order = shipped_robot(spec.robot.model).arms_by_side
+        order = spec.robot_description.arms_by_side
         arms += [next((a for a in order if a not in busy), order[0])] * (len(objects) - len(arms))
     grasps = []
     for name, arm in zip(objects, arms):

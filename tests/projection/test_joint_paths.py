@@ -28,7 +28,7 @@ def test_a_transit_blocked_for_straight_paths_is_planned_around_the_held_mug(hol
     ps = w.planning_scene
     ignore = frozenset({"cup-2"})
     assert not any(ps.path_collides("right", a, b, ignore=ignore) for a, b in zip(path, path[1:]))
-    model = grasping.kin.panda()
+    model = grasping.kin.default_arm()
     assert all(np.all(q >= model.lower - 1e-9) and np.all(q <= model.upper + 1e-9) for q in plan.transit)
 
 

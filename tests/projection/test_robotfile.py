@@ -74,6 +74,28 @@ def test_an_idle_pose_of_the_wrong_length(tmp_path):
     assert "arm left :idle has 2 values for the chain's 7 joints" in text
 
 
+def test_a_ready_pose_of_the_wrong_length(tmp_path):
+    text = _error(tmp_path, ":ready (0.0 -0.785 0.0 -2.356 0.0 1.571 0.785)", ":ready (0.0)")
+    assert "arm left :ready has 1 values for the chain's 7 joints" in text
+
+
+def test_a_chain_through_a_sliding_joint(tmp_path):
+    text = _error(tmp_path, ":chain (panda_link0 panda_link7)", ":chain (panda_link0 panda_leftfinger)")
+    assert (":13:21: arm left :chain: joint panda_finger_joint1 is not revolute (an arm's chain "
+            "moves revolute joints only)") in text
+
+
+def test_a_tool_frame_that_the_chain_moves_after_its_tip(tmp_path):
+    text = _error(tmp_path, ":chain (panda_link0 panda_link7)", ":chain (panda_link0 panda_link5)")
+    assert "arm left :tool-frame: panda_grasptarget is not fixed below the chain's tip panda_link5" in text
+
+
+def test_the_ready_pose_defaults_to_the_idle_one(tmp_path):
+    robot = load_robot(_robot_file(tmp_path, ":ready (0.0 -0.785 0.0 -2.356 0.0 1.571 0.785)", ""))
+    assert robot.arm("left").ready_pose == robot.arm("left").idle
+    assert shipped_robot().arm("left").ready_pose == (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
+
+
 def test_an_opening_past_the_finger_limit(tmp_path):
     text = _error(tmp_path, ":open 0.04", ":open 0.08")
     assert "arm left :gripper: :open 0.08 is past joint panda_finger_joint1's limit 0.04" in text

@@ -23,14 +23,19 @@ def test_one_panda_ships_with_one_arm_that_fits_its_urdf():
     assert shipped_robot("two-panda").arms_by_side == ("right", "left")
 
 
-def test_the_fixed_offset_comes_from_the_arms_mount():
+def test_the_fixed_offset_comes_from_the_arms_mount_and_reach():
+    import dataclasses
+
+    from projection.arm.kinematics import arm_kinematics
+
     two = shipped_robot("two-panda")
     assert fixed_offset(two.arm("right")) == (-0.45, 0.45)
     assert fixed_offset(two.arm("left")) == (-0.45, -0.45)
-    import dataclasses
-
+    reach = arm_kinematics(two.arm("right")).reach
     centred = dataclasses.replace(two.arm("right"), mount=(0.12, 0.0, 0.5))
-    assert fixed_offset(centred) == (-0.45, 0.0)
+    assert fixed_offset(centred) == (round(-0.12 - reach / 2, 2), 0.0)
+    forward = dataclasses.replace(two.arm("right"), mount=(0.32, -0.2, 0.5))
+    assert fixed_offset(forward) == (-0.65, 0.45)
 
 
 def test_pick_and_place_runs_with_the_one_armed_robot(capsys):

@@ -27,8 +27,8 @@ def test_an_unknown_robot_on_the_command_line_is_one_line_exit_2():
                            "--set", "robot.model=stretch"], capture_output=True, text=True)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert proc.stderr.strip().splitlines() == [
-        "rpl project: error: --set robot.model=stretch: robot: :model must be the name of a shipped "
-        "robot (known: one-panda, two-panda), not stretch"]
+        "rpl project: error: --set robot.model=stretch: robot: :model stretch is neither a shipped "
+        "robot nor a def-robot of this file (known: one-panda, two-panda)"]
 
 
 def test_the_world_builds_the_robot_its_spec_names():

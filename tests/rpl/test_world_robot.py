@@ -1,0 +1,81 @@
+"""A robot defined in a world file: the world runs with it, `rpl learn --robot FILE` learns its
+models, and a run with such a model takes it; bad definitions are one-line errors."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from projection.robots import ROBOTS_DIR
+from projection.worldfile import load_world
+from rpl.cli import main
+from rpl.sexp import InputError
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+ONE_PANDA = (Path(ROBOTS_DIR) / "one-panda.rpl").read_text()
+WORLD = (EXAMPLES / "worlds" / "two-cups.rpl").read_text()
+
+
+def _world(tmp_path: Path, robot_name: str = "my-bot", model: str = "my-bot", radius: str = "0.32") -> Path:
+    robot = ONE_PANDA.replace("(def-robot one-panda", f"(def-robot {robot_name}").replace(
+        ":radius 0.3", f":radius {radius}")
+    world = WORLD.replace("(robot :x -1.8", f"(robot :model {model} :x -1.8")
+    f = tmp_path / "world.rpl"
+    f.write_text(robot + "\n" + world)
+    return f
+
+
+def test_a_world_runs_the_robot_it_defines(tmp_path, capsys):
+    spec = load_world(_world(tmp_path))
+    assert spec.robot.model == "my-bot" and spec.robot_description.name == "my-bot"
+    assert spec.robot_radius == 0.32 and spec.robot_description.arm_names == ("right",)
+    code = main(["project", str(EXAMPLES / "pick-and-place.rpl"), "--world", str(_world(tmp_path)),
+                 "--strategy", "fixed", "--seed", "0", "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 0 and report["success"], report
+
+
+def test_a_world_robot_needs_a_model_learned_for_it(tmp_path, capsys):
+    assert main(["project", str(EXAMPLES / "pick-and-place.rpl"), "--world", str(_world(tmp_path))]) == 2
+    assert "the ARPlace model was learned for robot two-panda, the world's robot is my-bot" in \
+        capsys.readouterr().err
+
+
+@pytest.mark.parametrize("robot_name, model, message", [
+    ("one-panda", "one-panda", "def-robot one-panda: a shipped robot has this name; give yours another"),
+    ("my-bot", "her-bot", "robot: :model her-bot is neither a shipped robot nor a def-robot of this file"),
+])
+def test_bad_world_robots_are_one_line_errors(tmp_path, robot_name, model, message):
+    with pytest.raises(InputError) as e:
+        load_world(_world(tmp_path, robot_name, model))
+    assert message in str(e.value) and "\n" not in str(e.value) and str(e.value).startswith(str(tmp_path))
+
+
+def test_a_bad_clause_of_a_world_robot_names_its_line(tmp_path, capsys):
+    f = _world(tmp_path)
+    f.write_text(f.read_text().replace(":chain (panda_link0 panda_link7)", ":chain (panda_link0 nowhere)"))
+    assert main(["check", str(f)]) == 2
+    err = capsys.readouterr()
+    lines = (err.out + err.err).strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"{f}:10:22: arm right :chain: unknown link nowhere")
+
+
+def test_rpl_learn_takes_a_robot_file(tmp_path, capsys):
+    from arplace.online.modelfile import load_model
+
+    world, out = _world(tmp_path), tmp_path / "my-bot.npz"
+    code = main(["learn", "--robot", str(world), "--poses", "3x3", "--grid", "5x5", "--tolerance-configs", "0",
+                 "--height-stands", "0", "--actions", "pick-up", "--workers", "1",
+                 "--db", str(tmp_path / "my.sqlite"), "-o", str(out), "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 0 and list(report["report"]) == ["right"]
+    model = load_model(out)
+    assert model.conditions.robot == "my-bot" and list(model.arms) == ["right"]
+    assert main(["project", str(EXAMPLES / "pick-and-place.rpl"), "--world", str(world),
+                 "--model", str(out), "--json"]) in (0, 1)
+    assert json.loads(capsys.readouterr().out)["world"] == "two-cups"
+    from arplace.acquisition.acquire import load_dataset
+
+    assert load_dataset(tmp_path / "my.sqlite", "right").arm == "right"
+    assert main(["learn", "--robot", str(tmp_path / "none.rpl"), "-o", str(tmp_path / "x.npz")]) == 2
+    assert "neither a shipped robot (one-panda, two-panda) nor a robot file" in capsys.readouterr().err
