@@ -20,7 +20,8 @@ Public API (imported lazily, so `import projection` does not load pybullet or nu
   `pick_up(world, name, arm, believed_pose=None)` and `put_down(world, name, arm, target)`
   (`projection.arm.manipulation`); `can_pick_from(world, name, arm, base_pose, believed_pose)`
   and `can_put_down_from(world, name, arm, base_pose, target)` ask, moving nothing, whether the
-  arm could grasp or set down from another base pose.
+  arm could grasp or set down from another base pose; `can_see_from(world, name, base_pose,
+  believed_pose)` (`projection.perception`) whether a look from there would see the object.
 - Beliefs (`projection.belief`): `Belief(name, mean, cov)`, `ZERO_COV`, `BeliefStore`.
 - Sensing (`projection.camera`): the head camera's field of view, range and occlusion.
 - Arms (`projection.arm`): kinematics, the planning scene, grasps, joint paths (`straight`,
@@ -53,6 +54,7 @@ _EXPORTS = {
     "run_trial": "projection.pickup_trials", "TrialOutcome": "projection.pickup_trials",
     "run_put_down_trial": "projection.putdown_trials",
     "navigate": "projection.navigation", "perceive": "projection.perception",
+    "can_see_from": "projection.perception",
     "pick_up": "projection.arm.manipulation", "put_down": "projection.arm.manipulation",
     "can_pick_from": "projection.arm.manipulation", "can_put_down_from": "projection.arm.manipulation",
     "BeliefStore": "projection.belief", "MAX_SEED": "projection.seeds",

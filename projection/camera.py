@@ -125,3 +125,21 @@ def look(world: "World", names: Sequence[str], max_range: float) -> dict[str, tu
             if sum(seen) >= MIN_VISIBLE_FRACTION * len(seen):
                 status[name] = ("visible", status[name][1])
     return status
+
+
+def sight_status(client: int, base: Pose2D, head: Head, camera: Camera, pose: Sequence[float],
+                 body: int, max_range: float) -> str:
+    """What a camera at `base` with the head at `head` would see of one object at `pose` (x, y,
+    z of its bottom, yaw) that is body `body` of the pybullet client `client`: "visible",
+    "out-of-range", "not-in-view" or "occluded", by `look`'s rules."""
+    from projection.bullet import pybullet as p
+
+    cam = camera_position(base, camera)
+    if float(np.linalg.norm(centre(pose) - cam)) > max_range:
+        return "out-of-range"
+    if not in_field_of_view(base, head, centre(pose), camera):
+        return "not-in-view"
+    targets = sight_points(pose, cam)
+    hits = p.rayTestBatch([cam.tolist()] * len(targets), targets.tolist(), physicsClientId=client)
+    seen = sum(hit[0] == body for hit in hits)
+    return "visible" if seen >= MIN_VISIBLE_FRACTION * len(targets) else "occluded"

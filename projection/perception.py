@@ -32,7 +32,7 @@ import numpy as np
 
 from projection import camera
 from projection.belief import Belief, View
-from projection.geometry import compose, compose_jacobians, relative, wrap_angle
+from projection.geometry import Pose2D, compose, compose_jacobians, relative, wrap_angle
 from projection.operation import Operation
 from projection.outcome import Outcome
 from projection.specs import MUG_HEIGHT
@@ -128,3 +128,48 @@ def perceive(world: "World", name: str) -> Outcome:
         return op.fail(status, distance=distance)
     return op.succeed(world.beliefs[name], distance=distance,
                       seen=tuple(o for o in [name, *others] if seen[o][0] == "visible"))
+
+
+def can_see_from(world: "World", name: str, base: Pose2D, believed: Pose2D) -> bool:
+    """Whether a look from `base` (a believed base pose) would see object `name` believed at
+    `believed` (x, y, yaw): the head aimed at it, it in view and range, and enough of the
+    camera's sight rays reaching it past the robot's own body, the tables, walls and other
+    objects, in the planning scene (free arms idle, arms that hold something as they are; the
+    other objects where they are believed), the arms as they will be: where the robot drives
+    to `base`, free arms idle and arms that hold something in their carry configurations; where
+    it stands there already, as they are. Nothing moves, no time passes, and the world's random
+    streams are left alone."""
+    from projection.arm.manipulation import carried_configs, check_scene, restore_scene
+
+    if name not in world.objects:
+        raise ValueError(f"unknown object {name!r} (objects: {', '.join(world.objects)})")
+    described = world.robot.description.camera
+    if _drives_to(world, base):
+        check_scene(world, base, {name: believed}, tuple(world.held), carried_configs(world))
+    else:
+        check_scene(world, base, {name: believed}, world.robot.description.arm_names)
+    try:
+        scene = world.planning_scene
+        x, y, z, yaw = scene_pose(world, name, believed)
+        head = camera.aim(base, (x, y, z + MUG_HEIGHT / 2), described)
+        return camera.sight_status(scene.client, base, head, described, (x, y, z, yaw),
+                                   scene.objects[name], world.noise.max_range) == "visible"
+    finally:
+        restore_scene(world)
+
+
+def _drives_to(world: "World", base: Pose2D) -> bool:
+    """Whether navigating to `base` from where the robot believes it stands moves the base."""
+    from projection.navigation import GOAL_TOLERANCE, GOAL_YAW_TOLERANCE
+
+    here = world.beliefs.robot
+    return (math.hypot(base[0] - here[0], base[1] - here[1]) > GOAL_TOLERANCE
+            or abs(wrap_angle(base[2] - here[2])) > GOAL_YAW_TOLERANCE)
+
+
+def scene_pose(world: "World", name: str, pose: Pose2D) -> tuple[float, float, float, float]:
+    """An object's believed (x, y, yaw) as (x, y, z of its bottom, yaw), standing on the table
+    under it (else on its own table)."""
+    table = world.table_under(pose[0], pose[1])
+    z = table.height if table is not None else world.table_height(world.spec.object(name).table)
+    return (float(pose[0]), float(pose[1]), float(z), float(pose[2]))

@@ -22,12 +22,14 @@ model was not learned at gets the note `(arplace-uncalibrated TASK OBJECT table-
 per run a warning.
 
 A pick-up's belief is first conditioned on its object standing on its table (`on_its_table`).
-The model was learned with nothing but the faced table near the arm. Where another table or a
-wall stands near a place's best cell, the best cells are checked in turn (`checked_pose`, for
-pick-ups and, through `rpl.put_down_locations`, put-downs): each action's arm motion is planned
-on the robot's belief for a few poses drawn from it, and a cell where not every pose plans is
-passed over for the next best; if none of them plans every pose, the place's P is the model's
-times the share that plans, with the note `(arplace-uncalibrated TASK OBJECT arm-blocked)`.
+The model was learned with nothing but the faced table near the arm, and without the look a
+pick-up takes before it grasps. So a place's best cells are checked in turn (`checked_pose`, for
+pick-ups and, through `rpl.put_down_locations`, put-downs), each for a few poses drawn from the
+robot's belief: that the pick-up's look would see the object past the robot's own arms and what
+stands around, and, where another table or a wall stands near, that each action's arm motion
+plans. A cell where not every pose passes is passed over for the next best; if none of them
+passes every pose, the place's P is the model's times the share that passes, with the note
+`(arplace-uncalibrated TASK OBJECT view-blocked)` or `(... arm-blocked)`.
 """
 
 from __future__ import annotations
@@ -161,8 +163,9 @@ UNAVAILABLE = "arplace-unavailable"
 UNCALIBRATED = "arplace-uncalibrated"
 """The trace event of an ARPlace whose probability the model does not vouch for:
 `(arplace-uncalibrated TASK OBJECT WHY)`, WHY `table-height` (a table the model was not learned
-at), `perception-noise` (a look that errs more than the grasp tolerance's trials did) or
-`arm-blocked` (no checked cell lets the arm's grasp be planned)."""
+at), `perception-noise` (a look that errs more than the grasp tolerance's trials did),
+`arm-blocked` (no checked cell lets the arm's grasp be planned) or `view-blocked` (from no checked
+cell does the look before the grasp see the object)."""
 
 REASONS = {
     "outside-learned-range": "its pose lies outside the model's learned range of object poses "
@@ -397,27 +400,30 @@ MAX_PLANS = 40
 
 
 def checked_pose(found: PlaceSearch, actions: Sequence, pm: ProcessModules,
-                 seed: int) -> tuple["Pose2D", float, "Edge", bool]:
-    """The world pose, P and edge of the best cell, over the search's places, whose actions
-    (pick-ups and put-downs, each with a name, an arm and a belief of the object or target
-    pose) the arms can be planned for (`ProcessModules.can_pick_from`, `can_put_down_from`),
-    and whether its P is the model's.
+                 seed: int) -> tuple["Pose2D", float, "Edge", str]:
+    """The world pose, P and edge of the best cell, over the search's places, from which the
+    actions (pick-ups and put-downs, each with a name, an arm and a belief of the object or
+    target pose) can be done as the model assumes, and "" if its P is the model's, else why
+    not ("view-blocked", "arm-blocked").
 
-    The model was learned with nothing but the faced table near the arm. A cell with nothing
-    else within ARM_SWEEP is taken as the model rates it; near another table or a wall, each
-    action is planned from the cell for its belief's mean and, if that plans, for
-    CHECK_SAMPLES - 1 more poses drawn from the belief, and the cell counts only if every one
-    plans. Of each place the CHECKED_CELLS best cells (CHECK_SPACING apart) are tried, places in
-    the order of their best P, until no better cell can be found or MAX_PLANS motions have been
-    planned. If no cell counts, the checked cell with the best P times the share of poses that
-    plan (0 where the mean does not) is taken with that product, and False (an estimate made
-    on-line, not the learned model's). Where the process modules cannot tell, the best cell."""
+    The model was learned with nothing but the faced table near the arm, and without the
+    close-range look a pick-up takes first. So each pick-up's look is checked from the cell
+    (`ProcessModules.can_see_from`): for its belief's mean and, if that is seen, for
+    CHECK_SAMPLES - 1 more poses drawn from the belief. Near another table or a wall, each
+    action's arm motion is also planned from the cell for the same poses
+    (`ProcessModules.can_pick_from`, `can_put_down_from`). The cell counts only if every pose
+    is seen and plans. Of each place the CHECKED_CELLS best cells (CHECK_SPACING apart) are
+    tried, places in the order of their best P, until no better cell can be found or MAX_PLANS
+    motions have been planned. If no cell counts, the checked cell with the best P times the
+    share of poses that pass (0 where the mean does not) is taken with that product (an
+    estimate made on-line, not the learned model's). Where the process modules can tell
+    nothing, the best cell."""
     if found.best is None:
         raise ValueError("checked_pose needs a search that found a place")
     place, edge = found.best
     best = place.best_pose()
-    if not actions or not _obstacles_near(pm.spec, edge, best[0]):
-        return best[0], best[1], edge, True
+    if not actions:
+        return best[0], best[1], edge, ""
     import numpy as np
 
     rng = np.random.default_rng([seed, 0xC0FFEE])
@@ -425,29 +431,32 @@ def checked_pose(found: PlaceSearch, actions: Sequence, pm: ProcessModules,
                  a.belief.mean, a.belief.cov, CHECK_SAMPLES - 1, check_valid="ignore")]
              for a in actions]
     chosen: tuple | None = None
-    estimate = (best[0], 0.0, edge)
+    estimate = (best[0], 0.0, edge, "")
     budget = [MAX_PLANS]
     for place, edge in found.candidates or (found.best,):
-        for pose, p, share in _checked_cells(place, edge, actions, poses, pm, budget):
+        for pose, p, verdict in _checked_cells(place, edge, actions, poses, pm, budget):
             if chosen is not None and p <= chosen[1]:
                 break
-            if share is None:
-                return best[0], best[1], found.best[1], True
+            if verdict is None:
+                return best[0], best[1], found.best[1], ""
+            share, why = verdict
             if share == 1.0:
                 chosen = (pose, p, edge)
                 break
             if p * share > estimate[1]:
-                estimate = (pose, p * share, edge)
+                estimate = (pose, p * share, edge, why)
+            elif not estimate[3]:
+                estimate = (*estimate[:3], why)
     if chosen is not None:
-        return chosen[0], chosen[1], chosen[2], True
-    return estimate[0], estimate[1], estimate[2], False
+        return chosen[0], chosen[1], chosen[2], ""
+    return estimate if estimate[3] else (*estimate[:3], "arm-blocked")
 
 
 def _checked_cells(place: "ARPlace", edge: "Edge", actions: Sequence, poses: Sequence[Sequence],
                    pm: ProcessModules, budget: list[int]):
     """The place's CHECKED_CELLS best cells, CHECK_SPACING apart, best first, each as (world pose,
-    P, the share of poses that plan from it: 1.0 with nothing near it, None if the process
-    modules cannot tell), while `budget` (plans left, counted down) lasts."""
+    P, verdict: (the share of poses that pass from it, why the others do not), None if the
+    process modules can tell nothing), while `budget` (plans left, counted down) lasts."""
     import dataclasses
 
     import numpy as np
@@ -458,11 +467,26 @@ def _checked_cells(place: "ARPlace", edge: "Edge", actions: Sequence, poses: Seq
             return
         candidate = dataclasses.replace(place, probabilities=prob)
         pose, p = candidate.best_pose()
-        near = _obstacles_near(pm.spec, edge, pose)
-        yield pose, p, (_plannable_share(pm, actions, poses, pose, budget) if near else 1.0)
+        yield pose, p, _cell_verdict(pm, edge, actions, poses, pose, budget)
         i, j = candidate.best_cell()
         dist = np.hypot(*np.meshgrid(place.xs - place.xs[i], place.ys - place.ys[j], indexing="ij"))
         prob[dist < CHECK_SPACING] = 0.0
+
+
+def _cell_verdict(pm: ProcessModules, edge: "Edge", actions: Sequence, poses: Sequence[Sequence],
+                  base: "Pose2D", budget: list[int]) -> tuple[float, str] | None:
+    """The share of the poses that the pick-ups' looks see and (near an obstacle) the arms'
+    motions plan from `base`, and why not all do; None if the process modules can tell
+    nothing where they are asked."""
+    seen = _seen_share(pm, actions, poses, base)
+    if seen == 0.0:
+        return 0.0, "view-blocked"
+    near = _obstacles_near(pm.spec, edge, base)
+    planned = _plannable_share(pm, actions, poses, base, budget) if near else 1.0
+    if seen is None and planned is None:
+        return None
+    seen, planned = (1.0 if seen is None else seen), (1.0 if planned is None else planned)
+    return seen * planned, "view-blocked" if seen < 1.0 and planned == 1.0 else "arm-blocked"
 
 
 def _obstacles_near(spec: "WorldSpec", edge: "Edge", pose: "Pose2D") -> bool:
@@ -473,17 +497,35 @@ def _obstacles_near(spec: "WorldSpec", edge: "Edge", pose: "Pose2D") -> bool:
     return any(float(o.gaps(x, y)[0]) < ARM_SWEEP for o in spec.obstacles() if o.name != edge.table)
 
 
+def _seen_share(pm: ProcessModules, actions: Sequence, poses: Sequence[Sequence],
+                base: "Pose2D") -> float | None:
+    """The share of the poses (the mean first) that every pick-up's look sees from `base`: the
+    product over pick-ups, 0 as soon as one's mean is not seen. None if the process modules
+    can tell about none."""
+    return _share(actions, poses, lambda a, pose: None if getattr(a, "kind", "pick-up") != "pick-up"
+                  else pm.can_see_from(a.name, base, pose))
+
+
 def _plannable_share(pm: ProcessModules, actions: Sequence, poses: Sequence[Sequence],
                      base: "Pose2D", budget: list[int]) -> float | None:
     """The share of the poses (the mean first) from which every action plans from `base`: the
     product over actions, 0 as soon as an action's mean does not plan; an action the process
     modules cannot tell about counts as planned. None if they can tell about none."""
+    def plans(a, pose):
+        budget[0] -= 1
+        return _can_do(pm, a, base, pose)
+    return _share(actions, poses, plans)
+
+
+def _share(actions: Sequence, poses: Sequence[Sequence], verdict: Callable) -> float | None:
+    """The product over actions of the share of their poses (the mean first) for which
+    `verdict(action, pose)` is True, the mean's False ending an action's tries; actions it
+    answers None for are left out, and None if it answers None for all."""
     share, told = 1.0, False
     for a, tries in zip(actions, poses):
         verdicts = []
         for t in tries:
-            budget[0] -= 1
-            verdicts.append(_can_do(pm, a, base, tuple(float(v) for v in t)))
+            verdicts.append(verdict(a, tuple(float(v) for v in t)))
             if verdicts[0] is not True:
                 break
         if verdicts[0] is None:
@@ -501,18 +543,25 @@ def _can_do(pm: ProcessModules, action, base: "Pose2D", pose: "Pose2D") -> bool 
     return pm.can_pick_from(action.name, action.arm, base, pose)
 
 
-def blocked_notes(actions: Sequence) -> tuple[Note, ...]:
-    """Notes for actions whose place's best cells all block the arm for some of the poses: the
-    place's P is the model's times the share of poses that plan."""
+def blocked_notes(actions: Sequence, why: str = "arm-blocked") -> tuple[Note, ...]:
+    """Notes for actions whose place's best cells all fail the check for some of the poses
+    (`why`: "arm-blocked", the arm's motion does not plan; "view-blocked", the look before a
+    pick-up does not see the object): the place's P is the model's times the share that pass."""
     out = []
     for a in actions:
         putting = getattr(a, "kind", "pick-up") == "put-down"
         what, poses = ("put-down", "target poses") if putting else ("grasp", "object poses")
-        out.append(Note(UNCALIBRATED, a.name, "arm-blocked",
-                        f"ARPlace's probability for {a.name} is the model's times the share of its "
-                        f"{poses} for which the {a.arm} arm's {what} can be planned past the "
-                        f"tables and walls near it, which the model was not learned with: from none "
-                        f"of its {CHECKED_CELLS} best base positions does every pose plan"))
+        if why == "view-blocked":
+            text = (f"ARPlace's probability for {a.name} is the model's times the share of its "
+                    f"object poses that the look before the grasp sees past the robot's own arms and "
+                    f"what stands around, which the model was not learned with: from none of its "
+                    f"{CHECKED_CELLS} best base positions is every pose seen")
+        else:
+            text = (f"ARPlace's probability for {a.name} is the model's times the share of its "
+                    f"{poses} for which the {a.arm} arm's {what} can be planned past the "
+                    f"tables and walls near it, which the model was not learned with: from none "
+                    f"of its {CHECKED_CELLS} best base positions does every pose plan")
+        out.append(Note(UNCALIBRATED, a.name, why, text))
     return tuple(out)
 
 
@@ -543,8 +592,8 @@ class PlaceResolver:
         found = self.search(location, pm, actions, seed)
         if found.unavailable or found.best is None:
             return Unavailable(self.unavailable(actions, found.unavailable), knows_nothing_succeeds(found))
-        pose, p, edge, planned = checked_pose(found, found.actions or actions, pm, seed)
-        notes = self.notes(pm, actions, edge) + (() if planned else blocked_notes(actions))
+        pose, p, edge, why = checked_pose(found, found.actions or actions, pm, seed)
+        notes = self.notes(pm, actions, edge) + (blocked_notes(actions, why) if why else ())
         return Resolution(tuple(float(v) for v in pose), p, strategy="arplace",  # type: ignore[arg-type]
                           notes=notes)
 

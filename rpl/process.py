@@ -114,6 +114,12 @@ class ProcessModules:
         if the process modules cannot tell."""
         return None
 
+    def can_see_from(self, name: str, base: Pose2D, believed: Pose2D) -> bool | None:
+        """Whether the look a pick-up takes before it grasps, from `base`, would see the object
+        `name` believed at `believed`; None if the process modules cannot tell (or the pick-up
+        takes no look)."""
+        return None
+
     def known_belief(self, obj: Designator) -> Belief | None:
         """What the robot believes about the object `obj` describes: its designator's belief,
         else what the robot's belief store holds for an object of that name."""

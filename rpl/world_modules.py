@@ -160,6 +160,14 @@ class WorldProcessModules(ProcessModules):
             return None
         return projection.can_pick_from(self.world, name, arm, base, believed)
 
+    def can_see_from(self, name: str, base: Pose2D, believed: Pose2D) -> bool | None:
+        """Whether the close-range look before a pick-up, from `base`, would see `name` believed
+        at `believed` past the robot's own arms, the tables, walls and other objects, nothing
+        moved; None without `reperceive` (the pick-up takes no look)."""
+        if not self.reperceive:
+            return None
+        return projection.can_see_from(self.world, name, base, believed)
+
     def can_put_down_from(self, name: str, arm: str, base: Pose2D, target: Pose2D) -> bool | None:
         """Whether, standing at `base`, `arm` could set `name` down at `target`: its placing
         planned in the planning scene, nothing moved; None while the arm does not hold `name`

@@ -69,6 +69,11 @@ def _check_args(world: "World", name: str, arm: str) -> None:
         raise ValueError(f"unknown object {name!r} (objects: {', '.join(world.objects)})")
 
 
+def restore_scene(world: "World") -> None:
+    """Put the robot's beliefs back into the planning scene after a check."""
+    _sync_planning(world, {})
+
+
 def _sync_planning(world: "World", overrides: dict[str, Pose2D]) -> None:
     """Put the robot's beliefs into the planning scene, the object poses in `overrides` replaced."""
     configs = {arm: scene.arm_config(world.client, world.robot, arm) for arm in world.robot.description.arm_names}
@@ -136,7 +141,7 @@ def can_pick_from(world: "World", name: str, arm: str, base_pose: Pose2D,
     if believed_pose is None or arm in world.held:
         return False
     robot = world.robot.description
-    idle = _check_scene(world, base_pose, {name: believed_pose})
+    idle = check_scene(world, base_pose, {name: believed_pose})
     try:
         plan = grasping.plan_pick(world.planning_scene, arm, scene.mount_transform(base_pose, arm, robot),
                                   idle[arm], name, believed_pose,
@@ -147,16 +152,18 @@ def can_pick_from(world: "World", name: str, arm: str, base_pose: Pose2D,
     return plan.ok
 
 
-def _check_scene(world: "World", base: Pose2D, overrides: dict[str, Pose2D],
-                 holding: str | None = None) -> dict[str, np.ndarray]:
-    """Set the planning scene of a check: the base at `base`, every arm idle and empty but
-    `holding` (as it is, with its object), the objects not carried where they are believed
-    (those in `overrides` there instead). The arms' configurations set."""
+def check_scene(world: "World", base: Pose2D, overrides: dict[str, Pose2D],
+                holding: tuple[str, ...] = (), configs: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
+    """Set the planning scene of a check: the base at `base`, every arm idle and empty but those
+    `holding` (as they are, or in `configs`, with their objects), the objects not carried where
+    they are believed (those in `overrides` there instead). The arms' configurations set; a
+    check restores the scene with `restore_scene`."""
     robot = world.robot.description
+    given = configs or {}
     configs = {a: np.array(robot.arm(a).idle, float) for a in robot.arm_names}
-    held = {} if holding is None else {holding: world.held[holding]}
-    if holding is not None:
-        configs[holding] = world.commanded[holding]
+    held = {a: world.held[a] for a in holding if a in world.held}
+    for a in holding:
+        configs[a] = given.get(a, world.commanded[a])
     carried = {h.name for h in world.held.values()}
     beliefs = {n: b for n, b in _believed_poses(world, overrides).items() if n not in carried}
     world.planning_scene.sync(tuple(base), configs, beliefs, held)  # type: ignore[arg-type]
@@ -258,7 +265,7 @@ def can_put_down_from(world: "World", name: str, arm: str, base_pose: Pose2D, ta
     table = world.table_under(target[0], target[1])
     if held is None or held.name != name or table is None:
         return False
-    configs = _check_scene(world, base_pose, {}, holding=arm)
+    configs = check_scene(world, base_pose, {}, holding=(arm,))
     try:
         tasks = [_place_task(held, placed, table.height) for placed in _placements(target)]
         plan = _plan_place(world, arm, held, tasks, base_pose, configs[arm], _check_planner(world, arm))
@@ -367,9 +374,26 @@ def _believe_placed(world: "World", name: str, target: Pose2D) -> None:
 
 def _carry_config(world: "World", arm: str) -> tuple[np.ndarray, list[np.ndarray]] | None:
     """A collision-free configuration holding the hand (same orientation) at the arm's carry
-    position and the way there, or None. Of the configurations, those that keep the most room
-    (to the centimetre) between the arm with what it holds and the other arm come first, so that
-    the other arm can still work; the nearest of them first."""
+    position and the way there, or None (`_carry_candidates` in order, straight paths first)."""
+    current = world.commanded[arm]
+    free = _carry_candidates(world, arm)
+    for q in free:
+        path = joint_paths.straight(world.planning_scene, arm, current, q)
+        if path is not None:
+            return q, path
+    connect = planner(world, arm)
+    for q in free[:grasping.MAX_PLANNED_CANDIDATES]:
+        path = connect(current, q, frozenset())
+        if path is not None:
+            return q, path
+    return None
+
+
+def _carry_candidates(world: "World", arm: str) -> list[np.ndarray]:
+    """The collision-free configurations holding the hand (same orientation) at the arm's carry
+    position, in the planning scene as it is: those that keep the most room (to the centimetre)
+    between the arm with what it holds and the other arm first, so that the other arm can still
+    work; the nearest of them first."""
     described = world.robot.description.arm(arm)
     model = kin.arm_kinematics(described)
     current = world.commanded[arm]
@@ -381,17 +405,19 @@ def _carry_config(world: "World", arm: str) -> tuple[np.ndarray, list[np.ndarray
     free = [q for q in solutions if not world.planning_scene.collides(arm, q)]
     room = [round(world.planning_scene.clearance(arm, q), 2) for q in free]
     order = sorted(range(len(free)), key=lambda i: (-room[i], float(np.abs(free[i] - current).max())))
-    free = [free[i] for i in order]
-    for q in free:
-        path = joint_paths.straight(world.planning_scene, arm, current, q)
-        if path is not None:
-            return q, path
-    connect = planner(world, arm)
-    for q in free[:grasping.MAX_PLANNED_CANDIDATES]:
-        path = connect(current, q, frozenset())
-        if path is not None:
-            return q, path
-    return None
+    return [free[i] for i in order]
+
+
+def carried_configs(world: "World") -> dict[str, np.ndarray]:
+    """The configurations the arms that hold something would drive in (`stow_arms`' carry
+    configurations, where a straight path leads there; else as they are), nothing moved."""
+    _sync_planning(world, {})
+    out = {}
+    for arm in world.held:
+        current = world.commanded[arm]
+        out[arm] = next((q for q in _carry_candidates(world, arm)
+                         if joint_paths.straight(world.planning_scene, arm, current, q) is not None), current)
+    return out
 
 
 def stow_arms(world: "World", collisions: motion.CollisionLog) -> None:

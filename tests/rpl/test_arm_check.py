@@ -1,5 +1,6 @@
-"""A place is checked for the arm where the model cannot vouch for it: near a wall or another
-table, the grasp's arm motion is planned from its best cells before one is taken."""
+"""A place is checked where the model cannot vouch for it: the look before a grasp must see the
+object from the cell, and near a wall or another table the grasp's arm motion is planned from
+its best cells before one is taken."""
 
 from __future__ import annotations
 
@@ -89,7 +90,7 @@ def test_where_every_pose_plans_the_best_cell_is_taken_as_the_model_rates_it():
     best, p = found.best[0].best_pose()
     for verdict in (True, None):
         pm = Planner(spec, lambda base, believed: verdict)
-        assert checked_pose(found, grasp(), pm, seed=0) == (best, p, found.best[1], True)
+        assert checked_pose(found, grasp(), pm, seed=0) == (best, p, found.best[1], "")
     # True: the mean and CHECK_SAMPLES - 1 draws of the belief were planned, from the best cell.
     pm = Planner(spec, lambda base, believed: True)
     checked_pose(found, grasp(), pm, seed=0)
@@ -101,8 +102,8 @@ def test_a_blocked_cell_is_passed_over_for_the_next_best_that_plans():
     spec, found = found_near_wall()
     best, p = found.best[0].best_pose()
     pm = Planner(spec, lambda base, believed: math.dist(base[:2], best[:2]) > 1e-6)
-    pose, q, _, model_p = checked_pose(found, grasp(), pm, seed=0)
-    assert model_p and pose != best and q <= p and math.dist(pose[:2], best[:2]) >= CHECK_SPACING - 1e-9
+    pose, q, _, why = checked_pose(found, grasp(), pm, seed=0)
+    assert why == "" and pose != best and q <= p and math.dist(pose[:2], best[:2]) >= CHECK_SPACING - 1e-9
     # The same seed, the same choice.
     assert checked_pose(found, grasp(), Planner(spec, pm.rule), seed=0)[:2] == (pose, q)
 
@@ -111,13 +112,13 @@ def test_where_no_cell_plans_every_pose_p_is_the_model_times_the_share_that_plan
     spec, found = found_near_wall()
     best, p = found.best[0].best_pose()
     nowhere = Planner(spec, lambda base, believed: False)
-    pose, q, _, model_p = checked_pose(found, grasp(), nowhere, seed=0)
-    assert not model_p and q == 0.0 and pose == best
+    pose, q, _, why = checked_pose(found, grasp(), nowhere, seed=0)
+    assert why == "arm-blocked" and q == 0.0 and pose == best
     # Only the belief's mean plans, from every cell: a checked cell at a fifth of its P.
     mean_only = Planner(spec, lambda base, believed: believed == MUG)
-    pose, q, _, model_p = checked_pose(found, grasp(), mean_only, seed=0)
+    pose, q, _, why = checked_pose(found, grasp(), mean_only, seed=0)
     top = max(c[0].probabilities.max() for c in found.candidates)
-    assert not model_p and p / CHECK_SAMPLES - 1e-12 <= q <= top / CHECK_SAMPLES + 1e-12
+    assert why == "arm-blocked" and p / CHECK_SAMPLES - 1e-12 <= q <= top / CHECK_SAMPLES + 1e-12
     assert pose in {b for b, _ in mean_only.asked}
 
 
@@ -127,7 +128,7 @@ def test_nothing_is_checked_with_no_wall_or_other_table_near():
     found = search_place(shared_model(), spec, grasp(), seed=0, start=START)
     pm = Planner(spec, lambda base, believed: False)
     best, p = found.best[0].best_pose()
-    assert checked_pose(found, grasp(), pm, seed=0) == (best, p, found.best[1], True) and pm.asked == []
+    assert checked_pose(found, grasp(), pm, seed=0) == (best, p, found.best[1], "") and pm.asked == []
     assert ARM_SWEEP > 1.0
 
 
@@ -198,3 +199,85 @@ def test_a_put_down_place_near_a_wall_is_checked_for_the_arm():
     assert answer.probability == 0.0 and [n.reason for n in answer.notes if n.kind == UNCALIBRATED] == ["arm-blocked"]
     note = next(n for n in answer.notes if n.reason == "arm-blocked")
     assert "put-down can be planned" in note.text and "target poses" in note.text
+
+
+SIDE_STAND = (1.9846, 0.4141, -1.5708)
+SIDE_MUG = (2.3976, -0.0804, 2.4925)
+"""A low table (0.76 m), the mug 0.41 m to the left of a stand before it: the idle left arm hides
+it from the head camera (a stand the pipeline's ARPlace once chose with P 0.97)."""
+
+
+def side_world() -> WorldSpec:
+    from projection.specs import NoiseSpec
+
+    return WorldSpec("side", (TableSpec("table", 1.794, -0.336, 0.0, (1.516, 0.725), 0.761),),
+                     (ObjectSpec("mug", "table", *SIDE_MUG),), RobotSpec(0.94, -1.87, 0.93),
+                     NoiseSpec.noiseless())
+
+
+def test_the_view_check_sees_what_the_look_sees_and_moves_nothing():
+    from projection import can_see_from, navigation, perceive
+
+    world = World(side_world(), seed=0)
+    before = (world.robot_pose(), {a: q.copy() for a, q in world.commanded.items()}, world.head,
+              world.perception_rng.bit_generator.state, len(world.log), world.clock.now())
+    assert not can_see_from(world, "mug", SIDE_STAND, SIDE_MUG)          # the left arm is in the way
+    assert can_see_from(world, "mug", (2.25, 0.4141, -1.5708), SIDE_MUG)  # 27 cm to its right it is not
+    after = (world.robot_pose(), world.commanded, world.head, world.perception_rng.bit_generator.state,
+             len(world.log), world.clock.now())
+    assert before[0] == after[0] and before[2:] == after[2:]
+    assert all(np.array_equal(before[1][a], after[1][a]) for a in before[1])
+    for stand, seen in ((SIDE_STAND, False), ((2.25, 0.4141, -1.5708), True)):
+        navigation.teleport(world, stand)
+        world.beliefs.arrive(stand)
+        assert perceive(world, "mug").success is seen
+    with pytest.raises(ValueError, match="unknown object"):
+        can_see_from(world, "cup-9", SIDE_STAND, SIDE_MUG)
+    world.close()
+
+
+class Looker(InMemoryProcessModules):
+    """Process modules whose look is a rule of the base pose."""
+
+    def __init__(self, spec: WorldSpec, rule):
+        super().__init__({"mug": {}}, spec=spec)
+        self.rule, self.asked = rule, []
+
+    def can_see_from(self, name, base, believed):
+        self.asked.append((tuple(base), tuple(believed)))
+        return self.rule(base, believed)
+
+
+def test_a_cell_the_look_cannot_see_from_is_passed_over_with_or_without_a_wall():
+    spec = dataclasses.replace(kitchen(4.0), walls=())
+    found = search_place(shared_model(), spec, grasp(), seed=0, start=START)
+    best, p = found.best[0].best_pose()
+    hidden = Looker(spec, lambda base, believed: math.dist(base[:2], best[:2]) > 1e-6)
+    pose, q, _, why = checked_pose(found, grasp(), hidden, seed=0)
+    assert why == "" and pose != best and q <= p and math.dist(pose[:2], best[:2]) >= CHECK_SPACING - 1e-9
+    assert hidden.asked[0] == (best, MUG) and all(b != best for b, _ in hidden.asked[1:])
+    assert (pose, MUG) in hidden.asked   # the cell taken was seen for its mean and its draws
+    # Seen from nowhere: P 0 and the note says why.
+    nowhere = Looker(spec, lambda base, believed: False)
+    assert checked_pose(found, grasp(), nowhere, seed=0) == (best, 0.0, found.best[1], "view-blocked")
+    note = blocked_notes(grasp(), "view-blocked")[0]
+    assert note.reason == "view-blocked" and "the look before the grasp sees" in note.text
+
+
+def test_the_resolver_moves_off_a_stand_where_the_robots_own_arm_hides_the_mug():
+    from rpl.world_modules import WorldProcessModules
+
+    spec = side_world()
+    mug = Designator(S("object"), ((S("type"), (S("cup"),)), (S("name"), (S("mug"),))),
+                     belief=Belief("mug", SIDE_MUG, COV))
+    location = Designator(S("location"), ((S("to"), (S("pick-up"),)), (S("object"), (mug,)),
+                                          (S("arm"), (S("left"),))))
+    world = World(spec, seed=0)
+    try:
+        pm = WorldProcessModules(world)
+        resolution = ARPlaceLocation(shared_model()).resolve(location, pm)
+        assert resolution.strategy == "arplace" and resolution.probability > 0.5
+        assert pm.can_see_from("mug", resolution.pose, SIDE_MUG)
+        assert WorldProcessModules(world, reperceive=False).can_see_from("mug", SIDE_STAND, SIDE_MUG) is None
+    finally:
+        world.close()
