@@ -416,8 +416,8 @@ def checked_pose(found: PlaceSearch, actions: Sequence, pm: ProcessModules,
     tried, places in the order of their best P, until no better cell can be found or MAX_PLANS
     motions have been planned. If no cell counts, the checked cell with the best P times the
     share of poses that pass (0 where the mean does not) is taken with that product (an
-    estimate made on-line, not the learned model's). Where the process modules can tell
-    nothing, the best cell."""
+    estimate made on-line, not the learned model's). The best cell, where it passes or the
+    process modules can tell nothing, is taken as before."""
     if found.best is None:
         raise ValueError("checked_pose needs a search that found a place")
     place, edge = found.best
@@ -430,11 +430,15 @@ def checked_pose(found: PlaceSearch, actions: Sequence, pm: ProcessModules,
     poses = [[a.belief.mean] + [tuple(v) for v in rng.multivariate_normal(
                  a.belief.mean, a.belief.cov, CHECK_SAMPLES - 1, check_valid="ignore")]
              for a in actions]
-    chosen: tuple | None = None
-    estimate = (best[0], 0.0, edge, "")
     budget = [MAX_PLANS]
+    first = _cell_verdict(pm, edge, actions, poses, best[0], budget)
+    if first is None or first[0] == 1.0:
+        return best[0], best[1], edge, ""
+    chosen: tuple | None = None
+    estimate = (best[0], best[1] * first[0], edge, first[1])
     for place, edge in found.candidates or (found.best,):
-        for pose, p, verdict in _checked_cells(place, edge, actions, poses, pm, budget):
+        for pose, p, verdict in _checked_cells(place, edge, actions, poses, pm, budget,
+                                               {tuple(best[0]): first}):
             if chosen is not None and p <= chosen[1]:
                 break
             if verdict is None:
@@ -445,18 +449,17 @@ def checked_pose(found: PlaceSearch, actions: Sequence, pm: ProcessModules,
                 break
             if p * share > estimate[1]:
                 estimate = (pose, p * share, edge, why)
-            elif not estimate[3]:
-                estimate = (*estimate[:3], why)
     if chosen is not None:
         return chosen[0], chosen[1], chosen[2], ""
-    return estimate if estimate[3] else (*estimate[:3], "arm-blocked")
+    return estimate
 
 
 def _checked_cells(place: "ARPlace", edge: "Edge", actions: Sequence, poses: Sequence[Sequence],
-                   pm: ProcessModules, budget: list[int]):
+                   pm: ProcessModules, budget: list[int], known: dict):
     """The place's CHECKED_CELLS best cells, CHECK_SPACING apart, best first, each as (world pose,
     P, verdict: (the share of poses that pass from it, why the others do not), None if the
-    process modules can tell nothing), while `budget` (plans left, counted down) lasts."""
+    process modules can tell nothing; `known` holds verdicts by pose already found), while
+    `budget` (plans left, counted down) lasts."""
     import dataclasses
 
     import numpy as np
@@ -467,7 +470,9 @@ def _checked_cells(place: "ARPlace", edge: "Edge", actions: Sequence, poses: Seq
             return
         candidate = dataclasses.replace(place, probabilities=prob)
         pose, p = candidate.best_pose()
-        yield pose, p, _cell_verdict(pm, edge, actions, poses, pose, budget)
+        verdict = known[tuple(pose)] if tuple(pose) in known else _cell_verdict(pm, edge, actions, poses,
+                                                                                pose, budget)
+        yield pose, p, verdict
         i, j = candidate.best_cell()
         dist = np.hypot(*np.meshgrid(place.xs - place.xs[i], place.ys - place.ys[j], indexing="ij"))
         prob[dist < CHECK_SPACING] = 0.0
