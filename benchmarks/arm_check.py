@@ -1,5 +1,5 @@
-"""Benchmark of the arm check of ARPlace's pick-up places: what planning the arm from a place's best
-cells costs, and how often it changes the place.
+"""Benchmark of the checks of ARPlace's pick-up places: what planning the arm from a place's best
+cells and casting the look's sight rays from them cost, and how often they change the place.
 
     python3 benchmarks/arm_check.py [--situations 60] [--seed 0]
 
@@ -7,8 +7,9 @@ The situations are the pipeline experiment's (`rpl.evaluation.pipeline`) in its 
 (a deep counter against a kitchen's wall, a table in a walled room), the mug believed at its
 true pose with the covariance of a look at medium noise. Each pick-up location is resolved by
 `ARPlaceLocation` twice in the same run: with the projection's process modules (the check on
-where a wall or another table is near) and, as the baseline, with the same modules made unable
-to tell (`can_pick_from` None: the model's best cell, as before the check), after one untimed
+where a wall or another table is near, the look's everywhere) and, as the baseline, with the
+same modules made unable to tell (`can_pick_from` and `can_see_from` None: the model's best
+cell, as before the checks), after one untimed
 resolution that fills the world's caches for both. Prints the median
 and largest time per resolution of each, their ratio, and how many places the check moved or
 re-rated.
@@ -38,9 +39,13 @@ COV = ((0.03 ** 2, 0.0, 0.0), (0.0, 0.03 ** 2, 0.0), (0.0, 0.0, 0.15 ** 2))
 
 
 class Unchecked(WorldProcessModules):
-    """The projection's process modules that cannot tell whether an arm motion plans."""
+    """The projection's process modules that cannot tell whether an arm motion plans or a look
+    sees."""
 
     def can_pick_from(self, name, arm, base, believed):
+        return None
+
+    def can_see_from(self, name, base, believed):
         return None
 
 
@@ -82,7 +87,7 @@ def main() -> None:
     print(f"{args.situations} pick-up places in walled situations (seed {args.seed})")
     for name in ("unchecked", "checked"):
         print(f"  {name:9s}: median {med[name]:7.1f} ms, largest {max(times[name]):7.1f} ms per resolution")
-    print(f"  the check costs {med['checked'] / med['unchecked']:.1f}x the unchecked resolution (medians); "
+    print(f"  the checks cost {med['checked'] / med['unchecked']:.1f}x the unchecked resolution (medians); "
           f"it moved {moved} places and re-rated {rerated} in place")
 
 
