@@ -73,3 +73,16 @@ def cli(capsys):
         captured = capsys.readouterr()
         return code, (json.loads(captured.out) if captured.out else None), captured.err
     return run
+
+
+@pytest.fixture
+def tiny_learn(capsys):
+    """Learn a small pick-up model of a robot (a name or a robot file) into `tmp`: (exit code,
+    the --json report, the model file)."""
+    def run(robot: str, tmp: Path, name: str):
+        out = tmp / f"{name}.npz"
+        code = main(["learn", "--robot", robot, "--poses", "3x3", "--grid", "5x5", "--tolerance-configs", "0",
+                     "--height-stands", "0", "--actions", "pick-up", "--workers", "1",
+                     "--db", str(tmp / f"{name}.sqlite"), "-o", str(out), "--json"])
+        return code, json.loads(capsys.readouterr().out), out
+    return run

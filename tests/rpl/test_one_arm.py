@@ -148,14 +148,10 @@ def test_each_shipped_robot_projects_with_the_model_shipped_for_it(capsys):
                       "two-panda": "arplace/data/default-model.npz"}
 
 
-def test_rpl_learn_runs_its_trials_with_the_robot_it_names(tmp_path, capsys):
+def test_rpl_learn_runs_its_trials_with_the_robot_it_names(tmp_path, capsys, tiny_learn):
     from arplace.online.modelfile import load_model
 
-    out = tmp_path / "one.npz"
-    code = main(["learn", "--robot", "one-panda", "--poses", "3x3", "--grid", "5x5", "--tolerance-configs", "0",
-                 "--height-stands", "0", "--actions", "pick-up", "--workers", "1",
-                 "--db", str(tmp_path / "one.sqlite"), "-o", str(out), "--json"])
-    report = json.loads(capsys.readouterr().out)
+    code, report, out = tiny_learn("one-panda", tmp_path, "one")
     assert code == 0 and list(report["report"]) == ["right"]
     model = load_model(out)
     assert model.conditions.robot == "one-panda" and list(model.arms) == ["right"]

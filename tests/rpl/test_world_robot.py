@@ -60,14 +60,11 @@ def test_a_bad_clause_of_a_world_robot_names_its_line(tmp_path, capsys):
     assert len(lines) == 1 and lines[0].startswith(f"{f}:10:22: arm right :chain: unknown link nowhere")
 
 
-def test_rpl_learn_takes_a_robot_file(tmp_path, capsys):
+def test_rpl_learn_takes_a_robot_file(tmp_path, capsys, tiny_learn):
     from arplace.online.modelfile import load_model
 
-    world, out = _world(tmp_path), tmp_path / "my-bot.npz"
-    code = main(["learn", "--robot", str(world), "--poses", "3x3", "--grid", "5x5", "--tolerance-configs", "0",
-                 "--height-stands", "0", "--actions", "pick-up", "--workers", "1",
-                 "--db", str(tmp_path / "my.sqlite"), "-o", str(out), "--json"])
-    report = json.loads(capsys.readouterr().out)
+    world = _world(tmp_path)
+    code, report, out = tiny_learn(str(world), tmp_path, "my")
     assert code == 0 and list(report["report"]) == ["right"]
     model = load_model(out)
     assert model.conditions.robot == "my-bot" and list(model.arms) == ["right"]
