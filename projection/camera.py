@@ -97,33 +97,14 @@ def centre(pose: Sequence[float]) -> np.ndarray:
 def look(world: "World", names: Sequence[str], max_range: float) -> dict[str, tuple[str, float]]:
     """What the camera of `world` sees now, per object: ("visible" | "not-in-view" |
     "out-of-range" | "occluded", distance from the camera to its centre in m)."""
-    from projection.bullet import pybullet as p
-
     base, camera = world.robot_pose(), world.robot.description.camera
     cam = camera_position(base, camera)
     status: dict[str, tuple[str, float]] = {}
-    rays_from, rays_to, owners = [], [], []
     for name in names:
         pose = world.object_pose(name)
         distance = float(np.linalg.norm(centre(pose) - cam))
-        if distance > max_range:
-            status[name] = ("out-of-range", distance)
-        elif not in_field_of_view(base, world.head, centre(pose), camera):
-            status[name] = ("not-in-view", distance)
-        else:
-            status[name] = ("occluded", distance)
-            for q in sight_points(pose, cam):
-                rays_from.append(cam.tolist())
-                rays_to.append(q.tolist())
-                owners.append(name)
-    if rays_from:
-        hits = p.rayTestBatch(rays_from, rays_to, physicsClientId=world.client)
-        reached: dict[str, list[bool]] = {}
-        for name, hit in zip(owners, hits):
-            reached.setdefault(name, []).append(hit[0] == world.objects[name])
-        for name, seen in reached.items():
-            if sum(seen) >= MIN_VISIBLE_FRACTION * len(seen):
-                status[name] = ("visible", status[name][1])
+        status[name] = (sight_status(world.client, base, world.head, camera, pose, world.objects[name],
+                                     max_range), distance)
     return status
 
 

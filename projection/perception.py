@@ -92,9 +92,7 @@ def belief_of(world: "World", name: str, view: View) -> Belief:
 def expected_point(world: "World", name: str) -> np.ndarray:
     """Where the robot expects an object's centre: its belief, else the map's pose for it."""
     pose = world.beliefs[name].mean if name in world.beliefs else world.spec.object(name).pose
-    table = world.table_under(pose[0], pose[1])
-    height = table.height if table is not None else world.table_height(world.spec.object(name).table)
-    return np.array([pose[0], pose[1], height + MUG_HEIGHT / 2])
+    return np.array([pose[0], pose[1], world.standing_height(name, pose[0], pose[1]) + MUG_HEIGHT / 2])
 
 
 def perceive(world: "World", name: str) -> Outcome:
@@ -150,7 +148,8 @@ def can_see_from(world: "World", name: str, base: Pose2D, believed: Pose2D) -> b
         check_scene(world, base, {name: believed}, world.robot.description.arm_names)
     try:
         scene = world.planning_scene
-        x, y, z, yaw = scene_pose(world, name, believed)
+        x, y, yaw = (float(v) for v in believed)
+        z = world.standing_height(name, x, y)
         head = camera.aim(base, (x, y, z + MUG_HEIGHT / 2), described)
         return camera.sight_status(scene.client, base, head, described, (x, y, z, yaw),
                                    scene.objects[name], world.noise.max_range) == "visible"
@@ -165,11 +164,3 @@ def _drives_to(world: "World", base: Pose2D) -> bool:
     here = world.beliefs.robot
     return (math.hypot(base[0] - here[0], base[1] - here[1]) > GOAL_TOLERANCE
             or abs(wrap_angle(base[2] - here[2])) > GOAL_YAW_TOLERANCE)
-
-
-def scene_pose(world: "World", name: str, pose: Pose2D) -> tuple[float, float, float, float]:
-    """An object's believed (x, y, yaw) as (x, y, z of its bottom, yaw), standing on the table
-    under it (else on its own table)."""
-    table = world.table_under(pose[0], pose[1])
-    z = table.height if table is not None else world.table_height(world.spec.object(name).table)
-    return (float(pose[0]), float(pose[1]), float(z), float(pose[2]))

@@ -193,6 +193,12 @@ class World:
                 return t
         return None
 
+    def standing_height(self, name: str, x: float, y: float) -> float:
+        """The height an object believed at (x, y) stands at: the table under that point, else
+        the object's own table."""
+        table = self.table_under(x, y)
+        return table.height if table is not None else self.table_height(self.spec.object(name).table)
+
     def robot_pose(self) -> Pose2D:
         """The robot's true base pose."""
         from projection.scene import planar_frame_pose

@@ -86,15 +86,8 @@ def _believed_poses(world: "World", overrides: dict[str, Pose2D]) -> dict[str, t
     for name in world.objects:
         pose = overrides.get(name) or (world.beliefs[name].mean if name in world.beliefs else None)
         if pose is not None:
-            table = world.table_under(pose[0], pose[1])
-            z = table.height if table else world.table_height(world.spec.object(name).table)
-            beliefs[name] = (pose[0], pose[1], z, pose[2])
+            beliefs[name] = (pose[0], pose[1], world.standing_height(name, pose[0], pose[1]), pose[2])
     return beliefs
-
-
-def _believed_table_height(world: "World", name: str, pose: Pose2D) -> float:
-    table = world.table_under(pose[0], pose[1])
-    return table.height if table else world.table_height(world.spec.object(name).table)
 
 
 def pick_up(world: "World", name: str, arm: str, believed_pose: Pose2D | None = None,
@@ -118,7 +111,7 @@ def pick_up(world: "World", name: str, arm: str, believed_pose: Pose2D | None = 
     plan = grasping.plan_pick(world.planning_scene, arm,
                               scene.mount_transform(world.beliefs.robot, arm, world.robot.description),
                               world.commanded[arm], name, believed_pose,
-                              _believed_table_height(world, name, believed_pose),
+                              world.standing_height(name, *believed_pose[:2]),
                               planned=planner(world, arm))
     world.clock.advance(ARM_PLANNING_TIME)
     if not plan.ok:
@@ -145,7 +138,7 @@ def can_pick_from(world: "World", name: str, arm: str, base_pose: Pose2D,
     try:
         plan = grasping.plan_pick(world.planning_scene, arm, scene.mount_transform(base_pose, arm, robot),
                                   idle[arm], name, believed_pose,
-                                  _believed_table_height(world, name, believed_pose),
+                                  world.standing_height(name, *believed_pose[:2]),
                                   planned=_check_planner(world, arm))
     finally:
         _sync_planning(world, {})
