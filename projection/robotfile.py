@@ -30,9 +30,9 @@ from projection.robots import (DEFAULT_ROBOT, PYBULLET_DATA, ROBOTS_DIR, Arm, Ba
 from projection.clauses import name as _name, number as _number, numbers as _numbers
 from rpl.sexp import NIL, InputError, Keyword, List, Span, Symbol, Term, read_file, to_text
 
-DEF_ROBOT = Symbol("def-robot")
-TOP_LEVEL_FORMS = {"def-robot": "robot"}
-"""The top-level form robot files hold."""
+DEF_ROBOT, USE_ROBOT = Symbol("def-robot"), Symbol("use-robot")
+TOP_LEVEL_FORMS = {"def-robot": "robot", "use-robot": "robot reference"}
+"""The top-level forms robot files hold, and the reference a world file makes to one."""
 
 DRIVES = ("holonomic",)
 """The base drives the projection moves (kinematically, to any planar pose)."""
@@ -199,14 +199,46 @@ def robot_from_form(form: List, check: bool = True) -> Robot:
     return robot
 
 
+def used_robot(form: List, span: Span | None) -> Robot:
+    """The robot of the file a `(use-robot "PATH")` form names (relative to the file it is in),
+    checked against its URDFs."""
+    if len(form) != 2 or not isinstance(form[1], str):
+        raise InputError('use-robot takes the path of a robot file: (use-robot "robots/my-robot.rpl")', span)
+    path = os.path.join(os.path.dirname(form.span.file) if form.span else ".", form[1])
+    if not os.path.isfile(path):
+        why = "is a directory" if os.path.isdir(path) else "not found"
+        raise InputError(f"robot file {form[1]} {why} (looked for {path})", form.span_at(1))
+    return load_robot(path)
+
+
+def file_robots(forms: List) -> dict[str, Robot]:
+    """The robots a file defines (def-robot) or uses (use-robot), by name, checked against
+    their URDFs; a name that a shipped robot has, or that two of them share, is an error."""
+    robots: dict[str, Robot] = {}
+    for i, form in enumerate(forms):
+        if not (isinstance(form, List) and form is not NIL and form[0] in (DEF_ROBOT, USE_ROBOT)):
+            continue
+        robot = robot_from_form(form) if form[0] is DEF_ROBOT else used_robot(form, forms.span_at(i))
+        at = form.span_at(1)
+        if robot.name in shipped_names():
+            raise InputError(f"def-robot {robot.name}: a shipped robot has this name; give yours "
+                             "another", at)
+        if robot.name in robots:
+            raise InputError(f"robot {robot.name} is defined twice", at)
+        robots[robot.name] = robot
+    return robots
+
+
 def check_files(files: Sequence[List]) -> list[InputError]:
-    """Errors in the def-robot forms of `files` (each the forms of one file), names checked
-    against the URDFs."""
+    """Errors in the def-robot and use-robot forms of `files` (each the forms of one file),
+    names checked against the URDFs."""
     errors: list[InputError] = []
     for forms in files:
-        for i in robot_forms(forms):
+        for i, form in enumerate(forms):
+            if not (isinstance(form, List) and form is not NIL and form[0] in (DEF_ROBOT, USE_ROBOT)):
+                continue
             try:
-                robot_from_form(forms[i])
+                robot_from_form(form) if form[0] is DEF_ROBOT else used_robot(form, forms.span_at(i))
             except InputError as e:
                 errors.append(e if e.span else InputError(e.message, forms.span_at(i)))
     return errors

@@ -194,8 +194,8 @@ def _described_robot(c: Clause, robots: Mapping[str, "Robot"]) -> "Robot | None"
         known = ", ".join([*shipped_names(), *robots])
         at = c.spans.get("model")
         where = "" if at is not None else f"--set robot.model={model}: "  # an override has no span
-        raise InputError(f"{where}robot: :model {model} is neither a shipped robot nor a def-robot "
-                         f"of this file (known: {known})", at)
+        raise InputError(f"{where}robot: :model {model} is neither a shipped robot nor one this file "
+                         f"defines or uses (known: {known})", at)
     return robots[model]
 
 
@@ -249,20 +249,10 @@ def world_from_form(form: List, overrides: Sequence[str] = (),
 
 
 def file_robots(forms: List) -> dict[str, "Robot"]:
-    """The robots that the def-robot forms of a file define, by name, checked against their
-    URDFs; a name that a shipped robot has is an error."""
-    from projection.robotfile import robot_forms, robot_from_form
+    """The robots a world file defines or uses, by name (`projection.robotfile.file_robots`)."""
+    from projection.robotfile import file_robots as robots_of
 
-    robots: dict[str, "Robot"] = {}
-    for i in robot_forms(forms):
-        robot = robot_from_form(forms[i])
-        if robot.name in shipped_names():
-            raise InputError(f"def-robot {robot.name}: a shipped robot has this name; give yours "
-                             "another", forms[i].span_at(1))
-        if robot.name in robots:
-            raise InputError(f"def-robot {robot.name} is given twice", forms[i].span_at(1))
-        robots[robot.name] = robot
-    return robots
+    return robots_of(forms)
 
 
 def used_world(forms: List) -> str | None:

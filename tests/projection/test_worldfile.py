@@ -155,7 +155,7 @@ def test_an_unknown_robot_model_lists_the_known_ones(tmp_path):
         load_world(f)
     line = next(i for i, t in enumerate(f.read_text().splitlines(), 1) if ":model" in t)
     assert str(e.value).startswith(f"{f}:{line}:")
-    assert str(e.value).endswith("robot: :model stretch is neither a shipped robot nor a def-robot of this "
-                                 "file (known: one-panda, two-panda)")
+    assert str(e.value).endswith("robot: :model stretch is neither a shipped robot nor one this file "
+                                 "defines or uses (known: one-panda, two-panda)")
     with pytest.raises(InputError, match=r"--set robot.model=stretch: .*\(known: one-panda, two-panda\)"):
         load_world(WORLD, ["robot.model=stretch"])

@@ -28,7 +28,7 @@ def test_an_unknown_robot_on_the_command_line_is_one_line_exit_2():
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert proc.stderr.strip().splitlines() == [
         "rpl project: error: --set robot.model=stretch: robot: :model stretch is neither a shipped "
-        "robot nor a def-robot of this file (known: one-panda, two-panda)"]
+        "robot nor one this file defines or uses (known: one-panda, two-panda)"]
 
 
 def test_the_world_builds_the_robot_its_spec_names():

@@ -43,7 +43,7 @@ def test_a_world_robot_needs_a_model_learned_for_it(tmp_path, capsys):
 
 @pytest.mark.parametrize("robot_name, model, message", [
     ("one-panda", "one-panda", "def-robot one-panda: a shipped robot has this name; give yours another"),
-    ("my-bot", "her-bot", "robot: :model her-bot is neither a shipped robot nor a def-robot of this file"),
+    ("my-bot", "her-bot", "robot: :model her-bot is neither a shipped robot nor one this file defines or uses"),
 ])
 def test_bad_world_robots_are_one_line_errors(tmp_path, robot_name, model, message):
     with pytest.raises(InputError) as e:
@@ -76,3 +76,26 @@ def test_rpl_learn_takes_a_robot_file(tmp_path, capsys, tiny_learn):
     assert load_dataset(tmp_path / "my.sqlite", "right").arm == "right"
     assert main(["learn", "--robot", str(tmp_path / "none.rpl"), "-o", str(tmp_path / "x.npz")]) == 2
     assert "neither a shipped robot (one-panda, two-panda) nor a robot file" in capsys.readouterr().err
+
+
+def test_a_world_uses_a_robot_from_its_own_file(tmp_path, capsys):
+    robot = ONE_PANDA.replace("(def-robot one-panda", "(def-robot my-bot")
+    (tmp_path / "robots").mkdir()
+    (tmp_path / "robots" / "my-bot.rpl").write_text(robot)
+    world = tmp_path / "world.rpl"
+    world.write_text('(use-robot "robots/my-bot.rpl")\n' + WORLD.replace("(robot :x -1.8", "(robot :model my-bot :x -1.8"))
+    spec = load_world(world)
+    assert spec.robot_description.name == "my-bot" and spec.robot_description.arm_names == ("right",)
+    assert main(["check", str(world)]) == 0
+    assert "1 robot reference, 1 world" in capsys.readouterr().out
+    # A robot file that is not there: one line at the form.
+    world.write_text(world.read_text().replace("robots/my-bot.rpl", "robots/none.rpl"))
+    with pytest.raises(InputError) as e:
+        load_world(world)
+    assert str(e.value).startswith(f"{world}:1:12: robot file robots/none.rpl not found")
+    assert main(["check", str(world)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines == [str(e.value)]
+    world.write_text('(use-robot robots)\n' + WORLD)
+    with pytest.raises(InputError, match="use-robot takes the path of a robot file"):
+        load_world(world)
