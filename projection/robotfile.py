@@ -211,34 +211,54 @@ def used_robot(form: List, span: Span | None) -> Robot:
     return load_robot(path)
 
 
-def file_robots(forms: List) -> dict[str, Robot]:
-    """The robots a file defines (def-robot) or uses (use-robot), by name, checked against
-    their URDFs; a name that a shipped robot has, or that two of them share, is an error."""
+def robot_forms_of(forms: List) -> list[int]:
+    """Indexes of the def-robot and use-robot forms among `forms`."""
+    return [i for i, f in enumerate(forms)
+            if isinstance(f, List) and f is not NIL and f[0] in (DEF_ROBOT, USE_ROBOT)]
+
+
+def _robot_of(forms: List, i: int) -> Robot:
+    form = forms[i]
+    return robot_from_form(form) if form[0] is DEF_ROBOT else used_robot(form, forms.span_at(i))
+
+
+def file_robots(forms: List, worlds: bool = True) -> dict[str, Robot]:
+    """The robots a file defines (def-robot) or uses (use-robot), by name, checked against their
+    URDFs; a name that two of them share is an error, and so is, in a world file (`worlds`), a
+    shipped robot's name."""
     robots: dict[str, Robot] = {}
-    for i, form in enumerate(forms):
-        if not (isinstance(form, List) and form is not NIL and form[0] in (DEF_ROBOT, USE_ROBOT)):
-            continue
-        robot = robot_from_form(form) if form[0] is DEF_ROBOT else used_robot(form, forms.span_at(i))
-        at = form.span_at(1)
-        if robot.name in shipped_names():
-            raise InputError(f"def-robot {robot.name}: a shipped robot has this name; give yours "
-                             "another", at)
-        if robot.name in robots:
-            raise InputError(f"robot {robot.name} is defined twice", at)
+    for i in robot_forms_of(forms):
+        robot = _robot_of(forms, i)
+        why = name_problem(robot.name, robots, worlds)
+        if why:
+            raise InputError(why, forms[i].span_at(1))
         robots[robot.name] = robot
     return robots
 
 
+def name_problem(name: str, robots: Sequence[str], worlds: bool = True) -> str:
+    """Why a robot called `name` cannot join `robots` (the names a file already has) in a
+    world file (`worlds`) or any file; "" if it can."""
+    if worlds and name in shipped_names():
+        return f"def-robot {name}: a shipped robot has this name; give yours another"
+    if name in robots:
+        return f"robot {name} is defined twice"
+    return ""
+
+
 def check_files(files: Sequence[List]) -> list[InputError]:
     """Errors in the def-robot and use-robot forms of `files` (each the forms of one file),
-    names checked against the URDFs."""
+    names checked against the URDFs, and a name given twice in one file."""
     errors: list[InputError] = []
     for forms in files:
-        for i, form in enumerate(forms):
-            if not (isinstance(form, List) and form is not NIL and form[0] in (DEF_ROBOT, USE_ROBOT)):
-                continue
+        names: list[str] = []
+        for i in robot_forms_of(forms):
             try:
-                robot_from_form(form) if form[0] is DEF_ROBOT else used_robot(form, forms.span_at(i))
+                robot = _robot_of(forms, i)
+                why = name_problem(robot.name, names, worlds=False)
+                if why:
+                    raise InputError(why, forms[i].span_at(1))
+                names.append(robot.name)
             except InputError as e:
                 errors.append(e if e.span else InputError(e.message, forms.span_at(i)))
     return errors

@@ -248,11 +248,11 @@ def world_from_form(form: List, overrides: Sequence[str] = (),
     return build_spec(name, clauses, form.span, robots)
 
 
-def file_robots(forms: List) -> dict[str, "Robot"]:
+def file_robots(forms: List, worlds: bool = True) -> dict[str, "Robot"]:
     """The robots a world file defines or uses, by name (`projection.robotfile.file_robots`)."""
     from projection.robotfile import file_robots as robots_of
 
-    return robots_of(forms)
+    return robots_of(forms, worlds)
 
 
 def used_world(forms: List) -> str | None:
@@ -276,12 +276,14 @@ def check_use_world(form: List, span: Span | None) -> None:
 
 
 def _checked_robots(forms: List) -> dict[str, "Robot"] | None:
-    """The file's robots for checking its world; None if one is wrong (its errors are
-    `robotfile.check_files`', and the world is not checked against it)."""
+    """The file's robots for checking its world; None if one of them is wrong in itself or two
+    share a name (`robotfile.check_files` reports those, and the world is not checked against
+    them). A shipped robot's name is the world file's error, raised here."""
     try:
-        return file_robots(forms)
+        file_robots(forms, worlds=False)
     except InputError:
         return None
+    return file_robots(forms)
 
 
 def check_files(files: Sequence[List]) -> list[InputError]:

@@ -141,7 +141,7 @@ def can_pick_from(world: "World", name: str, arm: str, base_pose: Pose2D,
                                   world.standing_height(name, *believed_pose[:2]),
                                   planned=_check_planner(world, arm))
     finally:
-        _sync_planning(world, {})
+        restore_scene(world)
     return plan.ok
 
 
@@ -263,7 +263,7 @@ def can_put_down_from(world: "World", name: str, arm: str, base_pose: Pose2D, ta
         tasks = [_place_task(held, placed, table.height) for placed in _placements(target)]
         plan = _plan_place(world, arm, held, tasks, base_pose, configs[arm], _check_planner(world, arm))
     finally:
-        _sync_planning(world, {})
+        restore_scene(world)
     return plan.ok
 
 

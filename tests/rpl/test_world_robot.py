@@ -99,3 +99,15 @@ def test_a_world_uses_a_robot_from_its_own_file(tmp_path, capsys):
     world.write_text('(use-robot robots)\n' + WORLD)
     with pytest.raises(InputError, match="use-robot takes the path of a robot file"):
         load_world(world)
+
+
+def test_rpl_check_finds_what_loading_the_world_would_refuse(tmp_path, capsys):
+    f = _world(tmp_path)
+    f.write_text(f.read_text() + "\n" + ONE_PANDA.replace("(def-robot one-panda", "(def-robot my-bot"))
+    assert main(["check", str(f)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].endswith("robot my-bot is defined twice")
+    f = _world(tmp_path, "one-panda", "one-panda")
+    assert main(["check", str(f)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"{f}:5:12: def-robot one-panda: a shipped robot has this name; give yours another"]
