@@ -91,17 +91,19 @@ def robot_or_file(text: str) -> str:
 
 @functools.lru_cache(maxsize=8)
 def described_robot(text: str) -> tuple[str, "Robot | None"]:
-    """The robot name of a `robot_or_file` value and, for a file, its description (an
-    InputError names the file's bad clause)."""
-    from projection.robotfile import load_robot
+    """The robot name of a `robot_or_file` value and, for a file, its description: the one
+    robot the file defines or uses (a robot file, or a world file with its robot); an
+    InputError names the file's bad clause."""
+    from projection.robotfile import file_robots
     from projection.robots import shipped_names
+    from rpl.sexp import read_file
 
     if text in shipped_names():
         return text, None
-    robot = load_robot(text)
-    if robot.name in shipped_names():
-        raise InputError(f"{text}: def-robot {robot.name}: a shipped robot has this name; give "
-                         "yours another")
+    robots = file_robots(read_file(text))
+    if len(robots) != 1:
+        raise InputError(f"{text}: expected one robot (a def-robot or a use-robot), found {len(robots)}")
+    (robot,) = robots.values()
     return robot.name, robot
 
 

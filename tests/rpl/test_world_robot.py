@@ -111,3 +111,21 @@ def test_rpl_check_finds_what_loading_the_world_would_refuse(tmp_path, capsys):
     assert main(["check", str(f)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"{f}:5:12: def-robot one-panda: a shipped robot has this name; give yours another"]
+
+
+def test_rpl_learn_takes_the_robot_a_world_uses_and_refuses_a_file_without_one(tmp_path, capsys):
+    from rpl.cli.arguments import described_robot
+
+    (tmp_path / "my-bot.rpl").write_text(ONE_PANDA.replace("(def-robot one-panda", "(def-robot my-bot"))
+    world = tmp_path / "world.rpl"
+    world.write_text('(use-robot "my-bot.rpl")\n' + WORLD.replace("(robot :x -1.8", "(robot :model my-bot :x -1.8"))
+    name, robot = described_robot(str(world))
+    assert name == "my-bot" and robot.arm_names == ("right",)
+    assert described_robot("one-panda") == ("one-panda", None)
+    bare = EXAMPLES / "worlds" / "two-cups.rpl"
+    assert main(["learn", "--robot", str(bare), "-o", str(tmp_path / "x.npz")]) == 2
+    assert f"{bare}: expected one robot (a def-robot or a use-robot), found 0" in capsys.readouterr().err
+    shipped = tmp_path / "shipped.rpl"
+    shipped.write_text(ONE_PANDA)
+    assert main(["learn", "--robot", str(shipped), "-o", str(tmp_path / "x.npz")]) == 2
+    assert "def-robot one-panda: a shipped robot has this name" in capsys.readouterr().err
