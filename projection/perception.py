@@ -102,7 +102,8 @@ def perceive(world: "World", name: str) -> Outcome:
         raise ValueError(f"unknown object {name!r} (objects: {', '.join(world.objects)})")
     op = Operation(world, "perceive", (name,))
     described = world.robot.description.camera
-    head = camera.aim(world.beliefs.robot, expected_point(world, name), described)
+    at = camera.mount_offset(world.client, world.robot, described)
+    head = camera.aim(world.beliefs.robot, expected_point(world, name), described, at)
     world.clock.advance(camera.turn_time(world.head, head, described))
     world.turn_head(head)
     world.clock.advance(PERCEIVE_TIME)
@@ -150,9 +151,10 @@ def can_see_from(world: "World", name: str, base: Pose2D, believed: Pose2D) -> b
         scene = world.planning_scene
         x, y, yaw = (float(v) for v in believed)
         z = world.standing_height(name, x, y)
-        head = camera.aim(base, (x, y, z + MUG_HEIGHT / 2), described)
+        at = camera.mount_offset(scene.client, scene.robot, described)
+        head = camera.aim(base, (x, y, z + MUG_HEIGHT / 2), described, at)
         return camera.sight_status(scene.client, base, head, described, (x, y, z, yaw),
-                                   scene.objects[name], world.noise.max_range) == "visible"
+                                   scene.objects[name], world.noise.max_range, at) == "visible"
     finally:
         restore_scene(world)
 

@@ -56,6 +56,10 @@ def _pair(v: Term) -> tuple[str, str] | None:
     return names if names is not None and len(names) == 2 else None
 
 
+def _arm_link(v: Term) -> tuple[str, str] | None:
+    return _pair(v)
+
+
 def _urdf(v: Term) -> tuple[str, str] | None:
     if isinstance(v, str) and v:
         return ("file", v)
@@ -73,6 +77,7 @@ def _joints(v: Term) -> tuple[float, ...] | None:
 
 _link.__doc__, _links.__doc__, _pair.__doc__ = ("a link or joint name", "a list of names",
                                                 "a list of two link names (BASE-LINK TIP-LINK)")
+_arm_link.__doc__ = "a list of an arm's name and a link of its URDF (ARM LINK)"
 _urdf.__doc__ = 'a path string or (pybullet-data "PATH")'
 _joints.__doc__ = "a list of joint values"
 
@@ -81,12 +86,12 @@ Parsers = dict[str, Callable[[Term], Any]]
 GRIPPER: Parsers = {"joints": _links, "open": _number, "friction": _number}
 BASE: Parsers = {"drive": _name, "height": _number}
 CAMERA: Parsers = {"position": _numbers(3), "fov": _numbers(2), "pan": _numbers(2),
-                   "tilt": _numbers(2), "speed": _number}
+                   "tilt": _numbers(2), "speed": _number, "link": _arm_link}
 ARM: Parsers = {"urdf": _urdf, "mount": _numbers(3), "chain": _pair, "gripper": lambda v: v,
                 "tool-frame": _link, "idle": _joints, "carry": _numbers(3), "ready": _joints}
 ROBOT: Parsers = {"base": lambda v: v, "radius": _number, "arm": lambda v: v, "camera": lambda v: v}
 REQUIRED = {"robot": ("base", "radius", "arm", "camera"), "base": ("height",),
-            "arm": tuple(k for k in ARM if k != "ready"), "gripper": ("joints", "open"), "camera": ("position", "fov")}
+            "arm": tuple(k for k in ARM if k != "ready"), "gripper": ("joints", "open"), "camera": ("fov",)}
 """The keys each clause must have (a robot's :arm at least once)."""
 
 
@@ -141,6 +146,9 @@ def parse_robot(form: List, directory: str = ".") -> tuple[Robot, dict[str, Span
         raise InputError(f"base: :drive must be one of {', '.join(DRIVES)}, not {drive}", spans["base"])
     base = Base(drive, base_v["height"])
     cam_v, _ = _sub(v["camera"], spans["camera"], "camera", CAMERA)
+    if "position" not in cam_v and "link" not in cam_v:
+        raise InputError("camera needs :position (in the base frame) or :link (ARM LINK)", spans["camera"])
+    cam_v.setdefault("position", (0.0, 0.0, 0.0))
     camera = Camera(**cam_v)
     clause_spans: dict[str, Span | None] = {"base": spans["base"], "camera": spans["camera"],
                                             "radius": spans["radius"]}

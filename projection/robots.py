@@ -80,13 +80,16 @@ class Arm:
 @dataclass(frozen=True)
 class Camera:
     """The pan-tilt head camera: its position in the base frame (m), field of view (H, V) in
-    degrees, pan and tilt ranges (rad) and joint speed (rad/s)."""
+    degrees, pan and tilt ranges (rad) and joint speed (rad/s). With `link` (an arm's name and
+    one of its URDF's links) the head sits on that link, `position` its offset in the link's
+    frame, and moves with the arm."""
 
     position: tuple[float, float, float]
     fov: tuple[float, float]
     pan: tuple[float, float] = (-2.9, 2.9)
     tilt: tuple[float, float] = (-1.2, 0.8)
     speed: float = 2.0
+    link: tuple[str, str] | None = None
 
 
 @dataclass(frozen=True)
@@ -124,7 +127,8 @@ class Robot:
                 "chains": {a.name: {"urdf": os.path.basename(a.urdf), "chain": list(a.chain),
                                     "joints": len(a.idle), "gripper": list(a.gripper.joints),
                                     "tool_frame": a.tool_frame} for a in self.arms},
-                "camera": {"position": list(self.camera.position), "fov": list(self.camera.fov)}}
+                "camera": {"position": list(self.camera.position), "fov": list(self.camera.fov),
+                           **({"link": list(self.camera.link)} if self.camera.link else {})}}
 
     def data(self) -> dict:
         """The whole description as plain data (`robot_from_data` reads it back)."""
@@ -258,7 +262,24 @@ def check_robot(robot: Robot) -> dict[str, ArmIndices]:
                 raise RobotError(f"arm {arm.name} :urdf: pybullet cannot load {arm.urdf} ({e})",
                                  f"arm {arm.name} :urdf") from None
             root = p.getBodyInfo(body, physicsClientId=client)[0].decode()
-            resolved[arm.name] = resolve_arm(arm, root, joint_infos(p, client, body))
+            joints = joint_infos(p, client, body)
+            resolved[arm.name] = resolve_arm(arm, root, joints)
+            if robot.camera.link is not None and robot.camera.link[0] == arm.name:
+                camera_link_index(robot.camera, root, joints)
+        if robot.camera.link is not None and robot.camera.link[0] not in resolved:
+            raise RobotError(f"camera :link: no arm {robot.camera.link[0]} (arms: "
+                             f"{', '.join(robot.arm_names)})", "camera")
         return resolved
     finally:
         p.disconnect(client)
+
+
+def camera_link_index(camera: Camera, root: str, joints: list[JointInfo]) -> int:
+    """The index of the link a camera sits on in its arm's body (-1 the root); RobotError if the
+    arm's URDF has no such link."""
+    arm, link = camera.link  # type: ignore[misc]
+    links = {root: -1, **{j.link: i for i, j in enumerate(joints)}}
+    if link not in links:
+        raise RobotError(f"camera :link: unknown link {link} of arm {arm} (links: {', '.join(links)})",
+                         "camera")
+    return links[link]

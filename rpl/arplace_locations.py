@@ -346,11 +346,14 @@ def look_notes(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp]) -> t
 
 
 def perception_of(spec: "WorldSpec") -> "Perception":
-    """The noise of the look a pick-up takes at its stand, from the world's noise model."""
+    """The noise of the look a pick-up takes at its stand, from the world's noise model, and the
+    height of the robot's camera (with its arms idle)."""
     from arplace.online.tolerance import Perception
+    from projection.camera import idle_offset
 
     n = spec.noise
-    return Perception(n.pos_std, n.pos_std_per_m, n.yaw_std, n.yaw_std_per_m)
+    return Perception(n.pos_std, n.pos_std_per_m, n.yaw_std, n.yaw_std_per_m,
+                      float(idle_offset(spec.robot_description)[2]))
 
 
 def without_obstacles(place: "ARPlace", spec: "WorldSpec", edge: "Edge",

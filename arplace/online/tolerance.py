@@ -39,8 +39,8 @@ DRAWS = 512
 """Standard-normal draws of the error that `expected` averages over (fixed: the same every call)."""
 
 EYE_HEIGHT = 1.4
-"""Height (m) of the head camera above the floor (projection.camera.HEAD_POSITION), over the
-base centre."""
+"""Height (m) of the default robot's head camera above the floor (projection.camera.HEAD_POSITION),
+over the base centre: `camera_distance`'s default (a Perception carries its robot's)."""
 
 MUG_CENTRE = 0.05
 """Height (m) of a mug's centre above the table top, where the camera measures its distance to."""
@@ -77,12 +77,14 @@ def features(errors: np.ndarray, dx_obj: np.ndarray | float | None = None) -> np
 
 @dataclass(frozen=True)
 class Perception:
-    """The measurement noise of the look at the stand, as the world's noise model gives it."""
+    """The measurement noise of the look at the stand, as the world's noise model gives it, and
+    the height (m) of the camera that takes it."""
 
     pos_std: float
     pos_std_per_m: float
     yaw_std: float
     yaw_std_per_m: float
+    eye_height: float = 1.4
 
     def std(self, distance: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """(position std, yaw std) of a look from `distance` (m) to the object."""
@@ -154,9 +156,10 @@ class GraspTolerance:
         return bool(pos > self.trained[0] * 1.05 or yaw > self.trained[1] * 1.05)
 
 
-def camera_distance(horizontal: np.ndarray, table_height: float) -> np.ndarray:
-    """The head camera's distance (m) to a mug's centre at a horizontal distance from the base."""
-    dz = EYE_HEIGHT - (table_height + MUG_CENTRE)
+def camera_distance(horizontal: np.ndarray, table_height: float, eye_height: float = EYE_HEIGHT) -> np.ndarray:
+    """The head camera's distance (m), `eye_height` above the floor, to a mug's centre at a
+    horizontal distance from the base."""
+    dz = eye_height - (table_height + MUG_CENTRE)
     return np.hypot(np.asarray(horizontal, dtype=float), dz)
 
 
@@ -166,18 +169,18 @@ def tolerance_map(tolerance: GraspTolerance, perception: Perception, place: ARPl
     mean is at `obj_xy` in the place's frame."""
     if perception.exact:
         return np.ones(place.shape)
-    at = camera_distance(DISTANCES, table_height)
+    at = camera_distance(DISTANCES, table_height, perception.eye_height)
     table = expected_table(tolerance, perception, table_height, obj_xy[0])
     dx = place.xs[:, None] - obj_xy[0]
     dy = place.ys[None, :] - obj_xy[1]
-    return np.interp(camera_distance(np.hypot(dx, dy), table_height), at, table)
+    return np.interp(camera_distance(np.hypot(dx, dy), table_height, perception.eye_height), at, table)
 
 
 def expected_table(tolerance: GraspTolerance, perception: Perception, table_height: float,
                    dx_obj: float) -> np.ndarray:
     """The expected tolerance at each of DISTANCES' camera distances, for an object Δx_obj from
     the edge (interpolated between DX_STEP's values; tabulated once per perception and height)."""
-    at = camera_distance(DISTANCES, table_height)
+    at = camera_distance(DISTANCES, table_height, perception.eye_height)
     key = (perception, float(table_height))   # exact: a rounded key would share one height's table
     tables = tolerance._tables  # noqa: SLF001 (its own cache)
     if not tolerance.pose_terms:

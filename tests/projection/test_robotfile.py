@@ -4,8 +4,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from projection import scene
 from projection.robotfile import load_robot, shipped_robot
 from projection.robots import ROBOTS_DIR, check_robot, shipped_names
 from rpl.sexp import InputError
@@ -160,3 +162,44 @@ def test_the_scene_builds_the_arms_a_description_has():
         assert bodies.link_names[(bodies.arms["right"], -1)] == "right_panda_link0"
     finally:
         p.disconnect(client)
+
+
+CAMERA = ":camera (:position (0.0 0.0 1.4) :fov (58 45) :pan (-2.9 2.9) :tilt (-1.2 0.8) :speed 2.0)"
+ON_LINK = ":camera (:link (right panda_link0) :position (-0.12 0.2 0.9) :fov (58 45))"
+"""The default head, put on the right arm's root link: the same place in the base frame."""
+
+
+def test_a_camera_on_a_link_stands_where_the_link_holds_it(tmp_path):
+    import dataclasses
+
+    from projection import camera, perception
+    from projection.specs import NoiseSpec, ObjectSpec, RobotSpec, TableSpec, WorldSpec
+    from projection.world import World
+
+    robot = load_robot(_robot_file(tmp_path, CAMERA, ON_LINK))
+    assert robot.camera.link == ("right", "panda_link0") and robot.summary()["camera"]["link"] == ["right", "panda_link0"]
+    spec = WorldSpec("w", (TableSpec("t", 1.0, 0.0, 0.0, (0.8, 1.2), 0.75),), (ObjectSpec("mug", "t", 0.75, 0.0, 1.57),),
+                     RobotSpec(0.0, 0.0, 0.3, model="my", description=dataclasses.replace(robot, name="my")),
+                     NoiseSpec.noiseless())
+    world = World(spec, seed=0)
+    try:
+        at = camera.mount_offset(world.client, world.robot, robot.camera)
+        assert np.allclose(at, (0.0, 0.0, 1.4), atol=1e-6)
+        assert perception.perceive(world, "mug").success
+        on_hand = dataclasses.replace(robot.camera, link=("right", "panda_hand"), position=(0.0, 0.0, 0.0))
+        before = camera.mount_offset(world.client, world.robot, on_hand)
+        scene.set_arm_config(world.client, world.robot, "right", robot.arm("right").ready_pose, 0.04)
+        after = camera.mount_offset(world.client, world.robot, on_hand)
+        assert np.linalg.norm(np.subtract(after, before)) > 0.1      # it moves with the arm
+    finally:
+        world.close()
+
+
+@pytest.mark.parametrize("camera_clause, message", [
+    (":camera (:link (middle panda_link0) :fov (58 45))", "camera :link: no arm middle (arms: left, right)"),
+    (":camera (:link (right panda_link9) :fov (58 45))", "camera :link: unknown link panda_link9 of arm right"),
+    (":camera (:fov (58 45))", "camera needs :position (in the base frame) or :link (ARM LINK)"),
+    (":camera (:link right :fov (58 45))", "camera: :link must be a list of an arm's name and a link of its URDF"),
+])
+def test_a_camera_clause_that_does_not_fit(tmp_path, camera_clause, message):
+    assert message in _error(tmp_path, CAMERA, camera_clause)

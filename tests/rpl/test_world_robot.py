@@ -129,3 +129,16 @@ def test_rpl_learn_takes_the_robot_a_world_uses_and_refuses_a_file_without_one(t
     shipped.write_text(ONE_PANDA)
     assert main(["learn", "--robot", str(shipped), "-o", str(tmp_path / "x.npz")]) == 2
     assert "def-robot one-panda: a shipped robot has this name" in capsys.readouterr().err
+
+
+def test_the_look_arplace_weighs_is_taken_from_the_robots_camera(tmp_path):
+    from rpl.arplace_locations import perception_of
+
+    world = tmp_path / "world.rpl"
+    low = ONE_PANDA.replace("(def-robot one-panda", "(def-robot low-bot").replace(
+        ":camera (:position (0.0 0.0 1.4)", ":camera (:link (right panda_link0) :position (-0.12 0.2 0.7)")
+    world.write_text(low + "\n" + WORLD.replace("(robot :x -1.8", "(robot :model low-bot :x -1.8"))
+    spec = load_world(world)
+    assert spec.robot_description.camera.link == ("right", "panda_link0")
+    assert perception_of(spec).eye_height == pytest.approx(1.2, abs=1e-6)
+    assert perception_of(load_world(EXAMPLES / "worlds" / "two-cups.rpl")).eye_height == 1.4
