@@ -15,6 +15,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from projection.robots import DEFAULT_ROBOT
+
 HEIGHT_TOLERANCE = 0.03
 """How far (m) a table's height may differ from every learned height before a run warns that
 the places' probabilities are not calibrated for it."""
@@ -26,7 +28,7 @@ class LearnedConditions:
     and its standard deviations), the table heights (m) a model was learned at, and the span
     (m) of its height trials (None without them)."""
 
-    robot: str = "two-panda"
+    robot: str = DEFAULT_ROBOT
     noise: dict = field(default_factory=lambda: {"profile": "noiseless"})
     table_heights: tuple[float, ...] = (0.75,)
     height_span: tuple[float, float] | None = None
