@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 from projection.clauses import name as _name, number as _number, numbers as _numbers
+from projection.robotfile import file_robots
 from projection.robots import shipped_names
 from rpl.sexp import NIL, InputError, Keyword, List, Span, Symbol, Term, read, read_all, read_file, to_text
 
@@ -156,7 +157,7 @@ def apply_override(clauses: list[Clause], text: str) -> None:
 def build_spec(name: str, clauses: list[Clause], span: Span | None = None,
                robots: Mapping[str, "Robot"] | None = None):
     """The validated WorldSpec of parsed clauses, its robot a shipped one or one of `robots`
-    (the def-robots of its file, by name); a failed check points at the clause."""
+    (those its file defines or uses, by name); a failed check points at the clause."""
     from projection.specs import NoiseSpec, ObjectSpec, RobotSpec, SpecError, TableSpec, WallSpec, WorldSpec
 
     tables, walls, objects, robot, noise = [], [], [], RobotSpec(), NoiseSpec()
@@ -186,7 +187,8 @@ def build_spec(name: str, clauses: list[Clause], span: Span | None = None,
 
 
 def _described_robot(c: Clause, robots: Mapping[str, "Robot"]) -> "Robot | None":
-    """The description a robot clause's :model names if its file defines it (None: shipped)."""
+    """The description a robot clause's :model names if its file defines or uses it (None: a
+    shipped robot)."""
     model = c.values.get("model")
     if model is None or model in shipped_names() and model not in robots:
         return None
@@ -241,18 +243,11 @@ def _one_world(forms: List, file: str, overrides: Sequence[str]):
 def world_from_form(form: List, overrides: Sequence[str] = (),
                     robots: Mapping[str, "Robot"] | None = None):
     """The WorldSpec of one def-world form, with overrides applied; its robot may be one of
-    `robots` (the def-robots of its file, by name)."""
+    `robots` (those its file defines or uses, by name)."""
     name, clauses = parse_world(form)
     for text in overrides:
         apply_override(clauses, text)
     return build_spec(name, clauses, form.span, robots)
-
-
-def file_robots(forms: List, worlds: bool = True) -> dict[str, "Robot"]:
-    """The robots a world file defines or uses, by name (`projection.robotfile.file_robots`)."""
-    from projection.robotfile import file_robots as robots_of
-
-    return robots_of(forms, worlds)
 
 
 def used_world(forms: List) -> str | None:
