@@ -191,7 +191,7 @@ def test_learn_keeps_the_tolerance_trials_and_reuses_them(tmp_path, capsys, synt
         return ToleranceData(arm, e, np.abs(e[:, 2]) < 0.25, configurations, configurations, (0.05, 0.7), dx)
 
     monkeypatch.setattr(tolerance, "acquire_tolerance", fake)
-    args = ["learn", "--arm", "right", "--poses", "2x3", "--dx-obj", "0.15:0.25", "--dpsi-obj=-0.6:0.6",
+    args = ["learn", "--arm", "right", "--actions", "pick-up", "--poses", "2x3", "--dx-obj", "0.15:0.25", "--dpsi-obj=-0.6:0.6",
             "--grid", "6x9", "--workers", "2", "--tolerance-configs", "5", "--tolerance-errors", "2", "--height-stands", "0",
             "--db", str(tmp_path / "t.sqlite"), "-o", str(tmp_path / "m.npz")]
     assert main(args) == 0 and calls == ["right"]
