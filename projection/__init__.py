@@ -54,7 +54,7 @@ _EXPORTS = {
     "run_trial": "projection.pickup_trials", "TrialOutcome": "projection.pickup_trials",
     "run_put_down_trial": "projection.putdown_trials",
     "navigate": "projection.navigation", "perceive": "projection.perception",
-    "can_see_from": "projection.perception",
+    "can_see_from": "projection.perception", "carried_configs": "projection.arm.manipulation",
     "pick_up": "projection.arm.manipulation", "put_down": "projection.arm.manipulation",
     "can_pick_from": "projection.arm.manipulation", "can_put_down_from": "projection.arm.manipulation",
     "BeliefStore": "projection.belief", "MAX_SEED": "projection.seeds",

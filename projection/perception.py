@@ -129,22 +129,24 @@ def perceive(world: "World", name: str) -> Outcome:
                       seen=tuple(o for o in [name, *others] if seen[o][0] == "visible"))
 
 
-def can_see_from(world: "World", name: str, base: Pose2D, believed: Pose2D) -> bool:
+def can_see_from(world: "World", name: str, base: Pose2D, believed: Pose2D,
+                 carried: "dict[str, np.ndarray] | None" = None) -> bool:
     """Whether a look from `base` (a believed base pose) would see object `name` believed at
     `believed` (x, y, yaw): the head aimed at it, it in view and range, and enough of the
     camera's sight rays reaching it past the robot's own body, the tables, walls and other
-    objects, in the planning scene (free arms idle, arms that hold something as they are; the
-    other objects where they are believed), the arms as they will be: where the robot drives
-    to `base`, free arms idle and arms that hold something in their carry configurations; where
-    it stands there already, as they are. Nothing moves, no time passes, and the world's random
-    streams are left alone."""
+    objects (where they are believed), in the planning scene. The arms stand as they will:
+    where the robot drives to `base`, free arms idle and arms that hold something in their
+    carry configurations (`carried`, default `carried_configs(world)`); where it stands there
+    already, as they are. Nothing moves, no time passes, and the world's random streams are
+    left alone."""
     from projection.arm.manipulation import carried_configs, check_scene, restore_scene
 
     if name not in world.objects:
         raise ValueError(f"unknown object {name!r} (objects: {', '.join(world.objects)})")
     described = world.robot.description.camera
     if _drives_to(world, base):
-        check_scene(world, base, {name: believed}, tuple(world.held), carried_configs(world))
+        carried = carried_configs(world) if carried is None else carried
+        check_scene(world, base, {name: believed}, tuple(world.held), carried)
     else:
         check_scene(world, base, {name: believed}, world.robot.description.arm_names)
     try:

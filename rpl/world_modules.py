@@ -49,6 +49,8 @@ class WorldProcessModules(ProcessModules):
         self.trace = trace
         self.reperceive = reperceive
         self.clock = WorldClock(world)
+        self._carry_key: tuple | None = None
+        self._carry: dict = {}
         self._copied = 0
         self.copy_log()
 
@@ -166,7 +168,17 @@ class WorldProcessModules(ProcessModules):
         moved; None without `reperceive` (the pick-up takes no look)."""
         if not self.reperceive:
             return None
-        return projection.can_see_from(self.world, name, base, believed)
+        return projection.can_see_from(self.world, name, base, believed, self._carried())
+
+    def _carried(self) -> dict:
+        """The carry configurations of the arms that hold something, as `stow_arms` would take
+        them from here (worked out once between two operations: the checks record nothing and
+        move nothing)."""
+        w = self.world
+        key = (len(w.log), w.clock.now())
+        if self._carry_key != key:
+            self._carry_key, self._carry = key, projection.carried_configs(w)
+        return self._carry
 
     def can_put_down_from(self, name: str, arm: str, base: Pose2D, target: Pose2D) -> bool | None:
         """Whether, standing at `base`, `arm` could set `name` down at `target`: its placing

@@ -404,6 +404,8 @@ def _carry_candidates(world: "World", arm: str) -> list[np.ndarray]:
 def carried_configs(world: "World") -> dict[str, np.ndarray]:
     """The configurations the arms that hold something would drive in (`stow_arms`' carry
     configurations, where a straight path leads there; else as they are), nothing moved."""
+    if not world.held:
+        return {}
     _sync_planning(world, {})
     out = {}
     for arm in world.held:
