@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Sequence
+
 from rpl.sexp import InputError, List, Span, Symbol, Term
 
 PARENTS: dict[str, str] = {
@@ -45,3 +47,11 @@ class PlanError(InputError):
 
     def __init__(self, message: str, span: Span | None = None):
         super().__init__(message, span)
+
+
+class MissingArm(PlanError):
+    """A plan names an arm its robot does not have (`arms`: the ones it has)."""
+
+    def __init__(self, message: str, span: Span | None, arm: str, arms: Sequence[str]):
+        super().__init__(message, span)
+        self.arm, self.arms = arm, tuple(arms)

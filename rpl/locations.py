@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Protocol, Sequence
 
 from rpl.designators import Designator
-from rpl.failures import PlanError, PlanFailure
+from rpl.failures import MissingArm, PlanFailure
 from rpl.poses import Belief, Pose2D
 from rpl.process import ProcessModules, pose_of
 from rpl.sexp import List, Symbol
@@ -206,11 +206,11 @@ class ResolverChain:
 
 
 def check_arms(location: Designator, pm: ProcessModules) -> None:
-    """A PlanError if `location` names an `(arm A)` the process modules' robot does not have."""
+    """A MissingArm if `location` names an `(arm A)` the process modules' robot does not have."""
     for arm in location.get_all("arm"):
         if isinstance(arm, Symbol) and arm.name not in pm.arms:
-            raise PlanError(f"location {location}: {pm.robot} has no arm {arm.name} "
-                            f"(arms: {', '.join(sorted(pm.arms))})", location.span)
+            raise MissingArm(f"location {location}: {pm.robot} has no arm {arm.name} "
+                             f"(arms: {', '.join(sorted(pm.arms))})", location.span, arm.name, pm.arms)
 
 
 def is_pick_up_location(location: Designator) -> bool:

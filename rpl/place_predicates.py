@@ -46,6 +46,11 @@ THRESHOLD = 0.85
 """Merged best probability above which two pick-ups share one location (the paper's 0.85)."""
 
 
+def one_arm(robot: str) -> str:
+    """Why no merge of two grasps applies on a robot with one arm."""
+    return f"one arm (robot {robot} holds one object at a time; the merge needs two hands)"
+
+
 @dataclass(frozen=True)
 class MergeEvaluation:
     """One question `optimized-action-location` answered: the actions (objects picked up or put
@@ -202,10 +207,9 @@ class PlaceReasoner:
 
     def one_hand(self) -> str:
         """Why one hand cannot do both: the robot has one arm, or the plan gives both to one."""
-
         robot = self.spec.robot_description
         if len(robot.arms) == 1:
-            return f"one arm (robot {robot.name} holds one object at a time; the merge needs two hands)"
+            return one_arm(robot.name)
         return "one hand for both (the plan names the same arm twice; the merge needs two hands)"
 
     def merged(self, engine: "Engine", location: Term, since: Term | None = None) -> tuple[Any, list[Action]]:

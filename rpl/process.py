@@ -7,7 +7,7 @@ from typing import Any, Sequence
 
 from rpl.clock import Clock
 from rpl.designators import Designator, to_term
-from rpl.failures import PlanError, PlanFailure
+from rpl.failures import MissingArm, PlanError, PlanFailure
 from rpl.poses import Belief, Pose2D, wrap_angle
 from rpl.sexp import List, Span, Symbol, to_text
 
@@ -174,8 +174,8 @@ def check_action(action: Designator, arms: tuple[str, ...] = ARMS, robot: str = 
         raise PlanError(f"action {action}: a {kind.name} action needs ({missing[0]} ...)", action.span)
     arm = action.get("arm")
     if arm is not None and not (isinstance(arm, Symbol) and arm.name in arms):
-        raise PlanError(f"action {action}: {robot} has no arm {to_text(to_term(arm))} "
-                        f"(arms: {', '.join(sorted(arms))})", action.span)
+        raise MissingArm(f"action {action}: {robot} has no arm {to_text(to_term(arm))} "
+                         f"(arms: {', '.join(sorted(arms))})", action.span, to_text(to_term(arm)), arms)
     return kind.name
 
 

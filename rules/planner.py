@@ -32,7 +32,12 @@ MAX_ITERATIONS = 5
 
 
 class PlanRunError(InputError):
-    """The plan to transform does not run: a mistake that `rpl project` reports (exit 2)."""
+    """The plan to transform does not run: a mistake that `rpl project` reports (exit 2);
+    `cause` is the mistake."""
+
+    def __init__(self, message: str, cause: Exception | None = None):
+        super().__init__(message)
+        self.cause = cause
 
 
 @dataclass(frozen=True)
@@ -44,8 +49,8 @@ class RunSummary:
     successes: tuple[bool, ...]
     traces: tuple["Trace", ...]
     failures: tuple[str, ...]
-    errors: tuple[str, ...] = ()
-    """Per seed, a mistake in the plan found while it ran (empty if none)."""
+    errors: tuple[Exception | None, ...] = ()
+    """Per seed, a mistake in the plan found while it ran (None if none)."""
 
     @property
     def duration(self) -> float:
@@ -115,8 +120,8 @@ class SeedRun:
     success: bool
     duration: float
     failure: str = ""
-    error: str = ""
-    """A mistake in the plan found while it ran (empty if none)."""
+    error: Exception | None = None
+    """A mistake in the plan found while it ran (None if none)."""
 
 
 class Runner(Protocol):
@@ -151,8 +156,8 @@ class WorldRunner:
         resolvers = location_strategy(self.strategy, self.model_path, self.spec.robot.model)
         with run_plan(self.program, self.spec, seed, self.plan, world=self._world, resolvers=resolvers,
                       replacements=replacements) as run:
-            error = "" if run.result.error is None else str(run.result.error)
-            return SeedRun(run.trace, run.result.success, run.duration, run.result.why_failed(), error)
+            return SeedRun(run.trace, run.result.success, run.duration, run.result.why_failed(),
+                           run.result.error)
 
     def close(self) -> None:
         """Close the world the runs ran in."""
@@ -210,7 +215,7 @@ class Planner:
             runs.append(self.runner(replacements, seed))
         return RunSummary(self.seeds, tuple(r.duration for r in runs), tuple(r.success for r in runs),
                        tuple(r.trace for r in runs), tuple(r.failure for r in runs),
-                       tuple(getattr(r, "error", "") for r in runs))
+                       tuple(getattr(r, "error", None) for r in runs))
 
     # -- the loop
 
@@ -219,9 +224,9 @@ class Planner:
         started = time.perf_counter()
         current = dict(self.program.replacements)
         outcome = before = self.run_seeds(current)
-        error = next((f"{e} (seed {s})" for s, e in zip(self.seeds, (r for r in before.errors)) if e), None)
+        error = next(((s, e) for s, e in zip(self.seeds, before.errors) if e is not None), None)
         if error is not None:
-            raise PlanRunError(f"the plan does not run: {error}")
+            raise PlanRunError(f"the plan does not run: {error[1]} (seed {error[0]})", error[1])
         steps: list[Step] = []
         tried_instances: set = set()
         tried_plans = {_plan_key(current)}

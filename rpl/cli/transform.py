@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     """Transform the plan and explain what happened."""
     import rules  # noqa: F401 (registers def-flaw and def-tr-rule)
     from rpl.runs import load_plan_in_world
-    from rules.planner import Planner, WorldRunner
+    from rules.planner import Planner, PlanRunError, WorldRunner
     from rules.loading import load_rules
     from rules.writer import diff, transformed_text
 
@@ -88,6 +88,8 @@ def run(args: argparse.Namespace) -> int:
             result = Planner(program, rule_set, runner, seeds, tuple(args.goal_tolerance),
                              max_iterations=args.iterations, step_limit=args.step_limit,
                              progress=None if args.json else progress_line()).run()
+    except PlanRunError as e:
+        raise PlanRunError(e.message + missing_arm_note(e.cause, spec), e.cause) from None
     except ValueError as e:  # a model file that does not load
         raise InputError(str(e)) from None
     finally:
@@ -115,6 +117,18 @@ def run(args: argparse.Namespace) -> int:
         report["html"] = args.html
     say(json.dumps(report, indent=2) if args.json else explanation)
     return EXIT_OK
+
+
+def missing_arm_note(cause: Exception | None, spec) -> str:
+    """What a plan that names an arm the robot lacks means for the planner: on a robot with one
+    arm, no merge of two grasps applies ("" for any other mistake)."""
+    from rpl.failures import MissingArm
+    from rpl.place_predicates import one_arm
+
+    robot = spec.robot_description
+    if not isinstance(cause, MissingArm) or len(robot.arms) != 1:
+        return ""
+    return f"; merging its locations is not applicable: {one_arm(robot.name)}"
 
 
 def progress_line():

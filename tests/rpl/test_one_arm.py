@@ -82,13 +82,32 @@ def test_the_planner_says_a_merge_of_two_pick_ups_needs_two_hands(capsys, tmp_pa
                                "one-panda holds one object at a time; the merge needs two hands)"]
 
 
-def test_a_one_armed_robot_rejects_the_two_handed_plan_a_in_one_line(tmp_path):
+def test_a_one_armed_robot_rejects_the_two_handed_plan_a_and_says_why_no_merge_applies(tmp_path):
+    world = EXAMPLES / "worlds" / "two-cups-one-panda.rpl"
     proc = subprocess.run([sys.executable, "-m", "rpl", "transform", str(EXAMPLES / "two-cups.rpl"),
-                           "--set", "robot.model=one-panda", "--strategy", "fixed", "--seeds", "1",
+                           "--world", str(world), "--strategy", "fixed", "--seeds", "1",
                            "-o", str(tmp_path / "b.rpl")], capture_output=True, text=True)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and not (tmp_path / "b.rpl").exists()
     assert len(proc.stderr.strip().splitlines()) == 1
-    assert "one-panda has no arm left (arms: right)" in proc.stderr
+    assert "one-panda has no arm left (arms: right) (seed 0); merging its locations is not applicable: " \
+           "one arm (robot one-panda holds one object at a time; the merge needs two hands)" in proc.stderr
+
+
+def test_only_a_missing_arm_on_a_one_armed_robot_gets_the_merge_note():
+    from projection.specs import WorldSpec
+    from rpl.cli.transform import missing_arm_note
+    from rpl.failures import MissingArm, PlanError
+    from rpl.runs import load_plan_in_world
+
+    one = load_plan_in_world(str(EXAMPLES / "two-cups.rpl"), None,
+                             str(EXAMPLES / "worlds" / "two-cups-one-panda.rpl"), []).spec
+    two = load_plan_in_world(str(EXAMPLES / "two-cups.rpl"), None, None, []).spec
+    assert isinstance(one, WorldSpec) and one.robot_description.name == "one-panda"
+    missing = MissingArm("no arm left", None, "left", ("right",))
+    assert missing_arm_note(missing, one).endswith("not applicable: one arm (robot one-panda holds "
+                                                   "one object at a time; the merge needs two hands)")
+    assert missing_arm_note(PlanError("unbound ?x"), one) == ""
+    assert missing_arm_note(MissingArm("no arm middle", None, "middle", ("left", "right")), two) == ""
 
 
 def test_trial_conditions_name_a_robot_other_than_the_default_only():
