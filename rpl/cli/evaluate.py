@@ -232,7 +232,7 @@ MAX_RUNS = 100_000
 def pipeline_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `rpl evaluate pipeline`."""
     parser.add_argument("--runs", type=integer(1, MAX_RUNS),
-                        help=f"projected fetches, 1 to {MAX_RUNS} (default 300), layouts and noise "
+                        help=f"projected fetches, 1 to {MAX_RUNS} (default 900), layouts and noise "
                              "levels in turn")
     parser.add_argument("--heights", type=pipeline_heights, metavar="FROM:TO",
                         help="the range of the tables' heights, m, within 0.3:1.2 (default 0.55:1.10)")
@@ -255,11 +255,9 @@ def pipeline_heights(text: str) -> tuple[float, float]:
 def run_pipeline(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
                  command: str) -> Result:
     """Project sampled fetches and compare each place's promised P with the outcome."""
-    from rpl.evaluation.pipeline import QUICK_RUNS, run_pipeline as run
+    from rpl.evaluation.pipeline import DEFAULT_RUNS, HEIGHTS, QUICK_RUNS, run_pipeline as run
 
-    from rpl.evaluation.pipeline import HEIGHTS
-
-    runs = args.runs or (QUICK_RUNS if getattr(args, "quick", False) else 300)
+    runs = args.runs or (QUICK_RUNS if getattr(args, "quick", False) else DEFAULT_RUNS)
     return run(model, runs, args.seed, choice, getattr(args, "model", None), command,
                heights=getattr(args, "heights", None) or HEIGHTS)
 

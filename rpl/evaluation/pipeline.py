@@ -26,6 +26,7 @@ seed gives the same table whatever the number of workers.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import time
@@ -104,6 +105,12 @@ ROOM = (-3.0, -2.5, 3.0, 2.5)
 
 MAX_DRAWS = 1000
 """How often a start pose is drawn again before the situation counts as impossible."""
+
+DEFAULT_RUNS = 900
+"""Projected fetches of the experiment by default. At 300 (the fewest the criterion allows) a
+model whose every P comes true meets "every bin of at least 20 runs within 0.10" in only about
+half of the replays of its outcomes, as the bins' counts are small; at 900 in about 85 %
+(`PipelineResult.chance` reports the share for each run)."""
 
 QUICK_RUNS = 2 * len(LAYOUTS) * len(NOISE_LEVELS)
 """Runs of `--quick`: two per layout and noise level."""
@@ -298,7 +305,7 @@ def project(situation: Situation, model_path: str | None = None) -> Outcome:
                       resolvers=location_strategy("arplace", model_path),
                       meta={"strategy": "arplace", "experiment": EXPERIMENT}) as run:
             return outcome_of(situation, run.trace)
-    except Exception as e:  # noqa: BLE001 - one broken projection must not end 300 others
+    except Exception as e:  # noqa: BLE001 - one broken projection must not end the others
         return Outcome(**_described(situation), failure=f"error: {type(e).__name__}: {e}")
 
 
@@ -485,7 +492,7 @@ def criteria(bins: Sequence[stats.ReliabilityBin], head: dict) -> dict[str, bool
 # -- the experiment ----------------------------------------------------------------------
 
 
-def run_pipeline(model: "Model", runs: int = 300, seed: int = 0, choice: "ExecutorChoice | None" = None,
+def run_pipeline(model: "Model", runs: int = DEFAULT_RUNS, seed: int = 0, choice: "ExecutorChoice | None" = None,
                  model_path: str | None = None, command: str = "",
                  progress: bool | None = None,
                  heights: tuple[float, float] = HEIGHTS) -> "PipelineResult":
@@ -539,9 +546,30 @@ class PipelineResult:
                 if any(getattr(o, key) == name for o in self.outcomes)]
 
     def summary(self) -> dict:
-        """The headline numbers and the issue's criteria."""
+        """The headline numbers and the issue's criteria, with how often a perfectly calibrated
+        model would meet the bins' criterion on these runs (`calibrated_pass_rate`)."""
         head = summary(self.outcomes)
-        return {**head, "criteria": criteria(self.bins, head)}
+        chance = self.chance
+        return {**head, "criteria": criteria(self.bins, head),
+                "calibrated_pass_rate": chance[0], "bin_p_values": chance[1]}
+
+    @functools.cached_property
+    def chance(self) -> tuple[float | None, dict[str, float]]:
+        """What chance alone does to the table: the share of replays in which a model whose
+        every P comes true (`stats.calibrated_replays`) has every bin of at least BIN_MIN_RUNS
+        runs within BIN_TOLERANCE, and per bin the share in which it is off by at least as
+        much as measured (a p-value of the bin's calibration)."""
+        bins = self.bins
+        if not bins:
+            return None, {}
+        replays = stats.calibrated_replays([o.probability for o in self.rated], BINS)
+        index = {float(lo): k for k, lo in enumerate(BINS[:-1])}
+        cols = [index[b.low] for b in bins]
+        big = [c for c, b in zip(cols, bins) if b.count >= BIN_MIN_RUNS]
+        passed = float(np.mean(np.all(replays[:, big] <= BIN_TOLERANCE, axis=1))) if big else None
+        measured = {b.label: abs(b.mean_predicted - b.observed) for b in bins}
+        return passed, {b.label: float(np.mean(replays[:, c] >= measured[b.label] - 1e-12))
+                        for c, b in zip(cols, bins)}
 
     def as_dict(self) -> dict:
         """Plain data."""
@@ -555,10 +583,13 @@ class PipelineResult:
 
     def table(self) -> str:
         """The reliability table, the summary, and the rows per noise level and layout."""
+        chance = self.chance[1]
         bins = [(b.label, b.count, number(b.mean_predicted, 3), number(b.observed, 3),
-                 f"[{b.ci_low:.2f}, {b.ci_high:.2f}]", number(b.mean_predicted - b.observed, 3))
+                 f"[{b.ci_low:.2f}, {b.ci_high:.2f}]", number(b.mean_predicted - b.observed, 3),
+                 number(chance[b.label], 3))
                 for b in self.bins]
-        lines = [markdown_table(("P", "runs", "mean P", "observed", "95 % interval", "P - observed"), bins)
+        lines = [markdown_table(("P", "runs", "mean P", "observed", "95 % interval", "P - observed",
+                                 "p if calibrated"), bins)
                  if bins else "No run has a promised P.", ""]
         lines += self.summary_lines()
         lines += ["", "Per noise level:", "", _groups_table(self.groups("level"), "noise"),
@@ -594,6 +625,12 @@ class PipelineResult:
                      f"{_yes(c['bins_within_0.10'])}; mean P within {MEAN_TOLERANCE} "
                      f"{_yes(c['mean_within_0.05'])}; fallbacks ≤ {FALLBACK_LIMIT * 100:.0f} % "
                      f"{_yes(c['fallbacks_at_most_5pct'])}.")
+        if h["calibrated_pass_rate"] is not None:
+            lines.append(f"By chance alone: a model whose every P came true would meet the bins' "
+                         f"criterion on these runs in {h['calibrated_pass_rate'] * 100:.0f} % of "
+                         f"{stats.REPLAYS} replays (outcomes drawn from the promised Ps); a bin's "
+                         "\"p if calibrated\" is the share of replays in which it is off by as much "
+                         "as measured or more.")
         small = [b for b in self.bins if 0 < b.count < BIN_MIN_RUNS
                  and abs(b.mean_predicted - b.observed) > BIN_TOLERANCE]
         if small:

@@ -7,6 +7,9 @@
 - `reliability_table(predicted, outcomes, bins)`: trials binned by predicted probability: count,
   mean predicted, observed rate and its interval, and whether the prediction lies inside it.
 - `brier(predicted, outcomes)`: the mean squared difference of predicted probability and outcome.
+- `calibrated_replays(predicted, bins)`: the bins' deviations that a perfectly calibrated model
+  shows by chance (each outcome drawn as a Bernoulli of its predicted probability), to tell a
+  bin that is off from one that is unlucky.
 """
 
 from __future__ import annotations
@@ -98,7 +101,7 @@ def reliability_table(predicted: Sequence[float], outcomes: Sequence[bool],
             or edges[-1] < 1:
         raise ValueError(f"bins must be increasing edges from 0 (or below) to 1 (or above), "
                          f"got {list(bins)}")
-    which = np.clip(np.searchsorted(edges, p, side="right") - 1, 0, len(edges) - 2)
+    which = bin_of(p, edges)
     out = []
     for b in range(len(edges) - 1):
         sel = which == b
@@ -110,6 +113,32 @@ def reliability_table(predicted: Sequence[float], outcomes: Sequence[bool],
         mean = float(p[sel].mean())
         out.append(ReliabilityBin(float(edges[b]), float(edges[b + 1]), n,
                                   len(np.unique(p[sel])), mean, k / n, lo, hi, lo <= mean <= hi))
+    return out
+
+
+def bin_of(predicted: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """The index of each prediction's bin (the last bin includes its upper edge)."""
+    return np.clip(np.searchsorted(edges, predicted, side="right") - 1, 0, len(edges) - 2)
+
+
+REPLAYS = 4000
+"""Replays of a perfectly calibrated model that `calibrated_replays` draws by default."""
+
+
+def calibrated_replays(predicted: Sequence[float], bins: Sequence[float], replays: int = REPLAYS,
+                       seed: int = 0) -> np.ndarray:
+    """|mean predicted - observed| per replay and bin (replays, len(bins) - 1), NaN for an empty
+    bin, when every outcome is drawn as a Bernoulli of its own predicted probability: the
+    deviations of a model whose every P comes true, at these predictions and counts."""
+    p, _ = _checked(predicted, np.zeros(len(predicted), dtype=bool))
+    edges = np.asarray(bins, dtype=float)
+    which = bin_of(p, edges)
+    drawn = np.random.default_rng(seed).random((replays, len(p))) < p
+    out = np.full((replays, len(edges) - 1), np.nan)
+    for b in range(len(edges) - 1):
+        sel = which == b
+        if sel.any():
+            out[:, b] = np.abs(p[sel].mean() - drawn[:, sel].mean(axis=1))
     return out
 
 

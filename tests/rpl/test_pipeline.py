@@ -137,3 +137,44 @@ def test_a_run_draws_its_tables_from_the_heights_it_is_given():
     result = run_pipeline(load_model(None), runs=2, seed=3, choice=None, heights=(1.0, 1.0))
     assert [o.height for o in result.outcomes] == [1.0, 1.0]
     assert "tables 1.00-1.00 m high" in result.fragment()
+
+
+def _rated(p: float, success: bool, index: int) -> "pipeline.Outcome":
+    return pipeline.Outcome(index, "table", "low", "right", "edge", 0.75, 3.0, "arplace",
+                            (0.0, 0.0, 0.0), False, p, 1, False, "", True, success, "")
+
+
+def test_chance_tells_an_unlucky_bin_from_one_that_is_off():
+    kept = [_rated(1.0, True, k) for k in range(30)]
+    off = [_rated(0.5, False, 30 + k) for k in range(40)]              # promised 0.5, none came true
+    fair = [_rated(0.7, k % 10 < 7, 70 + k) for k in range(40)]       # 0.7 promised, 0.7 observed
+    result = PipelineResult(kept + off + fair, RunInfo("", {}, 0, "this process"))
+    passed, p_values = result.chance
+    assert p_values["[0.95, 1.00]"] == 1.0 and p_values["[0.40, 0.60)"] == 0.0
+    assert p_values["[0.60, 0.80)"] > 0.5
+    assert 0.1 < passed < 0.9                          # 40 runs at 0.5 and 0.7 are off by chance too
+    head = result.summary()
+    assert head["calibrated_pass_rate"] == passed and head["bin_p_values"] == p_values
+    assert "By chance alone" in result.table() and "p if calibrated" in result.table()
+
+
+def test_calibrated_replays_draw_each_outcome_from_its_own_p():
+    from rpl.evaluation import stats
+
+    sure = stats.calibrated_replays([0.0] * 5 + [1.0] * 5, BINS, replays=50)
+    assert sure.shape == (50, len(BINS) - 1)
+    assert sure[:, 0].max() == 0.0 and sure[:, -1].max() == 0.0 and math.isnan(sure[0, 3])
+    half = stats.calibrated_replays([0.5] * 400, BINS, replays=2000, seed=3)
+    assert half[:, 2].mean() == pytest.approx(0.8 * 0.5 / 20, rel=0.15)   # E|X̄ - p| = σ√(2/π)/√n
+    again = stats.calibrated_replays([0.5] * 400, BINS, replays=2000, seed=3)
+    assert (half[:, 2] == again[:, 2]).all()
+
+
+def test_the_pipelines_default_run_count_is_the_one_its_help_names():
+    import argparse
+
+    from rpl.cli.evaluate import pipeline_arguments
+
+    parser = argparse.ArgumentParser()
+    pipeline_arguments(parser)
+    assert f"(default {pipeline.DEFAULT_RUNS})" in parser.format_help()
