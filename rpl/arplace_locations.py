@@ -338,7 +338,8 @@ def look_notes(model: "Model", spec: "WorldSpec", grasps: Sequence[PickUp]) -> t
             text = (f"ARPlace's probabilities for {g.name} are not calibrated for this world's "
                     f"perception noise: a look errs up to {pos:.3f} m, {yaw:.2f} rad, the {g.arm} "
                     f"arm's grasp tolerance was learned up to {tolerance.trained[0]:.3f} m, "
-                    f"{tolerance.trained[1]:.2f} rad")
+                    f"{tolerance.trained[1]:.2f} rad (`rpl learn --world FILE` learns a model "
+                    f"made for it)")
         else:
             continue
         out.append(Note(UNCALIBRATED, g.name, "perception-noise", text))

@@ -7,8 +7,9 @@ the arms', with "arm" and "other_hand"); version-1 files load with no put-downs.
 their learned height and report in "heights"; older files load with none. The metadata
 (format name and version, the command that made the file, the frame, the conditions it was
 learned under (`arplace.online.conditions`: robot, trial noise, table heights; defaults for
-files that predate them), and per arm model the grasp, acquisition grid, parameters, the data's
-SHA-256 and the learning report) is UTF-8 JSON in the array "metadata". Nothing is pickled.
+files that predate them), the world it was made for (`rpl learn --world`, if so), and per arm
+model the grasp, acquisition grid, parameters, the data's SHA-256 and the learning report) is
+UTF-8 JSON in the array "metadata". Nothing is pickled.
 Files are written atomically (a temporary file in the same directory, then a rename).
 
 `shared_model(path)` is the one cache of loaded models: every user of a model file (the
@@ -91,6 +92,8 @@ def save_model(model: Model, path: str | os.PathLike, command: str | None = None
             "package_version": _version(), "arms": arms, "put_downs": put_downs}
     if model.metadata.get("base"):
         meta["base"] = model.metadata["base"]  # the command of the file some models came from
+    if model.metadata.get("world"):
+        meta["world"] = model.metadata["world"]  # the world `rpl learn --world` made it for
     meta["tolerances"] = _save_tolerances(model, arrays)
     meta["heights"] = _save_heights(model, arrays)
     text = json.dumps(_plain(meta), ensure_ascii=False, allow_nan=False)
@@ -185,7 +188,7 @@ def _load(path: Path) -> Model:
     return Model(arms, {"command": meta.get("command"), "frame": meta.get("frame"),
                         "conditions": conditions.to_dict(), "format_version": meta["format_version"],
                         "package_version": meta.get("package_version"), "path": str(path),
-                        **({"base": meta["base"]} if meta.get("base") else {})},
+                        **{k: meta[k] for k in ("base", "world") if meta.get(k)}},
                  tolerances, put_downs, heights)
 
 

@@ -26,6 +26,7 @@ next to the paper's numbers (94 %, 96 % in 2 modes, R² 0.99 / 0.96).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import shlex
@@ -51,10 +52,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="which arm of the robot to learn (default both: every arm it has)")
     from projection.robots import DEFAULT_ROBOT
 
-    parser.add_argument("--robot", type=robot_or_file, default=DEFAULT_ROBOT, metavar="NAME|FILE",
+    parser.add_argument("--robot", type=robot_or_file, metavar="NAME|FILE",
                         help=f"the robot the trials run, named in the model file: a shipped one "
                              f"(default {DEFAULT_ROBOT}; `rpl robots` lists them) or a file with "
                              "one def-robot (a robot file, or a world file that defines one)")
+    parser.add_argument("--world", metavar="W",
+                        help="learn a model made for this world file: its robot, tolerance trials "
+                             "whose estimate errors reach those of its close-range look, height "
+                             "trials over its tables' heights (instead of --robot and --heights)")
     parser.add_argument("--poses", type=size(MAX_POSES, "object poses"), default="4x4", metavar="NxM",
                         help=f"object poses: Δx_obj x Δψ_obj values, each 1 to {MAX_POSES} (default 4x4)")
     parser.add_argument("--grid", type=size(MAX_GRID, "base grid"), default="11x17", metavar="NxM",
@@ -105,7 +110,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "height only)")
     parser.add_argument("--height-trials", type=integer(1, MAX_HEIGHT_TRIALS), default=4, metavar="K",
                         help=f"tables of other heights per stand, 1 to {MAX_HEIGHT_TRIALS} (default 4)")
-    parser.add_argument("--heights", type=table_heights, default=HEIGHTS, metavar="FROM:TO",
+    parser.add_argument("--heights", type=table_heights, metavar="FROM:TO",
                         help="the table heights the height trials draw from, m (default "
                              f"{HEIGHTS[0]}:{HEIGHTS[1]}, every height a world file allows)")
     parser.add_argument("--plots", type=output_file, metavar="DIR",
@@ -202,6 +207,7 @@ def run(args: argparse.Namespace) -> int:
     from arplace.acquisition.grid import check_arms
 
     start = time.perf_counter()
+    world = for_world(args)
     check_arms(args.arm, robot_arms(args))
     plots = plot_files(args.plots, args.arm, kinds(args), robot_arms(args)) if args.plots else {}
     check_outputs([args.db, args.base_model], {"-o": args.out, **plots}, {"-o": ".npz"})
@@ -216,6 +222,8 @@ def run(args: argparse.Namespace) -> int:
     command = without_folders("rpl learn " + shlex.join(sys.argv[2:] if sys.argv[1:2] == ["learn"] else []))
     source = None if base is None else base.metadata.get("command") or os.path.basename(args.base_model)
     model, learned = learned_models(args, datasets, acquisitions, base, command.strip(), source)
+    if world is not None:
+        model = dataclasses.replace(model, metadata={**model.metadata, "world": world})
     save_model(model, args.out)
     plots = draw(learned, datasets, args.plots) if args.plots else []
     wall = time.perf_counter() - start
@@ -241,6 +249,47 @@ def run(args: argparse.Namespace) -> int:
             say(f"kept from {args.base_model}: {', '.join(kept(learned, model)) or 'nothing'}")
         say(f"wall {wall:.1f} s")
     return EXIT_OK if model.arms or model.put_downs else EXIT_FAILED
+
+
+WORLD_TOLERANCE_MARGIN = 1.25
+"""How far beyond a world's close-range look (its std at `LOOK_DISTANCE`) the estimate errors of
+`--world`'s tolerance trials reach."""
+
+WORLD_HEIGHT_MARGIN = 0.05
+"""How far (m) below and above a world's table heights `--world`'s height trials reach."""
+
+
+def for_world(args: argparse.Namespace) -> str | None:
+    """Fill in what `--world` decides (the robot, `tolerance_std`, the heights) or the defaults;
+    the world's name (None without `--world`). A world and `--robot` or `--heights` together
+    are an InputError: the world decides them."""
+    from arplace.acquisition.tolerance import MAX_POS_STD, MAX_YAW_STD
+    from projection.robots import DEFAULT_ROBOT, shipped_names
+    from rpl.sexp import InputError
+
+    args.tolerance_std = (MAX_POS_STD, MAX_YAW_STD)
+    if args.world is None:
+        args.robot, args.heights = args.robot or DEFAULT_ROBOT, args.heights or HEIGHTS
+        args.described = described_robot(args.robot)
+        return None
+    given = [flag for flag, value in (("--robot", args.robot), ("--heights", args.heights)) if value]
+    if given:
+        raise InputError(f"--world decides the robot and the table heights: give {' and '.join(given)} "
+                         "or --world, not both")
+    from projection.worldfile import load_world
+    from rpl.arplace_locations import LOOK_DISTANCE, perception_of
+
+    spec = load_world(args.world)
+    robot = spec.robot_description
+    args.robot = args.world if robot.name not in shipped_names() else robot.name
+    args.described = (robot.name, None if robot.name in shipped_names() else robot)
+    pos, yaw = (float(v) for v in perception_of(spec).std(LOOK_DISTANCE))
+    args.tolerance_std = (max(MAX_POS_STD, WORLD_TOLERANCE_MARGIN * pos),
+                          max(MAX_YAW_STD, WORLD_TOLERANCE_MARGIN * yaw))
+    tables = [t.height for t in spec.tables]
+    args.heights = (max(HEIGHTS[0], min(tables) - WORLD_HEIGHT_MARGIN),
+                    min(HEIGHTS[1], max(tables) + WORLD_HEIGHT_MARGIN))
+    return spec.name
 
 
 def learned_models(args: argparse.Namespace, datasets: list, acquisitions: list, base,
@@ -297,7 +346,8 @@ def robot_conditions(args: argparse.Namespace) -> dict:
     """The `robot` and `description` of the trial conditions `--robot` asks for."""
     from projection.robots import DEFAULT_ROBOT
 
-    name, description = described_robot(getattr(args, "robot", DEFAULT_ROBOT))  # a Namespace of before --robot
+    described = getattr(args, "described", None)
+    name, description = described or described_robot(getattr(args, "robot", None) or DEFAULT_ROBOT)
     return {"robot": name, "description": description}
 
 
@@ -395,11 +445,14 @@ def with_tolerances(model, args: argparse.Namespace):
     tolerances = {}
     for arm in model.arms:  # pick-ups only: a put-down looks at nothing before it
         kept = f"{args.db}.tolerance-{arm}.npz"
-        key = f"{model.arm(arm).data_hash}:{code_fingerprint()}:{args.tolerance_configs}:{args.tolerance_errors}"
+        max_pos, max_yaw = args.tolerance_std
+        key = (f"{model.arm(arm).data_hash}:{code_fingerprint()}:{args.tolerance_configs}:"
+               f"{args.tolerance_errors}" + (f":{max_pos:g}:{max_yaw:g}" if args.world else ""))
         data = load_tolerance(kept, key)
         if data is None:
             data = acquire_tolerance(model, arm, args.tolerance_configs, args.tolerance_errors,
-                                     executor=executor, conditions=trial_conditions(args)[0])
+                                     executor=executor, conditions=trial_conditions(args)[0],
+                                     max_pos_std=max_pos, max_yaw_std=max_yaw)
             save_tolerance(data, kept, key)
         try:
             tolerances[arm] = learn_tolerance(arm, data.errors, data.success, data.max_std,

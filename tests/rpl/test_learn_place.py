@@ -249,3 +249,68 @@ def test_learn_none_needs_a_base_model_and_height_trials(tmp_path, capsys, model
     assert main(["learn", "--actions", "none", *base, *extra, "-o", str(tmp_path / "m.npz")]) == 2
     err = capsys.readouterr().err
     assert "--actions none learns only the height term" in err and len(err.strip().splitlines()) == 1
+
+
+NOISY_WORLD = """
+(def-world noisy-kitchen
+  (table counter :x 1.0 :y 0.0 :size (0.8 2.0) :height 0.9)
+  (object mug :type cup :on counter :x 0.7 :y 0.0 :yaw 1.57)
+  (noise :loc-std (0.05 0.05 0.03) :pos-std 0.06 :yaw-std 0.6 :yaw-std-per-m 0.1)
+  (robot :model one-panda :x -1.0 :y 0.0 :yaw 0.0))
+"""
+
+
+def test_learn_for_a_world_takes_its_robot_its_looks_error_and_its_heights(tmp_path, capsys, synthetic_trials,
+                                                                           monkeypatch):
+    from arplace.acquisition import tolerance
+    from arplace.acquisition.tolerance import ToleranceData
+    from rpl.cli.learn import WORLD_TOLERANCE_MARGIN
+
+    asked = []
+
+    def fake(model, arm, configurations, errors, **kwargs):
+        asked.append((kwargs["max_pos_std"], kwargs["max_yaw_std"]))
+        rng = np.random.default_rng(0)
+        e = rng.normal(0, 1, (200, 3)) * (0.05, 0.05, 0.6)
+        return ToleranceData(arm, e, np.abs(e[:, 2]) < 0.5, configurations, configurations,
+                             asked[-1], rng.uniform(0.15, 0.25, 200))
+
+    monkeypatch.setattr(tolerance, "acquire_tolerance", fake)
+    world = tmp_path / "noisy.rpl"
+    world.write_text(NOISY_WORLD, encoding="utf-8")
+    out = tmp_path / "m.npz"
+    args = ["learn", "--world", str(world), "--actions", "pick-up", "--poses", "2x3", "--dx-obj", "0.15:0.25",
+            "--dpsi-obj=-0.6:0.6", "--grid", "6x9", "--workers", "1", "--tolerance-configs", "5",
+            "--tolerance-errors", "2", "--height-stands", "0", "--db", str(tmp_path / "t.sqlite"), "-o", str(out)]
+    assert main(args) == 0
+    look = (0.06 + 0.005 * 1.2, 0.6 + 0.1 * 1.2)          # the world's look from LOOK_DISTANCE
+    assert asked == [pytest.approx((WORLD_TOLERANCE_MARGIN * look[0], WORLD_TOLERANCE_MARGIN * look[1]))]
+    model = load_model(out)
+    assert model.conditions.robot == "one-panda" and list(model.arms) == ["right"]
+    assert model.metadata["world"] == "noisy-kitchen" and str(tmp_path) not in model.metadata["command"]
+    from projection.worldfile import load_world
+    from rpl.arplace_locations import PickUp, look_notes
+
+    grasp = [PickUp("mug", None, "right")]
+    assert look_notes(model, load_world(world), grasp) == ()                 # made for this world's look
+    assert [n.reason for n in look_notes(load_model(None), load_world(world), grasp)] == ["perception-noise"]
+    capsys.readouterr()
+    assert main(["learn", "--world", str(world), "--robot", "two-panda", "-o", str(tmp_path / "x.npz")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["rpl learn: error: --world decides the robot and the table heights: give --robot or "
+                   "--world, not both"] and not (tmp_path / "x.npz").exists()
+
+
+def test_learn_for_a_world_spans_the_height_trials_over_its_tables(tmp_path):
+    import argparse
+
+    from rpl.cli.learn import WORLD_HEIGHT_MARGIN, for_world
+
+    world = tmp_path / "noisy.rpl"
+    world.write_text(NOISY_WORLD, encoding="utf-8")
+    args = argparse.Namespace(world=str(world), robot=None, heights=None)
+    assert for_world(args) == "noisy-kitchen"
+    assert args.heights == pytest.approx((0.9 - WORLD_HEIGHT_MARGIN, 0.9 + WORLD_HEIGHT_MARGIN))
+    assert args.robot == "one-panda" and args.described == ("one-panda", None)
+    plain = argparse.Namespace(world=None, robot=None, heights=None)
+    assert for_world(plain) is None and plain.robot == "two-panda" and plain.heights == (0.3, 1.2)
