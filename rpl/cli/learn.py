@@ -11,7 +11,9 @@ hash and report.
 
 The models are learned at the trial table's height; height trials (`--height-stands`,
 `--height-trials`, `--heights`) run the same stands at tables of other heights, for a height
-term per action that carries the places to every table a world file allows.
+term per action that carries the places to every table a world file allows. `--world W` makes
+a model for one world: its robot, tolerance trials whose errors reach its close-range look's,
+height trials over its tables' heights (`for_world`).
 
 Trials go to an SQLite file as they finish (`--db`), the grasp-tolerance and height trials beside
 it (DATA.sqlite.tolerance-ARM.npz, DATA.sqlite.heights-ACTION.npz): a second run resumes and runs only what is
