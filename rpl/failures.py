@@ -50,8 +50,9 @@ class PlanError(InputError):
 
 
 class MissingArm(PlanError):
-    """A plan names an arm its robot does not have (`arms`: the ones it has)."""
+    """A plan names an arm its robot does not have (`arms`: the ones it has); `what` is the
+    designator that names it."""
 
-    def __init__(self, message: str, span: Span | None, arm: str, arms: Sequence[str]):
-        super().__init__(message, span)
+    def __init__(self, what: str, robot: str, arm: str, arms: Sequence[str], span: Span | None):
+        super().__init__(f"{what}: {robot} has no arm {arm} (arms: {', '.join(sorted(arms))})", span)
         self.arm, self.arms = arm, tuple(arms)

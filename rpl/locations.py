@@ -209,8 +209,7 @@ def check_arms(location: Designator, pm: ProcessModules) -> None:
     """A MissingArm if `location` names an `(arm A)` the process modules' robot does not have."""
     for arm in location.get_all("arm"):
         if isinstance(arm, Symbol) and arm.name not in pm.arms:
-            raise MissingArm(f"location {location}: {pm.robot} has no arm {arm.name} "
-                             f"(arms: {', '.join(sorted(pm.arms))})", location.span, arm.name, pm.arms)
+            raise MissingArm(f"location {location}", pm.robot, arm.name, pm.arms, location.span)
 
 
 def is_pick_up_location(location: Designator) -> bool:

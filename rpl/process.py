@@ -174,8 +174,7 @@ def check_action(action: Designator, arms: tuple[str, ...] = ARMS, robot: str = 
         raise PlanError(f"action {action}: a {kind.name} action needs ({missing[0]} ...)", action.span)
     arm = action.get("arm")
     if arm is not None and not (isinstance(arm, Symbol) and arm.name in arms):
-        raise MissingArm(f"action {action}: {robot} has no arm {to_text(to_term(arm))} "
-                         f"(arms: {', '.join(sorted(arms))})", action.span, to_text(to_term(arm)), arms)
+        raise MissingArm(f"action {action}", robot, to_text(to_term(arm)), arms, action.span)
     return kind.name
 
 

@@ -103,11 +103,11 @@ def test_only_a_missing_arm_on_a_one_armed_robot_gets_the_merge_note():
                              str(EXAMPLES / "worlds" / "two-cups-one-panda.rpl"), []).spec
     two = load_plan_in_world(str(EXAMPLES / "two-cups.rpl"), None, None, []).spec
     assert isinstance(one, WorldSpec) and one.robot_description.name == "one-panda"
-    missing = MissingArm("no arm left", None, "left", ("right",))
+    missing = MissingArm("location (arm left)", "one-panda", "left", ("right",), None)
     assert missing_arm_note(missing, one).endswith("not applicable: one arm (robot one-panda holds "
                                                    "one object at a time; the merge needs two hands)")
     assert missing_arm_note(PlanError("unbound ?x"), one) == ""
-    assert missing_arm_note(MissingArm("no arm middle", None, "middle", ("left", "right")), two) == ""
+    assert missing_arm_note(MissingArm("location (arm middle)", "two-panda", "middle", ("left", "right"), None), two) == ""
 
 
 def test_trial_conditions_name_a_robot_other_than_the_default_only():
