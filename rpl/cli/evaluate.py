@@ -234,32 +234,40 @@ def pipeline_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--runs", type=integer(1, MAX_RUNS),
                         help=f"projected fetches, 1 to {MAX_RUNS} (default 900), layouts and noise "
                              "levels in turn")
-    parser.add_argument("--heights", type=pipeline_heights, metavar="FROM:TO",
+    parser.add_argument("--heights", type=metres_range("table heights", 0.3, 1.2), metavar="FROM:TO",
                         help="the range of the tables' heights, m, within 0.3:1.2 (default 0.55:1.10)")
+    parser.add_argument("--counter-depths", type=metres_range("counter depths", 0.4, 1.2),
+                        metavar="FROM:TO",
+                        help="the range of the deep counter's depths, m, within 0.4:1.2 (default 0.60:0.75)")
     if "--quick" not in parser._option_string_actions:  # `rpl evaluate` may share one --quick
         parser.add_argument("--quick", action="store_true",
                             help="a small run: two fetches per layout and noise level")
 
 
-def pipeline_heights(text: str) -> tuple[float, float]:
-    """An option type: `FROM:TO`, table heights in m with 0.3 <= FROM <= TO <= 1.2."""
-    try:
-        lo, hi = (float(v) for v in text.split(":"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected FROM:TO, two numbers, not {text!r}") from None
-    if not 0.3 <= lo <= hi <= 1.2:
-        raise argparse.ArgumentTypeError(f"expected table heights 0.3 <= FROM <= TO <= 1.2 m, not {text!r}")
-    return (lo, hi)
+def metres_range(what: str, least: float, most: float) -> Callable[[str], tuple[float, float]]:
+    """An option type: `FROM:TO`, lengths in m with `least` <= FROM <= TO <= `most`."""
+    def parse(text: str) -> tuple[float, float]:
+        try:
+            lo, hi = (float(v) for v in text.split(":"))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected FROM:TO, two numbers, not {text!r}") from None
+        if not least <= lo <= hi <= most:
+            raise argparse.ArgumentTypeError(f"expected {what} {least} <= FROM <= TO <= {most} m, "
+                                             f"not {text!r}")
+        return (lo, hi)
+    return parse
 
 
 def run_pipeline(args: argparse.Namespace, model: Model, choice: ExecutorChoice,
                  command: str) -> Result:
     """Project sampled fetches and compare each place's promised P with the outcome."""
-    from rpl.evaluation.pipeline import DEFAULT_RUNS, HEIGHTS, QUICK_RUNS, run_pipeline as run
+    from rpl.evaluation.pipeline import DEFAULT_RUNS, QUICK_RUNS, Ranges, run_pipeline as run
 
     runs = args.runs or (QUICK_RUNS if getattr(args, "quick", False) else DEFAULT_RUNS)
-    return run(model, runs, args.seed, choice, getattr(args, "model", None), command,
-               heights=getattr(args, "heights", None) or HEIGHTS)
+    default = Ranges()
+    ranges = Ranges(getattr(args, "heights", None) or default.heights,
+                    getattr(args, "counter_depths", None) or default.counter_depths)
+    return run(model, runs, args.seed, choice, getattr(args, "model", None), command, ranges=ranges)
 
 
 @dataclass(frozen=True)

@@ -84,6 +84,12 @@ BINS = (0.0, 0.2, 0.4, 0.6, 0.8, 0.9, 0.95, 1.0)
 HEIGHTS = (0.55, 1.10)
 """Range of the table heights (m)."""
 
+COUNTER_DEPTHS = (0.60, 0.75)
+"""Range of the depths of layout `deep-counter`'s counter (m): a kitchen counter's 0.60 m to
+a deep one's 0.75 m, so that the mugs at its far edge lie up to 0.66 m in. Deeper counters
+(`--counter-depths`) put mugs beyond the arm's reach from every free base: 0.85-1.0 m left 5.9 %
+of the runs without an ARPlace answer, every one a mug that no exact-pose trial could grasp."""
+
 HEIGHT_BANDS = (("0.55-0.70 m", 0.55), ("0.70-0.80 m", 0.70), ("0.80-0.95 m", 0.80),
                 ("0.95-1.10 m", 0.95))
 """The bands of table heights the report groups runs by: (name, lowest height)."""
@@ -138,20 +144,33 @@ class Situation:
     """Where on the table the mug was put: anywhere, near an edge, near a corner, towards the far edge."""
 
 
-def situations(seed: int, runs: int, heights: tuple[float, float] = HEIGHTS) -> list[Situation]:
+@dataclass(frozen=True)
+class Ranges:
+    """What situations are drawn from: the tables' heights and the deep counter's depths (m)."""
+
+    heights: tuple[float, float] = HEIGHTS
+    counter_depths: tuple[float, float] = COUNTER_DEPTHS
+
+    def text(self) -> str:
+        """The ranges as the report names them."""
+        return (f"tables {self.heights[0]:.2f}-{self.heights[1]:.2f} m high, the deep counter "
+                f"{self.counter_depths[0]:.2f}-{self.counter_depths[1]:.2f} m deep")
+
+
+def situations(seed: int, runs: int, ranges: Ranges = Ranges()) -> list[Situation]:
     """The situations of an experiment: layouts and noise levels in turn, each drawn from its
     own generator (so situation k is the same whatever `runs` is)."""
-    return [sample_situation(seed, k, heights) for k in range(runs)]
+    return [sample_situation(seed, k, ranges) for k in range(runs)]
 
 
-def sample_situation(seed: int, index: int, heights: tuple[float, float] = HEIGHTS) -> Situation:
+def sample_situation(seed: int, index: int, ranges: Ranges = Ranges()) -> Situation:
     """Situation `index` of the experiment seeded `seed`: layout `index mod 3`, noise level
-    `(index div 3) mod 4`, and everything else drawn at random."""
+    `(index div 3) mod 4`, and everything else drawn at random within `ranges`."""
     layout = LAYOUTS[index % len(LAYOUTS)]
     level = list(NOISE_LEVELS)[(index // len(LAYOUTS)) % len(NOISE_LEVELS)]
     rng = trial_rng(seed, EXPERIMENT, layout, index)
-    height = float(rng.uniform(*heights))
-    tables, walls, room, mode, mug = LAYOUT_MAKERS[layout](rng, height)
+    height = float(rng.uniform(*ranges.heights))
+    tables, walls, room, mode, mug = LAYOUT_MAKERS[layout](rng, height, ranges)
     robot = start_pose(rng, mug, tables + tuple(w.box() for w in walls), room)
     spec = WorldSpec(f"{layout}-{index}", tables, (mug,), robot, NOISE_LEVELS[level], walls)
     spec.validate()
@@ -178,7 +197,7 @@ def mug_on(rng: np.random.Generator, table: TableSpec) -> tuple[str, ObjectSpec]
     return mode, ObjectSpec("mug", table.name, x, y, float(rng.uniform(-math.pi, math.pi)))
 
 
-def free_table(rng: np.random.Generator, height: float):
+def free_table(rng: np.random.Generator, height: float, ranges: Ranges):
     """Layout `table`: one table in open floor, turned at random; every edge can be reached."""
     table = TableSpec("table", 0.0, 0.0, float(rng.uniform(-math.pi, math.pi)),
                       (float(rng.uniform(0.7, 1.0)), float(rng.uniform(1.0, 1.6))), height)
@@ -186,10 +205,11 @@ def free_table(rng: np.random.Generator, height: float):
     return (table,), (), None, mode, mug
 
 
-def deep_counter(rng: np.random.Generator, height: float):
-    """Layout `deep-counter`: a kitchen whose counter, 0.85-1.0 m deep, has its back to the east
-    wall; half of the mugs stand within 0.3 m of the far (back) edge, the others anywhere on it."""
-    depth = float(rng.uniform(0.85, 1.0))
+def deep_counter(rng: np.random.Generator, height: float, ranges: Ranges):
+    """Layout `deep-counter`: a kitchen whose counter (`ranges.counter_depths` deep) has its back
+    to the east wall; half of the mugs stand within 0.3 m of the far (back) edge, the others
+    anywhere on it."""
+    depth = float(rng.uniform(*ranges.counter_depths))
     counter = TableSpec("counter", depth / 2, 0.0, 0.0, (depth, 2.4), height)
     room = (-4.2, -3.0, depth + 0.05, 3.0)
     if rng.random() < 0.5:
@@ -201,7 +221,7 @@ def deep_counter(rng: np.random.Generator, height: float):
     return (counter,), room_walls(room), room, mode, mug
 
 
-def room_table(rng: np.random.Generator, height: float):
+def room_table(rng: np.random.Generator, height: float, ranges: Ranges):
     """Layout `room`: a table in a walled room, one end 0.2-0.5 m from the east wall (too narrow
     a gap for the robot)."""
     x0, y0, x1, y1 = ROOM
@@ -222,7 +242,7 @@ def room_walls(room: tuple[float, float, float, float]) -> tuple[WallSpec, ...]:
 
 LAYOUT_MAKERS: dict[str, Callable] = {"table": free_table, "deep-counter": deep_counter,
                                       "room": room_table}
-"""Each layout's maker: (rng, height) -> (tables, walls, the room or None, where the mug is,
+"""Each layout's maker: (rng, height, ranges) -> (tables, walls, the room or None, where the mug is,
 the mug)."""
 
 
@@ -495,18 +515,18 @@ def criteria(bins: Sequence[stats.ReliabilityBin], head: dict) -> dict[str, bool
 def run_pipeline(model: "Model", runs: int = DEFAULT_RUNS, seed: int = 0, choice: "ExecutorChoice | None" = None,
                  model_path: str | None = None, command: str = "",
                  progress: bool | None = None,
-                 heights: tuple[float, float] = HEIGHTS) -> "PipelineResult":
+                 ranges: Ranges = Ranges()) -> "PipelineResult":
     """The experiment: `runs` sampled fetches projected (on `choice`'s workers; None: in this
     process), their reliability table and summary (`model` is the one at `model_path`, for its
-    provenance); the tables' heights are drawn from `heights` (m)."""
+    provenance); the situations are drawn within `ranges`."""
     if runs < 1:
         raise ValueError(f"--runs must be at least 1, not {runs}")
     started = time.perf_counter()
-    outcomes = evaluate(situations(seed, runs, heights), model_path, choice, progress)
+    outcomes = evaluate(situations(seed, runs, ranges), model_path, choice, progress)
     executor = "this process" if choice is None else choice.describe()
     info = RunInfo(command, model_info(model), seed, executor, time.perf_counter() - started,
                    len(outcomes))
-    return PipelineResult(outcomes, info, heights=heights)
+    return PipelineResult(outcomes, info, ranges=ranges)
 
 
 @dataclass
@@ -517,7 +537,7 @@ class PipelineResult:
     outcomes: list[Outcome]
     info: RunInfo
     name: str = EXPERIMENT
-    heights: tuple[float, float] = HEIGHTS
+    ranges: Ranges = Ranges()
 
     @property
     def rated(self) -> list[Outcome]:
@@ -576,6 +596,7 @@ class PipelineResult:
         return {"experiment": EXPERIMENT, **self.info.as_dict(), "summary": self.summary(),
                 "bins": [b.as_dict() for b in self.bins],
                 "noise_levels": {name: _noise_dict(spec) for name, spec in NOISE_LEVELS.items()},
+                "ranges": asdict(self.ranges),
                 "by_noise": [asdict(g) for g in self.groups("level")],
                 "by_layout": [asdict(g) for g in self.groups("layout")],
                 "by_height": [asdict(g) for g in self.groups("band")],
@@ -644,7 +665,7 @@ class PipelineResult:
         levels = "; ".join(f"{name}: {_noise_text(spec)}" for name, spec in NOISE_LEVELS.items())
         lines = ["## The whole pipeline: does a promised P come true?", "",
                  "Sampled situations (a free-standing table, a deep counter with its back to a "
-                 f"kitchen's wall, a table in a walled room; tables {self.heights[0]:.2f}-{self.heights[1]:.2f} m high; "
+                 f"kitchen's wall, a table in a walled room; {self.ranges.text()}; "
                  "the mug anywhere, near an edge or a "
                  "corner, its handle turned at random; the robot 2-4 m away) at four noise levels "
                  f"({levels}). In each, the fetch plan is projected with ARPlace: perceive the mug, "

@@ -12,7 +12,8 @@ from projection.specs import ObjectSpec, RobotSpec, TableSpec, WorldSpec
 from reasoning.trace import Trace
 from rpl.cli import main
 from rpl.evaluation import pipeline
-from rpl.evaluation.pipeline import (BINS, HEIGHT_BANDS, HEIGHTS, LAYOUTS, NOISE_LEVELS, PipelineResult, Situation, outcome_of,
+from rpl.evaluation.pipeline import (BINS, COUNTER_DEPTHS, EDGE_MARGIN, HEIGHT_BANDS, HEIGHTS, LAYOUTS, NOISE_LEVELS,
+                                     PipelineResult, Ranges, Situation, outcome_of,
                                      project, run_pipeline, sample_situation, situations, summary)
 from rpl.evaluation.results import RunInfo
 from rpl.sexp import read
@@ -131,12 +132,41 @@ def test_tables_are_sampled_over_kitchen_heights_and_banded():
     assert bands == ["0.55-0.70 m", "0.70-0.80 m", "0.80-0.95 m", "0.95-1.10 m"]
 
 
-def test_a_run_draws_its_tables_from_the_heights_it_is_given():
+def test_a_run_draws_its_tables_from_the_ranges_it_is_given():
     from arplace.online.modelfile import load_model
 
-    result = run_pipeline(load_model(None), runs=2, seed=3, choice=None, heights=(1.0, 1.0))
+    ranges = Ranges(heights=(1.0, 1.0), counter_depths=(0.9, 0.9))
+    result = run_pipeline(load_model(None), runs=2, seed=3, choice=None, ranges=ranges)
     assert [o.height for o in result.outcomes] == [1.0, 1.0]
-    assert "tables 1.00-1.00 m high" in result.fragment()
+    assert "tables 1.00-1.00 m high, the deep counter 0.90-0.90 m deep" in result.fragment()
+    assert result.as_dict()["ranges"] == {"heights": (1.0, 1.0), "counter_depths": (0.9, 0.9)}
+
+
+def _counters(ranges: Ranges = Ranges(), count: int = 60) -> list[Situation]:
+    return [s for s in situations(0, count, ranges) if s.layout == "deep-counter"]
+
+
+def test_the_deep_counter_is_a_kitchen_counters_depth_its_far_mugs_within_reach():
+    counters = _counters()
+    depths = [s.spec.tables[0].size[0] for s in counters]
+    assert COUNTER_DEPTHS[0] <= min(depths) and max(depths) <= COUNTER_DEPTHS[1]
+    far = [s.spec.objects[0].x for s in counters if s.mode == "far-edge"]
+    assert far and max(far) <= COUNTER_DEPTHS[1] - EDGE_MARGIN
+    assert all(s.spec.walls[2].x0 > s.spec.tables[0].size[0] for s in counters)  # the east wall behind it
+
+
+def test_deeper_counters_are_drawn_when_asked_for_and_nothing_else_changes(tmp_path):
+    deep = Ranges(counter_depths=(0.85, 1.0))
+    assert all(0.85 <= s.spec.tables[0].size[0] <= 1.0 for s in _counters(deep))
+    others = lambda ranges: [s for s in situations(0, 12, ranges) if s.layout != "deep-counter"]  # noqa: E731
+    assert others(deep) == others(Ranges())
+
+
+@pytest.mark.parametrize("value", ["0.3:0.8", "0.9:0.7", "deep"])
+def test_counter_depths_out_of_range_are_a_one_line_error(value, capsys):
+    assert main(["evaluate", "pipeline", "--counter-depths", value]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "--counter-depths" in err
 
 
 def _rated(p: float, success: bool, index: int) -> "pipeline.Outcome":
