@@ -343,7 +343,8 @@ def outcome_of(situation: Situation, trace: "Trace") -> Outcome:
                      probability=float(p) if isinstance(p, (int, float)) and not isinstance(p, bool) else None)
     unavailable = [e.term for e in trace.events if _head(e.term) == "arplace-unavailable"]
     if unavailable:
-        found["fallback_why"] = "; ".join(to_text(t[3]) if len(t) > 3 else "no reason" for t in unavailable)
+        reasons = (to_text(t[3]) if len(t) > 3 else "no reason" for t in unavailable)
+        found["fallback_why"] = "; ".join(dict.fromkeys(reasons))  # each reason once, in order
     elif found.get("strategy") == "fixed":
         found["fallback_why"] = "resolved by FIXED"
     pick = [t for t in trace.tasks.values() if is_pick_up_task(t.goal)]

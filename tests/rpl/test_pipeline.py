@@ -71,6 +71,9 @@ def test_both_forms_of_fallback_are_counted():
     fine = outcome_of(case, _trace(["(location-resolved 2 (pose 0 0 0) 0.8 arplace)"], True))
     assert fixed.fallback and fixed.probability is None and fixed.fallback_why == "resolved by FIXED"
     assert said.fallback and said.probability == 0.3 and said.fallback_why == "out-of-range"
+    twice = outcome_of(case, _trace(["(arplace-unavailable 2 mug no-free-cell)", "(arplace-unavailable 2 mug no-edge)",
+                                     "(arplace-unavailable 2 mug no-free-cell)"], False))
+    assert twice.fallback_why == "no-free-cell; no-edge"
     head = summary([fixed, said, fine])
     assert head["fallbacks"] == 2 and head["fallback_share"] == pytest.approx(2 / 3)
     assert head["with_p"] == 2 and head["mean_p"] == pytest.approx(0.55) and head["observed"] == 0.5
