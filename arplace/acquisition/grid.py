@@ -46,7 +46,7 @@ class TrialGrid:
     values, number of Δy_rob values), each spread evenly over its range (a single value is the
     range's start). `dy_rob` is the right arm's range; the left arm's is its mirror image.
 
-    The shipped model's Δx_obj reaches 0.85 m, the far edge of a deep counter. The bases' rectangle holds every
+    The shipped model's Δx_obj reaches 0.85 m, beyond the far edge of a deep kitchen counter. The bases' rectangle holds every
     base the capability map passes, with failing rows around it: for a mug 0.6 m in, Δx_rob
     -0.30 to -0.52 m (trials succeed from -0.34 and -0.43 m; for the right arm with Δψ_obj
     -1.5 rad none of those tried did), for one 0.1 m in, back to -0.97 m.
