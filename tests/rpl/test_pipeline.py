@@ -203,11 +203,14 @@ def test_calibrated_replays_draw_each_outcome_from_its_own_p():
     assert (half[:, 2] == again[:, 2]).all()
 
 
-def test_the_pipelines_default_run_count_is_the_one_its_help_names():
+def test_the_pipelines_defaults_are_the_ones_its_help_names():
     import argparse
 
     from rpl.cli.evaluate import pipeline_arguments
 
     parser = argparse.ArgumentParser()
     pipeline_arguments(parser)
-    assert f"(default {pipeline.DEFAULT_RUNS})" in parser.format_help()
+    text = " ".join(parser.format_help().split())
+    assert f"(default {pipeline.DEFAULT_RUNS})" in text
+    for lo, hi in (HEIGHTS, COUNTER_DEPTHS):
+        assert f"(default {lo:.2f}:{hi:.2f})" in text
