@@ -69,6 +69,34 @@ def number(lo: float, hi: float) -> Callable[[str], float]:
     return parse
 
 
+def _pair(text: str) -> tuple[float, float]:
+    """The two numbers of `FROM:TO`."""
+    try:
+        lo, hi = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected FROM:TO, two numbers, not {text!r}") from None
+    return lo, hi
+
+
+def span(text: str) -> tuple[float, float]:
+    """An option type: `FROM:TO`, two finite numbers."""
+    lo, hi = _pair(text)
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
+        raise argparse.ArgumentTypeError(f"expected FROM:TO with FROM <= TO, not {text!r}")
+    return (lo, hi)
+
+
+def metres_range(what: str, least: float, most: float) -> Callable[[str], tuple[float, float]]:
+    """An option type: `FROM:TO`, lengths in m with `least` <= FROM <= TO <= `most`."""
+    def parse(text: str) -> tuple[float, float]:
+        lo, hi = _pair(text)
+        if not least <= lo <= hi <= most:
+            raise argparse.ArgumentTypeError(f"expected {what} {least} <= FROM <= TO <= {most} m, "
+                                             f"not {text!r}")
+        return (lo, hi)
+    return parse
+
+
 def robot_name(text: str) -> str:
     """An option type: the name of a shipped robot description."""
     from projection.robots import shipped_names

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Callable
 
 from rpl.cli import EXIT_OK, Parser, RunFailed, say
 from rpl.cli.arguments import (MAX_ANGLE_SIGMA, MAX_POSITION_SIGMA, MAX_SEEDS, MAX_TRIALS, MAX_WORKERS,
-                               check_outputs, integer, number, numbers, output_file, seed)
+                               check_outputs, integer, metres_range, number, numbers, output_file, seed)
 from rpl.sexp import InputError
 
 if TYPE_CHECKING:
@@ -242,20 +242,6 @@ def pipeline_arguments(parser: argparse.ArgumentParser) -> None:
     if "--quick" not in parser._option_string_actions:  # `rpl evaluate` may share one --quick
         parser.add_argument("--quick", action="store_true",
                             help="a small run: two fetches per layout and noise level")
-
-
-def metres_range(what: str, least: float, most: float) -> Callable[[str], tuple[float, float]]:
-    """An option type: `FROM:TO`, lengths in m with `least` <= FROM <= TO <= `most`."""
-    def parse(text: str) -> tuple[float, float]:
-        try:
-            lo, hi = (float(v) for v in text.split(":"))
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected FROM:TO, two numbers, not {text!r}") from None
-        if not least <= lo <= hi <= most:
-            raise argparse.ArgumentTypeError(f"expected {what} {least} <= FROM <= TO <= {most} m, "
-                                             f"not {text!r}")
-        return (lo, hi)
-    return parse
 
 
 def run_pipeline(args: argparse.Namespace, model: Model, choice: ExecutorChoice,

@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING
 
 from rpl.cli import EXIT_FAILED, EXIT_OK, RunFailed, say
 from rpl.cli.arguments import (MAX_WORKERS, check_outputs, described_robot, integer, output_file,
-                               robot_or_file)
+                               robot_or_file, span)
 
 if TYPE_CHECKING:
     from arplace.acquisition.acquire import AcquisitionReport
@@ -173,19 +173,6 @@ def actions(text: str) -> tuple[str, ...]:
         raise argparse.ArgumentTypeError(f"unknown action {(bad or [text])[0]!r} in {text!r} "
                                          f"(actions: {', '.join(ACTIONS)})")
     return names
-
-
-def span(text: str) -> tuple[float, float]:
-    """An option type: `FROM:TO`, two finite numbers."""
-    import math
-
-    try:
-        lo, hi = (float(v) for v in text.split(":"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected FROM:TO, two numbers, not {text!r}") from None
-    if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
-        raise argparse.ArgumentTypeError(f"expected FROM:TO with FROM <= TO, not {text!r}")
-    return (lo, hi)
 
 
 def table_heights(text: str) -> tuple[float, float]:
